@@ -1,0 +1,33 @@
+//! Classical independent-joint PD control (section 3.3.3): `τ = Kv ė + Kp e`, no model at all.
+
+use crate::computed_torque::pd_r_norm;
+use crate::{ArmControlLaw, ArmSample, Vec2};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IndependentJointPd {
+    pub kp: f64,
+    pub kv: f64,
+    r_norm: f64,
+}
+
+impl IndependentJointPd {
+    pub fn new(kp: f64, kv: f64) -> Self {
+        Self {
+            kp,
+            kv,
+            r_norm: 0.0,
+        }
+    }
+}
+
+impl ArmControlLaw for IndependentJointPd {
+    #[inline]
+    fn torque(&mut self, s: &ArmSample) -> Vec2 {
+        self.r_norm = pd_r_norm(s, self.kp, self.kv);
+        s.de() * self.kv + s.e() * self.kp
+    }
+    fn r_norm(&self) -> f64 {
+        self.r_norm
+    }
+}

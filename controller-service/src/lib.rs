@@ -1,0 +1,247 @@
+//! The robot-arm controllers of Lewis, Jagannathan & Yeşildirek (1999), chapters 3 and 4, as
+//! pure code: no I/O, no clocks, no globals, no heap allocation per step.
+//!
+//! Every controller follows the sampled-data contract of `docs/semantics.md`:
+//! [`ArmControlLaw::torque`] takes the sample at t_k (measured q_k, q̇_k and the reference at
+//! t_k) and returns τ_k; [`ArmControlLaw::advance`] then moves the controller's internal state
+//! (NN weights, parameter estimates, integrals) from t_k to t_{k+1} by one forward-Euler step of
+//! length h, using the derivatives of the sample at t_k.
+//!
+//! [`ArmController`] is the closed set of controllers a scenario can select, built from a
+//! validated [`ControllerConfig`] by [`ArmController::from_config`].
+
+pub mod adaptive;
+pub mod computed_torque;
+pub mod filtered_error;
+pub mod functional_link_nn;
+pub mod independent_joint_pd;
+pub mod loop_controller;
+pub mod no_nn;
+pub mod pd_gravity;
+pub mod robust_saturation;
+pub mod two_layer_nn;
+
+pub use loop_controller::{LoopController, ReferencedArmController};
+use serde::{Deserialize, Serialize};
+use shared_types::config::{ControllerConfig, MAX_HIDDEN};
+use shared_types::two_link_arm::ArmParams;
+pub use shared_types::Vec2;
+
+/// Most named state values a controller reports (see [`ArmControlLaw::state_names`]).
+pub const MAX_STATE_VALUES: usize = 4;
+
+/// One sample at t_k: the measured joint state and the reference.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ArmSample {
+    pub q: Vec2,
+    pub dq: Vec2,
+    pub qd: Vec2,
+    pub dqd: Vec2,
+    pub ddqd: Vec2,
+}
+
+impl ArmSample {
+    /// Tracking error e = q_d − q.
+    #[inline]
+    pub fn e(&self) -> Vec2 {
+        self.qd - self.q
+    }
+    /// Velocity error ė = q̇_d − q̇.
+    #[inline]
+    pub fn de(&self) -> Vec2 {
+        self.dqd - self.dq
+    }
+}
+
+/// A control law under the sampled-data contract.
+pub trait ArmControlLaw {
+    /// τ_k from the sample at t_k. Remembers what [`advance`](Self::advance) needs.
+    fn torque(&mut self, s: &ArmSample) -> Vec2;
+    /// Moves the internal state from t_k to t_{k+1}: one forward-Euler step of length `h` with
+    /// the derivatives of the last sample. Controllers without state do nothing.
+    fn advance(&mut self, _h: f64) {}
+    /// ‖r‖ of the last sample (the filtered error the law works on).
+    fn r_norm(&self) -> f64;
+    /// Names of the values [`state_values`](Self::state_values) writes (at most
+    /// [`MAX_STATE_VALUES`]). A name `x[i]` is element i (1-based) of an array `x`.
+    fn state_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+    /// Writes the current internal state values into `out[..state_names().len()]`.
+    fn state_values(&self, _out: &mut [f64]) {}
+}
+
+/// Every controller a scenario can select.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ArmController {
+    PdComputedTorque(computed_torque::PdComputedTorque),
+    PidComputedTorque(computed_torque::PidComputedTorque),
+    PdGravity(pd_gravity::PdGravity),
+    IndependentJointPd(independent_joint_pd::IndependentJointPd),
+    Adaptive(adaptive::Adaptive),
+    RobustSaturation(robust_saturation::RobustSaturation),
+    Flnn(Box<functional_link_nn::FunctionalLinkNn>),
+    TwoLayerNn(Box<two_layer_nn::TwoLayerNn>),
+    NoNn(no_nn::NoNn),
+}
+
+macro_rules! dispatch {
+    ($self:ident, $c:ident => $e:expr) => {
+        match $self {
+            ArmController::PdComputedTorque($c) => $e,
+            ArmController::PidComputedTorque($c) => $e,
+            ArmController::PdGravity($c) => $e,
+            ArmController::IndependentJointPd($c) => $e,
+            ArmController::Adaptive($c) => $e,
+            ArmController::RobustSaturation($c) => $e,
+            ArmController::Flnn($c) => $e,
+            ArmController::TwoLayerNn($c) => $e,
+            ArmController::NoNn($c) => $e,
+        }
+    };
+}
+
+impl ArmControlLaw for ArmController {
+    #[inline]
+    fn torque(&mut self, s: &ArmSample) -> Vec2 {
+        dispatch!(self, c => c.torque(s))
+    }
+    #[inline]
+    fn advance(&mut self, h: f64) {
+        dispatch!(self, c => c.advance(h))
+    }
+    fn r_norm(&self) -> f64 {
+        dispatch!(self, c => c.r_norm())
+    }
+    fn state_names(&self) -> &'static [&'static str] {
+        dispatch!(self, c => c.state_names())
+    }
+    fn state_values(&self, out: &mut [f64]) {
+        dispatch!(self, c => c.state_values(out))
+    }
+}
+
+impl ArmController {
+    /// Builds the controller of a validated scenario. `plant_model` is the plant's own
+    /// parameters, which model-based controllers use unless the scenario gives them a `model`.
+    pub fn from_config(cfg: &ControllerConfig, plant_model: &ArmParams) -> Self {
+        let model = |m: &Option<ArmParams>| m.unwrap_or(*plant_model);
+        match cfg {
+            ControllerConfig::PdComputedTorque { kp, kv, model: m } => {
+                ArmController::PdComputedTorque(computed_torque::PdComputedTorque::new(
+                    *kp,
+                    *kv,
+                    model(m),
+                ))
+            }
+            ControllerConfig::PidComputedTorque {
+                kp,
+                kv,
+                ki,
+                model: m,
+            } => ArmController::PidComputedTorque(computed_torque::PidComputedTorque::new(
+                *kp,
+                *kv,
+                *ki,
+                model(m),
+            )),
+            ControllerConfig::PdGravity { kp, kv, model: m } => {
+                ArmController::PdGravity(pd_gravity::PdGravity::new(*kp, *kv, model(m)))
+            }
+            ControllerConfig::IndependentJointPd { kp, kv } => ArmController::IndependentJointPd(
+                independent_joint_pd::IndependentJointPd::new(*kp, *kv),
+            ),
+            ControllerConfig::Adaptive {
+                kv,
+                lambda,
+                gamma,
+                regression,
+                phi0,
+                model: m,
+            } => ArmController::Adaptive(adaptive::Adaptive::new(
+                adaptive::AdaptiveGains {
+                    kv: *kv,
+                    lambda: *lambda,
+                    gamma: *gamma,
+                },
+                *regression,
+                Vec2::from(*phi0),
+                model(m),
+            )),
+            ControllerConfig::RobustSaturation {
+                kv,
+                lambda,
+                bound,
+                epsilon,
+                model: m,
+            } => ArmController::RobustSaturation(robust_saturation::RobustSaturation::new(
+                *kv,
+                *lambda,
+                *bound,
+                *epsilon,
+                model(m),
+            )),
+            ControllerConfig::Flnn {
+                kv,
+                lambda,
+                f,
+                kappa,
+                tuning,
+                basis,
+                hidden,
+                seed,
+            } => ArmController::Flnn(Box::new(functional_link_nn::FunctionalLinkNn::new(
+                functional_link_nn::FlnnGains {
+                    kv: *kv,
+                    lambda: *lambda,
+                    f: *f,
+                    kappa: *kappa,
+                },
+                *tuning,
+                *basis,
+                hidden.unwrap_or(0).min(MAX_HIDDEN),
+                *seed,
+            ))),
+            ControllerConfig::TwoLayerNn {
+                kv,
+                lambda,
+                hidden,
+                f,
+                g,
+                kappa,
+                kz,
+                zb,
+                tuning,
+                ideal_w_law,
+                init,
+                seed,
+                init_scale,
+            } => ArmController::TwoLayerNn(Box::new(two_layer_nn::TwoLayerNn::new(
+                two_layer_nn::TwoLayerGains {
+                    kv: *kv,
+                    lambda: *lambda,
+                    f: *f,
+                    g: *g,
+                    kappa: *kappa,
+                    kz: *kz,
+                    zb: *zb,
+                },
+                *hidden,
+                *tuning,
+                *ideal_w_law,
+                two_layer_nn::InitialWeights::from_config(*init, *seed, *init_scale),
+            ))),
+            ControllerConfig::NoNn { kv, lambda } => {
+                ArmController::NoNn(no_nn::NoNn::new(*kv, *lambda))
+            }
+        }
+    }
+
+    /// Named current state values, as (name, value) pairs.
+    pub fn named_state(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
+        let names = self.state_names();
+        let mut vals = [0.0; MAX_STATE_VALUES];
+        self.state_values(&mut vals);
+        names.iter().copied().zip(vals)
+    }
+}

@@ -1,0 +1,85 @@
+//! The controller side of the closed loop as every transport sees it: the controller owns the
+//! reference trajectory, receives the plant state x_k at t_k, and answers with u_k.
+
+use crate::{ArmControlLaw, ArmController, ArmSample, MAX_STATE_VALUES};
+use shared_types::config::{PlantConfig, Scenario};
+use shared_types::reference::Reference;
+use shared_types::Vec2;
+
+/// A controller with its reference, under the sampled-data contract (docs/semantics.md).
+pub trait LoopController: Send {
+    /// u_k for the plant state `x` at `t` (= t_k); writes `u[..n_inputs]`.
+    fn control(&mut self, t: f64, x: &[f64], u: &mut [f64]);
+    /// Advances the internal state from t_k to t_{k+1} (forward Euler, step `h`).
+    fn advance(&mut self, h: f64);
+    /// ‖r‖ of the last sample.
+    fn r_norm(&self) -> f64;
+    /// Names of the internal state values (see [`ArmControlLaw::state_names`]).
+    fn state_names(&self) -> &'static [&'static str];
+    /// Current internal state values.
+    fn state_values(&self, out: &mut [f64]);
+    /// The scenario `kind` of the controller.
+    fn kind(&self) -> &'static str;
+}
+
+/// An arm controller that evaluates its own reference q_d(t), q̇_d(t), q̈_d(t).
+#[derive(Debug, Clone)]
+pub struct ReferencedArmController {
+    pub reference: Reference,
+    pub law: ArmController,
+    kind: &'static str,
+}
+
+impl ReferencedArmController {
+    pub fn new(reference: Reference, law: ArmController, kind: &'static str) -> Self {
+        Self {
+            reference,
+            law,
+            kind,
+        }
+    }
+
+    /// The controller of a validated scenario.
+    pub fn from_scenario(s: &Scenario) -> Self {
+        let PlantConfig::TwoLinkArm(arm) = &s.plant;
+        Self::new(
+            Reference::from_config(&s.reference),
+            ArmController::from_config(&s.controller, &arm.params()),
+            s.controller.kind(),
+        )
+    }
+}
+
+impl LoopController for ReferencedArmController {
+    #[inline]
+    fn control(&mut self, t: f64, x: &[f64], u: &mut [f64]) {
+        let (qd, dqd, ddqd) = self.reference.joint2(t);
+        let sample = ArmSample {
+            q: Vec2::new(x[0], x[1]),
+            dq: Vec2::new(x[2], x[3]),
+            qd,
+            dqd,
+            ddqd,
+        };
+        let tau = self.law.torque(&sample);
+        u[0] = tau[0];
+        u[1] = tau[1];
+    }
+    #[inline]
+    fn advance(&mut self, h: f64) {
+        self.law.advance(h);
+    }
+    fn r_norm(&self) -> f64 {
+        self.law.r_norm()
+    }
+    fn state_names(&self) -> &'static [&'static str] {
+        self.law.state_names()
+    }
+    fn state_values(&self, out: &mut [f64]) {
+        debug_assert!(out.len() >= MAX_STATE_VALUES.min(self.state_names().len()));
+        self.law.state_values(out)
+    }
+    fn kind(&self) -> &'static str {
+        self.kind
+    }
+}

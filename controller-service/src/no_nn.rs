@@ -1,0 +1,35 @@
+//! The "no NN" baseline of chapter 4: `τ = Kv r` with `r = ė + Λ e` — the PD outer loop the NN
+//! controllers are built around, with nothing compensating `f(x)`.
+
+use crate::filtered_error::filtered_error;
+use crate::{ArmControlLaw, ArmSample, Vec2};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NoNn {
+    pub kv: f64,
+    pub lambda: f64,
+    r_norm: f64,
+}
+
+impl NoNn {
+    pub fn new(kv: f64, lambda: f64) -> Self {
+        Self {
+            kv,
+            lambda,
+            r_norm: 0.0,
+        }
+    }
+}
+
+impl ArmControlLaw for NoNn {
+    #[inline]
+    fn torque(&mut self, s: &ArmSample) -> Vec2 {
+        let r = filtered_error(s, self.lambda);
+        self.r_norm = r.norm();
+        r * self.kv
+    }
+    fn r_norm(&self) -> f64 {
+        self.r_norm
+    }
+}

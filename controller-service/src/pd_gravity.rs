@@ -1,0 +1,37 @@
+//! PD-gravity control (section 3.3.3, "approximate computed-torque"):
+//! `τ = Kv ė + Kp e + G(q)`, gravity compensation only.
+
+use crate::computed_torque::pd_r_norm;
+use crate::{ArmControlLaw, ArmSample, Vec2};
+use serde::{Deserialize, Serialize};
+use shared_types::two_link_arm::ArmParams;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PdGravity {
+    pub kp: f64,
+    pub kv: f64,
+    pub model: ArmParams,
+    r_norm: f64,
+}
+
+impl PdGravity {
+    pub fn new(kp: f64, kv: f64, model: ArmParams) -> Self {
+        Self {
+            kp,
+            kv,
+            model,
+            r_norm: 0.0,
+        }
+    }
+}
+
+impl ArmControlLaw for PdGravity {
+    #[inline]
+    fn torque(&mut self, s: &ArmSample) -> Vec2 {
+        self.r_norm = pd_r_norm(s, self.kp, self.kv);
+        s.de() * self.kv + s.e() * self.kp + self.model.gravity(&s.q)
+    }
+    fn r_norm(&self) -> f64 {
+        self.r_norm
+    }
+}

@@ -1,0 +1,174 @@
+//! tracking.png: the book's figures for a run — desired vs actual outputs, tracking errors,
+//! control inputs, and the controller's internal state (weight norms or estimates).
+
+use crate::recorder::{Layout, PlotPoint};
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Errors of plotting (plotters reports backend errors as boxed trait objects).
+#[derive(Debug, thiserror::Error)]
+#[error("cannot draw {file}: {message}")]
+pub struct PlotError {
+    pub file: String,
+    pub message: String,
+}
+
+const COLORS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+];
+
+/// Draws the four panels into `path`.
+pub fn draw_tracking(
+    path: &Path,
+    title: &str,
+    layout: &Layout,
+    points: &[PlotPoint],
+) -> Result<(), PlotError> {
+    let wrap = |e: &dyn std::fmt::Display| PlotError {
+        file: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let root = BitMapBackend::new(path, (1200, 1400)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| wrap(&e))?;
+    let root = root
+        .titled(title, ("sans-serif", 26))
+        .map_err(|e| wrap(&e))?;
+    let panels = root.split_evenly((4, 1));
+    let n_y = layout.output_names.len();
+    let n_u = layout.input_names.len();
+    let n_c = layout.controller_state_names.len();
+
+    let mut series_y: Vec<Series> = Vec::new();
+    for i in 0..n_y {
+        let name = layout.output_names[i];
+        series_y.push((
+            format!("{name} desired"),
+            points.iter().map(|p| (p.t, p.yd[i])).collect(),
+            true,
+            i,
+        ));
+        series_y.push((
+            name.to_string(),
+            points.iter().map(|p| (p.t, p.y[i])).collect(),
+            false,
+            i,
+        ));
+    }
+    let series_e: Vec<Series> = (0..n_y)
+        .map(|i| {
+            (
+                format!("e_{}", layout.output_names[i]),
+                points.iter().map(|p| (p.t, p.yd[i] - p.y[i])).collect(),
+                false,
+                i,
+            )
+        })
+        .collect();
+    let series_u: Vec<Series> = (0..n_u)
+        .map(|i| {
+            (
+                layout.input_names[i].to_string(),
+                points.iter().map(|p| (p.t, p.u[i])).collect(),
+                false,
+                i,
+            )
+        })
+        .collect();
+    let mut series_c: Vec<Series> = (0..n_c)
+        .map(|i| {
+            (
+                layout.controller_state_names[i].to_string(),
+                points
+                    .iter()
+                    .map(|p| (p.t, p.controller_state[i]))
+                    .collect(),
+                false,
+                i,
+            )
+        })
+        .collect();
+    series_c.push((
+        "|r|".to_string(),
+        points.iter().map(|p| (p.t, p.r_norm)).collect(),
+        true,
+        n_c,
+    ));
+
+    let specs = [
+        ("outputs: desired (dashed) and actual", series_y),
+        ("tracking errors e = y_d - y", series_e),
+        ("control inputs", series_u),
+        ("controller state and |r|", series_c),
+    ];
+    for (area, (caption, series)) in panels.iter().zip(specs.iter()) {
+        draw_panel(area, caption, series).map_err(|e| wrap(&e))?;
+    }
+    root.present().map_err(|e| wrap(&e))?;
+    Ok(())
+}
+
+/// (label, points, dashed, colour index).
+type Series = (String, Vec<(f64, f64)>, bool, usize);
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    caption: &str,
+    series: &[Series],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (mut t0, mut t1, mut lo, mut hi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (_, pts, _, _) in series {
+        for &(t, v) in pts {
+            if v.is_finite() {
+                t0 = t0.min(t);
+                t1 = t1.max(t);
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+    }
+    if t0 > t1 {
+        (t0, t1, lo, hi) = (0.0, 1.0, -1.0, 1.0);
+    }
+    if t1 <= t0 {
+        t1 = t0 + 1.0;
+    }
+    let pad = ((hi - lo).abs() * 0.05).max(1e-9);
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(70)
+        .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .light_line_style(WHITE.mix(0.0))
+        .draw()?;
+    for (name, pts, dashed, color_idx) in series.iter() {
+        let color = COLORS[*color_idx % COLORS.len()];
+        let finite: Vec<(f64, f64)> = pts.iter().copied().filter(|p| p.1.is_finite()).collect();
+        if *dashed {
+            chart
+                .draw_series(DashedLineSeries::new(finite, 6, 4, color.stroke_width(2)))?
+                .label(name.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        } else {
+            chart
+                .draw_series(LineSeries::new(finite, color.stroke_width(2)))?
+                .label(name.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    Ok(())
+}

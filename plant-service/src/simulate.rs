@@ -1,0 +1,161 @@
+//! `simulate`: the closed loop in one process, with outputs.
+
+use crate::closed_loop::{run_in_process, LoopEnd};
+use crate::plot::{draw_tracking, PlotError};
+use crate::recorder::{write_summary, Layout, Recorder, RunInfo, Summary};
+use crate::setup::{build_controller, build_plant};
+use shared_types::reference::Reference;
+use shared_types::Scenario;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+
+/// Errors of a run with outputs.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("cannot write {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+}
+
+/// Where a run writes: trajectory.csv, summary.json, tracking.png.
+#[derive(Debug, Clone)]
+pub struct OutputPaths {
+    pub dir: PathBuf,
+}
+
+impl OutputPaths {
+    pub fn new(dir: impl Into<PathBuf>) -> Self {
+        Self { dir: dir.into() }
+    }
+    pub fn trajectory(&self) -> PathBuf {
+        self.dir.join("trajectory.csv")
+    }
+    pub fn summary(&self) -> PathBuf {
+        self.dir.join("summary.json")
+    }
+    pub fn plot(&self) -> PathBuf {
+        self.dir.join("tracking.png")
+    }
+    /// Creates the directory.
+    pub fn create(&self) -> Result<(), SimError> {
+        std::fs::create_dir_all(&self.dir).map_err(|source| SimError::Io {
+            path: self.dir.clone(),
+            source,
+        })
+    }
+}
+
+/// The run identification of `scenario` over `transport`.
+pub fn run_info(scenario: &Scenario, transport: &str) -> RunInfo {
+    RunInfo {
+        scenario: scenario.name.clone(),
+        plant: scenario.plant.kind().to_owned(),
+        controller: scenario.controller.kind().to_owned(),
+        transport: transport.to_owned(),
+        period_s: scenario.run.period,
+        duration_s: scenario.run.steps() as f64 * scenario.run.period,
+    }
+}
+
+/// Runs `scenario` in process. With `out`, writes trajectory.csv, summary.json and
+/// tracking.png there. `on_progress(k)` is called every 1024 samples.
+pub fn simulate(
+    scenario: &Scenario,
+    out: Option<&OutputPaths>,
+    mut on_progress: impl FnMut(u64),
+) -> Result<Summary, SimError> {
+    let mut plant = build_plant(scenario);
+    let mut controller = build_controller(scenario);
+    let layout = Layout {
+        state_names: plant.state_names(),
+        output_names: plant.output_names(),
+        input_names: plant.input_names(),
+        controller_state_names: controller.state_names(),
+    };
+    let steps = scenario.run.steps();
+    let csv = out.map(|o| o.trajectory());
+    if let Some(o) = out {
+        o.create()?;
+    }
+    let mut rec = Recorder::new(
+        run_info(scenario, "in-process"),
+        layout,
+        Reference::from_config(&scenario.reference),
+        steps,
+        csv.as_deref(),
+    )
+    .map_err(|source| SimError::Io {
+        path: csv.clone().unwrap_or_default(),
+        source,
+    })?;
+    let end = run_in_process(
+        plant.as_mut(),
+        controller.as_mut(),
+        scenario.run.period,
+        steps,
+        |s| {
+            rec.record(s);
+            if s.k % 1024 == 0 {
+                on_progress(s.k);
+            }
+            ControlFlow::Continue(())
+        },
+    );
+    let ended = match end {
+        LoopEnd::Completed => "completed".to_owned(),
+        LoopEnd::Stopped { reason } => reason,
+    };
+    let summary = rec
+        .finish(&ended, serde_json::Map::new())
+        .map_err(|source| SimError::Io {
+            path: csv.clone().unwrap_or_default(),
+            source,
+        })?;
+    if let Some(o) = out {
+        write_outputs(o, &summary, &rec)?;
+    }
+    Ok(summary)
+}
+
+/// Writes summary.json and tracking.png of a finished recorder.
+pub fn write_outputs(out: &OutputPaths, summary: &Summary, rec: &Recorder) -> Result<(), SimError> {
+    let path = out.summary();
+    write_summary(&path, summary).map_err(|source| SimError::Io { path, source })?;
+    let title = format!(
+        "{} — {} on {} ({})",
+        summary.scenario, summary.controller, summary.plant, summary.transport
+    );
+    draw_tracking(&out.plot(), &title, rec.layout(), rec.plot_points())?;
+    Ok(())
+}
+
+/// Applies a `--duration` override.
+pub fn with_duration(
+    mut scenario: Scenario,
+    duration: Option<f64>,
+    file: &Path,
+) -> Result<Scenario, shared_types::ConfigError> {
+    if let Some(d) = duration {
+        scenario.run.duration = d;
+        scenario.validate(file).map_err(|e| match e {
+            shared_types::ConfigError::InvalidValue {
+                file,
+                key,
+                value,
+                reason,
+            } if key == "run.duration" => shared_types::ConfigError::InvalidValue {
+                file,
+                key: "--duration".into(),
+                value,
+                reason,
+            },
+            other => other,
+        })?;
+    }
+    Ok(scenario)
+}

@@ -1,0 +1,721 @@
+//! Scenario configuration (TOML).
+//!
+//! A scenario file has five parts: an optional `name`/`description`, `[run]`, `[plant]`,
+//! `[reference]` and `[controller]`. Unknown keys are rejected, and so is every value outside
+//! its range; errors name the file, the dotted key and the value.
+//!
+//! # Defaults (the one place they are defined)
+//!
+//! | key | default |
+//! |---|---|
+//! | `name` | the file stem |
+//! | `run.substeps` | 1 (RK4 sub-steps per control period) |
+//! | `run.mode` | `"lockstep"` |
+//! | `plant.m1`, `m2`, `a1`, `a2`, `g` | 0.8, 2.3, 1.0, 1.0, 9.8 (Ex 3.4.1) |
+//! | `plant.q0`, `plant.dq0` | `[0, 0]` |
+//! | `plant.friction`, `plant.disturbance` | absent (none) |
+//! | `reference.phase`, `reference.offset` (sinusoid) | zeros |
+//! | `controller.model` (model-based controllers) | the plant's own parameters (exact model) |
+//! | `controller.regression` (adaptive) | `"full"` |
+//! | `controller.phi0` (adaptive) | `[0, 0]` |
+//! | `controller.kappa` (NN) | 0.0 |
+//! | `controller.kz`, `controller.zb` (two-layer NN) | 0.0, 0.0 |
+//! | `controller.tuning` (two-layer NN) | `"augmented_backprop"` (Table 4.3.2) |
+//! | `controller.tuning` (FLNN) | `"backprop"` (Table 4.2.1) |
+//! | `controller.basis` (FLNN) | `"physics"` |
+//! | `controller.init` (NN) | `"deterministic"` |
+//! | `controller.seed` / `init_scale` (NN, `init = "random"`) | 1 / 0.1 |
+//! | `controller.ideal_w_law` (Table 4.3.1) | `"sheet"` |
+
+use crate::error::ConfigError;
+use crate::two_link_arm::ArmParams;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Largest number of hidden neurons a two-layer or random-basis net may have: weights live in
+/// statically sized matrices of this size.
+pub const MAX_HIDDEN: usize = 64;
+
+/// A loaded, validated scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scenario {
+    /// Scenario name (the file stem unless `name` is given).
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    pub run: RunConfig,
+    pub plant: PlantConfig,
+    pub reference: ReferenceConfig,
+    pub controller: ControllerConfig,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    name: Option<String>,
+    #[serde(default)]
+    description: String,
+    run: RunConfig,
+    plant: PlantConfig,
+    reference: ReferenceConfig,
+    controller: ControllerConfig,
+}
+
+/// How the loop is run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// Control period h (s), > 0.
+    pub period: f64,
+    /// Duration T (s), > 0. The run has N = round(T/h) steps and N + 1 samples.
+    pub duration: f64,
+    /// RK4 sub-steps of the plant per control period, ≥ 1.
+    #[serde(default = "one")]
+    pub substeps: u32,
+    /// Timing mode of the two-process transports.
+    #[serde(default)]
+    pub mode: TimingMode,
+}
+
+fn one() -> u32 {
+    1
+}
+
+/// Timing mode of the co-simulation over a transport (see docs/semantics.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TimingMode {
+    /// The plant waits for the command answering each state: as fast as possible, exact.
+    #[default]
+    Lockstep,
+    /// The plant runs on the wall clock with absolute deadlines.
+    Realtime,
+}
+
+impl RunConfig {
+    /// Number of control steps N = round(T / h).
+    pub fn steps(&self) -> u64 {
+        (self.duration / self.period).round() as u64
+    }
+
+    /// Sample time t_k = k·h (computed, never accumulated).
+    #[inline]
+    pub fn time(&self, k: u64) -> f64 {
+        k as f64 * self.period
+    }
+}
+
+/// Viscous and Coulomb friction F(q̇) = F_v q̇ + F_c sgn(q̇).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionConfig {
+    #[serde(default)]
+    pub viscous: [f64; 2],
+    #[serde(default)]
+    pub coulomb: [f64; 2],
+}
+
+/// Bounded disturbance τ_d(t) = constant + amplitude · sin(omega · t), per joint.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbanceConfig {
+    #[serde(default)]
+    pub constant: [f64; 2],
+    #[serde(default)]
+    pub amplitude: [f64; 2],
+    #[serde(default)]
+    pub omega: f64,
+}
+
+/// The two-link arm of chapter 3.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmPlantConfig {
+    #[serde(default = "d_m1")]
+    pub m1: f64,
+    #[serde(default = "d_m2")]
+    pub m2: f64,
+    #[serde(default = "d_a")]
+    pub a1: f64,
+    #[serde(default = "d_a")]
+    pub a2: f64,
+    #[serde(default = "d_g")]
+    pub g: f64,
+    #[serde(default)]
+    pub q0: [f64; 2],
+    #[serde(default)]
+    pub dq0: [f64; 2],
+    pub friction: Option<FrictionConfig>,
+    pub disturbance: Option<DisturbanceConfig>,
+}
+
+fn d_m1() -> f64 {
+    ArmParams::default().m1
+}
+fn d_m2() -> f64 {
+    ArmParams::default().m2
+}
+fn d_a() -> f64 {
+    1.0
+}
+fn d_g() -> f64 {
+    9.8
+}
+
+impl ArmPlantConfig {
+    pub fn params(&self) -> ArmParams {
+        ArmParams {
+            m1: self.m1,
+            m2: self.m2,
+            a1: self.a1,
+            a2: self.a2,
+            g: self.g,
+        }
+    }
+}
+
+/// The plant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum PlantConfig {
+    /// Two-link planar elbow arm (ch. 3).
+    TwoLinkArm(ArmPlantConfig),
+}
+
+impl PlantConfig {
+    pub fn kind(&self) -> &'static str {
+        match self {
+            PlantConfig::TwoLinkArm(_) => "two_link_arm",
+        }
+    }
+}
+
+/// The desired trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ReferenceConfig {
+    /// Per channel `offset + amplitude · sin(omega · t + phase)`; omega in rad/s.
+    Sinusoid {
+        amplitude: Vec<f64>,
+        omega: Vec<f64>,
+        phase: Option<Vec<f64>>,
+        offset: Option<Vec<f64>>,
+    },
+    /// Constant set point.
+    Constant { value: Vec<f64> },
+}
+
+/// The model a model-based controller believes (defaults to the plant's parameters).
+pub type ModelConfig = Option<ArmParams>;
+
+/// Which regression matrix the adaptive controller of Ex 3.4.1 uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RegressionKind {
+    /// The full, correct regression matrix of the equation sheet.
+    #[default]
+    Full,
+    /// The book's deliberately wrong matrix ("unmodelled dynamics", Fig. 3.4.4).
+    Unmodelled,
+}
+
+/// Weight tuning of the one-layer functional-link net.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FlnnTuning {
+    /// Table 4.2.1: Ẇ = F φ rᵀ.
+    #[default]
+    Backprop,
+    /// Table 4.2.2: Ẇ = F φ rᵀ − κ F ‖r‖ W (e-modification).
+    Emod,
+}
+
+/// Basis of the functional-link net.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FlnnBasis {
+    /// The partitioned physics basis of the two-link arm (see controller docs).
+    #[default]
+    Physics,
+    /// A fixed random sigmoid layer σ(V₀ᵀ x) (V₀ drawn from `seed`), plus a bias.
+    RandomSigmoid,
+}
+
+/// Weight tuning of the two-layer net.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TwoLayerTuning {
+    /// Table 4.3.1, ideal case.
+    Ideal,
+    /// Table 4.3.2, augmented backprop.
+    #[default]
+    AugmentedBackprop,
+    /// Table 4.3.3, augmented Hebbian.
+    Hebbian,
+}
+
+/// The W law of Table 4.3.1 (marked [rec] in the equation sheet, hence an option).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IdealWLaw {
+    /// The sheet's reconstruction: Ẇ = F σ̄ rᵀ.
+    #[default]
+    Sheet,
+    /// With the Taylor-series correction of Table 4.3.2 but no e-mod: Ẇ = F(σ̄ − σ̂'Vᵀx) rᵀ.
+    TaylorCorrected,
+}
+
+/// Initial weights of an NN controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WeightInit {
+    /// W(0) = 0, V(0)[i][j] = 0.1·sin(1 + i + n_in·j).
+    #[default]
+    Deterministic,
+    /// W(0) = 0, V(0) uniform in ±init_scale from `seed`.
+    Random,
+}
+
+fn d_seed() -> u64 {
+    1
+}
+fn d_init_scale() -> f64 {
+    0.1
+}
+
+/// The controller and its gains. Gains are scalars multiplying the identity.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ControllerConfig {
+    /// Ex 3.3.1: τ = M(q)(q̈_d + Kv ė + Kp e) + Vm q̇ + G.
+    PdComputedTorque {
+        kp: f64,
+        kv: f64,
+        model: ModelConfig,
+    },
+    /// PID computed torque: adds Ki ∫e inside the outer loop.
+    PidComputedTorque {
+        kp: f64,
+        kv: f64,
+        ki: f64,
+        model: ModelConfig,
+    },
+    /// PD-gravity: τ = Kv ė + Kp e + G(q).
+    PdGravity {
+        kp: f64,
+        kv: f64,
+        model: ModelConfig,
+    },
+    /// Classical independent-joint PD: τ = Kv ė + Kp e.
+    IndependentJointPd { kp: f64, kv: f64 },
+    /// Ex 3.4.1 adaptive controller.
+    Adaptive {
+        kv: f64,
+        lambda: f64,
+        gamma: f64,
+        #[serde(default)]
+        regression: RegressionKind,
+        #[serde(default)]
+        phi0: [f64; 2],
+        model: ModelConfig,
+    },
+    /// Robust saturation controller (3.4.16) with f̂ = G(q).
+    RobustSaturation {
+        kv: f64,
+        lambda: f64,
+        /// F(x): a constant bound on ‖f − f̂‖.
+        bound: f64,
+        epsilon: f64,
+        model: ModelConfig,
+    },
+    /// One-layer functional-link NN, Tables 4.2.1 / 4.2.2.
+    Flnn {
+        kv: f64,
+        lambda: f64,
+        f: f64,
+        #[serde(default)]
+        kappa: f64,
+        #[serde(default)]
+        tuning: FlnnTuning,
+        #[serde(default)]
+        basis: FlnnBasis,
+        /// Neurons of the random sigmoid basis.
+        hidden: Option<usize>,
+        #[serde(default = "d_seed")]
+        seed: u64,
+    },
+    /// Two-layer NN, Tables 4.3.1 / 4.3.2 / 4.3.3.
+    TwoLayerNn {
+        kv: f64,
+        lambda: f64,
+        hidden: usize,
+        f: f64,
+        g: f64,
+        #[serde(default)]
+        kappa: f64,
+        #[serde(default)]
+        kz: f64,
+        #[serde(default)]
+        zb: f64,
+        #[serde(default)]
+        tuning: TwoLayerTuning,
+        #[serde(default)]
+        ideal_w_law: IdealWLaw,
+        #[serde(default)]
+        init: WeightInit,
+        #[serde(default = "d_seed")]
+        seed: u64,
+        #[serde(default = "d_init_scale")]
+        init_scale: f64,
+    },
+    /// τ = Kv r: the "no NN" baseline of chapter 4.
+    NoNn { kv: f64, lambda: f64 },
+}
+
+impl ControllerConfig {
+    /// The `kind` string as written in the file.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ControllerConfig::PdComputedTorque { .. } => "pd_computed_torque",
+            ControllerConfig::PidComputedTorque { .. } => "pid_computed_torque",
+            ControllerConfig::PdGravity { .. } => "pd_gravity",
+            ControllerConfig::IndependentJointPd { .. } => "independent_joint_pd",
+            ControllerConfig::Adaptive { .. } => "adaptive",
+            ControllerConfig::RobustSaturation { .. } => "robust_saturation",
+            ControllerConfig::Flnn { .. } => "flnn",
+            ControllerConfig::TwoLayerNn { .. } => "two_layer_nn",
+            ControllerConfig::NoNn { .. } => "no_nn",
+        }
+    }
+}
+
+impl Scenario {
+    /// Reads, parses and validates a scenario file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scenario".to_owned());
+        Self::from_toml_str(&text, path, &stem)
+    }
+
+    /// Parses and validates scenario text; `file` is used in error messages and `default_name`
+    /// when the text has no `name`.
+    pub fn from_toml_str(text: &str, file: &Path, default_name: &str) -> Result<Self, ConfigError> {
+        let parsed: ScenarioFile = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            file: file.to_path_buf(),
+            message: e.to_string().trim_end().to_owned(),
+        })?;
+        let scenario = Scenario {
+            name: parsed.name.unwrap_or_else(|| default_name.to_owned()),
+            description: parsed.description,
+            run: parsed.run,
+            plant: parsed.plant,
+            reference: parsed.reference,
+            controller: parsed.controller,
+        };
+        scenario.validate(file)?;
+        Ok(scenario)
+    }
+
+    /// Checks every value range; the error names `file`, the key and the value.
+    pub fn validate(&self, file: &Path) -> Result<(), ConfigError> {
+        let v = Validator { file };
+        if self.name.is_empty()
+            || !self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(v.err(
+                "name",
+                format!("{:?}", self.name),
+                "must be non-empty ASCII letters, digits, '_' or '-' (it names services and folders)",
+            ));
+        }
+        v.positive("run.period", self.run.period)?;
+        v.positive("run.duration", self.run.duration)?;
+        if self.run.duration < self.run.period {
+            return Err(v.err(
+                "run.duration",
+                self.run.duration,
+                "must be at least one period",
+            ));
+        }
+        if self.run.steps() > 1_000_000_000 {
+            return Err(v.err(
+                "run.duration",
+                self.run.duration,
+                "more than 1e9 steps; increase run.period or shorten the run",
+            ));
+        }
+        if self.run.substeps == 0 || self.run.substeps > 10_000 {
+            return Err(v.err("run.substeps", self.run.substeps, "must be in 1..=10000"));
+        }
+        match &self.plant {
+            PlantConfig::TwoLinkArm(p) => {
+                v.arm("plant", &p.params())?;
+                v.finite_arr("plant.q0", &p.q0)?;
+                v.finite_arr("plant.dq0", &p.dq0)?;
+                if let Some(fr) = &p.friction {
+                    v.nonneg_arr("plant.friction.viscous", &fr.viscous)?;
+                    v.nonneg_arr("plant.friction.coulomb", &fr.coulomb)?;
+                }
+                if let Some(d) = &p.disturbance {
+                    v.finite_arr("plant.disturbance.constant", &d.constant)?;
+                    v.finite_arr("plant.disturbance.amplitude", &d.amplitude)?;
+                    v.nonneg("plant.disturbance.omega", d.omega)?;
+                }
+            }
+        }
+        let channels = match &self.plant {
+            PlantConfig::TwoLinkArm(_) => 2,
+        };
+        match &self.reference {
+            ReferenceConfig::Sinusoid {
+                amplitude,
+                omega,
+                phase,
+                offset,
+            } => {
+                v.channels("reference.amplitude", amplitude, channels)?;
+                v.channels("reference.omega", omega, channels)?;
+                for (i, w) in omega.iter().enumerate() {
+                    v.nonneg(&format!("reference.omega[{i}]"), *w)?;
+                }
+                if let Some(p) = phase {
+                    v.channels("reference.phase", p, channels)?;
+                }
+                if let Some(o) = offset {
+                    v.channels("reference.offset", o, channels)?;
+                }
+            }
+            ReferenceConfig::Constant { value } => {
+                v.channels("reference.value", value, channels)?
+            }
+        }
+        self.validate_controller(&v)
+    }
+
+    fn validate_controller(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        let model = |m: &ModelConfig| -> Result<(), ConfigError> {
+            match m {
+                Some(p) => v.arm("controller.model", p),
+                None => Ok(()),
+            }
+        };
+        match &self.controller {
+            ControllerConfig::PdComputedTorque { kp, kv, model: m }
+            | ControllerConfig::PdGravity { kp, kv, model: m } => {
+                v.nonneg("controller.kp", *kp)?;
+                v.nonneg("controller.kv", *kv)?;
+                model(m)
+            }
+            ControllerConfig::PidComputedTorque {
+                kp,
+                kv,
+                ki,
+                model: m,
+            } => {
+                v.nonneg("controller.kp", *kp)?;
+                v.nonneg("controller.kv", *kv)?;
+                v.nonneg("controller.ki", *ki)?;
+                model(m)
+            }
+            ControllerConfig::IndependentJointPd { kp, kv } => {
+                v.nonneg("controller.kp", *kp)?;
+                v.nonneg("controller.kv", *kv)
+            }
+            ControllerConfig::Adaptive {
+                kv,
+                lambda,
+                gamma,
+                phi0,
+                model: m,
+                ..
+            } => {
+                v.positive("controller.kv", *kv)?;
+                v.positive("controller.lambda", *lambda)?;
+                v.positive("controller.gamma", *gamma)?;
+                v.finite_arr("controller.phi0", phi0)?;
+                model(m)
+            }
+            ControllerConfig::RobustSaturation {
+                kv,
+                lambda,
+                bound,
+                epsilon,
+                model: m,
+            } => {
+                v.positive("controller.kv", *kv)?;
+                v.positive("controller.lambda", *lambda)?;
+                v.nonneg("controller.bound", *bound)?;
+                v.positive("controller.epsilon", *epsilon)?;
+                model(m)
+            }
+            ControllerConfig::Flnn {
+                kv,
+                lambda,
+                f,
+                kappa,
+                tuning,
+                basis,
+                hidden,
+                ..
+            } => {
+                v.positive("controller.kv", *kv)?;
+                v.positive("controller.lambda", *lambda)?;
+                v.positive("controller.f", *f)?;
+                v.nonneg("controller.kappa", *kappa)?;
+                if *tuning == FlnnTuning::Emod && *kappa <= 0.0 {
+                    return Err(v.err(
+                        "controller.kappa",
+                        *kappa,
+                        "must be > 0 with tuning = \"emod\" (Table 4.2.2)",
+                    ));
+                }
+                match (basis, hidden) {
+                    (FlnnBasis::RandomSigmoid, None) => Err(v.err(
+                        "controller.hidden",
+                        "(missing)",
+                        "basis = \"random_sigmoid\" needs the number of neurons",
+                    )),
+                    (FlnnBasis::RandomSigmoid, Some(h)) => v.hidden("controller.hidden", *h),
+                    (FlnnBasis::Physics, Some(h)) => Err(v.err(
+                        "controller.hidden",
+                        *h,
+                        "the physics basis has a fixed size; `hidden` is for basis = \"random_sigmoid\"",
+                    )),
+                    (FlnnBasis::Physics, None) => Ok(()),
+                }
+            }
+            ControllerConfig::TwoLayerNn {
+                kv,
+                lambda,
+                hidden,
+                f,
+                g,
+                kappa,
+                kz,
+                zb,
+                tuning,
+                init_scale,
+                ..
+            } => {
+                v.positive("controller.kv", *kv)?;
+                v.positive("controller.lambda", *lambda)?;
+                v.hidden("controller.hidden", *hidden)?;
+                v.positive("controller.f", *f)?;
+                v.positive("controller.g", *g)?;
+                v.nonneg("controller.kappa", *kappa)?;
+                v.nonneg("controller.kz", *kz)?;
+                v.nonneg("controller.zb", *zb)?;
+                v.nonneg("controller.init_scale", *init_scale)?;
+                if *tuning != TwoLayerTuning::Ideal && *kappa <= 0.0 {
+                    return Err(v.err(
+                        "controller.kappa",
+                        *kappa,
+                        "must be > 0 for the augmented tunings (Tables 4.3.2, 4.3.3)",
+                    ));
+                }
+                Ok(())
+            }
+            ControllerConfig::NoNn { kv, lambda } => {
+                v.positive("controller.kv", *kv)?;
+                v.positive("controller.lambda", *lambda)
+            }
+        }
+    }
+
+    /// Steps N of the run.
+    pub fn steps(&self) -> u64 {
+        self.run.steps()
+    }
+}
+
+struct Validator<'a> {
+    file: &'a Path,
+}
+
+impl Validator<'_> {
+    fn err(&self, key: &str, value: impl std::fmt::Display, reason: &str) -> ConfigError {
+        ConfigError::InvalidValue {
+            file: PathBuf::from(self.file),
+            key: key.to_owned(),
+            value: value.to_string(),
+            reason: reason.to_owned(),
+        }
+    }
+
+    fn finite(&self, key: &str, x: f64) -> Result<(), ConfigError> {
+        if x.is_finite() {
+            Ok(())
+        } else {
+            Err(self.err(key, x, "must be a finite number"))
+        }
+    }
+
+    fn positive(&self, key: &str, x: f64) -> Result<(), ConfigError> {
+        self.finite(key, x)?;
+        if x > 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(key, x, "must be > 0"))
+        }
+    }
+
+    fn nonneg(&self, key: &str, x: f64) -> Result<(), ConfigError> {
+        self.finite(key, x)?;
+        if x >= 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(key, x, "must be >= 0 (negative gains are not allowed)"))
+        }
+    }
+
+    fn finite_arr(&self, key: &str, xs: &[f64]) -> Result<(), ConfigError> {
+        for (i, x) in xs.iter().enumerate() {
+            self.finite(&format!("{key}[{i}]"), *x)?;
+        }
+        Ok(())
+    }
+
+    fn nonneg_arr(&self, key: &str, xs: &[f64]) -> Result<(), ConfigError> {
+        for (i, x) in xs.iter().enumerate() {
+            self.nonneg(&format!("{key}[{i}]"), *x)?;
+        }
+        Ok(())
+    }
+
+    fn channels(&self, key: &str, xs: &[f64], n: usize) -> Result<(), ConfigError> {
+        if xs.len() != n {
+            return Err(self.err(
+                key,
+                format!("{xs:?}"),
+                &format!("needs exactly {n} values, one per plant output"),
+            ));
+        }
+        self.finite_arr(key, xs)
+    }
+
+    fn hidden(&self, key: &str, h: usize) -> Result<(), ConfigError> {
+        if (1..=MAX_HIDDEN).contains(&h) {
+            Ok(())
+        } else {
+            Err(self.err(key, h, &format!("must be in 1..={MAX_HIDDEN}")))
+        }
+    }
+
+    fn arm(&self, prefix: &str, p: &ArmParams) -> Result<(), ConfigError> {
+        self.positive(&format!("{prefix}.m1"), p.m1)?;
+        self.positive(&format!("{prefix}.m2"), p.m2)?;
+        self.positive(&format!("{prefix}.a1"), p.a1)?;
+        self.positive(&format!("{prefix}.a2"), p.a2)?;
+        self.nonneg(&format!("{prefix}.g"), p.g)
+    }
+}
