@@ -1,1 +1,49 @@
-fn main() {}
+//! One controller step (torque + weight/estimate update) for the default scenario's two-layer
+//! NN (Table 4.3.2, L = 10) and the other ch. 3–4 controllers.
+
+use controller_service::{ArmControlLaw, ArmController, ArmSample, Vec2};
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use shared_types::Scenario;
+use std::path::Path;
+
+fn scenario(name: &str) -> Scenario {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../scenarios/{name}.toml"));
+    Scenario::load(p).expect("scenario loads")
+}
+
+fn bench_controller(c: &mut Criterion, label: &str, name: &str) {
+    let s = scenario(name);
+    let shared_types::config::PlantConfig::TwoLinkArm(arm) = &s.plant;
+    let mut ctrl = ArmController::from_config(&s.controller, &arm.params());
+    let mut k = 0u64;
+    c.bench_function(label, |b| {
+        b.iter(|| {
+            let t = k as f64 * 1e-3;
+            k += 1;
+            let sample = ArmSample {
+                q: Vec2::new(0.9 * t.sin(), 0.9 * t.cos()),
+                dq: Vec2::new(0.9 * t.cos(), -0.9 * t.sin()),
+                qd: Vec2::new(t.sin(), t.cos()),
+                dqd: Vec2::new(t.cos(), -t.sin()),
+                ddqd: Vec2::new(-t.sin(), -t.cos()),
+            };
+            let tau = ctrl.torque(black_box(&sample));
+            ctrl.advance(1e-3);
+            black_box(tau)
+        })
+    });
+}
+
+fn benches(c: &mut Criterion) {
+    bench_controller(c, "two_layer_nn_step_L10 (ex4_3_1)", "ex4_3_1_two_layer_nn");
+    bench_controller(c, "flnn_step (ex4_2_1)", "ex4_2_1_flnn");
+    bench_controller(c, "adaptive_step (ex3_4_1)", "ex3_4_1_adaptive");
+    bench_controller(
+        c,
+        "pd_computed_torque_step (ex3_3_1)",
+        "ex3_3_1_pd_computed_torque",
+    );
+}
+
+criterion_group!(controller, benches);
+criterion_main!(controller);

@@ -1,1 +1,35 @@
-fn main() {}
+//! One plant RK4 step of the two-link arm, and a whole 10 s, 1 kHz in-process simulation of
+//! the default scenario without file output (trajectory digest and statistics included).
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use plant_service::simulate::simulate;
+use plant_service::two_link_arm::TwoLinkArm;
+use plant_service::Plant;
+use shared_types::two_link_arm::ArmParams;
+use shared_types::{Scenario, Vec2};
+use std::path::Path;
+
+fn benches(c: &mut Criterion) {
+    let mut arm = TwoLinkArm::new(ArmParams::default(), Vec2::new(0.1, 0.2), Vec2::zeros(), 1);
+    let mut k = 0u64;
+    c.bench_function("arm_rk4_step", |b| {
+        b.iter(|| {
+            let t = k as f64 * 1e-3;
+            k += 1;
+            // A bounded torque keeps the state in a realistic range.
+            arm.step(t, 1e-3, black_box(&[20.0 * t.sin(), 10.0 * t.cos()]));
+            black_box(arm.state()[0])
+        })
+    });
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/ex4_3_1_two_layer_nn.toml");
+    let s = Scenario::load(p).expect("scenario loads");
+    let mut group = c.benchmark_group("simulation");
+    group.sample_size(20);
+    group.bench_function("ex4_3_1_10s_1kHz_no_files", |b| {
+        b.iter(|| black_box(simulate(&s, None, |_| {}).unwrap().trajectory_digest))
+    });
+    group.finish();
+}
+
+criterion_group!(plant, benches);
+criterion_main!(plant);

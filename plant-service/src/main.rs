@@ -38,7 +38,7 @@ struct CommonArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Override the scenario's run.duration (seconds, > 0).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
 }
 

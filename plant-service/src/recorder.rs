@@ -153,11 +153,11 @@ impl Recorder {
             self.digest.update(v.to_le_bytes());
         }
         let late = s.t >= self.late_from;
-        for i in 0..n_y {
-            self.sum_sq[i] += e[i] * e[i];
+        for (i, ei) in e.iter().enumerate().take(n_y) {
+            self.sum_sq[i] += ei * ei;
             if late {
-                self.sum_sq_late[i] += e[i] * e[i];
-                self.max_abs_late[i] = self.max_abs_late[i].max(e[i].abs());
+                self.sum_sq_late[i] += ei * ei;
+                self.max_abs_late[i] = self.max_abs_late[i].max(ei.abs());
             }
         }
         if late {

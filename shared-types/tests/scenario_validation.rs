@@ -1,0 +1,163 @@
+//! Bad scenario files are rejected with errors that name the file, the key and the value.
+
+use shared_types::config::{ControllerConfig, TwoLayerTuning};
+use shared_types::{ConfigError, Scenario};
+use std::path::Path;
+
+const GOOD: &str = r#"
+[run]
+period = 0.001
+duration = 10.0
+
+[plant]
+kind = "two_link_arm"
+
+[reference]
+kind = "sinusoid"
+amplitude = [1.0, 1.0]
+omega = [1.0, 1.0]
+
+[controller]
+kind = "two_layer_nn"
+kv = 20.0
+lambda = 5.0
+hidden = 10
+f = 10.0
+g = 10.0
+kappa = 0.01
+kz = 0.1
+zb = 10.0
+"#;
+
+fn parse(text: &str) -> Result<Scenario, ConfigError> {
+    Scenario::from_toml_str(text, Path::new("bad.toml"), "bad")
+}
+
+/// Replaces the first line starting with `key =` by `key = value`.
+fn with(key: &str, value: &str) -> String {
+    let mut done = false;
+    GOOD.lines()
+        .map(|l| {
+            if !done && l.starts_with(&format!("{key} =")) {
+                done = true;
+                format!("{key} = {value}")
+            } else {
+                l.to_owned()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn invalid(text: &str) -> (String, String, String) {
+    match parse(text) {
+        Err(ConfigError::InvalidValue {
+            file, key, value, ..
+        }) => {
+            assert_eq!(file, Path::new("bad.toml"));
+            (key, value, parse(text).unwrap_err().to_string())
+        }
+        other => panic!("expected InvalidValue, got {other:?}"),
+    }
+}
+
+#[test]
+fn good_file_parses_with_documented_defaults() {
+    let s = parse(GOOD).unwrap();
+    assert_eq!(s.name, "bad");
+    assert_eq!(s.run.substeps, 1);
+    assert_eq!(s.steps(), 10_000);
+    match s.controller {
+        ControllerConfig::TwoLayerNn { tuning, .. } => {
+            assert_eq!(tuning, TwoLayerTuning::AugmentedBackprop)
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn non_positive_period_and_duration_are_rejected() {
+    for (key, value) in [("period", "0.0"), ("period", "-0.001"), ("duration", "0.0")] {
+        let (k, v, msg) = invalid(&with(key, value));
+        assert_eq!(k, format!("run.{key}"));
+        assert_eq!(v.parse::<f64>().unwrap(), value.parse::<f64>().unwrap());
+        assert!(msg.contains("bad.toml") && msg.contains(&k), "{msg}");
+    }
+}
+
+#[test]
+fn negative_gains_are_rejected() {
+    for key in ["kv", "lambda", "f", "g", "kappa", "kz", "zb"] {
+        let (k, v, _) = invalid(&with(key, "-1.0"));
+        assert_eq!(k, format!("controller.{key}"));
+        assert_eq!(v, "-1");
+    }
+}
+
+#[test]
+fn zero_hidden_neurons_are_rejected() {
+    let (k, v, msg) = invalid(&with("hidden", "0"));
+    assert_eq!((k.as_str(), v.as_str()), ("controller.hidden", "0"));
+    assert!(msg.contains("1..=64"), "{msg}");
+    let (_, v, _) = invalid(&with("hidden", "65"));
+    assert_eq!(v, "65");
+}
+
+#[test]
+fn nan_and_infinity_are_rejected() {
+    let (k, v, _) = invalid(&with("kv", "nan"));
+    assert_eq!((k.as_str(), v.as_str()), ("controller.kv", "NaN"));
+    let (k, v, _) = invalid(&with("duration", "inf"));
+    assert_eq!((k.as_str(), v.as_str()), ("run.duration", "inf"));
+    let (k, _, _) = invalid(&with("amplitude", "[1.0, nan]"));
+    assert_eq!(k, "reference.amplitude[1]");
+}
+
+#[test]
+fn unknown_keys_are_rejected_with_their_name() {
+    let text = GOOD.replace("hidden = 10", "hidden = 10\nhiden_layers = 3");
+    match parse(&text) {
+        Err(ConfigError::Parse { file, message }) => {
+            assert_eq!(file, Path::new("bad.toml"));
+            assert!(message.contains("hiden_layers"), "{message}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let text = GOOD.replace("period = 0.001", "period = 0.001\nperiods = 2");
+    let msg = parse(&text).unwrap_err().to_string();
+    assert!(msg.contains("periods") && msg.contains("bad.toml"), "{msg}");
+}
+
+#[test]
+fn wrong_types_and_unknown_kinds_are_rejected() {
+    let msg = parse(&with("kv", "\"fast\"")).unwrap_err().to_string();
+    assert!(msg.contains("bad.toml"), "{msg}");
+    let msg = parse(&GOOD.replace("two_layer_nn", "three_layer_nn"))
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("three_layer_nn"), "{msg}");
+}
+
+#[test]
+fn reference_needs_one_channel_per_joint() {
+    let (k, _, _) = invalid(&with("amplitude", "[1.0]"));
+    assert_eq!(k, "reference.amplitude");
+}
+
+#[test]
+fn augmented_tuning_needs_positive_kappa() {
+    let (k, _, _) = invalid(&with("kappa", "0.0"));
+    assert_eq!(k, "controller.kappa");
+    let ideal = with("kappa", "0.0").replace(
+        "kind = \"two_layer_nn\"",
+        "kind = \"two_layer_nn\"\ntuning = \"ideal\"",
+    );
+    parse(&ideal).unwrap();
+}
+
+#[test]
+fn missing_file_names_the_path() {
+    let err = Scenario::load("/nonexistent/scenario.toml").unwrap_err();
+    assert!(matches!(err, ConfigError::Io { .. }));
+    assert!(err.to_string().contains("/nonexistent/scenario.toml"));
+}

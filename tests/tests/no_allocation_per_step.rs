@@ -1,0 +1,67 @@
+//! Per-step code does not allocate: a counting global allocator watches the closed loop of
+//! every shipped scenario (controller torque + advance + plant RK4 step).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+// SAFETY: forwards to the system allocator; only counts calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn closed_loop_steps_do_not_allocate() {
+    let dir = tests::workspace_root().join("scenarios");
+    let mut checked = 0;
+    let mut paths: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    paths.sort();
+    for path in paths {
+        let s = shared_types::Scenario::load(&path).unwrap();
+        let mut plant = plant_service::setup::build_plant(&s);
+        let mut ctrl = plant_service::setup::build_controller(&s);
+        let mut sum = 0.0;
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        plant_service::closed_loop::run_in_process(
+            plant.as_mut(),
+            ctrl.as_mut(),
+            s.run.period,
+            500,
+            |v| {
+                sum += v.u[0];
+                std::ops::ControlFlow::Continue(())
+            },
+        );
+        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        assert!(sum.is_finite());
+        assert_eq!(
+            after - before,
+            0,
+            "{} allocated {} times in 500 steps",
+            path.display(),
+            after - before
+        );
+        checked += 1;
+    }
+    assert!(checked >= 10);
+}
