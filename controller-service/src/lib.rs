@@ -19,6 +19,7 @@ pub mod loop_controller;
 pub mod no_nn;
 pub mod pd_gravity;
 pub mod robust_saturation;
+pub mod serve;
 pub mod two_layer_nn;
 
 pub use loop_controller::{LoopController, ReferencedArmController};
@@ -28,7 +29,7 @@ use shared_types::two_link_arm::ArmParams;
 pub use shared_types::Vec2;
 
 /// Most named state values a controller reports (see [`ArmControlLaw::state_names`]).
-pub const MAX_STATE_VALUES: usize = 4;
+pub const MAX_STATE_VALUES: usize = shared_types::messages::MAX_DIAG;
 
 /// One sample at t_k: the measured joint state and the reference.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]

@@ -8,19 +8,7 @@ use crate::plant::Plant;
 use controller_service::{LoopController, MAX_STATE_VALUES};
 use std::ops::ControlFlow;
 
-/// Most plant states / inputs any plant of this project has.
-pub const MAX_DIM: usize = 8;
-
-/// What one sample hands to the observer.
-#[derive(Debug, Clone, Copy)]
-pub struct SampleView<'a> {
-    pub k: u64,
-    pub t: f64,
-    pub x: &'a [f64],
-    pub u: &'a [f64],
-    pub r_norm: f64,
-    pub controller_state: &'a [f64],
-}
+pub use shared_types::recorder::{SampleView, MAX_DIM};
 
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq, Eq)]

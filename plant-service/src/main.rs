@@ -1,22 +1,28 @@
-//! The plant process: `simulate` (one process), `serve` and `launch` (two processes).
+//! The plant process: `simulate` (one process), `serve` and `launch` (two processes over
+//! iceoryx2).
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
+use plant_service::serve::{serve, ServeOptions};
 use plant_service::simulate::{simulate, with_duration, OutputPaths};
+use shared_types::cli::{parse_seconds, scenario_path};
+use shared_types::config::TimingMode;
+use shared_types::ipc::WaitStrategy;
 use shared_types::Scenario;
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
+use std::process::{Child, Command as Process, ExitCode};
 use std::time::{Duration, Instant};
-
-/// The default scenario (the two-layer NN of Table 4.3.2).
-const DEFAULT_SCENARIO: &str = "scenarios/ex4_3_1_two_layer_nn.toml";
 
 #[derive(Parser, Debug)]
 #[command(
     name = "plant-service",
     version,
     about = "Plant side of the NN robot-control co-simulation (Lewis, Jagannathan & Yeşildirek 1999)",
-    long_about = "Runs the plant of a scenario. `simulate` closes the loop in this one process.\n\
+    long_about = "Runs the plant of a scenario.\n\
+                  simulate: the closed loop in this one process (the reference for every transport).\n\
+                  serve:    the plant alone; the controller runs as `controller-service` (either start order).\n\
+                  launch:   serve, with controller-service spawned as a child process.\n\
                   Outputs: trajectory.csv, summary.json and tracking.png in --out.\n\
+                  Exit codes: 0 completed, 1 peer lost or fault, 2 bad input, 130 interrupted.\n\
                   Logging honours RUST_LOG (e.g. RUST_LOG=debug)."
 )]
 struct Cli {
@@ -26,15 +32,19 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Closed loop in one process (the reference for every other transport).
+    /// Closed loop in one process.
     Simulate(CommonArgs),
+    /// The plant process; talks to `controller-service` with the same run id over iceoryx2.
+    Serve(ServeArgs),
+    /// `serve` with `controller-service` spawned beside it as a child process.
+    Launch(ServeArgs),
 }
 
-#[derive(clap::Args, Debug)]
+#[derive(Args, Debug)]
 struct CommonArgs {
     /// Scenario file (TOML). Default: scenarios/ex4_3_1_two_layer_nn.toml.
     scenario: Option<PathBuf>,
-    /// Output directory. Default: results/<scenario name>/.
+    /// Output directory. Default: results/<scenario name>/ (serve, launch: results/<run id>/).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Override the scenario's run.duration (seconds, > 0).
@@ -42,37 +52,51 @@ struct CommonArgs {
     duration: Option<f64>,
 }
 
+#[derive(Args, Debug)]
+struct ServeArgs {
+    #[command(flatten)]
+    common: CommonArgs,
+    /// Run id naming the iceoryx2 services (nncontrol/<ID>/...). Default: the scenario name
+    /// (launch: the scenario name and this process id, so parallel launches never collide).
+    #[arg(long)]
+    run_id: Option<String>,
+    /// Timing mode: lockstep (exact, as fast as possible) or realtime (wall-clock deadlines).
+    /// Default: the scenario's run.mode.
+    #[arg(long, value_parser = parse_mode)]
+    mode: Option<TimingMode>,
+    /// Wait strategy: spin (busy polling), spin-yield (polling that yields), or event
+    /// (iceoryx2 event service + WaitSet). Both sides must use the same.
+    #[arg(long, default_value = "spin-yield")]
+    wait: WaitStrategy,
+    /// Seconds to wait for the controller to appear.
+    #[arg(long, default_value = "30", value_parser = parse_seconds)]
+    connect_timeout: Duration,
+    /// Seconds the controller may stay silent before the plant stops with the safe torque.
+    #[arg(long, default_value = "0.1", value_parser = parse_seconds)]
+    peer_timeout: Duration,
+    /// Realtime steps excluded from the latency statistics.
+    #[arg(long, default_value_t = 100)]
+    warmup_steps: u64,
+}
+
+fn parse_mode(s: &str) -> Result<TimingMode, String> {
+    match s {
+        "lockstep" => Ok(TimingMode::Lockstep),
+        "realtime" => Ok(TimingMode::Realtime),
+        other => Err(format!(
+            "unknown mode {other:?} (expected lockstep or realtime)"
+        )),
+    }
+}
+
 fn main() -> ExitCode {
-    init_logging();
+    shared_types::cli::init_logging();
     let cli = Cli::parse();
     match cli.command {
         Command::Simulate(args) => run_simulate(args),
+        Command::Serve(args) => run_serve(args, false),
+        Command::Launch(args) => run_serve(args, true),
     }
-}
-
-fn init_logging() {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .with_target(false)
-        .init();
-}
-
-/// The scenario path given, or the default one (relative to the working directory, then to
-/// the source tree this binary was built from).
-fn scenario_path(arg: Option<PathBuf>) -> PathBuf {
-    if let Some(p) = arg {
-        return p;
-    }
-    let cwd = PathBuf::from(DEFAULT_SCENARIO);
-    if cwd.exists() {
-        return cwd;
-    }
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join(DEFAULT_SCENARIO)
 }
 
 fn load_scenario(path: &Path, duration: Option<f64>) -> Result<Scenario, ExitCode> {
@@ -138,6 +162,161 @@ fn run_simulate(args: CommonArgs) -> ExitCode {
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_serve(args: ServeArgs, launch: bool) -> ExitCode {
+    let path = scenario_path(args.common.scenario.clone());
+    let scenario = match load_scenario(&path, args.common.duration) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let run_id = args.run_id.clone().unwrap_or_else(|| {
+        if launch {
+            format!("{}-{}", scenario.name, std::process::id())
+        } else {
+            scenario.name.clone()
+        }
+    });
+    if let Err(e) = shared_types::ipc::ServiceNames::new(&run_id) {
+        eprintln!("error: --run-id: {e}");
+        return ExitCode::from(2);
+    }
+    let out_dir = args
+        .common
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&run_id));
+    let opts = ServeOptions {
+        run_id: run_id.clone(),
+        mode: args.mode.unwrap_or(scenario.run.mode),
+        wait: args.wait,
+        out: OutputPaths::new(&out_dir),
+        connect_timeout: args.connect_timeout,
+        peer_timeout: args.peer_timeout,
+        warmup_steps: args.warmup_steps,
+    };
+    let mut child = None;
+    if launch {
+        match spawn_controller(&path, &args, &run_id, &out_dir.join("controller")) {
+            Ok(c) => child = Some(c),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
+    }
+    let started = Instant::now();
+    let result = serve(&scenario, &opts);
+    let child_status = child.map(wait_child);
+    match result {
+        Ok(report) => {
+            let s = &report.summary;
+            let code = report.end.exit_code();
+            if code == 0 {
+                let rtt = &s.extra["latency"]["rtt_ns"];
+                println!(
+                    "{} over iceoryx2 ({:?}, {}): {} steps in {:.3} s, round trip p50 {} ns, p99 {} ns; max |e| late {:?} rad; digest {}",
+                    s.scenario,
+                    opts.mode,
+                    opts.wait.name(),
+                    s.steps,
+                    started.elapsed().as_secs_f64(),
+                    rtt["p50"],
+                    rtt["p99"],
+                    s.max_abs_error_late,
+                    &s.trajectory_digest[..16]
+                );
+                println!("outputs in {}", opts.out.dir.display());
+            } else {
+                eprintln!("plant-service: {}", report.end.describe());
+                eprintln!("partial outputs in {}", opts.out.dir.display());
+            }
+            match child_status {
+                Some(Err(e)) => {
+                    eprintln!("controller-service: {e}");
+                    ExitCode::from(code.max(1))
+                }
+                Some(Ok(c)) if code == 0 && c != 0 => {
+                    eprintln!("controller-service exited with code {c}");
+                    ExitCode::from(c.clamp(1, 255) as u8)
+                }
+                _ => ExitCode::from(code),
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// The controller-service binary next to this one; under `cargo run` it is built first if
+/// missing (cargo builds only the package it runs).
+fn controller_binary() -> Result<PathBuf, String> {
+    let exe = std::env::current_exe().map_err(|e| format!("cannot locate this binary: {e}"))?;
+    let dir = exe.parent().ok_or("this binary has no folder")?;
+    let path = dir.join("controller-service");
+    if path.exists() {
+        return Ok(path);
+    }
+    if let Ok(cargo) = std::env::var("CARGO") {
+        let release = dir.ends_with("release");
+        tracing::info!("building controller-service (cargo builds only the package it runs)");
+        let mut cmd = Process::new(cargo);
+        cmd.args(["build", "-p", "controller-service"]);
+        if release {
+            cmd.arg("--release");
+        }
+        let status = cmd.status().map_err(|e| format!("cannot run cargo: {e}"))?;
+        if status.success() && path.exists() {
+            return Ok(path);
+        }
+    }
+    Err(format!(
+        "{} not found: build it with `cargo build --release -p controller-service`",
+        path.display()
+    ))
+}
+
+fn spawn_controller(
+    scenario: &Path,
+    args: &ServeArgs,
+    run_id: &str,
+    out: &Path,
+) -> Result<Child, String> {
+    let bin = controller_binary()?;
+    let mut cmd = Process::new(&bin);
+    cmd.arg(scenario)
+        .args(["--run-id", run_id, "--wait", args.wait.name()])
+        .arg("--out")
+        .arg(out)
+        .arg("--connect-timeout")
+        .arg(format!("{}", args.connect_timeout.as_secs_f64()))
+        .arg("--peer-timeout")
+        .arg(format!("{}", args.peer_timeout.as_secs_f64()));
+    tracing::info!(controller = %bin.display(), run_id, "spawning the controller process");
+    cmd.spawn()
+        .map_err(|e| format!("cannot start {}: {e}", bin.display()))
+}
+
+/// Waits up to 5 s for the child to exit (it exits on the plant's END/ABORT message); kills it
+/// after that.
+fn wait_child(mut child: Child) -> Result<i32, String> {
+    let until = Instant::now() + Duration::from_secs(5);
+    loop {
+        match child.try_wait() {
+            Ok(Some(status)) => {
+                return Ok(status.code().unwrap_or(128 + 9));
+            }
+            Ok(None) if Instant::now() < until => std::thread::sleep(Duration::from_millis(5)),
+            Ok(None) => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err("did not exit within 5 s after the run; killed".into());
+            }
+            Err(e) => return Err(format!("cannot wait for it: {e}")),
         }
     }
 }

@@ -1,8 +1,7 @@
 //! `simulate`: the closed loop in one process, with outputs.
 
 use crate::closed_loop::{run_in_process, LoopEnd};
-use crate::plot::{draw_tracking, PlotError};
-use crate::recorder::{write_summary, Layout, Recorder, RunInfo, Summary};
+use crate::recorder::{Layout, OutputError, Recorder, RunInfo, Summary};
 use crate::setup::{build_controller, build_plant};
 use shared_types::reference::Reference;
 use shared_types::Scenario;
@@ -19,36 +18,10 @@ pub enum SimError {
         source: std::io::Error,
     },
     #[error(transparent)]
-    Plot(#[from] PlotError),
+    Output(#[from] OutputError),
 }
 
-/// Where a run writes: trajectory.csv, summary.json, tracking.png.
-#[derive(Debug, Clone)]
-pub struct OutputPaths {
-    pub dir: PathBuf,
-}
-
-impl OutputPaths {
-    pub fn new(dir: impl Into<PathBuf>) -> Self {
-        Self { dir: dir.into() }
-    }
-    pub fn trajectory(&self) -> PathBuf {
-        self.dir.join("trajectory.csv")
-    }
-    pub fn summary(&self) -> PathBuf {
-        self.dir.join("summary.json")
-    }
-    pub fn plot(&self) -> PathBuf {
-        self.dir.join("tracking.png")
-    }
-    /// Creates the directory.
-    pub fn create(&self) -> Result<(), SimError> {
-        std::fs::create_dir_all(&self.dir).map_err(|source| SimError::Io {
-            path: self.dir.clone(),
-            source,
-        })
-    }
-}
+pub use shared_types::recorder::{write_outputs, OutputPaths};
 
 /// The run identification of `scenario` over `transport`.
 pub fn run_info(scenario: &Scenario, transport: &str) -> RunInfo {
@@ -120,18 +93,6 @@ pub fn simulate(
         write_outputs(o, &summary, &rec)?;
     }
     Ok(summary)
-}
-
-/// Writes summary.json and tracking.png of a finished recorder.
-pub fn write_outputs(out: &OutputPaths, summary: &Summary, rec: &Recorder) -> Result<(), SimError> {
-    let path = out.summary();
-    write_summary(&path, summary).map_err(|source| SimError::Io { path, source })?;
-    let title = format!(
-        "{} — {} on {} ({})",
-        summary.scenario, summary.controller, summary.plant, summary.transport
-    );
-    draw_tracking(&out.plot(), &title, rec.layout(), rec.plot_points())?;
-    Ok(())
 }
 
 /// Applies a `--duration` override.

@@ -636,6 +636,34 @@ impl Scenario {
     pub fn steps(&self) -> u64 {
         self.run.steps()
     }
+
+    /// A 64-bit fingerprint (FNV-1a) of everything that decides the numbers both processes
+    /// compute: plant, reference, controller, period and sub-steps. Duration, timing mode and
+    /// name are left out, so a plant run shortened with `--duration` still matches its controller.
+    pub fn fingerprint(&self) -> u64 {
+        #[derive(Serialize)]
+        struct Numbers<'a> {
+            period: f64,
+            substeps: u32,
+            plant: &'a PlantConfig,
+            reference: &'a ReferenceConfig,
+            controller: &'a ControllerConfig,
+        }
+        let text = toml::to_string(&Numbers {
+            period: self.run.period,
+            substeps: self.run.substeps,
+            plant: &self.plant,
+            reference: &self.reference,
+            controller: &self.controller,
+        })
+        .unwrap_or_default();
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in text.bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        h
+    }
 }
 
 struct Validator<'a> {

@@ -6,8 +6,13 @@
 //! * [`reference`]: desired trajectories q_d(t), q̇_d(t), q̈_d(t).
 //! * [`error`]: typed errors.
 
+pub mod cli;
 pub mod config;
 pub mod error;
+pub mod ipc;
+pub mod messages;
+pub mod plot;
+pub mod recorder;
 pub mod reference;
 pub mod rng;
 pub mod two_link_arm;

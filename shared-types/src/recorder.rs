@@ -5,14 +5,28 @@
 //! q_k then q̇_k) and u_k (τ_k), in sample order: two transports that produce the same
 //! trajectory bit for bit produce the same digest.
 
-use crate::closed_loop::{SampleView, MAX_DIM};
-use controller_service::MAX_STATE_VALUES;
+use crate::messages::MAX_DIAG as MAX_STATE_VALUES;
+use crate::plot::{draw_tracking, PlotError};
+use crate::reference::Reference;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
-use shared_types::reference::Reference;
 use std::fs::File;
 use std::io::{BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// Most plant states / inputs any plant of this project has.
+pub const MAX_DIM: usize = 8;
+
+/// One sample as every runner hands it to the recorder.
+#[derive(Debug, Clone, Copy)]
+pub struct SampleView<'a> {
+    pub k: u64,
+    pub t: f64,
+    pub x: &'a [f64],
+    pub u: &'a [f64],
+    pub r_norm: f64,
+    pub controller_state: &'a [f64],
+}
 
 /// Most points kept for the plot.
 pub const MAX_PLOT_POINTS: usize = 20_000;
@@ -325,4 +339,61 @@ fn write_row(w: &mut impl Write, s: &SampleView<'_>, yd: &[f64], e: &[f64]) -> s
 pub fn write_summary(path: &Path, summary: &Summary) -> std::io::Result<()> {
     let text = serde_json::to_string_pretty(summary).map_err(std::io::Error::other)?;
     std::fs::write(path, text + "\n")
+}
+
+/// Errors of writing a run's outputs.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error("cannot write {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+}
+
+/// Where a run writes: trajectory.csv, summary.json, tracking.png.
+#[derive(Debug, Clone)]
+pub struct OutputPaths {
+    pub dir: PathBuf,
+}
+
+impl OutputPaths {
+    pub fn new(dir: impl Into<PathBuf>) -> Self {
+        Self { dir: dir.into() }
+    }
+    pub fn trajectory(&self) -> PathBuf {
+        self.dir.join("trajectory.csv")
+    }
+    pub fn summary(&self) -> PathBuf {
+        self.dir.join("summary.json")
+    }
+    pub fn plot(&self) -> PathBuf {
+        self.dir.join("tracking.png")
+    }
+    /// Creates the directory.
+    pub fn create(&self) -> Result<(), OutputError> {
+        std::fs::create_dir_all(&self.dir).map_err(|source| OutputError::Io {
+            path: self.dir.clone(),
+            source,
+        })
+    }
+}
+
+/// Writes summary.json and tracking.png of a finished recorder.
+pub fn write_outputs(
+    out: &OutputPaths,
+    summary: &Summary,
+    rec: &Recorder,
+) -> Result<(), OutputError> {
+    let path = out.summary();
+    write_summary(&path, summary).map_err(|source| OutputError::Io { path, source })?;
+    let title = format!(
+        "{} — {} on {} ({})",
+        summary.scenario, summary.controller, summary.plant, summary.transport
+    );
+    draw_tracking(&out.plot(), &title, rec.layout(), rec.plot_points())?;
+    Ok(())
 }

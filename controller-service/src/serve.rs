@@ -1,0 +1,322 @@
+//! The controller as its own process: receives the plant state x_k over iceoryx2, answers with
+//! u_k, then advances its internal state — the sampled-data contract of docs/semantics.md with a
+//! transport in the middle. The torque is sent *before* the weight update, so the update is off
+//! the plant's round-trip path.
+//!
+//! The controller also records what it saw (trajectory.csv, summary.json, tracking.png with
+//! `transport` "iceoryx2"), so that if the plant dies, the survivor still leaves every sample
+//! computed so far.
+
+use crate::{LoopController, ReferencedArmController, MAX_STATE_VALUES};
+use serde_json::{json, Map};
+use shared_types::ipc::{
+    create_node, new_waitset, quiet_iceoryx2_logging, ControllerEndpoint, IpcError, WaitOutcome,
+    WaitStrategy,
+};
+use shared_types::messages::{
+    monotonic_ns, reason, CommandMsg, StateMsg, ABORT, COMMAND_REJECTED_STATE, MAX_INPUT_DIM,
+    STATE_END,
+};
+use shared_types::recorder::{
+    write_outputs, Layout, OutputError, OutputPaths, Recorder, RunInfo, SampleView, Summary,
+};
+use shared_types::reference::Reference;
+use shared_types::Scenario;
+use std::time::{Duration, Instant};
+
+/// How to run the controller process.
+#[derive(Debug, Clone)]
+pub struct ControllerOptions {
+    pub run_id: String,
+    pub wait: WaitStrategy,
+    pub out: OutputPaths,
+    pub connect_timeout: Duration,
+    /// How long the plant may stay silent (beyond two periods) before the controller gives up.
+    pub peer_timeout: Duration,
+}
+
+/// How the controller's run ended.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ControllerEnd {
+    Completed,
+    PeerLost(String),
+    Interrupted,
+    Mismatch(String),
+}
+
+impl ControllerEnd {
+    pub fn describe(&self) -> String {
+        match self {
+            ControllerEnd::Completed => "completed".into(),
+            ControllerEnd::PeerLost(s) | ControllerEnd::Mismatch(s) => s.clone(),
+            ControllerEnd::Interrupted => "interrupted (SIGINT/SIGTERM)".into(),
+        }
+    }
+    /// 0 completed, 1 peer lost, 2 configuration mismatch, 130 interrupted.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            ControllerEnd::Completed => 0,
+            ControllerEnd::PeerLost(_) => 1,
+            ControllerEnd::Mismatch(_) => 2,
+            ControllerEnd::Interrupted => 130,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ControllerError {
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// The outcome; `summary` is `None` if no state ever arrived (nothing to record).
+#[derive(Debug)]
+pub struct ControllerReport {
+    pub end: ControllerEnd,
+    pub summary: Option<Summary>,
+    pub answered: u64,
+}
+
+struct Run {
+    rec: Recorder,
+    rejected: u64,
+    seq_gaps: u64,
+}
+
+/// Runs the controller side of `scenario` until the plant ends the run or a fault occurs.
+pub fn run_controller(
+    scenario: &Scenario,
+    opts: &ControllerOptions,
+) -> Result<ControllerReport, ControllerError> {
+    quiet_iceoryx2_logging();
+    let node = create_node(&format!("controller-{}", std::process::id()))?;
+    let ep = ControllerEndpoint::controller(&node, &opts.run_id, opts.wait)?;
+    let waitset = new_waitset()?;
+    let waiter = ep.event_waiter(&waitset)?;
+    let mut ctrl = ReferencedArmController::from_scenario(scenario);
+    let fingerprint = scenario.fingerprint();
+    let h = scenario.run.period;
+    let n_c = ctrl.state_names().len().min(MAX_STATE_VALUES);
+    let n_u = 2.min(MAX_INPUT_DIM);
+
+    match ep.wait_for_peer(opts.connect_timeout, "plant") {
+        WaitOutcome::Message(()) => tracing::info!(run_id = %opts.run_id, "plant connected"),
+        WaitOutcome::Interrupted => {
+            return Ok(ControllerReport {
+                end: ControllerEnd::Interrupted,
+                summary: None,
+                answered: 0,
+            })
+        }
+        _ => {
+            return Ok(ControllerReport {
+                end: ControllerEnd::PeerLost(format!(
+                    "no plant connected to {} within {:.1} s",
+                    ep.names.command,
+                    opts.connect_timeout.as_secs_f64()
+                )),
+                summary: None,
+                answered: 0,
+            })
+        }
+    }
+
+    let mut run: Option<Run> = None;
+    let mut expected: u64 = 0;
+    let mut answered: u64 = 0;
+    let mut u = [0.0; MAX_INPUT_DIM];
+    let mut values = [0.0; MAX_STATE_VALUES];
+    // The plant sends every period (realtime) or at once (lockstep).
+    let silence = opts.peer_timeout + Duration::from_secs_f64(2.0 * h);
+    let abort = |code: u32, seq: u64| CommandMsg {
+        seq,
+        flags: ABORT,
+        reason: code,
+        ..CommandMsg::default()
+    };
+
+    let end = loop {
+        let outcome = ep.wait_for(&waiter, Instant::now() + silence, |s: &StateMsg| {
+            s.seq >= expected || s.flags & (STATE_END | ABORT) != 0
+        })?;
+        let s = match outcome {
+            WaitOutcome::Message(s) => s,
+            WaitOutcome::TimedOut => {
+                let _ = ep.send(abort(reason::PEER_LOST, expected));
+                break ControllerEnd::PeerLost(format!(
+                    "the plant stopped sending: no state {expected} within {:.0} ms",
+                    silence.as_secs_f64() * 1e3
+                ));
+            }
+            WaitOutcome::PeerDied => {
+                break ControllerEnd::PeerLost(format!(
+                    "the plant process died (dead iceoryx2 node detected) before sending state {expected}"
+                ))
+            }
+            WaitOutcome::PeerLeft => {
+                break ControllerEnd::PeerLost(format!(
+                    "the plant closed its connection before sending state {expected}"
+                ))
+            }
+            WaitOutcome::Interrupted => {
+                let _ = ep.send(abort(reason::INTERRUPTED, expected));
+                break ControllerEnd::Interrupted;
+            }
+        };
+        if s.flags & STATE_END != 0 {
+            break ControllerEnd::Completed;
+        }
+        if s.flags & ABORT != 0 {
+            break ControllerEnd::PeerLost(format!(
+                "the plant {} and ended the run after {expected} states",
+                reason::describe(s.reason)
+            ));
+        }
+        if s.scenario_fingerprint != fingerprint {
+            let _ = ep.send(abort(reason::MISMATCH, s.seq));
+            break ControllerEnd::Mismatch(format!(
+                "the plant runs a different scenario (fingerprint {:016x}, ours {:016x} for {}): \
+                 start both sides with the same scenario file",
+                s.scenario_fingerprint, fingerprint, scenario.name
+            ));
+        }
+        if s.wait_strategy != opts.wait.code() {
+            let _ = ep.send(abort(reason::MISMATCH, s.seq));
+            break ControllerEnd::Mismatch(format!(
+                "the plant waits with --wait {}, this controller with --wait {}: use the same on both sides",
+                WaitStrategy::from_code(s.wait_strategy).map_or("?", |w| w.name()),
+                opts.wait.name()
+            ));
+        }
+        let recv = monotonic_ns();
+        let r = run.get_or_insert_with(|| Run {
+            rec: new_recorder(scenario, &ctrl, s.steps, &opts.out),
+            rejected: 0,
+            seq_gaps: 0,
+        });
+        if s.seq > expected {
+            r.seq_gaps += s.seq - expected;
+        }
+        if !s.is_finite() || (s.dim as usize) < 4 {
+            // Never fed to the controller: hold the previous command and say so.
+            r.rejected += 1;
+            tracing::warn!(
+                k = s.seq,
+                "rejected a state with non-finite or missing values"
+            );
+            let mut c = CommandMsg {
+                seq: s.seq,
+                flags: COMMAND_REJECTED_STATE,
+                dim: n_u as u32,
+                recv_time_ns: recv,
+                ..CommandMsg::default()
+            };
+            c.u[..n_u].copy_from_slice(&u[..n_u]);
+            c.send_time_ns = monotonic_ns();
+            ep.send(c)?;
+            expected = s.seq + 1;
+            continue;
+        }
+        let x = &s.x[..s.dim as usize];
+        ctrl.control(s.t, x, &mut u[..n_u]);
+        ctrl.state_values(&mut values);
+        let mut c = CommandMsg {
+            seq: s.seq,
+            dim: n_u as u32,
+            n_state_values: n_c as u32,
+            r_norm: ctrl.r_norm(),
+            state_values: values,
+            recv_time_ns: recv,
+            ..CommandMsg::default()
+        };
+        c.u[..n_u].copy_from_slice(&u[..n_u]);
+        c.send_time_ns = monotonic_ns();
+        ep.send(c)?;
+        answered += 1;
+        // Off the round-trip path: record, then advance the weights to t_{k+1}.
+        r.rec.record(&SampleView {
+            k: s.seq,
+            t: s.t,
+            x,
+            u: &u[..n_u],
+            r_norm: c.r_norm,
+            controller_state: &values[..n_c],
+        });
+        if s.seq < s.steps {
+            ctrl.advance(h);
+        }
+        expected = s.seq + 1;
+    };
+
+    let summary = match run.as_mut() {
+        Some(r) => {
+            let mut extra = Map::new();
+            extra.insert("side".into(), json!("controller"));
+            extra.insert("wait".into(), json!(opts.wait.name()));
+            extra.insert("rejected_messages".into(), json!(r.rejected));
+            extra.insert("seq_gaps".into(), json!(r.seq_gaps));
+            let summary =
+                r.rec
+                    .finish(&end.describe(), extra)
+                    .map_err(|source| OutputError::Io {
+                        path: opts.out.trajectory(),
+                        source,
+                    })?;
+            write_outputs(&opts.out, &summary, &r.rec)?;
+            Some(summary)
+        }
+        None => None,
+    };
+    Ok(ControllerReport {
+        end,
+        summary,
+        answered,
+    })
+}
+
+fn new_recorder(
+    scenario: &Scenario,
+    ctrl: &ReferencedArmController,
+    steps: u64,
+    out: &OutputPaths,
+) -> Recorder {
+    let info = RunInfo {
+        scenario: scenario.name.clone(),
+        plant: scenario.plant.kind().to_owned(),
+        controller: scenario.controller.kind().to_owned(),
+        transport: "iceoryx2".to_owned(),
+        period_s: scenario.run.period,
+        duration_s: steps as f64 * scenario.run.period,
+    };
+    let layout = Layout {
+        state_names: &["q1", "q2", "dq1", "dq2"],
+        output_names: &["q1", "q2"],
+        input_names: &["tau1", "tau2"],
+        controller_state_names: ctrl.state_names(),
+    };
+    let csv = out.trajectory();
+    let attempt = out.create().map_err(|e| e.to_string()).and_then(|_| {
+        Recorder::new(
+            info.clone(),
+            layout.clone(),
+            Reference::from_config(&scenario.reference),
+            steps,
+            Some(&csv),
+        )
+        .map_err(|e| format!("cannot write {}: {e}", csv.display()))
+    });
+    attempt.unwrap_or_else(|e| {
+        // Keep controlling: the plant's outputs matter more than ours. Record without a CSV.
+        tracing::error!("{e}; recording this side's summary without trajectory.csv");
+        Recorder::new(
+            info,
+            layout,
+            Reference::from_config(&scenario.reference),
+            steps,
+            None,
+        )
+        .expect("a recorder without a file cannot fail")
+    })
+}

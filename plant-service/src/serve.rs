@@ -1,0 +1,410 @@
+//! `serve`: the plant as its own process, exchanging state and torque with the controller
+//! process over iceoryx2 every control period (docs/semantics.md, "Over a transport").
+//!
+//! * **lockstep**: publish x_k, wait for the command answering k, integrate, repeat — as fast as
+//!   possible; the trajectory equals `simulate`'s bit for bit.
+//! * **realtime**: publish x_k at the absolute deadline t_start + k·h; the command answering k
+//!   must arrive before t_start + (k+1)·h. A late command is a **missed deadline**: the previous
+//!   command is held for that period (at k = 0: zero) and the late one is dropped as stale.
+//!
+//! Faults: if the controller dies (dead iceoryx2 node), leaves, or stops answering for
+//! `peer_timeout`, the plant applies the safe torque (zero: it stops integrating and commands
+//! nothing further), writes trajectory.csv up to the last completed step and summary.json with
+//! `ended` naming the cause. A received command with a non-finite torque is rejected, counted in
+//! `rejected_messages`, and never integrated: the previous torque is held instead.
+
+use crate::plant::Plant;
+use crate::recorder::{Layout, Recorder, Summary};
+use crate::setup::{build_controller, build_plant};
+use crate::simulate::{run_info, write_outputs, OutputPaths, SimError};
+use hdrhistogram::Histogram;
+use serde_json::{json, Map, Value};
+use shared_types::config::TimingMode;
+use shared_types::ipc::{
+    create_node, new_waitset, quiet_iceoryx2_logging, IpcError, PlantEndpoint, WaitOutcome,
+    WaitStrategy,
+};
+use shared_types::messages::{
+    monotonic_ns, reason, CommandMsg, StateMsg, ABORT, COMMAND_REJECTED_STATE, MAX_INPUT_DIM,
+    MAX_STATE_DIM, STATE_END,
+};
+use shared_types::reference::Reference;
+use shared_types::Scenario;
+use std::time::{Duration, Instant};
+
+/// How to serve a scenario.
+#[derive(Debug, Clone)]
+pub struct ServeOptions {
+    pub run_id: String,
+    pub mode: TimingMode,
+    pub wait: WaitStrategy,
+    pub out: OutputPaths,
+    /// How long to wait for the controller to appear.
+    pub connect_timeout: Duration,
+    /// How long the controller may stay silent (lockstep) before the plant gives up.
+    pub peer_timeout: Duration,
+    /// Realtime steps at the start excluded from the latency statistics.
+    pub warmup_steps: u64,
+}
+
+/// How a served run ended.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ServeEnd {
+    Completed,
+    /// The controller died, left or stopped answering.
+    PeerLost(String),
+    /// SIGINT/SIGTERM.
+    Interrupted,
+    /// Anything else (non-finite plant state, configuration mismatch reported by the peer).
+    Fault(String),
+}
+
+impl ServeEnd {
+    /// summary.json's `ended`.
+    pub fn describe(&self) -> String {
+        match self {
+            ServeEnd::Completed => "completed".to_owned(),
+            ServeEnd::PeerLost(s) | ServeEnd::Fault(s) => s.clone(),
+            ServeEnd::Interrupted => "interrupted (SIGINT/SIGTERM)".to_owned(),
+        }
+    }
+    /// The process exit code: 0, 1 (fault), 130 (interrupted).
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            ServeEnd::Completed => 0,
+            ServeEnd::Interrupted => 130,
+            _ => 1,
+        }
+    }
+}
+
+/// Errors that prevent serving at all.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    #[error(transparent)]
+    Output(#[from] SimError),
+    #[error(transparent)]
+    Write(#[from] shared_types::recorder::OutputError),
+}
+
+/// The outcome of a served run (outputs are written in every case).
+#[derive(Debug, Clone)]
+pub struct ServeReport {
+    pub end: ServeEnd,
+    pub summary: Summary,
+}
+
+/// Counters of the link, reported in summary.json.
+struct LinkStats {
+    rtt: Histogram<u64>,
+    lateness: Histogram<u64>,
+    missed_deadlines: u64,
+    stale_messages: u64,
+    rejected_messages: u64,
+    warmup_steps: u64,
+}
+
+impl LinkStats {
+    fn new(warmup_steps: u64) -> Self {
+        Self {
+            rtt: Histogram::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds"),
+            lateness: Histogram::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds"),
+            missed_deadlines: 0,
+            stale_messages: 0,
+            rejected_messages: 0,
+            warmup_steps,
+        }
+    }
+
+    fn to_json(&self, mode: TimingMode, wait: WaitStrategy) -> Map<String, Value> {
+        let mut m = Map::new();
+        m.insert("mode".into(), json!(mode));
+        m.insert("wait".into(), json!(wait.name()));
+        m.insert(
+            "latency".into(),
+            json!({
+                "rtt_ns": percentiles(&self.rtt),
+                "lateness_ns": percentiles(&self.lateness),
+                "warmup_steps": self.warmup_steps,
+            }),
+        );
+        m.insert("missed_deadlines".into(), json!(self.missed_deadlines));
+        m.insert("stale_messages".into(), json!(self.stale_messages));
+        m.insert("rejected_messages".into(), json!(self.rejected_messages));
+        m
+    }
+}
+
+/// p50/p90/p99/p99.9/max/count of a histogram (ns).
+pub fn percentiles(h: &Histogram<u64>) -> Value {
+    json!({
+        "p50": h.value_at_quantile(0.5),
+        "p90": h.value_at_quantile(0.9),
+        "p99": h.value_at_quantile(0.99),
+        "p999": h.value_at_quantile(0.999),
+        "max": h.max(),
+        "count": h.len(),
+    })
+}
+
+/// Serves `scenario` until it completes or fails; always writes the outputs.
+pub fn serve(scenario: &Scenario, opts: &ServeOptions) -> Result<ServeReport, ServeError> {
+    quiet_iceoryx2_logging();
+    let node = create_node(&format!("plant-{}", std::process::id()))?;
+    let ep = PlantEndpoint::plant(&node, &opts.run_id, opts.wait)?;
+    let waitset = new_waitset()?;
+    let waiter = ep.event_waiter(&waitset)?;
+
+    let mut plant = build_plant(scenario);
+    let layout = Layout {
+        state_names: plant.state_names(),
+        output_names: plant.output_names(),
+        input_names: plant.input_names(),
+        controller_state_names: build_controller(scenario).state_names(),
+    };
+    let steps = scenario.steps();
+    opts.out.create()?;
+    let csv = opts.out.trajectory();
+    let mut rec = Recorder::new(
+        run_info(scenario, "iceoryx2"),
+        layout,
+        Reference::from_config(&scenario.reference),
+        steps,
+        Some(&csv),
+    )
+    .map_err(|source| SimError::Io {
+        path: csv.clone(),
+        source,
+    })?;
+    let mut stats = LinkStats::new(if opts.mode == TimingMode::Realtime {
+        opts.warmup_steps.min(steps)
+    } else {
+        0
+    });
+
+    let end = match ep.wait_for_peer(opts.connect_timeout, "controller") {
+        WaitOutcome::Message(()) => {
+            tracing::info!(run_id = %opts.run_id, mode = ?opts.mode, wait = opts.wait.name(), steps, "controller connected; running");
+            run_loop(
+                scenario,
+                opts,
+                &ep,
+                &waiter,
+                plant.as_mut(),
+                &mut rec,
+                &mut stats,
+            )?
+        }
+        WaitOutcome::Interrupted => ServeEnd::Interrupted,
+        _ => ServeEnd::PeerLost(format!(
+            "no controller connected to {} within {:.1} s",
+            ep.names.state,
+            opts.connect_timeout.as_secs_f64()
+        )),
+    };
+
+    // Tell the controller how it ended (it exits on END; on ABORT it reports the reason).
+    let last = StateMsg {
+        seq: rec.samples(),
+        t: rec.samples() as f64 * scenario.run.period,
+        steps,
+        scenario_fingerprint: scenario.fingerprint(),
+        wait_strategy: opts.wait.code(),
+        flags: if end == ServeEnd::Completed {
+            STATE_END
+        } else {
+            ABORT
+        },
+        reason: match &end {
+            ServeEnd::Completed => reason::NONE,
+            ServeEnd::Interrupted => reason::INTERRUPTED,
+            ServeEnd::PeerLost(_) => reason::PEER_LOST,
+            ServeEnd::Fault(_) => reason::FAULT,
+        },
+        ..StateMsg::default()
+    };
+    if let Err(e) = ep.send(last) {
+        tracing::debug!("could not send the final state message: {e}");
+    }
+    if end != ServeEnd::Completed {
+        tracing::warn!(
+            "applying the safe torque (zero) and stopping: {}",
+            end.describe()
+        );
+    }
+    let summary = rec
+        .finish(&end.describe(), stats.to_json(opts.mode, opts.wait))
+        .map_err(|source| SimError::Io { path: csv, source })?;
+    write_outputs(&opts.out, &summary, &rec)?;
+    Ok(ServeReport { end, summary })
+}
+
+fn run_loop(
+    scenario: &Scenario,
+    opts: &ServeOptions,
+    ep: &PlantEndpoint,
+    waiter: &shared_types::ipc::EventWaiter<'_>,
+    plant: &mut dyn Plant,
+    rec: &mut Recorder,
+    stats: &mut LinkStats,
+) -> Result<ServeEnd, ServeError> {
+    let h = scenario.run.period;
+    let steps = scenario.steps();
+    let n_u = plant.input_names().len().min(MAX_INPUT_DIM);
+    let fingerprint = scenario.fingerprint();
+    let realtime = opts.mode == TimingMode::Realtime;
+    let mut u = [0.0; MAX_INPUT_DIM];
+    // Start a little after now so the first deadline is not already late.
+    let t_start = Instant::now() + Duration::from_millis(2);
+    let deadline = |k: u64| t_start + Duration::from_secs_f64(k as f64 * h);
+    let mut silent_since: Option<Instant> = None;
+    let mut r_norm = f64::NAN;
+    let mut values = [0.0; shared_types::messages::MAX_DIAG];
+
+    for k in 0..=steps {
+        let t = k as f64 * h;
+        if realtime {
+            let lateness = wait_until(deadline(k), opts.wait);
+            if k >= stats.warmup_steps {
+                stats.lateness.saturating_record(lateness.max(1));
+            }
+        }
+        let x = plant.state();
+        if !x.iter().all(|v| v.is_finite()) {
+            return Ok(ServeEnd::Fault(format!(
+                "the plant state became non-finite at step {k}"
+            )));
+        }
+        let mut msg = StateMsg {
+            seq: k,
+            t,
+            steps,
+            scenario_fingerprint: fingerprint,
+            wait_strategy: opts.wait.code(),
+            dim: x.len().min(MAX_STATE_DIM) as u32,
+            ..StateMsg::default()
+        };
+        msg.x[..x.len()].copy_from_slice(x);
+        msg.send_time_ns = monotonic_ns();
+        ep.send(msg)?;
+
+        let wait_until_t = if realtime {
+            deadline(k + 1)
+        } else {
+            Instant::now() + opts.peer_timeout
+        };
+        let mut stale = 0;
+        let outcome = ep.wait_for(waiter, wait_until_t, |c: &CommandMsg| {
+            let ok = c.seq == k || c.flags & ABORT != 0;
+            if !ok {
+                stale += 1;
+            }
+            ok
+        })?;
+        stats.stale_messages += stale;
+        let mut cmd = None;
+        match outcome {
+            WaitOutcome::Message(c) if c.flags & ABORT != 0 => {
+                return Ok(ServeEnd::PeerLost(format!(
+                    "the controller {} and stopped before answering state {k}",
+                    reason::describe(c.reason)
+                )));
+            }
+            WaitOutcome::Message(c) => {
+                silent_since = None;
+                let received = monotonic_ns();
+                if k >= stats.warmup_steps {
+                    stats
+                        .rtt
+                        .saturating_record(received.saturating_sub(msg.send_time_ns).max(1));
+                }
+                if c.flags & COMMAND_REJECTED_STATE != 0 || !c.is_finite() || c.dim as usize != n_u
+                {
+                    stats.rejected_messages += 1;
+                    tracing::warn!(k, "rejected a command with a non-finite or malformed torque; holding the previous one");
+                } else {
+                    u[..n_u].copy_from_slice(&c.u[..n_u]);
+                }
+                cmd = Some(c);
+            }
+            WaitOutcome::TimedOut if realtime => {
+                stats.missed_deadlines += 1;
+                let since = *silent_since.get_or_insert_with(Instant::now);
+                if ep.peer_dead() {
+                    return Ok(lost(format!("the controller process died (dead iceoryx2 node detected) before answering state {k}")));
+                }
+                if since.elapsed() >= opts.peer_timeout {
+                    return Ok(lost(format!(
+                        "the controller stopped answering: no command for {:.0} ms (from state {k})",
+                        since.elapsed().as_secs_f64() * 1e3
+                    )));
+                }
+            }
+            WaitOutcome::TimedOut => {
+                return Ok(lost(format!(
+                    "the controller stopped answering: no command for state {k} within {:.0} ms",
+                    opts.peer_timeout.as_secs_f64() * 1e3
+                )));
+            }
+            WaitOutcome::PeerDied => {
+                return Ok(lost(format!(
+                    "the controller process died (dead iceoryx2 node detected) before answering state {k}"
+                )));
+            }
+            WaitOutcome::PeerLeft => {
+                return Ok(lost(format!(
+                    "the controller closed its connection before answering state {k}"
+                )));
+            }
+            WaitOutcome::Interrupted => return Ok(ServeEnd::Interrupted),
+        }
+        // A missed command leaves the diagnostics of the last one received.
+        if let Some(c) = &cmd {
+            r_norm = c.r_norm;
+            values = c.state_values;
+        }
+        let n_values = rec.layout().controller_state_names.len().min(values.len());
+        rec.record(&crate::closed_loop::SampleView {
+            k,
+            t,
+            x: plant.state(),
+            u: &u[..n_u],
+            r_norm,
+            controller_state: &values[..n_values],
+        });
+        if k < steps {
+            plant.step(t, h, &u[..n_u]);
+        }
+    }
+    Ok(ServeEnd::Completed)
+}
+
+fn lost(msg: String) -> ServeEnd {
+    ServeEnd::PeerLost(msg)
+}
+
+/// Waits until `deadline` in the way the wait strategy allows; returns the lateness (ns).
+fn wait_until(deadline: Instant, wait: WaitStrategy) -> u64 {
+    loop {
+        let now = Instant::now();
+        if now >= deadline {
+            return (now - deadline).as_nanos() as u64;
+        }
+        let left = deadline - now;
+        match wait {
+            WaitStrategy::Spin => std::hint::spin_loop(),
+            WaitStrategy::SpinYield => std::thread::yield_now(),
+            // Sleep most of the way, then poll: sleeping to the deadline itself overshoots by
+            // the timer slack.
+            WaitStrategy::Event => {
+                if left > Duration::from_micros(200) {
+                    std::thread::sleep(left - Duration::from_micros(150));
+                } else {
+                    std::thread::yield_now();
+                }
+            }
+        }
+    }
+}

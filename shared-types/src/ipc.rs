@@ -1,0 +1,583 @@
+//! The iceoryx2 link between the plant and the controller process.
+//!
+//! Per run id there are four services: `nncontrol/<run_id>/state` and
+//! `nncontrol/<run_id>/command` (publish-subscribe), and `…/state_event`, `…/command_event`
+//! (event, used by the `event` wait strategy to block instead of polling). Both sides open them
+//! with the same settings via `open_or_create`, so either may start first.
+//!
+//! Liveness: while waiting, a side checks every [`LIVENESS_CHECK`] whether the peer's node is
+//! dead (iceoryx2 dead-node detection: the process holding it is gone, e.g. `kill -9`) or has
+//! left (its ports are gone), and gives up after the caller's timeout. Dead nodes are cleaned up
+//! when a node is created and whenever one is detected, so a restart after a crash works without
+//! touching /dev/shm by hand.
+
+use crate::messages::{CommandMsg, StateMsg};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::event::PortFactory as EventService;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubService;
+use iceoryx2::waitset::{WaitSet, WaitSetGuard, WaitSetRunResult};
+use serde::{Deserialize, Serialize};
+use std::fmt::Debug;
+use std::time::{Duration, Instant};
+use thiserror::Error;
+
+/// The iceoryx2 service flavour: inter-process, shared memory.
+pub type Svc = ipc::Service;
+
+/// How often a waiting side checks the peer's liveness.
+pub const LIVENESS_CHECK: Duration = Duration::from_millis(5);
+
+/// How a side waits for the peer's message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum WaitStrategy {
+    /// Busy polling: lowest latency, one core busy per process.
+    #[default]
+    Spin,
+    /// Polling with `sched_yield` between polls: shares the core with other runnable threads.
+    SpinYield,
+    /// Event-driven: the sender notifies an iceoryx2 event service; the receiver blocks in a
+    /// WaitSet until notified (or a timeout).
+    Event,
+}
+
+impl WaitStrategy {
+    pub fn code(self) -> u32 {
+        match self {
+            WaitStrategy::Spin => 0,
+            WaitStrategy::SpinYield => 1,
+            WaitStrategy::Event => 2,
+        }
+    }
+    pub fn from_code(c: u32) -> Option<Self> {
+        match c {
+            0 => Some(WaitStrategy::Spin),
+            1 => Some(WaitStrategy::SpinYield),
+            2 => Some(WaitStrategy::Event),
+            _ => None,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            WaitStrategy::Spin => "spin",
+            WaitStrategy::SpinYield => "spin-yield",
+            WaitStrategy::Event => "event",
+        }
+    }
+}
+
+impl std::str::FromStr for WaitStrategy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "spin" => Ok(WaitStrategy::Spin),
+            "spin-yield" => Ok(WaitStrategy::SpinYield),
+            "event" => Ok(WaitStrategy::Event),
+            other => Err(format!(
+                "unknown wait strategy {other:?} (expected spin, spin-yield or event)"
+            )),
+        }
+    }
+}
+
+/// Errors of the link.
+#[derive(Debug, Error)]
+pub enum IpcError {
+    #[error("invalid run id {0:?}: use ASCII letters, digits, '_' or '-' (at most 64)")]
+    InvalidRunId(String),
+    #[error(
+        "schema version mismatch on service {service}: this binary uses {ours} ({our_size} bytes), \
+         the running peer uses {theirs}; rebuild both binaries from the same version"
+    )]
+    SchemaMismatch {
+        service: String,
+        ours: String,
+        our_size: usize,
+        theirs: String,
+    },
+    #[error("iceoryx2 failed to {what}: {detail}")]
+    Iceoryx { what: String, detail: String },
+}
+
+fn iox(what: impl Into<String>, e: impl Debug) -> IpcError {
+    IpcError::Iceoryx {
+        what: what.into(),
+        detail: format!("{e:?}"),
+    }
+}
+
+/// Which side of the link this process is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    Plant,
+    Controller,
+}
+
+/// The service names of a run.
+#[derive(Debug, Clone)]
+pub struct ServiceNames {
+    pub state: String,
+    pub command: String,
+    pub state_event: String,
+    pub command_event: String,
+}
+
+impl ServiceNames {
+    pub fn new(run_id: &str) -> Result<Self, IpcError> {
+        if run_id.is_empty()
+            || run_id.len() > 64
+            || !run_id
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(IpcError::InvalidRunId(run_id.to_owned()));
+        }
+        Ok(Self {
+            state: format!("nncontrol/{run_id}/state"),
+            command: format!("nncontrol/{run_id}/command"),
+            state_event: format!("nncontrol/{run_id}/state_event"),
+            command_event: format!("nncontrol/{run_id}/command_event"),
+        })
+    }
+}
+
+/// True once SIGINT or SIGTERM was received (iceoryx2's handler, installed with the node).
+/// Sticky: stays true once seen.
+pub fn termination_requested() -> bool {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    static SEEN: AtomicBool = AtomicBool::new(false);
+    if SEEN.load(Ordering::Relaxed) {
+        return true;
+    }
+    if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
+        SEEN.store(true, Ordering::Relaxed);
+        return true;
+    }
+    false
+}
+
+/// Creates this process's node (which installs the SIGINT/SIGTERM handler and removes the
+/// resources of dead nodes of crashed processes).
+pub fn create_node(name: &str) -> Result<Node<Svc>, IpcError> {
+    let node = NodeBuilder::new()
+        .name(&NodeName::new(name).map_err(|e| iox("name the node", e))?)
+        .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+        .create::<Svc>()
+        .map_err(|e| iox("create the node", e))?;
+    // Installs iceoryx2's SIGINT/SIGTERM handler now (it is otherwise installed lazily), so
+    // Ctrl-C ends the run cleanly instead of killing the process mid-write.
+    let _ = termination_requested();
+    let c = node.try_cleanup_dead_nodes();
+    if c.cleanups > 0 || c.failed_cleanups > 0 {
+        tracing::info!(
+            cleaned = c.cleanups,
+            failed = c.failed_cleanups,
+            "removed resources of dead nodes left by crashed processes"
+        );
+    }
+    Ok(node)
+}
+
+fn open_pubsub<T: Debug + ZeroCopySend>(
+    node: &Node<Svc>,
+    name: &str,
+) -> Result<PubSubService<Svc, T, ()>, IpcError> {
+    use iceoryx2::service::builder::publish_subscribe::{
+        PublishSubscribeOpenError as OpenErr, PublishSubscribeOpenOrCreateError as Err,
+    };
+    let service_name =
+        ServiceName::new(name).map_err(|e| iox(format!("name service {name}"), e))?;
+    let result = node
+        .service_builder(&service_name)
+        .publish_subscribe::<T>()
+        .max_publishers(2)
+        .max_subscribers(2)
+        .max_nodes(4)
+        .history_size(0)
+        .subscriber_max_buffer_size(4)
+        .enable_safe_overflow(true)
+        .open_or_create();
+    match result {
+        Ok(s) => Ok(s),
+        Err(Err::PublishSubscribeOpenError(OpenErr::IncompatibleTypes)) => {
+            Err(IpcError::SchemaMismatch {
+                service: name.to_owned(),
+                // SAFETY: type_name only reads the type's const name.
+                ours: unsafe { <T as ZeroCopySend>::type_name() }.to_owned(),
+                our_size: std::mem::size_of::<T>(),
+                theirs: existing_payload(&service_name),
+            })
+        }
+        Err(e) => Err(iox(format!("open service {name}"), e)),
+    }
+}
+
+/// Describes the payload type of an existing service (to explain a mismatch).
+fn existing_payload(name: &ServiceName) -> String {
+    use iceoryx2::service::Service as _;
+    match Svc::details(
+        name,
+        Config::global_config(),
+        MessagingPattern::PublishSubscribe,
+    ) {
+        Ok(Some(d)) => {
+            let p = &d
+                .static_details
+                .publish_subscribe()
+                .message_type_details()
+                .payload;
+            format!("{} ({} bytes)", p.type_name(), p.size())
+        }
+        Ok(None) => "a service that has disappeared".to_owned(),
+        Err(e) => format!("an unreadable service ({e:?})"),
+    }
+}
+
+fn open_event(node: &Node<Svc>, name: &str) -> Result<EventService<Svc>, IpcError> {
+    let service_name =
+        ServiceName::new(name).map_err(|e| iox(format!("name service {name}"), e))?;
+    node.service_builder(&service_name)
+        .event()
+        .max_notifiers(2)
+        .max_listeners(2)
+        .max_nodes(4)
+        .open_or_create()
+        .map_err(|e| iox(format!("open event service {name}"), e))
+}
+
+/// What a wait ended with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WaitOutcome<T> {
+    /// An accepted message.
+    Message(T),
+    /// Nothing accepted before the deadline, peer still alive.
+    TimedOut,
+    /// The peer's process died (dead node detected).
+    PeerDied,
+    /// The peer closed its ports.
+    PeerLeft,
+    /// SIGINT/SIGTERM received.
+    Interrupted,
+}
+
+/// One side of the link: publishes `Tx`, subscribes to `Rx`.
+pub struct Endpoint<
+    Tx: Debug + ZeroCopySend + Copy + 'static,
+    Rx: Debug + ZeroCopySend + Copy + 'static,
+> {
+    pub names: ServiceNames,
+    pub wait: WaitStrategy,
+    tx_service: PubSubService<Svc, Tx, ()>,
+    rx_service: PubSubService<Svc, Rx, ()>,
+    tx_event: EventService<Svc>,
+    rx_event: EventService<Svc>,
+    publisher: Publisher<Svc, Tx, ()>,
+    subscriber: Subscriber<Svc, Rx, ()>,
+    notifier: Notifier<Svc>,
+    listener: Listener<Svc>,
+}
+
+/// The plant's endpoint.
+pub type PlantEndpoint = Endpoint<StateMsg, CommandMsg>;
+/// The controller's endpoint.
+pub type ControllerEndpoint = Endpoint<CommandMsg, StateMsg>;
+
+/// A WaitSet with the endpoint's listener attached (used by the `event` strategy). Create it
+/// with [`Endpoint::event_waiter`] and keep it next to the endpoint.
+pub struct EventWaiter<'a> {
+    waitset: &'a WaitSet<Svc>,
+    guard: Option<WaitSetGuard<'a, 'a, Svc>>,
+}
+
+impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy + 'static>
+    Endpoint<Tx, Rx>
+{
+    fn open(
+        node: &Node<Svc>,
+        names: ServiceNames,
+        tx: &str,
+        rx: &str,
+        tx_ev: &str,
+        rx_ev: &str,
+        wait: WaitStrategy,
+    ) -> Result<Self, IpcError> {
+        let tx_service = open_pubsub::<Tx>(node, tx)?;
+        let rx_service = open_pubsub::<Rx>(node, rx)?;
+        let tx_event = open_event(node, tx_ev)?;
+        let rx_event = open_event(node, rx_ev)?;
+        let publisher = tx_service
+            .publisher_builder()
+            .create()
+            .map_err(|e| iox(format!("create a publisher on {tx}"), e))?;
+        let subscriber = rx_service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| iox(format!("create a subscriber on {rx}"), e))?;
+        let notifier = tx_event
+            .notifier_builder()
+            .create()
+            .map_err(|e| iox(format!("create a notifier on {tx_ev}"), e))?;
+        let listener = rx_event
+            .listener_builder()
+            .create()
+            .map_err(|e| iox(format!("create a listener on {rx_ev}"), e))?;
+        Ok(Self {
+            names,
+            wait,
+            tx_service,
+            rx_service,
+            tx_event,
+            rx_event,
+            publisher,
+            subscriber,
+            notifier,
+            listener,
+        })
+    }
+
+    /// The WaitSet for the `event` strategy (a no-op holder for the others).
+    pub fn event_waiter<'a>(
+        &'a self,
+        waitset: &'a WaitSet<Svc>,
+    ) -> Result<EventWaiter<'a>, IpcError> {
+        let guard = if self.wait == WaitStrategy::Event {
+            Some(
+                waitset
+                    .attach_notification(&self.listener)
+                    .map_err(|e| iox("attach the listener to a WaitSet", e))?,
+            )
+        } else {
+            None
+        };
+        Ok(EventWaiter { waitset, guard })
+    }
+
+    /// The peer's publisher and subscriber are connected (and its listener, for `event`).
+    pub fn peer_present(&self) -> bool {
+        let tx = self.tx_service.dynamic_config();
+        let rx = self.rx_service.dynamic_config();
+        tx.number_of_subscribers() >= 1
+            && rx.number_of_publishers() >= 1
+            && (self.wait != WaitStrategy::Event
+                || self.tx_event.dynamic_config().number_of_listeners() >= 1)
+    }
+
+    /// The peer closed its publisher (clean exit).
+    pub fn peer_left(&self) -> bool {
+        self.rx_service.dynamic_config().number_of_publishers() == 0
+    }
+
+    /// Some node attached to our services is dead (its process is gone). Cleans it up.
+    pub fn peer_dead(&self) -> bool {
+        let mut dead = false;
+        let _ = self.rx_service.nodes(|state| {
+            if let NodeState::Dead(_) = state {
+                dead = true;
+            }
+            CallbackProgression::Continue
+        });
+        if dead {
+            self.rx_service.try_cleanup_dead_nodes();
+            self.tx_service.try_cleanup_dead_nodes();
+            self.tx_event.try_cleanup_dead_nodes();
+            self.rx_event.try_cleanup_dead_nodes();
+        }
+        dead
+    }
+
+    /// Waits until the peer is connected, logging what it waits for every 2 s. Returns the
+    /// outcome `Message(())` when connected.
+    pub fn wait_for_peer(&self, timeout: Duration, peer: &str) -> WaitOutcome<()> {
+        let start = Instant::now();
+        let mut last_log = start;
+        tracing::info!(
+            state = %self.names.state,
+            command = %self.names.command,
+            "waiting for the {peer} (timeout {:.1} s)",
+            timeout.as_secs_f64()
+        );
+        loop {
+            if self.peer_present() {
+                return WaitOutcome::Message(());
+            }
+            if termination_requested() {
+                return WaitOutcome::Interrupted;
+            }
+            if start.elapsed() >= timeout {
+                return WaitOutcome::TimedOut;
+            }
+            self.peer_dead();
+            if last_log.elapsed() >= Duration::from_secs(2) {
+                tracing::info!("still waiting for the {peer} on {}", self.names.state);
+                last_log = Instant::now();
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+
+    /// Publishes `msg` (and notifies the peer's listener under the `event` strategy).
+    #[inline]
+    pub fn send(&self, msg: Tx) -> Result<(), IpcError> {
+        let sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| iox("loan a sample", e))?;
+        sample
+            .write_payload(msg)
+            .send()
+            .map_err(|e| iox("send a sample", e))?;
+        if self.wait == WaitStrategy::Event {
+            self.notifier
+                .notify()
+                .map_err(|e| iox("notify the peer", e))?;
+        }
+        Ok(())
+    }
+
+    /// Takes the oldest queued message, if any.
+    #[inline]
+    pub fn try_receive(&self) -> Result<Option<Rx>, IpcError> {
+        match self.subscriber.receive() {
+            Ok(Some(s)) => Ok(Some(*s.payload())),
+            Ok(None) => Ok(None),
+            Err(e) => Err(iox("receive a sample", e)),
+        }
+    }
+
+    /// Waits until a message for which `accept` returns true arrives, the `deadline` passes, the
+    /// peer dies or leaves, or a termination signal arrives. Messages `accept` rejects are
+    /// dropped (stale or duplicate).
+    pub fn wait_for(
+        &self,
+        waiter: &EventWaiter<'_>,
+        deadline: Instant,
+        mut accept: impl FnMut(&Rx) -> bool,
+    ) -> Result<WaitOutcome<Rx>, IpcError> {
+        let mut polls: u32 = 0;
+        let mut next_check = Instant::now() + LIVENESS_CHECK;
+        loop {
+            while let Some(m) = self.try_receive()? {
+                if accept(&m) {
+                    return Ok(WaitOutcome::Message(m));
+                }
+            }
+            match self.wait {
+                WaitStrategy::Spin => {
+                    std::hint::spin_loop();
+                    polls = polls.wrapping_add(1);
+                    if polls % 64 != 0 {
+                        continue;
+                    }
+                }
+                WaitStrategy::SpinYield => {
+                    std::thread::yield_now();
+                    polls = polls.wrapping_add(1);
+                    if polls % 8 != 0 {
+                        continue;
+                    }
+                }
+                WaitStrategy::Event => {
+                    let now = Instant::now();
+                    let until = deadline.min(next_check);
+                    if until > now {
+                        if let Some(guard) = &waiter.guard {
+                            let result = waiter
+                                .waitset
+                                .wait_and_process_once_with_timeout(
+                                    |id| {
+                                        if id.has_event_from(guard) {
+                                            // Drain, or the fd stays readable.
+                                            let _ = self.listener.try_wait(|_| {});
+                                        }
+                                        CallbackProgression::Continue
+                                    },
+                                    until - now,
+                                )
+                                .map_err(|e| iox("wait on the WaitSet", e))?;
+                            if matches!(
+                                result,
+                                WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
+                            ) {
+                                return Ok(WaitOutcome::Interrupted);
+                            }
+                        }
+                    }
+                }
+            }
+            let now = Instant::now();
+            if now >= next_check {
+                next_check = now + LIVENESS_CHECK;
+                if termination_requested() {
+                    return Ok(WaitOutcome::Interrupted);
+                }
+                // One more look before declaring the peer gone: its last message may have
+                // arrived just before it exited.
+                let dead = self.peer_dead();
+                let left = !dead && self.peer_left();
+                if dead || left {
+                    while let Some(m) = self.try_receive()? {
+                        if accept(&m) {
+                            return Ok(WaitOutcome::Message(m));
+                        }
+                    }
+                    return Ok(if dead {
+                        WaitOutcome::PeerDied
+                    } else {
+                        WaitOutcome::PeerLeft
+                    });
+                }
+            }
+            if now >= deadline {
+                return Ok(WaitOutcome::TimedOut);
+            }
+        }
+    }
+}
+
+impl PlantEndpoint {
+    /// Opens the plant side of run `run_id`.
+    pub fn plant(node: &Node<Svc>, run_id: &str, wait: WaitStrategy) -> Result<Self, IpcError> {
+        let n = ServiceNames::new(run_id)?;
+        let (tx, rx, txe, rxe) = (
+            n.state.clone(),
+            n.command.clone(),
+            n.state_event.clone(),
+            n.command_event.clone(),
+        );
+        Self::open(node, n, &tx, &rx, &txe, &rxe, wait)
+    }
+}
+
+impl ControllerEndpoint {
+    /// Opens the controller side of run `run_id`.
+    pub fn controller(
+        node: &Node<Svc>,
+        run_id: &str,
+        wait: WaitStrategy,
+    ) -> Result<Self, IpcError> {
+        let n = ServiceNames::new(run_id)?;
+        let (tx, rx, txe, rxe) = (
+            n.command.clone(),
+            n.state.clone(),
+            n.command_event.clone(),
+            n.state_event.clone(),
+        );
+        Self::open(node, n, &tx, &rx, &txe, &rxe, wait)
+    }
+}
+
+/// A fresh WaitSet for [`Endpoint::event_waiter`].
+pub fn new_waitset() -> Result<WaitSet<Svc>, IpcError> {
+    WaitSetBuilder::new()
+        .create::<Svc>()
+        .map_err(|e| iox("create a WaitSet", e))
+}
+
+/// Silences iceoryx2's own console logger below warnings unless IOX2_LOG_LEVEL says otherwise.
+pub fn quiet_iceoryx2_logging() {
+    set_log_level_from_env_or(LogLevel::Warn);
+}
