@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The project's full test run: installs what it needs, builds once (release profile), runs
-# every Rust test. Usage: bash tests/run-all.sh
+# The project's full test run: installs what it needs, builds once (release profile), runs every
+# Rust test, and prints one total line. Usage: bash tests/run-all.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -18,4 +18,13 @@ fi
 # One build of everything (binaries, tests, benches compile-checked) in the release profile.
 cargo build --release --workspace --bins
 cargo test --release --workspace --no-run
-cargo test --release --workspace
+
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+cargo test --release --workspace 2>&1 | tee "$log"
+
+read -r passed failed < <(awk '/^test result:/ {
+  for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i }
+} END { print p + 0, f + 0 }' "$log")
+echo
+echo "rust: ${passed} passed, ${failed} failed"

@@ -10,8 +10,8 @@
 use crate::{LoopController, ReferencedArmController, MAX_STATE_VALUES};
 use serde_json::{json, Map};
 use shared_types::ipc::{
-    create_node, new_waitset, quiet_iceoryx2_logging, ControllerEndpoint, IpcError, WaitOutcome,
-    WaitStrategy,
+    create_node, new_waitset, quiet_iceoryx2_logging, termination_requested, ControllerEndpoint,
+    IpcError, WaitOutcome, WaitStrategy,
 };
 use shared_types::messages::{
     monotonic_ns, reason, CommandMsg, StateMsg, ABORT, COMMAND_REJECTED_STATE, MAX_INPUT_DIM,
@@ -138,6 +138,10 @@ pub fn run_controller(
     };
 
     let end = loop {
+        if answered % 256 == 0 && termination_requested() {
+            let _ = ep.send(abort(reason::INTERRUPTED, expected));
+            break ControllerEnd::Interrupted;
+        }
         let outcome = ep.wait_for(&waiter, Instant::now() + silence, |s: &StateMsg| {
             s.seq >= expected || s.flags & (STATE_END | ABORT) != 0
         })?;

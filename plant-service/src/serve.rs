@@ -21,8 +21,8 @@ use hdrhistogram::Histogram;
 use serde_json::{json, Map, Value};
 use shared_types::config::TimingMode;
 use shared_types::ipc::{
-    create_node, new_waitset, quiet_iceoryx2_logging, IpcError, PlantEndpoint, WaitOutcome,
-    WaitStrategy,
+    create_node, new_waitset, quiet_iceoryx2_logging, termination_requested, IpcError,
+    PlantEndpoint, WaitOutcome, WaitStrategy,
 };
 use shared_types::messages::{
     monotonic_ns, reason, CommandMsg, StateMsg, ABORT, COMMAND_REJECTED_STATE, MAX_INPUT_DIM,
@@ -104,6 +104,7 @@ struct LinkStats {
     stale_messages: u64,
     rejected_messages: u64,
     warmup_steps: u64,
+    loop_seconds: f64,
 }
 
 impl LinkStats {
@@ -115,11 +116,20 @@ impl LinkStats {
             stale_messages: 0,
             rejected_messages: 0,
             warmup_steps,
+            loop_seconds: 0.0,
         }
     }
 
-    fn to_json(&self, mode: TimingMode, wait: WaitStrategy) -> Map<String, Value> {
+    fn to_json(&self, mode: TimingMode, wait: WaitStrategy, samples: u64) -> Map<String, Value> {
         let mut m = Map::new();
+        m.insert("loop_s".into(), json!(self.loop_seconds));
+        let steps = samples.saturating_sub(1);
+        let rate = if self.loop_seconds > 0.0 {
+            steps as f64 / self.loop_seconds
+        } else {
+            0.0
+        };
+        m.insert("steps_per_s".into(), json!(rate));
         m.insert("mode".into(), json!(mode));
         m.insert("wait".into(), json!(wait.name()));
         m.insert(
@@ -187,7 +197,8 @@ pub fn serve(scenario: &Scenario, opts: &ServeOptions) -> Result<ServeReport, Se
     let end = match ep.wait_for_peer(opts.connect_timeout, "controller") {
         WaitOutcome::Message(()) => {
             tracing::info!(run_id = %opts.run_id, mode = ?opts.mode, wait = opts.wait.name(), steps, "controller connected; running");
-            run_loop(
+            let started = Instant::now();
+            let end = run_loop(
                 scenario,
                 opts,
                 &ep,
@@ -195,7 +206,9 @@ pub fn serve(scenario: &Scenario, opts: &ServeOptions) -> Result<ServeReport, Se
                 plant.as_mut(),
                 &mut rec,
                 &mut stats,
-            )?
+            )?;
+            stats.loop_seconds = started.elapsed().as_secs_f64();
+            end
         }
         WaitOutcome::Interrupted => ServeEnd::Interrupted,
         _ => ServeEnd::PeerLost(format!(
@@ -235,7 +248,10 @@ pub fn serve(scenario: &Scenario, opts: &ServeOptions) -> Result<ServeReport, Se
         );
     }
     let summary = rec
-        .finish(&end.describe(), stats.to_json(opts.mode, opts.wait))
+        .finish(
+            &end.describe(),
+            stats.to_json(opts.mode, opts.wait, rec.samples()),
+        )
         .map_err(|source| SimError::Io { path: csv, source })?;
     write_outputs(&opts.out, &summary, &rec)?;
     Ok(ServeReport { end, summary })
@@ -262,24 +278,17 @@ fn run_loop(
     let mut silent_since: Option<Instant> = None;
     let mut r_norm = f64::NAN;
     let mut values = [0.0; shared_types::messages::MAX_DIAG];
-
-    for k in 0..=steps {
-        let t = k as f64 * h;
-        if realtime {
-            let lateness = wait_until(deadline(k), opts.wait);
-            if k >= stats.warmup_steps {
-                stats.lateness.saturating_record(lateness.max(1));
-            }
-        }
-        let x = plant.state();
+    let mut sent_ns = 0;
+    // Sends x_k; returns its send time, or the fault if the state is no longer finite.
+    let publish = |k: u64, x: &[f64]| -> Result<Result<u64, ServeEnd>, ServeError> {
         if !x.iter().all(|v| v.is_finite()) {
-            return Ok(ServeEnd::Fault(format!(
+            return Ok(Err(ServeEnd::Fault(format!(
                 "the plant state became non-finite at step {k}"
-            )));
+            ))));
         }
         let mut msg = StateMsg {
             seq: k,
-            t,
+            t: k as f64 * h,
             steps,
             scenario_fingerprint: fingerprint,
             wait_strategy: opts.wait.code(),
@@ -289,6 +298,30 @@ fn run_loop(
         msg.x[..x.len()].copy_from_slice(x);
         msg.send_time_ns = monotonic_ns();
         ep.send(msg)?;
+        Ok(Ok(msg.send_time_ns))
+    };
+
+    for k in 0..=steps {
+        let t = k as f64 * h;
+        // Messages arrive within microseconds in lockstep, so the waits rarely reach their own
+        // signal check: look here too (an atomic load).
+        if k % 256 == 0 && termination_requested() {
+            return Ok(ServeEnd::Interrupted);
+        }
+        if realtime {
+            let lateness = wait_until(deadline(k), opts.wait);
+            if k >= stats.warmup_steps {
+                stats.lateness.saturating_record(lateness.max(1));
+            }
+        }
+        // Lockstep publishes x_{k+1} right after integrating (below), so that recording sample
+        // k overlaps with the controller's computation; realtime publishes at the deadline.
+        if realtime || k == 0 {
+            match publish(k, plant.state())? {
+                Ok(ns) => sent_ns = ns,
+                Err(fault) => return Ok(fault),
+            }
+        }
 
         let wait_until_t = if realtime {
             deadline(k + 1)
@@ -318,7 +351,7 @@ fn run_loop(
                 if k >= stats.warmup_steps {
                     stats
                         .rtt
-                        .saturating_record(received.saturating_sub(msg.send_time_ns).max(1));
+                        .saturating_record(received.saturating_sub(sent_ns).max(1));
                 }
                 if c.flags & COMMAND_REJECTED_STATE != 0 || !c.is_finite() || c.dim as usize != n_u
                 {
@@ -366,16 +399,29 @@ fn run_loop(
             values = c.state_values;
         }
         let n_values = rec.layout().controller_state_names.len().min(values.len());
+        let n_x = plant.state().len().min(MAX_STATE_DIM);
+        let mut xk = [0.0; MAX_STATE_DIM];
+        xk[..n_x].copy_from_slice(&plant.state()[..n_x]);
+        let mut fault = None;
+        if k < steps {
+            plant.step(t, h, &u[..n_u]);
+            if !realtime {
+                match publish(k + 1, plant.state())? {
+                    Ok(ns) => sent_ns = ns,
+                    Err(f) => fault = Some(f),
+                }
+            }
+        }
         rec.record(&crate::closed_loop::SampleView {
             k,
             t,
-            x: plant.state(),
+            x: &xk[..n_x],
             u: &u[..n_u],
             r_norm,
             controller_state: &values[..n_values],
         });
-        if k < steps {
-            plant.step(t, h, &u[..n_u]);
+        if let Some(f) = fault {
+            return Ok(f);
         }
     }
     Ok(ServeEnd::Completed)

@@ -1,0 +1,95 @@
+//! A misbehaving peer for the transport tests (never used in production):
+//!
+//! * `schema-v0 RUN_ID SECONDS`: opens the run's state service with a state message of another
+//!   schema version and holds it open, so a real plant must refuse to connect.
+//! * `nan-controller RUN_ID`: answers every state like a controller, but with a NaN torque on
+//!   every 10th step (zero torque otherwise), until the plant ends the run.
+
+use iceoryx2::prelude::*;
+use shared_types::ipc::{create_node, new_waitset, ControllerEndpoint, WaitOutcome, WaitStrategy};
+use shared_types::messages::{CommandMsg, StateMsg, ABORT, STATE_END};
+use std::time::{Duration, Instant};
+
+/// Same layout as `StateMsg` v1, older schema version.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[type_name("nncontrol.StateMsg.v0")]
+#[repr(C)]
+struct StateMsgV0 {
+    seq: u64,
+    t: f64,
+    steps: u64,
+    scenario_fingerprint: u64,
+    wait_strategy: u32,
+    flags: u32,
+    reason: u32,
+    dim: u32,
+    x: [f64; 8],
+    send_time_ns: u64,
+}
+
+fn main() {
+    shared_types::ipc::quiet_iceoryx2_logging();
+    let args: Vec<String> = std::env::args().collect();
+    match args.get(1).map(String::as_str) {
+        Some("schema-v0") => schema_v0(&args[2], args[3].parse().expect("seconds")),
+        Some("nan-controller") => nan_controller(&args[2]),
+        _ => {
+            eprintln!("usage: ipc-test-peer schema-v0 RUN_ID SECONDS | nan-controller RUN_ID");
+            std::process::exit(2);
+        }
+    }
+}
+
+fn schema_v0(run_id: &str, seconds: f64) {
+    let node = create_node("schema-v0-peer").expect("node");
+    let name = ServiceName::new(&format!("nncontrol/{run_id}/state")).expect("name");
+    let _service = node
+        .service_builder(&name)
+        .publish_subscribe::<StateMsgV0>()
+        .max_publishers(2)
+        .max_subscribers(2)
+        .max_nodes(4)
+        .history_size(0)
+        .subscriber_max_buffer_size(4)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .expect("create v0 service");
+    println!("ready");
+    std::thread::sleep(Duration::from_secs_f64(seconds));
+}
+
+fn nan_controller(run_id: &str) {
+    let node = create_node("nan-controller").expect("node");
+    let ep =
+        ControllerEndpoint::controller(&node, run_id, WaitStrategy::SpinYield).expect("endpoint");
+    let ws = new_waitset().expect("waitset");
+    let waiter = ep.event_waiter(&ws).expect("waiter");
+    assert!(matches!(
+        ep.wait_for_peer(Duration::from_secs(20), "plant"),
+        WaitOutcome::Message(())
+    ));
+    loop {
+        match ep
+            .wait_for(
+                &waiter,
+                Instant::now() + Duration::from_secs(5),
+                |_: &StateMsg| true,
+            )
+            .expect("wait")
+        {
+            WaitOutcome::Message(s) if s.flags & (STATE_END | ABORT) != 0 => return,
+            WaitOutcome::Message(s) => {
+                let mut c = CommandMsg {
+                    seq: s.seq,
+                    dim: 2,
+                    ..CommandMsg::default()
+                };
+                if s.seq % 10 == 5 {
+                    c.u[0] = f64::NAN;
+                }
+                ep.send(c).expect("send");
+            }
+            other => panic!("plant gone: {other:?}"),
+        }
+    }
+}

@@ -1,0 +1,572 @@
+//! The plant and the controller as real, separate processes over iceoryx2.
+//!
+//! Every test uses its own run id, so the tests can run in parallel. Timing figures are never
+//! asserted beyond generous bounds: the benchmark reports them.
+
+use serde_json::Value;
+use std::path::Path;
+use std::process::{Child, Command, ExitStatus, Output, Stdio};
+use std::time::{Duration, Instant};
+use tests::{binary, load_scenario, scenario_path, temp_dir};
+
+fn run_id(tag: &str) -> String {
+    format!("t-{tag}-{}", std::process::id())
+}
+
+fn plant(args: &[&str], scenario: &str, out: &Path) -> Command {
+    let mut c = Command::new(binary("plant-service"));
+    c.args(args)
+        .arg(scenario_path(scenario))
+        .arg("--out")
+        .arg(out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    c
+}
+
+fn controller(run_id: &str, scenario: &str, out: &Path, extra: &[&str]) -> Command {
+    let mut c = Command::new(binary("controller-service"));
+    c.arg(scenario_path(scenario))
+        .args(["--run-id", run_id])
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    c
+}
+
+fn summary(dir: &Path) -> Value {
+    let text = std::fs::read_to_string(dir.join("summary.json"))
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.join("summary.json").display()));
+    serde_json::from_str(&text).unwrap()
+}
+
+fn simulate_digest(name: &str) -> String {
+    plant_service::simulate::simulate(&load_scenario(name), None, |_| {})
+        .unwrap()
+        .trajectory_digest
+}
+
+/// Waits for `child` to exit within `limit`; kills it and panics otherwise.
+fn wait_within(child: &mut Child, limit: Duration, what: &str) -> (ExitStatus, Duration) {
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return (status, start.elapsed());
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what} did not exit within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+fn stderr_of(child: Child) -> String {
+    let out: Output = child.wait_with_output().unwrap();
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Checks that trajectory.csv has a header and `rows` complete, parseable rows.
+fn assert_valid_csv(dir: &Path, rows: u64) {
+    let text = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let cols = header.split(',').count();
+    let mut n = 0;
+    for line in lines {
+        let fields: Vec<&str> = line.split(',').collect();
+        assert_eq!(fields.len(), cols, "ragged row {n}: {line}");
+        for f in fields {
+            f.parse::<f64>()
+                .unwrap_or_else(|_| panic!("bad number {f:?} in row {n}"));
+        }
+        n += 1;
+    }
+    assert_eq!(n, rows, "rows in {}", dir.display());
+}
+
+#[test]
+fn lockstep_matches_in_process_digest() {
+    for name in ["ex4_3_1_two_layer_nn", "ex3_4_1_adaptive"] {
+        let out = temp_dir(&format!("lockstep-{name}"));
+        let id = run_id(&format!("ls-{name}"));
+        let result = plant(
+            &["launch", "--run-id", &id, "--peer-timeout", "5"],
+            name,
+            &out,
+        )
+        .output()
+        .unwrap();
+        assert!(
+            result.status.success(),
+            "{}",
+            String::from_utf8_lossy(&result.stderr)
+        );
+        let plant_side = summary(&out);
+        let ctrl_side = summary(&out.join("controller"));
+        let expected = simulate_digest(name);
+        assert_eq!(plant_side["transport"], "iceoryx2");
+        assert_eq!(plant_side["ended"], "completed");
+        assert_eq!(
+            plant_side["trajectory_digest"],
+            expected.as_str(),
+            "{name}: plant side"
+        );
+        assert_eq!(
+            ctrl_side["trajectory_digest"],
+            expected.as_str(),
+            "{name}: controller side"
+        );
+        assert_eq!(plant_side["steps"], 10_000);
+        assert_eq!(plant_side["rejected_messages"], 0);
+        assert_eq!(ctrl_side["seq_gaps"], 0);
+        assert!(out.join("tracking.png").exists());
+        std::fs::remove_dir_all(&out).ok();
+    }
+}
+
+#[test]
+fn either_start_order_works() {
+    for plant_first in [true, false] {
+        let out = temp_dir(&format!("order-{plant_first}"));
+        let id = run_id(&format!("order-{plant_first}"));
+        let name = "ex4_3_1_two_layer_nn";
+        let start_plant = || {
+            plant(
+                &[
+                    "serve",
+                    "--run-id",
+                    &id,
+                    "--duration",
+                    "2",
+                    "--peer-timeout",
+                    "5",
+                ],
+                name,
+                &out,
+            )
+            .spawn()
+            .unwrap()
+        };
+        let start_ctrl = || {
+            controller(&id, name, &out.join("controller"), &["--peer-timeout", "5"])
+                .spawn()
+                .unwrap()
+        };
+        let (mut first, mut second) = if plant_first {
+            let p = start_plant();
+            std::thread::sleep(Duration::from_millis(300));
+            (p, start_ctrl())
+        } else {
+            let c = start_ctrl();
+            std::thread::sleep(Duration::from_millis(300));
+            (c, start_plant())
+        };
+        let (a, _) = wait_within(&mut first, Duration::from_secs(60), "first process");
+        let (b, _) = wait_within(&mut second, Duration::from_secs(60), "second process");
+        assert!(
+            a.success() && b.success(),
+            "plant first: {plant_first}: {a:?} {b:?}"
+        );
+        let s = summary(&out);
+        assert_eq!(s["ended"], "completed");
+        assert_eq!(s["steps"], 2000);
+        assert_eq!(
+            summary(&out.join("controller"))["trajectory_digest"],
+            s["trajectory_digest"]
+        );
+        std::fs::remove_dir_all(&out).ok();
+    }
+}
+
+/// Starts a long run, kills one side with SIGKILL mid-run, and checks the survivor.
+fn kill_one_side(kill_plant: bool) {
+    let out = temp_dir(&format!("kill-{kill_plant}"));
+    let id = run_id(&format!("kill-{kill_plant}"));
+    let name = "ex4_3_1_two_layer_nn";
+    // A generous silence timeout: a loaded CI machine must not end the run before the kill;
+    // a killed peer is detected as a dead node within milliseconds anyway.
+    let mut p = plant(
+        &[
+            "serve",
+            "--run-id",
+            &id,
+            "--duration",
+            "3600",
+            "--peer-timeout",
+            "5",
+        ],
+        name,
+        &out,
+    )
+    .spawn()
+    .unwrap();
+    let ctrl_out = out.join("controller");
+    let mut c = controller(&id, name, &ctrl_out, &["--peer-timeout", "5"])
+        .spawn()
+        .unwrap();
+    // Let it run until both sides have done real work.
+    std::thread::sleep(Duration::from_millis(800));
+    let (victim, survivor, survivor_out) = if kill_plant {
+        (&mut p, c, ctrl_out.clone())
+    } else {
+        (&mut c, p, out.clone())
+    };
+    victim.kill().unwrap(); // SIGKILL
+    victim.wait().unwrap();
+    let mut survivor = survivor;
+    let (status, took) = wait_within(&mut survivor, Duration::from_secs(5), "survivor");
+    let err = stderr_of(survivor);
+    assert!(!status.success(), "survivor must exit non-zero");
+    assert!(
+        took < Duration::from_secs(1),
+        "survivor noticed after {took:?}"
+    );
+    let who = if kill_plant { "plant" } else { "controller" };
+    assert!(
+        err.contains(&format!("the {who} process died")),
+        "survivor must name the cause: {err}"
+    );
+    let s = summary(&survivor_out);
+    let ended = s["ended"].as_str().unwrap();
+    assert!(
+        ended.contains(&format!("the {who} process died")),
+        "{ended}"
+    );
+    let samples = s["samples"].as_u64().unwrap();
+    assert!(samples > 1000, "only {samples} samples before the kill");
+    assert_valid_csv(&survivor_out, samples);
+
+    // A restart with the same run id right after the crash works without manual cleanup.
+    let out2 = temp_dir(&format!("restart-{kill_plant}"));
+    let mut p = plant(
+        &[
+            "serve",
+            "--run-id",
+            &id,
+            "--duration",
+            "1",
+            "--peer-timeout",
+            "5",
+        ],
+        name,
+        &out2,
+    )
+    .spawn()
+    .unwrap();
+    let mut c = controller(
+        &id,
+        name,
+        &out2.join("controller"),
+        &["--peer-timeout", "5"],
+    )
+    .spawn()
+    .unwrap();
+    let (a, _) = wait_within(&mut p, Duration::from_secs(60), "restarted plant");
+    let (b, _) = wait_within(&mut c, Duration::from_secs(60), "restarted controller");
+    assert!(a.success() && b.success(), "restart: {a:?} {b:?}");
+    assert_eq!(summary(&out2)["ended"], "completed");
+    std::fs::remove_dir_all(&out).ok();
+    std::fs::remove_dir_all(&out2).ok();
+}
+
+#[test]
+fn killed_controller_is_noticed_and_restart_completes() {
+    kill_one_side(false);
+}
+
+#[test]
+fn killed_plant_is_noticed_and_restart_completes() {
+    kill_one_side(true);
+}
+
+#[test]
+fn silent_controller_is_noticed_within_the_peer_timeout() {
+    let id = run_id("stop");
+    let out = temp_dir("stop");
+    let name = "ex4_3_1_two_layer_nn";
+    let mut p = plant(
+        &[
+            "serve",
+            "--run-id",
+            &id,
+            "--duration",
+            "3600",
+            "--peer-timeout",
+            "0.1",
+        ],
+        name,
+        &out,
+    )
+    .spawn()
+    .unwrap();
+    let mut c = controller(&id, name, &out.join("controller"), &["--peer-timeout", "5"])
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(800));
+    // SAFETY: stops our own child process (it stays alive but silent).
+    unsafe { libc::kill(c.id() as i32, libc::SIGSTOP) };
+    let (status, took) = wait_within(&mut p, Duration::from_secs(5), "plant");
+    unsafe { libc::kill(c.id() as i32, libc::SIGCONT) };
+    let err = stderr_of(p);
+    assert_eq!(status.code(), Some(1));
+    assert!(took < Duration::from_secs(1), "noticed after {took:?}");
+    assert!(err.contains("the controller stopped answering"), "{err}");
+    let s = summary(&out);
+    assert!(s["ended"].as_str().unwrap().contains("stopped answering"));
+    assert_valid_csv(&out, s["samples"].as_u64().unwrap());
+    // The controller learns the run is over from the plant's final message.
+    let (cs, _) = wait_within(&mut c, Duration::from_secs(10), "controller");
+    assert!(!cs.success());
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn two_runs_side_by_side_do_not_cross_talk() {
+    let a_out = temp_dir("side-a");
+    let b_out = temp_dir("side-b");
+    let a_id = run_id("side-a");
+    let b_id = run_id("side-b");
+    let mut a = plant(
+        &[
+            "launch",
+            "--run-id",
+            &a_id,
+            "--duration",
+            "3",
+            "--peer-timeout",
+            "5",
+        ],
+        "ex4_3_1_two_layer_nn",
+        &a_out,
+    )
+    .spawn()
+    .unwrap();
+    let mut b = plant(
+        &[
+            "launch",
+            "--run-id",
+            &b_id,
+            "--duration",
+            "3",
+            "--peer-timeout",
+            "5",
+        ],
+        "ex3_4_1_adaptive",
+        &b_out,
+    )
+    .spawn()
+    .unwrap();
+    let (sa, _) = wait_within(&mut a, Duration::from_secs(60), "run a");
+    let (sb, _) = wait_within(&mut b, Duration::from_secs(60), "run b");
+    assert!(sa.success() && sb.success());
+    let mut nn = load_scenario("ex4_3_1_two_layer_nn");
+    nn.run.duration = 3.0;
+    let mut ad = load_scenario("ex3_4_1_adaptive");
+    ad.run.duration = 3.0;
+    let d = |s: &shared_types::Scenario| {
+        plant_service::simulate::simulate(s, None, |_| {})
+            .unwrap()
+            .trajectory_digest
+    };
+    assert_eq!(summary(&a_out)["trajectory_digest"], d(&nn).as_str());
+    assert_eq!(summary(&b_out)["trajectory_digest"], d(&ad).as_str());
+    std::fs::remove_dir_all(&a_out).ok();
+    std::fs::remove_dir_all(&b_out).ok();
+}
+
+#[test]
+fn other_schema_version_is_refused_with_a_clear_error() {
+    let id = run_id("schema");
+    let out = temp_dir("schema");
+    let mut peer = Command::new(binary("ipc-test-peer"))
+        .args(["schema-v0", &id, "10"])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the v0 service exists.
+    let mut line = String::new();
+    std::io::BufRead::read_line(
+        &mut std::io::BufReader::new(peer.stdout.take().unwrap()),
+        &mut line,
+    )
+    .unwrap();
+    assert_eq!(line.trim(), "ready");
+    let result = plant(
+        &["serve", "--run-id", &id, "--connect-timeout", "2"],
+        "ex4_3_1_two_layer_nn",
+        &out,
+    )
+    .output()
+    .unwrap();
+    let _ = peer.kill();
+    let _ = peer.wait();
+    assert_eq!(result.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&result.stderr);
+    assert!(err.contains("schema version mismatch"), "{err}");
+    assert!(
+        err.contains("nncontrol.StateMsg.v1") && err.contains("nncontrol.StateMsg.v0"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn non_finite_torques_are_rejected_and_counted() {
+    let id = run_id("nan");
+    let out = temp_dir("nan");
+    let mut p = plant(
+        &[
+            "serve",
+            "--run-id",
+            &id,
+            "--duration",
+            "1",
+            "--peer-timeout",
+            "5",
+        ],
+        "ex4_no_nn",
+        &out,
+    )
+    .spawn()
+    .unwrap();
+    let mut peer = Command::new(binary("ipc-test-peer"))
+        .args(["nan-controller", &id])
+        .spawn()
+        .unwrap();
+    let (status, _) = wait_within(&mut p, Duration::from_secs(60), "plant");
+    wait_within(&mut peer, Duration::from_secs(10), "nan controller");
+    assert!(status.success());
+    let s = summary(&out);
+    // States 5, 15, …, 995 got a NaN torque: 100 of the 1001.
+    assert_eq!(s["rejected_messages"], 100);
+    assert_eq!(s["ended"], "completed");
+    let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert!(
+        !text.contains("NaN") && !text.contains("nan"),
+        "a NaN torque reached the trajectory"
+    );
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn sigint_ends_both_sides_cleanly_with_outputs() {
+    let id = run_id("sigint");
+    let out = temp_dir("sigint");
+    let mut p = plant(
+        &[
+            "serve",
+            "--run-id",
+            &id,
+            "--duration",
+            "3600",
+            "--peer-timeout",
+            "5",
+        ],
+        "ex4_3_1_two_layer_nn",
+        &out,
+    )
+    .spawn()
+    .unwrap();
+    let ctrl_out = out.join("controller");
+    let mut c = controller(
+        &id,
+        "ex4_3_1_two_layer_nn",
+        &ctrl_out,
+        &["--peer-timeout", "5"],
+    )
+    .spawn()
+    .unwrap();
+    std::thread::sleep(Duration::from_millis(800));
+    // SAFETY: sends SIGINT to our own child process.
+    unsafe { libc::kill(p.id() as i32, libc::SIGINT) };
+    let (ps, _) = wait_within(&mut p, Duration::from_secs(5), "plant");
+    let (cs, _) = wait_within(&mut c, Duration::from_secs(5), "controller");
+    assert_eq!(ps.code(), Some(130));
+    assert!(!cs.success());
+    let s = summary(&out);
+    assert_eq!(s["ended"], "interrupted (SIGINT/SIGTERM)");
+    assert_valid_csv(&out, s["samples"].as_u64().unwrap());
+    let cs = summary(&ctrl_out);
+    assert!(
+        cs["ended"].as_str().unwrap().contains("interrupted"),
+        "{}",
+        cs["ended"]
+    );
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn realtime_run_completes_and_reports_latency() {
+    let id = run_id("rt");
+    let out = temp_dir("rt");
+    let result = plant(
+        &[
+            "launch",
+            "--run-id",
+            &id,
+            "--mode",
+            "realtime",
+            "--wait",
+            "event",
+            "--duration",
+            "2",
+            "--peer-timeout",
+            "2",
+        ],
+        "ex4_3_1_two_layer_nn",
+        &out,
+    )
+    .output()
+    .unwrap();
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let s = summary(&out);
+    assert_eq!(s["ended"], "completed");
+    assert_eq!(s["mode"], "realtime");
+    assert_eq!(s["samples"], 2001);
+    let rtt = &s["latency"]["rtt_ns"];
+    let warmup = s["latency"]["warmup_steps"].as_u64().unwrap();
+    let missed = s["missed_deadlines"].as_u64().unwrap();
+    // Every step after the warm-up either measured a round trip or counted a miss.
+    let measured = 2001 - warmup;
+    let count = rtt["count"].as_u64().unwrap();
+    assert!(
+        count <= measured && count + missed >= measured,
+        "{count} + {missed} vs {measured}"
+    );
+    let p = |k: &str| rtt[k].as_u64().unwrap();
+    assert!(p("p50") > 0 && p("p50") <= p("p99") && p("p99") <= p("p999") && p("p999") <= p("max"));
+    // Generous: the figures themselves come from the benchmark.
+    assert!(p("p50") < 500_000, "p50 {} ns", p("p50"));
+    // A loaded CI machine may miss some deadlines; a broken loop misses them all.
+    assert!(missed < 1000, "{missed} missed deadlines in 2 s");
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn bad_run_id_and_missing_peer_are_reported() {
+    let out = temp_dir("badid");
+    let r = plant(&["serve", "--run-id", "has space"], "ex4_no_nn", &out)
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("invalid run id"));
+    let id = run_id("lonely");
+    let r = plant(
+        &["serve", "--run-id", &id, "--connect-timeout", "0.3"],
+        "ex4_no_nn",
+        &out,
+    )
+    .output()
+    .unwrap();
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("no controller connected"));
+    std::fs::remove_dir_all(&out).ok();
+}
