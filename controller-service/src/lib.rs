@@ -22,7 +22,7 @@ pub mod robust_saturation;
 pub mod serve;
 pub mod two_layer_nn;
 
-pub use loop_controller::{LoopController, ReferencedArmController};
+pub use loop_controller::{build_loop_controller, LoopController, ReferencedArmController};
 use serde::{Deserialize, Serialize};
 use shared_types::config::{ControllerConfig, MAX_HIDDEN};
 use shared_types::two_link_arm::ArmParams;

@@ -83,3 +83,10 @@ impl LoopController for ReferencedArmController {
         self.kind
     }
 }
+
+/// The controller (with its reference) of a validated scenario, for any plant kind.
+pub fn build_loop_controller(s: &Scenario) -> Box<dyn LoopController> {
+    match &s.plant {
+        PlantConfig::TwoLinkArm(_) => Box::new(ReferencedArmController::from_scenario(s)),
+    }
+}

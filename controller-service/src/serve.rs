@@ -7,7 +7,7 @@
 //! `transport` "iceoryx2"), so that if the plant dies, the survivor still leaves every sample
 //! computed so far.
 
-use crate::{LoopController, ReferencedArmController, MAX_STATE_VALUES};
+use crate::{build_loop_controller, MAX_STATE_VALUES};
 use serde_json::{json, Map};
 use shared_types::ipc::{
     create_node, new_waitset, quiet_iceoryx2_logging, termination_requested, ControllerEndpoint,
@@ -95,11 +95,13 @@ pub fn run_controller(
     let ep = ControllerEndpoint::controller(&node, &opts.run_id, opts.wait)?;
     let waitset = new_waitset()?;
     let waiter = ep.event_waiter(&waitset)?;
-    let mut ctrl = ReferencedArmController::from_scenario(scenario);
+    let mut ctrl = build_loop_controller(scenario);
+    let layout = scenario.plant.layout();
     let fingerprint = scenario.fingerprint();
     let h = scenario.run.period;
     let n_c = ctrl.state_names().len().min(MAX_STATE_VALUES);
-    let n_u = 2.min(MAX_INPUT_DIM);
+    let n_u = layout.input_names.len().min(MAX_INPUT_DIM);
+    let n_x = layout.state_names.len();
 
     match ep.wait_for_peer(opts.connect_timeout, "plant") {
         WaitOutcome::Message(()) => tracing::info!(run_id = %opts.run_id, "plant connected"),
@@ -196,14 +198,14 @@ pub fn run_controller(
         }
         let recv = monotonic_ns();
         let r = run.get_or_insert_with(|| Run {
-            rec: new_recorder(scenario, &ctrl, s.steps, &opts.out),
+            rec: new_recorder(scenario, ctrl.state_names(), s.steps, &opts.out),
             rejected: 0,
             seq_gaps: 0,
         });
         if s.seq > expected {
             r.seq_gaps += s.seq - expected;
         }
-        if !s.is_finite() || (s.dim as usize) < 4 {
+        if !s.is_finite() || s.dim as usize != n_x {
             // Never fed to the controller: hold the previous command and say so.
             r.rejected += 1;
             tracing::warn!(
@@ -282,7 +284,7 @@ pub fn run_controller(
 
 fn new_recorder(
     scenario: &Scenario,
-    ctrl: &ReferencedArmController,
+    controller_state_names: &'static [&'static str],
     steps: u64,
     out: &OutputPaths,
 ) -> Recorder {
@@ -295,10 +297,10 @@ fn new_recorder(
         duration_s: steps as f64 * scenario.run.period,
     };
     let layout = Layout {
-        state_names: &["q1", "q2", "dq1", "dq2"],
-        output_names: &["q1", "q2"],
-        input_names: &["tau1", "tau2"],
-        controller_state_names: ctrl.state_names(),
+        state_names: scenario.plant.layout().state_names,
+        output_names: scenario.plant.layout().output_names,
+        input_names: scenario.plant.layout().input_names,
+        controller_state_names,
     };
     let csv = out.trajectory();
     let attempt = out.create().map_err(|e| e.to_string()).and_then(|_| {

@@ -2,7 +2,7 @@
 
 use crate::plant::Plant;
 use crate::two_link_arm::TwoLinkArm;
-use controller_service::{LoopController, ReferencedArmController};
+use controller_service::LoopController;
 use shared_types::config::{PlantConfig, Scenario};
 
 /// The scenario's plant in its initial state.
@@ -14,7 +14,5 @@ pub fn build_plant(s: &Scenario) -> Box<dyn Plant> {
 
 /// The scenario's controller with its reference.
 pub fn build_controller(s: &Scenario) -> Box<dyn LoopController> {
-    match &s.plant {
-        PlantConfig::TwoLinkArm(_) => Box::new(ReferencedArmController::from_scenario(s)),
-    }
+    controller_service::build_loop_controller(s)
 }

@@ -5,7 +5,9 @@
 use crate::plant::Plant;
 use crate::rk4::rk4;
 use nalgebra::SVector;
-use shared_types::config::{ArmPlantConfig, DisturbanceConfig, FrictionConfig};
+use shared_types::config::{
+    ArmPlantConfig, DisturbanceConfig, FrictionConfig, TWO_LINK_ARM_LAYOUT,
+};
 use shared_types::two_link_arm::{solve2, ArmParams};
 use shared_types::Vec2;
 
@@ -110,13 +112,13 @@ impl Plant for TwoLinkArm {
         "two_link_arm"
     }
     fn state_names(&self) -> &'static [&'static str] {
-        &["q1", "q2", "dq1", "dq2"]
+        TWO_LINK_ARM_LAYOUT.state_names
     }
     fn input_names(&self) -> &'static [&'static str] {
-        &["tau1", "tau2"]
+        TWO_LINK_ARM_LAYOUT.input_names
     }
     fn output_names(&self) -> &'static [&'static str] {
-        &["q1", "q2"]
+        TWO_LINK_ARM_LAYOUT.output_names
     }
     fn state(&self) -> &[f64] {
         self.x.as_slice()

@@ -182,10 +182,35 @@ pub enum PlantConfig {
     TwoLinkArm(ArmPlantConfig),
 }
 
+/// Names of a plant's signals: CSV columns, and the dimensions every transport uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PlantLayout {
+    /// The state vector x (the first `output_names.len()` entries are the tracked outputs).
+    pub state_names: &'static [&'static str],
+    /// The tracked outputs y (one reference channel each).
+    pub output_names: &'static [&'static str],
+    /// The control inputs u.
+    pub input_names: &'static [&'static str],
+}
+
+/// The two-link arm's signals.
+pub const TWO_LINK_ARM_LAYOUT: PlantLayout = PlantLayout {
+    state_names: &["q1", "q2", "dq1", "dq2"],
+    output_names: &["q1", "q2"],
+    input_names: &["tau1", "tau2"],
+};
+
 impl PlantConfig {
     pub fn kind(&self) -> &'static str {
         match self {
             PlantConfig::TwoLinkArm(_) => "two_link_arm",
+        }
+    }
+
+    /// The plant's signal names (the one place they are defined).
+    pub fn layout(&self) -> PlantLayout {
+        match self {
+            PlantConfig::TwoLinkArm(_) => TWO_LINK_ARM_LAYOUT,
         }
     }
 }
@@ -473,9 +498,7 @@ impl Scenario {
                 }
             }
         }
-        let channels = match &self.plant {
-            PlantConfig::TwoLinkArm(_) => 2,
-        };
+        let channels = self.plant.layout().output_names.len();
         match &self.reference {
             ReferenceConfig::Sinusoid {
                 amplitude,
