@@ -1,0 +1,65 @@
+//! # fmi-wrapper — the controller and the plant as FMI 2.0 / FMI 3.0 Co-Simulation FMUs
+//!
+//! This crate is both the FMU binary (`cdylib`, one `libfmi_wrapper.so` exporting the complete
+//! FMI 2.0 CS **and** FMI 3.0 CS C APIs) and a library (`rlib`) with:
+//!
+//! * the generic FMI layer over the [`FmuModel`] trait (no FMI types in a model);
+//! * the project's two models, [`models::NnController`] (`NnController.fmu`) and
+//!   [`models::TwoLinkArmFmu`] (`TwoLinkArm.fmu`), which call exactly the code of
+//!   `controller-service` and `plant-service` that `plant-service simulate` runs;
+//! * the `fmu-package` tool that writes `target/fmu/*.fmu` from the built library.
+//!
+//! ## FMI header versions
+//!
+//! The C types are our own bindings of the official headers: FMI **2.0.x**
+//! `fmi2TypesPlatform.h` ("default" platform) / `fmi2FunctionTypes.h` / `fmi2Functions.h`
+//! (44 functions, [`fmi2::FMI2_FUNCTIONS`]) and FMI **3.0** `fmi3PlatformTypes.h` /
+//! `fmi3FunctionTypes.h` / `fmi3Functions.h` (`fmi3Version "3.0"`, 75 functions,
+//! [`fmi3::FMI3_FUNCTIONS`]), as shipped with the Modelica Reference-FMUs.
+//!
+//! ## Guarantees of the generic layer
+//!
+//! * Every function of both headers is exported; unsupported ones (Model Exchange, Scheduled
+//!   Execution, clocks, derivatives, event mode) return Error and log the reason.
+//! * Every entry point runs under `catch_unwind` (a panic becomes Fatal, the host survives);
+//!   instance pointers carry a magic number; no global mutable state (the model list is an
+//!   immutable `static`), so any number of instances can coexist.
+//! * A call-sequence state machine per FMI version ([`instance::St`]), checked settable /
+//!   gettable rules per causality and variability.
+//! * Logging through the importer's callback, filtered by the LogCategories of
+//!   modelDescription.xml as chosen by `SetDebugLogging` (errors are always reported); FMI 2.0
+//!   messages are passed with the format `"%s"`, never as a format string.
+//! * Time comes from the master: `DoStep` checks that `currentCommunicationPoint` is the
+//!   expected point (the previous point + step, within `max(1e-6·h, 8 ulp)`) and that the step
+//!   is positive and finite.
+//! * FMU states ([`state_blob`]): magic, format version, FMI version, instantiation token,
+//!   interface state, time and the model's bincode payload, CRC-32 protected; truncated,
+//!   corrupted or foreign blobs are refused with Error.
+//!
+//! ## Modules
+//!
+//! * [`model`] — the trait and variable table; [`registry`] — type erasure, value references;
+//!   [`instance`] — the interface-independent core; [`fmi2`], [`fmi3`] — C adapters;
+//!   [`xml`] — modelDescription.xml from the table; [`state_blob`]; [`zip`], [`manifest`],
+//!   [`package`] — the packager; [`models`] — the project's FMUs.
+
+pub mod crc32;
+mod exports;
+pub mod ffi;
+pub mod fmi2;
+pub mod fmi3;
+pub mod instance;
+pub mod manifest;
+pub mod model;
+pub mod models;
+pub mod package;
+pub mod registry;
+pub mod state_blob;
+pub mod units;
+pub mod xml;
+pub mod zip;
+
+pub use model::*;
+pub use registry::{validate_model, Layout, ModelEntry, LOG_CATEGORIES};
+
+crate::export_fmus!(models::NnController, models::TwoLinkArmFmu);

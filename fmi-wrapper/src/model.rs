@@ -1,0 +1,322 @@
+//! The model-facing side of the wrapper: the [`FmuModel`] trait and the
+//! variable table ([`VariableDesc`]) from which both the C API behaviour and
+//! the `modelDescription.xml` files are derived.
+//!
+//! Nothing in this module mentions FMI C types: a model implementation never
+//! sees pointers, value references or status codes.
+
+use std::path::PathBuf;
+
+/// Causality of a variable (FMI 2.0 §2.2.7 / FMI 3.0 §2.4.7.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    /// Independent parameter, `initial="exact"`, a start value is required.
+    Parameter,
+    /// FMI 3.0 structural parameter (settable in Configuration Mode).
+    /// Exported as a plain `parameter` in FMI 2.0.
+    StructuralParameter,
+    /// Input, a start value is required.
+    Input,
+    /// Output. Use `depends_on` to declare its direct feed-through.
+    Output,
+    /// Local (internal, exposed for inspection).
+    Local,
+}
+
+/// Variability of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// Base type of a variable (the FMI 3.0 name; FMI 2.0 uses Real/Integer/Boolean/String).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VarKind {
+    Float64,
+    Int32,
+    Boolean,
+    String,
+}
+
+/// Start value of a variable. `None` means `initial="calculated"` (only
+/// allowed for outputs and locals); every other variant means
+/// `initial="exact"` (parameters, inputs, constants) — the same value is used
+/// for every element of an array.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Start {
+    None,
+    Float64(f64),
+    Int32(i32),
+    Boolean(bool),
+    String(&'static str),
+}
+
+/// One row of the variable table.
+///
+/// The index of a row in the slice returned by [`FmuModel::variables`] is the
+/// `var` argument of the get/set methods. `elem` is the 0-based element index
+/// (`0..len`).
+#[derive(Debug, Clone, Copy)]
+pub struct VariableDesc {
+    /// Base name, a valid identifier (`u`, `q`, `k_p`). FMI 2.0 exports
+    /// arrays as structured scalars `q[1]`, `q[2]`; FMI 3.0 as one array.
+    pub name: &'static str,
+    pub kind: VarKind,
+    /// Number of elements; 1 = scalar, >1 = one-dimensional array.
+    pub len: usize,
+    pub causality: Causality,
+    pub variability: Variability,
+    /// Unit name, must be defined in [`crate::units::BUILTIN_UNITS`] or in
+    /// [`FmuModel::units`]. Only meaningful for Float64.
+    pub unit: Option<&'static str>,
+    pub description: &'static str,
+    pub start: Start,
+    /// For outputs: indices (into the variable table) of the inputs this
+    /// output depends on *directly* (feed-through within one communication
+    /// point). Empty slice = no direct feed-through. Ignored otherwise.
+    pub depends_on: &'static [usize],
+}
+
+impl VariableDesc {
+    /// A convenience constructor with `len = 1`, no unit, no description,
+    /// no dependencies; adjust with struct update syntax.
+    pub const fn new(
+        name: &'static str,
+        kind: VarKind,
+        causality: Causality,
+        variability: Variability,
+        start: Start,
+    ) -> Self {
+        VariableDesc {
+            name,
+            kind,
+            len: 1,
+            causality,
+            variability,
+            unit: None,
+            description: "",
+            start,
+            depends_on: &[],
+        }
+    }
+}
+
+/// A unit definition (`<Unit name=".."><BaseUnit .../></Unit>`).
+#[derive(Debug, Clone, Copy)]
+pub struct UnitDef {
+    pub name: &'static str,
+    /// Exponents of the SI base units kg, m, s, A, K, mol, cd, rad.
+    pub exponents: [i32; 8],
+    pub factor: f64,
+    pub offset: f64,
+}
+
+/// `<DefaultExperiment>`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DefaultExperiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    pub step_size: f64,
+    pub tolerance: Option<f64>,
+}
+
+impl Default for DefaultExperiment {
+    fn default() -> Self {
+        DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 1.0,
+            step_size: 0.01,
+            tolerance: None,
+        }
+    }
+}
+
+/// Level of a message a model emits through [`Log`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LogLevel {
+    /// Category `logModel`, status OK.
+    Info,
+    /// Category `logStatusWarning`, status Warning.
+    Warning,
+    /// Category `logStatusError`, status Error (the call still returns
+    /// whatever the model returns; use `Err(..)` to fail the call).
+    Error,
+}
+
+/// Logging handle passed to the model's lifecycle methods. Messages are
+/// filtered by the categories enabled through `fmi2SetDebugLogging` /
+/// `fmi3SetDebugLogging` and forwarded to the importer's callback.
+pub struct Log<'a> {
+    pub(crate) sink: &'a dyn Fn(LogLevel, &str),
+}
+
+impl<'a> Log<'a> {
+    /// A logger that drops everything (useful in unit tests of a model).
+    pub fn discard() -> Log<'static> {
+        Log { sink: &|_, _| {} }
+    }
+    /// A logger from a closure (useful in unit tests of a model).
+    pub fn from_fn(f: &'a dyn Fn(LogLevel, &str)) -> Log<'a> {
+        Log { sink: f }
+    }
+    pub fn info(&self, msg: &str) {
+        (self.sink)(LogLevel::Info, msg)
+    }
+    pub fn warning(&self, msg: &str) {
+        (self.sink)(LogLevel::Warning, msg)
+    }
+    pub fn error(&self, msg: &str) {
+        (self.sink)(LogLevel::Error, msg)
+    }
+}
+
+/// What the model gets when it is created.
+#[derive(Debug, Clone)]
+pub struct InstanceContext {
+    pub instance_name: String,
+    /// Absolute path of the unpacked `resources/` folder, if the importer
+    /// provided one that exists.
+    pub resource_dir: Option<PathBuf>,
+    /// 2 or 3: the FMI version through which the model is being instantiated.
+    pub fmi_version: u8,
+}
+
+/// A co-simulation model. Implement this (and nothing FMI-specific) and
+/// register the type with [`crate::export_fmus!`].
+///
+/// Contract, enforced by the generic layer *before* a method is called:
+/// * `var` is a valid index into [`FmuModel::variables`], `elem < len`, and
+///   the variable's kind matches the method (`set_f64` only for Float64 ...).
+/// * Causality/variability/state rules hold (e.g. a fixed parameter is never
+///   set after `exit_initialization`, an output is never set).
+///
+/// Semantics:
+/// * `new` applies all start values of the table.
+/// * Getters take `&mut self` so that outputs can be computed lazily: after
+///   the importer sets inputs at communication point `t_k`, a getter must
+///   return values computed from those inputs and the state at `t_k`.
+/// * `do_step(t, h)` advances the state from `t` to `t + h`. `t` is exactly
+///   the importer's `currentCommunicationPoint` (never accumulated by the
+///   wrapper); the wrapper has already checked that it is the expected one.
+/// * `save_state` / `load_state` must round-trip *everything* that influences
+///   future behaviour (state, inputs, parameters, caches or a dirty flag).
+///   `load_state` must be atomic: on `Err` the model must be unchanged
+///   (decode into a temporary, then assign). It may receive arbitrary bytes
+///   that passed the wrapper's checksum; it must not panic on them (a panic
+///   is caught anyway and reported as Fatal).
+/// * Any `Err(msg)` is logged (category `logStatusError`) and the C call
+///   returns Error; panics are caught and reported as Fatal.
+pub trait FmuModel: Send + 'static {
+    /// Model name and `modelIdentifier` (a C identifier; the binary inside
+    /// the FMU is called `<MODEL_NAME>.so`).
+    const MODEL_NAME: &'static str;
+    /// FMI 2.0 `guid` / FMI 3.0 `instantiationToken`. It selects the model at
+    /// instantiation when one library registers several models, so it must
+    /// be unique per model; change it whenever the variable table changes.
+    const INSTANTIATION_TOKEN: &'static str;
+    const DESCRIPTION: &'static str;
+
+    /// The variable table. Row index = `var` in the accessors.
+    fn variables() -> &'static [VariableDesc];
+
+    /// Extra unit definitions (on top of [`crate::units::BUILTIN_UNITS`]).
+    fn units() -> &'static [UnitDef] {
+        &[]
+    }
+
+    fn default_experiment() -> DefaultExperiment {
+        DefaultExperiment::default()
+    }
+
+    /// Files packed under `resources/` of the FMU: (relative path, bytes).
+    fn resource_files() -> Vec<(String, Vec<u8>)> {
+        Vec::new()
+    }
+
+    /// Create an instance with all start values applied.
+    fn new(ctx: &InstanceContext) -> Result<Self, String>
+    where
+        Self: Sized;
+
+    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), String>;
+    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, String>;
+    fn set_i32(&mut self, var: usize, _elem: usize, _v: i32) -> Result<(), String> {
+        Err(format!(
+            "variable {var}: Int32 access not implemented by the model"
+        ))
+    }
+    fn get_i32(&mut self, var: usize, _elem: usize) -> Result<i32, String> {
+        Err(format!(
+            "variable {var}: Int32 access not implemented by the model"
+        ))
+    }
+    fn set_bool(&mut self, var: usize, _elem: usize, _v: bool) -> Result<(), String> {
+        Err(format!(
+            "variable {var}: Boolean access not implemented by the model"
+        ))
+    }
+    fn get_bool(&mut self, var: usize, _elem: usize) -> Result<bool, String> {
+        Err(format!(
+            "variable {var}: Boolean access not implemented by the model"
+        ))
+    }
+    fn set_str(&mut self, var: usize, _elem: usize, _v: &str) -> Result<(), String> {
+        Err(format!(
+            "variable {var}: String access not implemented by the model"
+        ))
+    }
+    fn get_str(&mut self, var: usize, _elem: usize) -> Result<String, String> {
+        Err(format!(
+            "variable {var}: String access not implemented by the model"
+        ))
+    }
+
+    /// Called by `EnterInitializationMode` (FMI 2.0: with the values given to
+    /// `fmi2SetupExperiment`).
+    fn enter_initialization(
+        &mut self,
+        _start_time: f64,
+        _stop_time: Option<f64>,
+        _log: &Log,
+    ) -> Result<(), String> {
+        Ok(())
+    }
+    /// Called by `ExitInitializationMode`: build internal objects (e.g. the
+    /// controller) from the parameters set so far.
+    fn exit_initialization(&mut self, log: &Log) -> Result<(), String>;
+    /// Advance from `t` to `t + h`.
+    fn do_step(&mut self, t: f64, h: f64, log: &Log) -> Result<(), String>;
+    /// Called by `Terminate`.
+    fn terminate(&mut self, _log: &Log) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Serialize the complete model state (the wrapper adds header+checksum).
+    fn save_state(&self) -> Result<Vec<u8>, String>;
+    /// Restore a state produced by `save_state` (atomically, see above).
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String>;
+}
+
+/// Helpers for models that serialize with serde + bincode 1.3 (fixed-int
+/// little-endian encoding, `bincode::options()` defaults are *not* used, so the
+/// format is bincode 1.x's stable default `serialize`/`deserialize`).
+pub mod codec {
+    pub fn encode<T: serde::Serialize>(v: &T) -> Result<Vec<u8>, String> {
+        bincode::serialize(v).map_err(|e| format!("state encoding failed: {e}"))
+    }
+    /// Decodes and rejects trailing bytes. Limits allocation to the input size.
+    pub fn decode<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, String> {
+        use bincode::Options;
+        bincode::DefaultOptions::new()
+            .with_fixint_encoding()
+            .with_little_endian()
+            .reject_trailing_bytes()
+            .with_limit(bytes.len() as u64 + 64)
+            .deserialize(bytes)
+            .map_err(|e| format!("state decoding failed: {e}"))
+    }
+}

@@ -1,0 +1,89 @@
+//! The project's two FMUs, implemented (only) through [`crate::FmuModel`]:
+//!
+//! * [`NnController`] (`NnController.fmu`): any controller of `controller-service`
+//!   — by default the two-layer NN of Table 4.3.2 (Ex 4.3.1) — built from a scenario file;
+//! * [`TwoLinkArmFmu`] (`TwoLinkArm.fmu`): the two-link arm plant of chapter 3 from
+//!   `plant-service`.
+//!
+//! Both call exactly the code `plant-service simulate` runs (`ArmControlLaw::torque` /
+//! `advance`, `TwoLinkArm::step_torque`), so a master that follows the sampled-data contract of
+//! `docs/semantics.md` reproduces `simulate` bit for bit.
+
+pub mod error;
+pub mod nn_controller;
+pub mod scenarios;
+pub mod two_link_arm;
+
+pub use error::ModelError;
+pub use nn_controller::NnController;
+pub use two_link_arm::TwoLinkArmFmu;
+
+/// Bit-exact sample times `t_k = t_anchor + k·h` under a master's communication points.
+///
+/// `docs/semantics.md` computes sample times as `k·h`, never accumulated. The master's
+/// `currentCommunicationPoint` is checked by the generic layer against the expected point
+/// (within a tolerance), and the clock re-anchors at the master's point whenever the step size
+/// changes. With a constant `h` from `t_0 = 0` this gives exactly `k as f64 * h`, the times
+/// `simulate` uses.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SampleClock {
+    anchor: f64,
+    step: f64,
+    k: u64,
+}
+
+impl SampleClock {
+    /// A clock standing at `start`.
+    pub fn new(start: f64) -> Self {
+        SampleClock {
+            anchor: start,
+            step: 0.0,
+            k: 0,
+        }
+    }
+
+    /// The current sample time t_k.
+    #[inline]
+    pub fn now(&self) -> f64 {
+        if self.k == 0 {
+            self.anchor
+        } else {
+            self.anchor + self.k as f64 * self.step
+        }
+    }
+
+    /// Moves from the master's communication point `t` by `h`.
+    #[inline]
+    pub fn advance(&mut self, t: f64, h: f64) {
+        if self.k == 0 || h.to_bits() != self.step.to_bits() {
+            self.anchor = t;
+            self.step = h;
+            self.k = 0;
+        }
+        self.k += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SampleClock;
+
+    #[test]
+    fn constant_step_gives_k_times_h() {
+        let mut c = SampleClock::new(0.0);
+        let h = 0.001;
+        for k in 0..10_000u64 {
+            assert_eq!(c.now().to_bits(), (k as f64 * h).to_bits());
+            c.advance(c.now(), h);
+        }
+    }
+
+    #[test]
+    fn step_change_reanchors_at_the_masters_point() {
+        let mut c = SampleClock::new(0.0);
+        c.advance(0.0, 0.1);
+        c.advance(0.1, 0.1);
+        c.advance(0.2, 0.05);
+        assert_eq!(c.now(), 0.2 + 0.05);
+    }
+}

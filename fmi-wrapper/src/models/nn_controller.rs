@@ -1,0 +1,1121 @@
+//! `NnController`: a controller of `controller-service` as a co-simulation FMU.
+//!
+//! # Behaviour (the sampled-data contract of `docs/semantics.md`)
+//!
+//! * At ExitInitializationMode the scenario `resources/<scenario>.toml` is loaded
+//!   ([`shared_types::Scenario::from_toml_str`]), the parameters the master **set** override its
+//!   `[controller]` table, the result is validated again ([`shared_types::Scenario::validate`],
+//!   hence the scenario files' error messages), and the controller is built with
+//!   [`ArmController::from_config`] and the reference with [`Reference::from_config`].
+//! * After the master sets the inputs at `t_k`, reading `tau` (or `r_norm`) returns
+//!   `τ_k = ArmControlLaw::torque(&ArmSample{..})` from those inputs and the controller state at
+//!   `t_k`; `tau` depends directly on the inputs (ModelStructure).
+//! * `DoStep(t_k, h)` computes τ_k first if the master never read it, then calls
+//!   `ArmControlLaw::advance(h)` (one forward-Euler step of the weights, Table 4.3.2) with the
+//!   inputs held.
+//! * The reference: with `use_external_reference = false` (default) the scenario's reference
+//!   evaluated at `t_k` (computed as in [`super::SampleClock`]); with `true` the inputs `qd`,
+//!   `dqd`, `ddqd`.
+//!
+//! # Parameters and the controller kinds
+//!
+//! A parameter the master did not set takes the chosen scenario's value (its start value in
+//! modelDescription.xml is that of the default scenario, Ex 4.3.1, for information). A
+//! parameter that was set but that the chosen kind does not use is an error at
+//! ExitInitializationMode (so that a mistyped experiment fails loudly instead of silently doing
+//! something else).
+//!
+//! | FMU parameter | scenario key | used by |
+//! |---|---|---|
+//! | `Kv` | `kv` (gain on the filtered error r = ė + Λe) | `two_layer_nn`, `flnn`, `no_nn`, `adaptive`, `robust_saturation` |
+//! | `lambda` | `lambda` (Λ) | the same |
+//! | `Kd` | `kv` (derivative gain) | `pd_computed_torque`, `pid_computed_torque`, `pd_gravity`, `independent_joint_pd` |
+//! | `Kp` | `kp` | the same |
+//! | `Ki` | `ki` | `pid_computed_torque` |
+//! | `F`, `kappa` | `f`, `kappa` | `two_layer_nn`, `flnn` |
+//! | `G`, `Kz`, `Zb` | `g`, `kz`, `zb` | `two_layer_nn` |
+//! | `Gamma` | `gamma` | `adaptive` |
+//! | `hidden` | `hidden` | `two_layer_nn`, `flnn` (`basis = "random_sigmoid"` only) |
+//! | `m1`, `m2`, `a1`, `a2`, `g` | `model.*` (the arm the controller believes) | `pd_computed_torque`, `pid_computed_torque`, `pd_gravity`, `adaptive`, `robust_saturation` |
+//!
+//! Setting any of `m1 … g` writes a `[controller.model]` table: the scenario's own model (or the
+//! scenario's plant parameters, which model-based controllers default to) with the set values
+//! replaced.
+//!
+//! `controller` (String, default empty = the scenario's kind) selects another kind; its table
+//! then starts from the scenario's numeric gains that the new kind accepts (`kv`, `lambda`,
+//! `kp`, `ki`, `f`, `g`, `kappa`, `kz`, `zb`, `gamma`, `model`) plus the set parameters; a
+//! required gain that is still missing is an error naming the FMU parameter to set.
+
+use super::{scenarios, ModelError, SampleClock};
+use crate::model::{
+    codec, Causality as C, DefaultExperiment, FmuModel, InstanceContext, Log, Start, VarKind as K,
+    Variability as V, VariableDesc,
+};
+use controller_service::{ArmControlLaw, ArmController, ArmSample, Vec2};
+use serde::{Deserialize, Serialize};
+use shared_types::config::{ControllerConfig, PlantConfig};
+use shared_types::reference::{Reference, SineChannel, MAX_CHANNELS};
+use shared_types::two_link_arm::ArmParams;
+use shared_types::{ConfigError, Scenario};
+use std::path::PathBuf;
+
+// ---- the variable table ------------------------------------------------------------------
+
+/// Index of each variable in [`VARIABLES`].
+pub mod var {
+    pub const Q: usize = 0;
+    pub const DQ: usize = 1;
+    pub const QD: usize = 2;
+    pub const DQD: usize = 3;
+    pub const DDQD: usize = 4;
+    pub const TAU: usize = 5;
+    pub const R_NORM: usize = 6;
+    pub const W_NORM: usize = 7;
+    pub const V_NORM: usize = 8;
+    pub const SCENARIO: usize = 9;
+    pub const CONTROLLER: usize = 10;
+    pub const USE_EXTERNAL_REFERENCE: usize = 11;
+    /// First of the Float64 gain/model parameters (see [`super::GAINS`]).
+    pub const FIRST_GAIN: usize = 12;
+    pub const HIDDEN: usize = FIRST_GAIN + super::GAINS.len();
+}
+
+const INPUTS: &[usize] = &[var::Q, var::DQ, var::QD, var::DQD, var::DDQD];
+
+const FILTERED_ERROR_KINDS: &[&str] = &[
+    "two_layer_nn",
+    "flnn",
+    "no_nn",
+    "adaptive",
+    "robust_saturation",
+];
+const PD_KINDS: &[&str] = &[
+    "pd_computed_torque",
+    "pid_computed_torque",
+    "pd_gravity",
+    "independent_joint_pd",
+];
+const MODEL_BASED_KINDS: &[&str] = &[
+    "pd_computed_torque",
+    "pid_computed_torque",
+    "pd_gravity",
+    "adaptive",
+    "robust_saturation",
+];
+const NN_KINDS: &[&str] = &["two_layer_nn", "flnn"];
+const HIDDEN_KINDS: &[&str] = &["two_layer_nn", "flnn"];
+
+/// Every controller kind (the `kind` strings of the scenario files).
+pub const CONTROLLER_KINDS: &[&str] = &[
+    "pd_computed_torque",
+    "pid_computed_torque",
+    "pd_gravity",
+    "independent_joint_pd",
+    "adaptive",
+    "robust_saturation",
+    "flnn",
+    "two_layer_nn",
+    "no_nn",
+];
+
+/// Where a Float64 parameter goes in the `[controller]` table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Target {
+    /// `controller.<key>`.
+    Key(&'static str),
+    /// `controller.model.<key>`.
+    Model(&'static str),
+}
+
+/// One Float64 parameter of the controller: FMU name, scenario key, the kinds that use it.
+#[derive(Debug, Clone, Copy)]
+pub struct GainParameter {
+    pub name: &'static str,
+    pub target: Target,
+    pub used_by: &'static [&'static str],
+    pub start: f64,
+    pub unit: Option<&'static str>,
+    pub description: &'static str,
+}
+
+const fn gain(
+    name: &'static str,
+    target: Target,
+    used_by: &'static [&'static str],
+    start: f64,
+    unit: Option<&'static str>,
+    description: &'static str,
+) -> GainParameter {
+    GainParameter {
+        name,
+        target,
+        used_by,
+        start,
+        unit,
+        description,
+    }
+}
+
+/// The Float64 parameters, in table order (variables `FIRST_GAIN..`).
+pub const GAINS: [GainParameter; 16] = [
+    gain("Kv", Target::Key("kv"), FILTERED_ERROR_KINDS, 20.0, None, "Kv: gain on the filtered error r = de + lambda e (NN, no_nn, adaptive, robust kinds); unset = the scenario's kv"),
+    gain("lambda", Target::Key("lambda"), FILTERED_ERROR_KINDS, 5.0, Some("1/s"), "Lambda of r = de + Lambda e; unset = the scenario's lambda"),
+    gain("F", Target::Key("f"), NN_KINDS, 10.0, None, "F: output-layer (W) tuning gain, Table 4.3.2; unset = the scenario's f"),
+    gain("G", Target::Key("g"), &["two_layer_nn"], 10.0, None, "G: hidden-layer (V) tuning gain, Table 4.3.2; unset = the scenario's g"),
+    gain("kappa", Target::Key("kappa"), NN_KINDS, 0.01, None, "kappa: e-modification gain; unset = the scenario's kappa"),
+    gain("Kz", Target::Key("kz"), &["two_layer_nn"], 0.1, None, "Kz: robustifying-term gain, Table 4.3.2; unset = the scenario's kz"),
+    gain("Zb", Target::Key("zb"), &["two_layer_nn"], 10.0, None, "Z_B: bound on the ideal weights, Table 4.3.2; unset = the scenario's zb"),
+    gain("Gamma", Target::Key("gamma"), &["adaptive"], 10.0, None, "Gamma: adaptation gain (Ex 3.4.1); unset = the scenario's gamma"),
+    gain("Kp", Target::Key("kp"), PD_KINDS, 100.0, None, "Kp: proportional gain of the PD/PID kinds; unset = the scenario's kp"),
+    gain("Kd", Target::Key("kv"), PD_KINDS, 20.0, None, "Kd: derivative gain of the PD/PID kinds (the scenario's kv of those kinds); unset = the scenario's value"),
+    gain("Ki", Target::Key("ki"), &["pid_computed_torque"], 500.0, None, "Ki: integral gain of pid_computed_torque; unset = the scenario's ki"),
+    gain("m1", Target::Model("m1"), MODEL_BASED_KINDS, 0.8, Some("kg"), "Link-1 mass the model-based controller believes; unset = the scenario's model/plant"),
+    gain("m2", Target::Model("m2"), MODEL_BASED_KINDS, 2.3, Some("kg"), "Link-2 mass the model-based controller believes"),
+    gain("a1", Target::Model("a1"), MODEL_BASED_KINDS, 1.0, Some("m"), "Link-1 length the model-based controller believes"),
+    gain("a2", Target::Model("a2"), MODEL_BASED_KINDS, 1.0, Some("m"), "Link-2 length the model-based controller believes"),
+    gain("g", Target::Model("g"), MODEL_BASED_KINDS, 9.8, Some("m/s2"), "Gravity the model-based controller believes"),
+];
+
+/// Default scenario (Ex 4.3.1, Table 4.3.2).
+pub const DEFAULT_SCENARIO: &str = "ex4_3_1_two_layer_nn";
+
+const fn input(name: &'static str, unit: &'static str, description: &'static str) -> VariableDesc {
+    VariableDesc {
+        len: 2,
+        unit: Some(unit),
+        description,
+        ..VariableDesc::new(
+            name,
+            K::Float64,
+            C::Input,
+            V::Continuous,
+            Start::Float64(0.0),
+        )
+    }
+}
+
+const fn output(
+    name: &'static str,
+    len: usize,
+    unit: Option<&'static str>,
+    depends_on: &'static [usize],
+    description: &'static str,
+) -> VariableDesc {
+    VariableDesc {
+        len,
+        unit,
+        description,
+        depends_on,
+        ..VariableDesc::new(name, K::Float64, C::Output, V::Continuous, Start::None)
+    }
+}
+
+const fn gain_var(i: usize) -> VariableDesc {
+    let g = &GAINS[i];
+    VariableDesc {
+        unit: g.unit,
+        description: g.description,
+        ..VariableDesc::new(
+            g.name,
+            K::Float64,
+            C::Parameter,
+            V::Fixed,
+            Start::Float64(g.start),
+        )
+    }
+}
+
+/// The variable table: the C API and modelDescription.xml are both derived from it.
+pub static VARIABLES: [VariableDesc; var::HIDDEN + 1] = [
+    input("q", "rad", "Measured joint angles q_k"),
+    input("dq", "rad/s", "Measured joint rates dq_k"),
+    input("qd", "rad", "Desired joint angles (used only if use_external_reference)"),
+    input("dqd", "rad/s", "Desired joint rates (used only if use_external_reference)"),
+    input("ddqd", "rad/s2", "Desired joint accelerations (used only if use_external_reference)"),
+    output("tau", 2, Some("N.m"), INPUTS, "Joint torques tau_k from the inputs and the controller state at t_k"),
+    output("r_norm", 1, None, INPUTS, "Norm of the filtered tracking error r = de + Lambda e at t_k"),
+    output("W_norm", 1, None, &[], "Frobenius norm of the output-layer weights W at t_k (0 for kinds without W)"),
+    output("V_norm", 1, None, &[], "Frobenius norm of the hidden-layer weights V at t_k (0 for kinds without V)"),
+    VariableDesc {
+        description: "Scenario file in resources/ (name without .toml); its parameters are the defaults",
+        ..VariableDesc::new("scenario", K::String, C::Parameter, V::Fixed, Start::String(DEFAULT_SCENARIO))
+    },
+    VariableDesc {
+        description: "Controller kind overriding the scenario's (pd_computed_torque, pid_computed_torque, pd_gravity, independent_joint_pd, adaptive, robust_saturation, flnn, two_layer_nn, no_nn); empty = the scenario's",
+        ..VariableDesc::new("controller", K::String, C::Parameter, V::Fixed, Start::String(""))
+    },
+    VariableDesc {
+        description: "false: the scenario's reference evaluated at t_k; true: read qd, dqd, ddqd from the inputs",
+        ..VariableDesc::new("use_external_reference", K::Boolean, C::Parameter, V::Fixed, Start::Boolean(false))
+    },
+    gain_var(0),
+    gain_var(1),
+    gain_var(2),
+    gain_var(3),
+    gain_var(4),
+    gain_var(5),
+    gain_var(6),
+    gain_var(7),
+    gain_var(8),
+    gain_var(9),
+    gain_var(10),
+    gain_var(11),
+    gain_var(12),
+    gain_var(13),
+    gain_var(14),
+    gain_var(15),
+    VariableDesc {
+        description: "Hidden neurons L of the two-layer NN (1..=64) or of the FLNN random-sigmoid basis; unset = the scenario's hidden",
+        ..VariableDesc::new("hidden", K::Int32, C::StructuralParameter, V::Fixed, Start::Int32(10))
+    },
+];
+
+// ---- the model -----------------------------------------------------------------------------
+
+/// The arm inputs at the current communication point.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+struct ArmInputs {
+    q: [f64; 2],
+    dq: [f64; 2],
+    qd: [f64; 2],
+    dqd: [f64; 2],
+    ddqd: [f64; 2],
+}
+
+/// What the master set (only set values override the scenario).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+struct ParameterOverrides {
+    scenario: Option<String>,
+    controller: Option<String>,
+    use_external_reference: bool,
+    gains: [Option<f64>; GAINS.len()],
+    hidden: Option<i32>,
+}
+
+/// Serializable image of a [`Reference`] (exact f64 values).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+enum ReferenceImage {
+    Sinusoid { channels: Vec<[f64; 4]> },
+    Constant { value: Vec<f64> },
+}
+
+impl ReferenceImage {
+    fn of(r: &Reference) -> Self {
+        match r {
+            Reference::Sinusoid { channels, len } => ReferenceImage::Sinusoid {
+                channels: channels[..*len]
+                    .iter()
+                    .map(|c| [c.amplitude, c.omega, c.phase, c.offset])
+                    .collect(),
+            },
+            Reference::Constant { value, len } => ReferenceImage::Constant {
+                value: value[..*len].to_vec(),
+            },
+        }
+    }
+
+    fn build(&self) -> Result<Reference, ModelError> {
+        let too_many = |n: usize| {
+            ModelError::State(format!(
+                "reference with {n} channels (at most {MAX_CHANNELS})"
+            ))
+        };
+        Ok(match self {
+            ReferenceImage::Sinusoid { channels } => {
+                if channels.len() > MAX_CHANNELS {
+                    return Err(too_many(channels.len()));
+                }
+                let mut out = [SineChannel {
+                    amplitude: 0.0,
+                    omega: 0.0,
+                    phase: 0.0,
+                    offset: 0.0,
+                }; MAX_CHANNELS];
+                for (o, c) in out.iter_mut().zip(channels) {
+                    *o = SineChannel {
+                        amplitude: c[0],
+                        omega: c[1],
+                        phase: c[2],
+                        offset: c[3],
+                    };
+                }
+                Reference::Sinusoid {
+                    channels: out,
+                    len: channels.len(),
+                }
+            }
+            ReferenceImage::Constant { value } => {
+                if value.len() > MAX_CHANNELS {
+                    return Err(too_many(value.len()));
+                }
+                let mut v = [0.0; MAX_CHANNELS];
+                v[..value.len()].copy_from_slice(value);
+                Reference::Constant {
+                    value: v,
+                    len: value.len(),
+                }
+            }
+        })
+    }
+}
+
+/// The built controller (after ExitInitializationMode).
+#[derive(Debug, Clone)]
+struct Running {
+    law: ArmController,
+    reference: Reference,
+    /// The effective `[controller]` after the overrides (for the parameter getters).
+    config: ControllerConfig,
+    plant_params: ArmParams,
+}
+
+/// What [`FmuModel::save_state`] writes (bincode): everything that influences the future.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Snapshot {
+    inputs: ArmInputs,
+    overrides: ParameterOverrides,
+    running: Option<RunningImage>,
+    clock: SampleClock,
+    tau: [f64; 2],
+    r_norm: f64,
+    torque_is_current: bool,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct RunningImage {
+    law: ArmController,
+    reference: ReferenceImage,
+    /// The effective controller table as TOML (the config enum is internally tagged, which
+    /// bincode cannot decode).
+    config_toml: String,
+    plant_params: ArmParams,
+}
+
+/// The controller FMU. See the [module docs](self).
+#[derive(Debug, Clone)]
+pub struct NnController {
+    inputs: ArmInputs,
+    overrides: ParameterOverrides,
+    resource_dir: Option<PathBuf>,
+    running: Option<Running>,
+    clock: SampleClock,
+    tau: [f64; 2],
+    r_norm: f64,
+    /// τ_k and ‖r‖ have been computed from the current inputs at the current t_k.
+    torque_is_current: bool,
+}
+
+impl NnController {
+    /// A controller with all start values, reading scenarios from `resource_dir` (or the
+    /// embedded copies).
+    pub fn with_resources(resource_dir: Option<PathBuf>) -> Self {
+        NnController {
+            inputs: ArmInputs::default(),
+            overrides: ParameterOverrides::default(),
+            resource_dir,
+            running: None,
+            clock: SampleClock::new(0.0),
+            tau: [0.0; 2],
+            r_norm: 0.0,
+            torque_is_current: false,
+        }
+    }
+
+    fn scenario_name(&self) -> &str {
+        self.overrides
+            .scenario
+            .as_deref()
+            .unwrap_or(DEFAULT_SCENARIO)
+    }
+
+    /// τ_k from the current inputs and the controller state at t_k (once per t_k and inputs).
+    #[inline]
+    fn ensure_torque(&mut self) {
+        if self.torque_is_current {
+            return;
+        }
+        let Some(run) = self.running.as_mut() else {
+            return;
+        };
+        let i = &self.inputs;
+        let (qd, dqd, ddqd) = if self.overrides.use_external_reference {
+            (Vec2::from(i.qd), Vec2::from(i.dqd), Vec2::from(i.ddqd))
+        } else {
+            run.reference.joint2(self.clock.now())
+        };
+        let sample = ArmSample {
+            q: Vec2::from(i.q),
+            dq: Vec2::from(i.dq),
+            qd,
+            dqd,
+            ddqd,
+        };
+        let tau = run.law.torque(&sample);
+        self.tau = [tau[0], tau[1]];
+        self.r_norm = run.law.r_norm();
+        self.torque_is_current = true;
+    }
+
+    fn named_state(&self, name: &str) -> f64 {
+        self.running
+            .as_ref()
+            .and_then(|r| {
+                r.law
+                    .named_state()
+                    .find(|(n, _)| *n == name)
+                    .map(|(_, v)| v)
+            })
+            .unwrap_or(0.0)
+    }
+
+    /// The scenario with the master's overrides applied and validated.
+    pub fn effective_scenario(&self) -> Result<Scenario, ModelError> {
+        let (file, text) = scenarios::read(self.scenario_name(), self.resource_dir.as_deref())?;
+        let shown = PathBuf::from("resources").join(&file);
+        let stem = file.trim_end_matches(".toml");
+        let mut scenario =
+            Scenario::from_toml_str(&text, &shown, stem).map_err(|source| ModelError::Config {
+                source,
+                hint: String::new(),
+            })?;
+        scenario.controller = self.overridden_controller(&scenario)?;
+        scenario.validate(&shown).map_err(|source| {
+            let hint = match &source {
+                ConfigError::InvalidValue { key, .. } => {
+                    fmu_parameter_of(scenario.controller.kind(), key)
+                        .map(|p| format!(" (FMU parameter `{p}`)"))
+                        .unwrap_or_default()
+                }
+                _ => String::new(),
+            };
+            ModelError::Config { source, hint }
+        })?;
+        Ok(scenario)
+    }
+
+    fn overridden_controller(&self, scenario: &Scenario) -> Result<ControllerConfig, ModelError> {
+        let o = &self.overrides;
+        let scenario_kind = scenario.controller.kind();
+        let kind = match o.controller.as_deref() {
+            None | Some("") => scenario_kind.to_owned(),
+            Some(k) if CONTROLLER_KINDS.contains(&k) => k.to_owned(),
+            Some(k) => {
+                return Err(ModelError::ControllerOverride(format!(
+                    "unknown controller kind {k:?}; expected one of {}",
+                    CONTROLLER_KINDS.join(", ")
+                )))
+            }
+        };
+        let nothing_set =
+            kind == scenario_kind && o.gains.iter().all(Option::is_none) && o.hidden.is_none();
+        if nothing_set {
+            return Ok(scenario.controller.clone());
+        }
+        // Reject set parameters the chosen kind does not use.
+        for (g, v) in GAINS.iter().zip(&o.gains) {
+            if v.is_some() && !g.used_by.contains(&kind.as_str()) {
+                return Err(ModelError::UnusedParameter {
+                    parameter: g.name,
+                    kind,
+                    users: g.used_by.join(", "),
+                });
+            }
+        }
+        if o.hidden.is_some() && !HIDDEN_KINDS.contains(&kind.as_str()) {
+            return Err(ModelError::UnusedParameter {
+                parameter: "hidden",
+                kind,
+                users: HIDDEN_KINDS.join(", "),
+            });
+        }
+        let scenario_table = match toml::Value::try_from(&scenario.controller) {
+            Ok(toml::Value::Table(t)) => t,
+            Ok(_) | Err(_) => {
+                return Err(ModelError::ControllerOverride(
+                    "the scenario's controller table does not serialize".into(),
+                ))
+            }
+        };
+        let mut table = if kind == scenario_kind {
+            scenario_table
+        } else {
+            const CARRIED: &[&str] = &[
+                "kv", "lambda", "kp", "ki", "f", "g", "kappa", "kz", "zb", "gamma", "model",
+            ];
+            let mut t = toml::map::Map::new();
+            for key in CARRIED {
+                if accepts(&kind, key) {
+                    if let Some(v) = scenario_table.get(*key) {
+                        t.insert((*key).to_owned(), v.clone());
+                    }
+                }
+            }
+            t.insert("kind".into(), toml::Value::String(kind.clone()));
+            t
+        };
+        let PlantConfig::TwoLinkArm(arm) = &scenario.plant;
+        for (g, v) in GAINS.iter().zip(&o.gains) {
+            let Some(v) = *v else { continue };
+            match g.target {
+                Target::Key(key) => {
+                    table.insert(key.to_owned(), toml::Value::Float(v));
+                }
+                Target::Model(key) => {
+                    let model = table.entry("model").or_insert_with(|| {
+                        let p = arm.params();
+                        let mut m = toml::map::Map::new();
+                        for (k, x) in [
+                            ("m1", p.m1),
+                            ("m2", p.m2),
+                            ("a1", p.a1),
+                            ("a2", p.a2),
+                            ("g", p.g),
+                        ] {
+                            m.insert(k.to_owned(), toml::Value::Float(x));
+                        }
+                        toml::Value::Table(m)
+                    });
+                    if let toml::Value::Table(m) = model {
+                        m.insert(key.to_owned(), toml::Value::Float(v));
+                    }
+                }
+            }
+        }
+        if let Some(h) = o.hidden {
+            if h < 1 {
+                return Err(ModelError::InvalidParameter {
+                    parameter: "hidden",
+                    value: h.to_string(),
+                    reason: "must be in 1..=64",
+                });
+            }
+            table.insert("hidden".into(), toml::Value::Integer(i64::from(h)));
+        }
+        toml::Value::Table(table)
+            .try_into::<ControllerConfig>()
+            .map_err(|e| {
+                let msg = e.to_string();
+                let hint = missing_field(&msg)
+                    .and_then(|key| fmu_parameter_of(&kind, &format!("controller.{key}")))
+                    .map(|p| format!(" (set the FMU parameter `{p}`)"))
+                    .unwrap_or_default();
+                ModelError::ControllerOverride(format!(
+                    "controller kind `{kind}`: {}{hint}",
+                    msg.trim_end()
+                ))
+            })
+    }
+
+    /// The effective value of Float64 parameter `i`: what the master set, else (after
+    /// ExitInitializationMode) the value the controller uses, else the start value.
+    fn gain_value(&self, i: usize) -> f64 {
+        if let Some(v) = self.overrides.gains[i] {
+            return v;
+        }
+        let g = &GAINS[i];
+        let Some(run) = &self.running else {
+            return g.start;
+        };
+        if !g.used_by.contains(&run.config.kind()) {
+            return g.start;
+        }
+        let table = match toml::Value::try_from(&run.config) {
+            Ok(toml::Value::Table(t)) => t,
+            _ => return g.start,
+        };
+        let as_f64 = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+        match g.target {
+            Target::Key(k) => table.get(k).and_then(as_f64).unwrap_or(g.start),
+            Target::Model(k) => {
+                let p = run.plant_params;
+                let fallback = match k {
+                    "m1" => p.m1,
+                    "m2" => p.m2,
+                    "a1" => p.a1,
+                    "a2" => p.a2,
+                    _ => p.g,
+                };
+                table
+                    .get("model")
+                    .and_then(|m| m.get(k))
+                    .and_then(as_f64)
+                    .unwrap_or(fallback)
+            }
+        }
+    }
+
+    fn hidden_value(&self) -> i32 {
+        if let Some(h) = self.overrides.hidden {
+            return h;
+        }
+        match self.running.as_ref().map(|r| &r.config) {
+            Some(ControllerConfig::TwoLayerNn { hidden, .. }) => *hidden as i32,
+            Some(ControllerConfig::Flnn {
+                hidden: Some(h), ..
+            }) => *h as i32,
+            _ => 10,
+        }
+    }
+
+    fn snapshot(&self) -> Result<Snapshot, ModelError> {
+        let running = match &self.running {
+            None => None,
+            Some(r) => Some(RunningImage {
+                law: r.law.clone(),
+                reference: ReferenceImage::of(&r.reference),
+                config_toml: toml::to_string(&r.config)
+                    .map_err(|e| ModelError::State(format!("controller table: {e}")))?,
+                plant_params: r.plant_params,
+            }),
+        };
+        Ok(Snapshot {
+            inputs: self.inputs,
+            overrides: self.overrides.clone(),
+            running,
+            clock: self.clock,
+            tau: self.tau,
+            r_norm: self.r_norm,
+            torque_is_current: self.torque_is_current,
+        })
+    }
+
+    fn restore(&mut self, s: Snapshot) -> Result<(), ModelError> {
+        let running = match s.running {
+            None => None,
+            Some(r) => {
+                let config: ControllerConfig = toml::from_str(&r.config_toml).map_err(|e| {
+                    ModelError::State(format!("controller table in the state: {e}"))
+                })?;
+                Some(Running {
+                    law: r.law,
+                    reference: r.reference.build()?,
+                    config,
+                    plant_params: r.plant_params,
+                })
+            }
+        };
+        // assign only once everything decoded (atomic)
+        self.inputs = s.inputs;
+        self.overrides = s.overrides;
+        self.running = running;
+        self.clock = s.clock;
+        self.tau = s.tau;
+        self.r_norm = s.r_norm;
+        self.torque_is_current = s.torque_is_current;
+        Ok(())
+    }
+}
+
+/// Does controller kind `kind` accept scenario key `key`?
+fn accepts(kind: &str, key: &str) -> bool {
+    let keys: &[&str] = match kind {
+        "pd_computed_torque" | "pd_gravity" => &["kp", "kv", "model"],
+        "pid_computed_torque" => &["kp", "kv", "ki", "model"],
+        "independent_joint_pd" => &["kp", "kv"],
+        "adaptive" => &["kv", "lambda", "gamma", "model"],
+        "robust_saturation" => &["kv", "lambda", "model"],
+        "flnn" => &["kv", "lambda", "f", "kappa"],
+        "two_layer_nn" => &["kv", "lambda", "f", "g", "kappa", "kz", "zb"],
+        "no_nn" => &["kv", "lambda"],
+        _ => &[],
+    };
+    keys.contains(&key)
+}
+
+/// The FMU parameter that writes scenario key `key` (`controller.kv`, `controller.model.m1`)
+/// for controller kind `kind`.
+fn fmu_parameter_of(kind: &str, key: &str) -> Option<&'static str> {
+    let key = key.strip_prefix("controller.")?;
+    if key == "hidden" {
+        return Some("hidden");
+    }
+    GAINS
+        .iter()
+        .find(|g| {
+            g.used_by.contains(&kind)
+                && match g.target {
+                    Target::Key(k) => k == key,
+                    Target::Model(k) => key.strip_prefix("model.") == Some(k),
+                }
+        })
+        .map(|g| g.name)
+}
+
+/// The key of a serde "missing field `kp`" message.
+fn missing_field(msg: &str) -> Option<&str> {
+    let rest = &msg[msg.find("missing field `")? + "missing field `".len()..];
+    Some(&rest[..rest.find('`')?])
+}
+
+impl FmuModel for NnController {
+    const MODEL_NAME: &'static str = "NnController";
+    const INSTANTIATION_TOKEN: &'static str = "{8f2b6c1e-4c1a-4e55-9a3f-2d6b1e7c4a11}";
+    const DESCRIPTION: &'static str = "Robot-arm controller of Lewis, Jagannathan & Yesildirek (1999), default the two-layer NN of Table 4.3.2 (Ex 4.3.1), built from a scenario file";
+
+    fn variables() -> &'static [VariableDesc] {
+        &VARIABLES
+    }
+    fn default_experiment() -> DefaultExperiment {
+        DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 10.0,
+            step_size: 0.001,
+            tolerance: None,
+        }
+    }
+    fn resource_files() -> Vec<(String, Vec<u8>)> {
+        scenarios::resource_files()
+    }
+    fn new(ctx: &InstanceContext) -> Result<Self, String> {
+        Ok(NnController::with_resources(ctx.resource_dir.clone()))
+    }
+
+    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), String> {
+        let i = &mut self.inputs;
+        match var {
+            var::Q => i.q[elem] = v,
+            var::DQ => i.dq[elem] = v,
+            var::QD => i.qd[elem] = v,
+            var::DQD => i.dqd[elem] = v,
+            var::DDQD => i.ddqd[elem] = v,
+            g if (var::FIRST_GAIN..var::HIDDEN).contains(&g) => {
+                self.overrides.gains[g - var::FIRST_GAIN] = Some(v)
+            }
+            _ => {
+                return Err(ModelError::Access {
+                    var,
+                    kind: "Float64",
+                }
+                .into())
+            }
+        }
+        self.torque_is_current = false;
+        Ok(())
+    }
+
+    #[inline]
+    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, String> {
+        let i = &self.inputs;
+        Ok(match var {
+            var::Q => i.q[elem],
+            var::DQ => i.dq[elem],
+            var::QD => i.qd[elem],
+            var::DQD => i.dqd[elem],
+            var::DDQD => i.ddqd[elem],
+            var::TAU => {
+                self.ensure_torque();
+                self.tau[elem]
+            }
+            var::R_NORM => {
+                self.ensure_torque();
+                self.r_norm
+            }
+            var::W_NORM => self.named_state("W_norm"),
+            var::V_NORM => self.named_state("V_norm"),
+            g if (var::FIRST_GAIN..var::HIDDEN).contains(&g) => {
+                self.gain_value(g - var::FIRST_GAIN)
+            }
+            _ => {
+                return Err(ModelError::Access {
+                    var,
+                    kind: "Float64",
+                }
+                .into())
+            }
+        })
+    }
+
+    fn set_i32(&mut self, var: usize, _elem: usize, v: i32) -> Result<(), String> {
+        match var {
+            var::HIDDEN => {
+                self.overrides.hidden = Some(v);
+                Ok(())
+            }
+            _ => Err(ModelError::Access { var, kind: "Int32" }.into()),
+        }
+    }
+    fn get_i32(&mut self, var: usize, _elem: usize) -> Result<i32, String> {
+        match var {
+            var::HIDDEN => Ok(self.hidden_value()),
+            _ => Err(ModelError::Access { var, kind: "Int32" }.into()),
+        }
+    }
+    fn set_bool(&mut self, var: usize, _elem: usize, v: bool) -> Result<(), String> {
+        match var {
+            var::USE_EXTERNAL_REFERENCE => {
+                self.overrides.use_external_reference = v;
+                self.torque_is_current = false;
+                Ok(())
+            }
+            _ => Err(ModelError::Access {
+                var,
+                kind: "Boolean",
+            }
+            .into()),
+        }
+    }
+    fn get_bool(&mut self, var: usize, _elem: usize) -> Result<bool, String> {
+        match var {
+            var::USE_EXTERNAL_REFERENCE => Ok(self.overrides.use_external_reference),
+            _ => Err(ModelError::Access {
+                var,
+                kind: "Boolean",
+            }
+            .into()),
+        }
+    }
+    fn set_str(&mut self, var: usize, _elem: usize, v: &str) -> Result<(), String> {
+        match var {
+            var::SCENARIO => self.overrides.scenario = Some(v.to_owned()),
+            var::CONTROLLER => self.overrides.controller = Some(v.to_owned()),
+            _ => {
+                return Err(ModelError::Access {
+                    var,
+                    kind: "String",
+                }
+                .into())
+            }
+        }
+        Ok(())
+    }
+    fn get_str(&mut self, var: usize, _elem: usize) -> Result<String, String> {
+        match var {
+            var::SCENARIO => Ok(self.scenario_name().to_owned()),
+            var::CONTROLLER => Ok(match (&self.running, &self.overrides.controller) {
+                (Some(r), _) => r.config.kind().to_owned(),
+                (None, Some(k)) => k.clone(),
+                (None, None) => String::new(),
+            }),
+            _ => Err(ModelError::Access {
+                var,
+                kind: "String",
+            }
+            .into()),
+        }
+    }
+
+    fn enter_initialization(
+        &mut self,
+        start_time: f64,
+        _stop_time: Option<f64>,
+        _log: &Log,
+    ) -> Result<(), String> {
+        self.clock = SampleClock::new(start_time);
+        self.torque_is_current = false;
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self, log: &Log) -> Result<(), String> {
+        let scenario = self.effective_scenario()?;
+        let PlantConfig::TwoLinkArm(arm) = &scenario.plant;
+        let plant_params = arm.params();
+        let law = ArmController::from_config(&scenario.controller, &plant_params);
+        let reference = Reference::from_config(&scenario.reference);
+        log.info(&format!(
+            "NnController: scenario {}, controller {}, reference {}, overrides: {}",
+            scenario.name,
+            scenario.controller.kind(),
+            if self.overrides.use_external_reference {
+                "from the inputs qd/dqd/ddqd"
+            } else {
+                "the scenario's"
+            },
+            {
+                let set: Vec<String> = GAINS
+                    .iter()
+                    .zip(&self.overrides.gains)
+                    .filter_map(|(g, v)| v.map(|v| format!("{} = {v}", g.name)))
+                    .chain(self.overrides.hidden.map(|h| format!("hidden = {h}")))
+                    .collect();
+                if set.is_empty() {
+                    "none".to_owned()
+                } else {
+                    set.join(", ")
+                }
+            }
+        ));
+        self.running = Some(Running {
+            law,
+            reference,
+            config: scenario.controller,
+            plant_params,
+        });
+        self.torque_is_current = false;
+        Ok(())
+    }
+
+    #[inline]
+    fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), String> {
+        self.ensure_torque();
+        if let Some(run) = self.running.as_mut() {
+            run.law.advance(h);
+        }
+        self.clock.advance(t, h);
+        self.torque_is_current = false;
+        Ok(())
+    }
+
+    fn save_state(&self) -> Result<Vec<u8>, String> {
+        codec::encode(&self.snapshot()?)
+    }
+
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let s: Snapshot = codec::decode(bytes)?;
+        self.restore(s).map_err(String::from)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn built(set: impl FnOnce(&mut NnController)) -> Result<NnController, String> {
+        let mut c = NnController::with_resources(None);
+        set(&mut c);
+        c.enter_initialization(0.0, None, &Log::discard())?;
+        c.exit_initialization(&Log::discard())?;
+        Ok(c)
+    }
+
+    fn gain_index(name: &str) -> usize {
+        var::FIRST_GAIN + GAINS.iter().position(|g| g.name == name).unwrap()
+    }
+
+    #[test]
+    fn table_matches_the_gain_list() {
+        for (i, g) in GAINS.iter().enumerate() {
+            assert_eq!(VARIABLES[var::FIRST_GAIN + i].name, g.name);
+        }
+        assert_eq!(VARIABLES[var::HIDDEN].name, "hidden");
+        assert!(crate::validate_model(&crate::ModelEntry::of::<NnController>()).is_empty());
+    }
+
+    #[test]
+    fn unset_parameters_come_from_the_scenario() {
+        let mut c = built(|c| c.set_str(var::SCENARIO, 0, "ex4_no_nn").unwrap()).unwrap();
+        assert_eq!(c.get_str(var::CONTROLLER, 0).unwrap(), "no_nn");
+        assert_eq!(c.get_f64(gain_index("Kv"), 0).unwrap(), 20.0);
+    }
+
+    #[test]
+    fn set_gain_overrides_and_invalid_gain_is_reported_with_the_fmu_name() {
+        let mut c = built(|c| c.set_f64(gain_index("Kv"), 0, 7.5).unwrap()).unwrap();
+        assert_eq!(c.get_f64(gain_index("Kv"), 0).unwrap(), 7.5);
+        match &c.running.as_ref().unwrap().config {
+            ControllerConfig::TwoLayerNn { kv, .. } => assert_eq!(*kv, 7.5),
+            other => panic!("{other:?}"),
+        }
+        let e = built(|c| c.set_f64(gain_index("Kv"), 0, -1.0).unwrap()).unwrap_err();
+        assert!(e.contains("controller.kv") && e.contains("`Kv`"), "{e}");
+    }
+
+    #[test]
+    fn parameter_unused_by_the_kind_is_rejected() {
+        let e = built(|c| c.set_f64(gain_index("Gamma"), 0, 3.0).unwrap()).unwrap_err();
+        assert!(
+            e.contains("Gamma") && e.contains("two_layer_nn") && e.contains("adaptive"),
+            "{e}"
+        );
+        let e = built(|c| c.set_f64(gain_index("Kd"), 0, 3.0).unwrap()).unwrap_err();
+        assert!(e.contains("Kd"), "{e}");
+    }
+
+    #[test]
+    fn kind_override_carries_gains_and_names_missing_ones() {
+        let c = built(|c| c.set_str(var::CONTROLLER, 0, "no_nn").unwrap()).unwrap();
+        assert_eq!(
+            c.running.as_ref().unwrap().config,
+            ControllerConfig::NoNn {
+                kv: 20.0,
+                lambda: 5.0
+            }
+        );
+        let e =
+            built(|c| c.set_str(var::CONTROLLER, 0, "pd_computed_torque").unwrap()).unwrap_err();
+        assert!(e.contains("kp") && e.contains("`Kp`"), "{e}");
+        let c = built(|c| {
+            c.set_str(var::CONTROLLER, 0, "pd_computed_torque").unwrap();
+            c.set_f64(gain_index("Kp"), 0, 100.0).unwrap();
+            c.set_f64(gain_index("Kd"), 0, 20.0).unwrap();
+            c.set_f64(gain_index("m2"), 0, 2.0).unwrap();
+        })
+        .unwrap();
+        match &c.running.as_ref().unwrap().config {
+            ControllerConfig::PdComputedTorque {
+                kp,
+                kv,
+                model: Some(m),
+            } => {
+                assert_eq!((*kp, *kv, m.m1, m.m2), (100.0, 20.0, 0.8, 2.0));
+            }
+            other => panic!("{other:?}"),
+        }
+        let e = built(|c| c.set_str(var::CONTROLLER, 0, "fuzzy").unwrap()).unwrap_err();
+        assert!(e.contains("unknown controller kind"), "{e}");
+    }
+
+    #[test]
+    fn unknown_scenario_and_bad_hidden_are_errors() {
+        let e = built(|c| c.set_str(var::SCENARIO, 0, "../etc/passwd").unwrap()).unwrap_err();
+        assert!(
+            e.contains("unknown scenario") && e.contains("ex4_3_1_two_layer_nn"),
+            "{e}"
+        );
+        let e = built(|c| c.set_i32(var::HIDDEN, 0, 0).unwrap()).unwrap_err();
+        assert!(e.contains("hidden"), "{e}");
+        let e = built(|c| c.set_i32(var::HIDDEN, 0, 65).unwrap()).unwrap_err();
+        assert!(e.contains("controller.hidden"), "{e}");
+    }
+
+    #[test]
+    fn every_shipped_scenario_builds() {
+        for (file, _) in scenarios::SCENARIO_FILES {
+            let name = file.trim_end_matches(".toml").to_owned();
+            built(|c| c.set_str(var::SCENARIO, 0, &name).unwrap())
+                .unwrap_or_else(|e| panic!("{file}: {e}"));
+        }
+    }
+
+    #[test]
+    fn state_round_trip_is_exact() {
+        let mut a = built(|_| {}).unwrap();
+        for k in 0..50 {
+            a.set_f64(var::Q, 0, 0.01 * k as f64).unwrap();
+            let _ = a.get_f64(var::TAU, 0).unwrap();
+            a.do_step(k as f64 * 1e-3, 1e-3, &Log::discard()).unwrap();
+        }
+        let blob = a.save_state().unwrap();
+        let mut b = NnController::with_resources(None);
+        b.load_state(&blob).unwrap();
+        for k in 50..100 {
+            for m in [&mut a, &mut b] {
+                m.set_f64(var::DQ, 1, 0.02 * k as f64).unwrap();
+            }
+            assert_eq!(
+                a.get_f64(var::TAU, 1).unwrap().to_bits(),
+                b.get_f64(var::TAU, 1).unwrap().to_bits()
+            );
+            assert_eq!(
+                a.get_f64(var::W_NORM, 0).unwrap().to_bits(),
+                b.get_f64(var::W_NORM, 0).unwrap().to_bits()
+            );
+            a.do_step(k as f64 * 1e-3, 1e-3, &Log::discard()).unwrap();
+            b.do_step(k as f64 * 1e-3, 1e-3, &Log::discard()).unwrap();
+        }
+        assert!(b.load_state(&blob[..blob.len() - 3]).is_err());
+    }
+
+    #[test]
+    fn unused_path_helpers() {
+        assert_eq!(missing_field("missing field `kp` in ..."), Some("kp"));
+        assert_eq!(fmu_parameter_of("pd_gravity", "controller.kv"), Some("Kd"));
+        assert_eq!(fmu_parameter_of("no_nn", "controller.kv"), Some("Kv"));
+        assert_eq!(
+            fmu_parameter_of("adaptive", "controller.model.m1"),
+            Some("m1")
+        );
+        assert!(Path::new(DEFAULT_SCENARIO).extension().is_none());
+    }
+}

@@ -1,0 +1,386 @@
+//! `TwoLinkArm`: the two-link planar elbow arm of chapter 3 (Table 3.2.1 model) as a
+//! co-simulation FMU.
+//!
+//! `DoStep(t, h)` is [`TwoLinkArm::step_torque`]`(t, h, tau)` — classic RK4 with `substeps`
+//! equal sub-steps and the torque input held over the step (zero-order hold), the very code
+//! `plant-service simulate` runs. No friction and no disturbance (the arm of Ex 3.4.1/4.3.1).
+
+use super::ModelError;
+use crate::model::{
+    codec, Causality as C, DefaultExperiment, FmuModel, InstanceContext, Log, Start, VarKind as K,
+    Variability as V, VariableDesc,
+};
+use plant_service::two_link_arm::TwoLinkArm;
+use serde::{Deserialize, Serialize};
+use shared_types::two_link_arm::ArmParams;
+use shared_types::Vec2;
+
+/// Index of each variable in [`VARIABLES`].
+pub mod var {
+    pub const TAU: usize = 0;
+    pub const Q: usize = 1;
+    pub const DQ: usize = 2;
+    pub const M1: usize = 3;
+    pub const M2: usize = 4;
+    pub const A1: usize = 5;
+    pub const A2: usize = 6;
+    pub const G: usize = 7;
+    pub const Q0: usize = 8;
+    pub const DQ0: usize = 9;
+    pub const SUBSTEPS: usize = 10;
+}
+
+const fn param(
+    name: &'static str,
+    unit: &'static str,
+    start: f64,
+    description: &'static str,
+) -> VariableDesc {
+    VariableDesc {
+        unit: Some(unit),
+        description,
+        ..VariableDesc::new(
+            name,
+            K::Float64,
+            C::Parameter,
+            V::Fixed,
+            Start::Float64(start),
+        )
+    }
+}
+
+/// The variable table (Ex 3.4.1 arm by default: m1 = 0.8, m2 = 2.3, a1 = a2 = 1, g = 9.8).
+pub static VARIABLES: [VariableDesc; 11] = [
+    VariableDesc {
+        len: 2,
+        unit: Some("N.m"),
+        description: "Joint torques, held over the step",
+        ..VariableDesc::new(
+            "tau",
+            K::Float64,
+            C::Input,
+            V::Continuous,
+            Start::Float64(0.0),
+        )
+    },
+    VariableDesc {
+        len: 2,
+        unit: Some("rad"),
+        description: "Joint angles",
+        ..VariableDesc::new("q", K::Float64, C::Output, V::Continuous, Start::None)
+    },
+    VariableDesc {
+        len: 2,
+        unit: Some("rad/s"),
+        description: "Joint rates",
+        ..VariableDesc::new("dq", K::Float64, C::Output, V::Continuous, Start::None)
+    },
+    param("m1", "kg", 0.8, "Mass of link 1"),
+    param("m2", "kg", 2.3, "Mass of link 2"),
+    param("a1", "m", 1.0, "Length of link 1"),
+    param("a2", "m", 1.0, "Length of link 2"),
+    param("g", "m/s2", 9.8, "Gravity"),
+    VariableDesc {
+        len: 2,
+        ..param("q0", "rad", 0.0, "Initial joint angles")
+    },
+    VariableDesc {
+        len: 2,
+        ..param("dq0", "rad/s", 0.0, "Initial joint rates")
+    },
+    VariableDesc {
+        description: "RK4 sub-steps per communication step (1..=10000)",
+        ..VariableDesc::new(
+            "substeps",
+            K::Int32,
+            C::Parameter,
+            V::Fixed,
+            Start::Int32(1),
+        )
+    },
+];
+
+/// The plant FMU.
+#[derive(Debug, Clone)]
+pub struct TwoLinkArmFmu {
+    setup: ArmSetup,
+    tau: [f64; 2],
+    arm: Option<TwoLinkArm>,
+}
+
+/// The parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+struct ArmSetup {
+    params: ArmParams,
+    q0: [f64; 2],
+    dq0: [f64; 2],
+    substeps: i32,
+}
+
+/// What [`FmuModel::save_state`] writes: the parameters, the input and the exact arm state.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Snapshot {
+    setup: ArmSetup,
+    tau: [f64; 2],
+    /// `Some((q, dq))` once initialized.
+    state: Option<([f64; 2], [f64; 2])>,
+}
+
+impl Default for TwoLinkArmFmu {
+    fn default() -> Self {
+        TwoLinkArmFmu {
+            setup: ArmSetup {
+                params: ArmParams {
+                    m1: 0.8,
+                    m2: 2.3,
+                    a1: 1.0,
+                    a2: 1.0,
+                    g: 9.8,
+                },
+                q0: [0.0; 2],
+                dq0: [0.0; 2],
+                substeps: 1,
+            },
+            tau: [0.0; 2],
+            arm: None,
+        }
+    }
+}
+
+impl ArmSetup {
+    fn check(&self) -> Result<(), ModelError> {
+        let p = &self.params;
+        for (name, x) in [("m1", p.m1), ("m2", p.m2), ("a1", p.a1), ("a2", p.a2)] {
+            if !(x.is_finite() && x > 0.0) {
+                return Err(ModelError::InvalidParameter {
+                    parameter: name,
+                    value: x.to_string(),
+                    reason: "must be finite and > 0",
+                });
+            }
+        }
+        if !(p.g.is_finite() && p.g >= 0.0) {
+            return Err(ModelError::InvalidParameter {
+                parameter: "g",
+                value: p.g.to_string(),
+                reason: "must be finite and >= 0",
+            });
+        }
+        for (name, xs) in [("q0", self.q0), ("dq0", self.dq0)] {
+            if xs.iter().any(|x| !x.is_finite()) {
+                return Err(ModelError::InvalidParameter {
+                    parameter: name,
+                    value: format!("{xs:?}"),
+                    reason: "must be finite",
+                });
+            }
+        }
+        if !(1..=10_000).contains(&self.substeps) {
+            return Err(ModelError::InvalidParameter {
+                parameter: "substeps",
+                value: self.substeps.to_string(),
+                reason: "must be in 1..=10000",
+            });
+        }
+        Ok(())
+    }
+
+    fn build(&self) -> TwoLinkArm {
+        TwoLinkArm::new(
+            self.params,
+            Vec2::from(self.q0),
+            Vec2::from(self.dq0),
+            self.substeps as u32,
+        )
+    }
+}
+
+impl FmuModel for TwoLinkArmFmu {
+    const MODEL_NAME: &'static str = "TwoLinkArm";
+    const INSTANTIATION_TOKEN: &'static str = "{3c9d1f7a-5b2e-4d8c-8e61-7a4f0b2c9d22}";
+    const DESCRIPTION: &'static str = "Two-link planar elbow arm of Lewis, Jagannathan & Yesildirek (1999), ch. 3: M(q) ddq + Vm(q,dq) dq + G(q) = tau, RK4 with tau held";
+
+    fn variables() -> &'static [VariableDesc] {
+        &VARIABLES
+    }
+    fn default_experiment() -> DefaultExperiment {
+        DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 10.0,
+            step_size: 0.001,
+            tolerance: None,
+        }
+    }
+    fn new(_ctx: &InstanceContext) -> Result<Self, String> {
+        Ok(TwoLinkArmFmu::default())
+    }
+
+    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), String> {
+        let s = &mut self.setup;
+        match var {
+            var::TAU => self.tau[elem] = v,
+            var::M1 => s.params.m1 = v,
+            var::M2 => s.params.m2 = v,
+            var::A1 => s.params.a1 = v,
+            var::A2 => s.params.a2 = v,
+            var::G => s.params.g = v,
+            var::Q0 => s.q0[elem] = v,
+            var::DQ0 => s.dq0[elem] = v,
+            _ => {
+                return Err(ModelError::Access {
+                    var,
+                    kind: "Float64",
+                }
+                .into())
+            }
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, String> {
+        let s = &self.setup;
+        Ok(match var {
+            var::TAU => self.tau[elem],
+            var::Q => self.arm.as_ref().map_or(s.q0[elem], |a| a.q()[elem]),
+            var::DQ => self.arm.as_ref().map_or(s.dq0[elem], |a| a.dq()[elem]),
+            var::M1 => s.params.m1,
+            var::M2 => s.params.m2,
+            var::A1 => s.params.a1,
+            var::A2 => s.params.a2,
+            var::G => s.params.g,
+            var::Q0 => s.q0[elem],
+            var::DQ0 => s.dq0[elem],
+            _ => {
+                return Err(ModelError::Access {
+                    var,
+                    kind: "Float64",
+                }
+                .into())
+            }
+        })
+    }
+
+    fn set_i32(&mut self, var: usize, _elem: usize, v: i32) -> Result<(), String> {
+        match var {
+            var::SUBSTEPS => {
+                self.setup.substeps = v;
+                Ok(())
+            }
+            _ => Err(ModelError::Access { var, kind: "Int32" }.into()),
+        }
+    }
+    fn get_i32(&mut self, var: usize, _elem: usize) -> Result<i32, String> {
+        match var {
+            var::SUBSTEPS => Ok(self.setup.substeps),
+            _ => Err(ModelError::Access { var, kind: "Int32" }.into()),
+        }
+    }
+
+    fn exit_initialization(&mut self, log: &Log) -> Result<(), String> {
+        self.setup.check()?;
+        self.arm = Some(self.setup.build());
+        log.info(&format!("TwoLinkArm: {:?}", self.setup));
+        Ok(())
+    }
+
+    #[inline]
+    fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), String> {
+        if let Some(arm) = self.arm.as_mut() {
+            arm.step_torque(t, h, &Vec2::from(self.tau));
+        }
+        Ok(())
+    }
+
+    fn save_state(&self) -> Result<Vec<u8>, String> {
+        let state = self.arm.as_ref().map(|a| {
+            let (q, dq) = (a.q(), a.dq());
+            ([q[0], q[1]], [dq[0], dq[1]])
+        });
+        codec::encode(&Snapshot {
+            setup: self.setup,
+            tau: self.tau,
+            state,
+        })
+    }
+
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let s: Snapshot = codec::decode(bytes)?;
+        let arm = match s.state {
+            None => None,
+            Some((q, dq)) => {
+                s.setup.check()?;
+                let mut arm = s.setup.build();
+                arm.set_state(Vec2::from(q), Vec2::from(dq));
+                Some(arm)
+            }
+        };
+        self.setup = s.setup;
+        self.tau = s.tau;
+        self.arm = arm;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_is_valid_and_invalid_parameters_are_rejected() {
+        assert!(crate::validate_model(&crate::ModelEntry::of::<TwoLinkArmFmu>()).is_empty());
+        let mut p = TwoLinkArmFmu::default();
+        p.set_f64(var::M1, 0, -1.0).unwrap();
+        let e = p.exit_initialization(&Log::discard()).unwrap_err();
+        assert!(e.contains("m1"), "{e}");
+        let mut p = TwoLinkArmFmu::default();
+        p.set_i32(var::SUBSTEPS, 0, 0).unwrap();
+        assert!(p.exit_initialization(&Log::discard()).is_err());
+    }
+
+    #[test]
+    fn step_is_the_plant_services_step_and_state_round_trips() {
+        let mut fmu = TwoLinkArmFmu::default();
+        fmu.set_f64(var::Q0, 1, 0.3).unwrap();
+        fmu.exit_initialization(&Log::discard()).unwrap();
+        let mut arm = TwoLinkArm::new(
+            ArmParams {
+                m1: 0.8,
+                m2: 2.3,
+                a1: 1.0,
+                a2: 1.0,
+                g: 9.8,
+            },
+            Vec2::new(0.0, 0.3),
+            Vec2::zeros(),
+            1,
+        );
+        for k in 0..100 {
+            let t = k as f64 * 1e-3;
+            let tau = Vec2::new((t * 3.0).sin(), 1.0);
+            fmu.set_f64(var::TAU, 0, tau[0]).unwrap();
+            fmu.set_f64(var::TAU, 1, tau[1]).unwrap();
+            fmu.do_step(t, 1e-3, &Log::discard()).unwrap();
+            arm.step_torque(t, 1e-3, &tau);
+        }
+        assert_eq!(
+            fmu.get_f64(var::Q, 0).unwrap().to_bits(),
+            arm.q()[0].to_bits()
+        );
+        assert_eq!(
+            fmu.get_f64(var::DQ, 1).unwrap().to_bits(),
+            arm.dq()[1].to_bits()
+        );
+        let blob = fmu.save_state().unwrap();
+        let mut other = TwoLinkArmFmu::default();
+        other.load_state(&blob).unwrap();
+        for m in [&mut fmu, &mut other] {
+            m.set_f64(var::TAU, 0, 2.0).unwrap();
+            m.do_step(0.1, 1e-3, &Log::discard()).unwrap();
+        }
+        assert_eq!(
+            fmu.get_f64(var::Q, 1).unwrap().to_bits(),
+            other.get_f64(var::Q, 1).unwrap().to_bits()
+        );
+    }
+}

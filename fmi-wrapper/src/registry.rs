@@ -1,0 +1,441 @@
+//! Type erasure of [`FmuModel`] implementations, the per-library model list
+//! and the value-reference layout shared by the C API and the XML generator.
+
+use crate::model::*;
+use crate::units::find_unit;
+
+/// Object-safe mirror of [`FmuModel`] (instance methods only). Implemented
+/// automatically for every `FmuModel`.
+pub trait DynModel: Send {
+    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), String>;
+    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, String>;
+    fn set_i32(&mut self, var: usize, elem: usize, v: i32) -> Result<(), String>;
+    fn get_i32(&mut self, var: usize, elem: usize) -> Result<i32, String>;
+    fn set_bool(&mut self, var: usize, elem: usize, v: bool) -> Result<(), String>;
+    fn get_bool(&mut self, var: usize, elem: usize) -> Result<bool, String>;
+    fn set_str(&mut self, var: usize, elem: usize, v: &str) -> Result<(), String>;
+    fn get_str(&mut self, var: usize, elem: usize) -> Result<String, String>;
+    fn enter_initialization(
+        &mut self,
+        start: f64,
+        stop: Option<f64>,
+        log: &Log,
+    ) -> Result<(), String>;
+    fn exit_initialization(&mut self, log: &Log) -> Result<(), String>;
+    fn do_step(&mut self, t: f64, h: f64, log: &Log) -> Result<(), String>;
+    fn terminate(&mut self, log: &Log) -> Result<(), String>;
+    fn save_state(&self) -> Result<Vec<u8>, String>;
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String>;
+}
+
+impl<M: FmuModel> DynModel for M {
+    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), String> {
+        FmuModel::set_f64(self, var, elem, v)
+    }
+    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, String> {
+        FmuModel::get_f64(self, var, elem)
+    }
+    fn set_i32(&mut self, var: usize, elem: usize, v: i32) -> Result<(), String> {
+        FmuModel::set_i32(self, var, elem, v)
+    }
+    fn get_i32(&mut self, var: usize, elem: usize) -> Result<i32, String> {
+        FmuModel::get_i32(self, var, elem)
+    }
+    fn set_bool(&mut self, var: usize, elem: usize, v: bool) -> Result<(), String> {
+        FmuModel::set_bool(self, var, elem, v)
+    }
+    fn get_bool(&mut self, var: usize, elem: usize) -> Result<bool, String> {
+        FmuModel::get_bool(self, var, elem)
+    }
+    fn set_str(&mut self, var: usize, elem: usize, v: &str) -> Result<(), String> {
+        FmuModel::set_str(self, var, elem, v)
+    }
+    fn get_str(&mut self, var: usize, elem: usize) -> Result<String, String> {
+        FmuModel::get_str(self, var, elem)
+    }
+    fn enter_initialization(
+        &mut self,
+        start: f64,
+        stop: Option<f64>,
+        log: &Log,
+    ) -> Result<(), String> {
+        FmuModel::enter_initialization(self, start, stop, log)
+    }
+    fn exit_initialization(&mut self, log: &Log) -> Result<(), String> {
+        FmuModel::exit_initialization(self, log)
+    }
+    fn do_step(&mut self, t: f64, h: f64, log: &Log) -> Result<(), String> {
+        FmuModel::do_step(self, t, h, log)
+    }
+    fn terminate(&mut self, log: &Log) -> Result<(), String> {
+        FmuModel::terminate(self, log)
+    }
+    fn save_state(&self) -> Result<Vec<u8>, String> {
+        FmuModel::save_state(self)
+    }
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        FmuModel::load_state(self, bytes)
+    }
+}
+
+/// Everything the wrapper needs to know about one model type. Build it with
+/// [`ModelEntry::of`]; a library's list of entries is an immutable `static`
+/// created by [`crate::export_fmus!`].
+pub struct ModelEntry {
+    pub name: &'static str,
+    pub token: &'static str,
+    pub description: &'static str,
+    pub variables: fn() -> &'static [VariableDesc],
+    pub units: fn() -> &'static [UnitDef],
+    pub default_experiment: fn() -> DefaultExperiment,
+    pub resource_files: fn() -> Vec<(String, Vec<u8>)>,
+    pub create: fn(&InstanceContext) -> Result<Box<dyn DynModel>, String>,
+}
+
+fn create_boxed<M: FmuModel>(ctx: &InstanceContext) -> Result<Box<dyn DynModel>, String> {
+    M::new(ctx).map(|m| Box::new(m) as Box<dyn DynModel>)
+}
+
+impl ModelEntry {
+    pub const fn of<M: FmuModel>() -> ModelEntry {
+        ModelEntry {
+            name: M::MODEL_NAME,
+            token: M::INSTANTIATION_TOKEN,
+            description: M::DESCRIPTION,
+            variables: M::variables,
+            units: M::units,
+            default_experiment: M::default_experiment,
+            resource_files: M::resource_files,
+            create: create_boxed::<M>,
+        }
+    }
+}
+
+/// Select a model by instantiation token (GUID).
+pub fn find_model<'a>(models: &'a [ModelEntry], token: &str) -> Option<&'a ModelEntry> {
+    models.iter().find(|m| m.token == token)
+}
+
+/// Log categories declared in every modelDescription.xml, in order.
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    ("logStatusWarning", "Messages with status Warning"),
+    (
+        "logStatusError",
+        "Messages with status Error (always reported)",
+    ),
+    (
+        "logStatusFatal",
+        "Messages with status Fatal (always reported)",
+    ),
+    ("logCalls", "Trace of FMI function calls"),
+    ("logModel", "Informational messages from the model"),
+];
+pub const CAT_WARNING: usize = 0;
+pub const CAT_ERROR: usize = 1;
+pub const CAT_FATAL: usize = 2;
+pub const CAT_CALLS: usize = 3;
+pub const CAT_MODEL: usize = 4;
+
+/// Value reference of the independent variable `time` (both FMI versions).
+pub const VR_TIME: u32 = 0;
+
+/// Value-reference layout.
+///
+/// * FMI 3.0: `time` = 0, variable `i` of the table = `i + 1` (arrays have one VR).
+/// * FMI 2.0: `time` = 0, then every scalar element in table order:
+///   variable `i` element `j` = `1 + offset[i] + j`.
+#[derive(Debug, Clone)]
+pub struct Layout {
+    pub vars: &'static [VariableDesc],
+    /// Cumulative element offsets, `offsets[i]` = first FMI 2.0 scalar of var i (without the +1).
+    pub offsets: Vec<usize>,
+    pub n_scalars: usize,
+}
+
+impl Layout {
+    pub fn new(vars: &'static [VariableDesc]) -> Layout {
+        let mut offsets = Vec::with_capacity(vars.len());
+        let mut n = 0;
+        for v in vars {
+            offsets.push(n);
+            n += v.len;
+        }
+        Layout {
+            vars,
+            offsets,
+            n_scalars: n,
+        }
+    }
+    pub fn fmi2_vr(&self, var: usize, elem: usize) -> u32 {
+        (1 + self.offsets[var] + elem) as u32
+    }
+    /// FMI 2.0: VR -> (var, elem). `None` for time or unknown VRs.
+    pub fn fmi2_lookup(&self, vr: u32) -> Option<(usize, usize)> {
+        if vr == 0 {
+            return None;
+        }
+        let k = (vr - 1) as usize;
+        if k >= self.n_scalars {
+            return None;
+        }
+        let var = match self.offsets.binary_search(&k) {
+            Ok(mut i) => {
+                // skip zero-length entries (not allowed by validation, but be safe)
+                while i + 1 < self.offsets.len() && self.offsets[i + 1] == k {
+                    i += 1;
+                }
+                i
+            }
+            Err(i) => i - 1,
+        };
+        Some((var, k - self.offsets[var]))
+    }
+    pub fn fmi3_vr(&self, var: usize) -> u32 {
+        (var + 1) as u32
+    }
+    /// FMI 3.0: VR -> var. `None` for time or unknown VRs.
+    pub fn fmi3_lookup(&self, vr: u32) -> Option<usize> {
+        if vr == 0 || vr as usize > self.vars.len() {
+            None
+        } else {
+            Some(vr as usize - 1)
+        }
+    }
+    /// FMI 2.0 structured scalar name, `q[1]` for arrays (1-based), `k` for scalars.
+    pub fn fmi2_name(&self, var: usize, elem: usize) -> String {
+        let v = &self.vars[var];
+        if v.len == 1 {
+            v.name.to_string()
+        } else {
+            format!("{}[{}]", v.name, elem + 1)
+        }
+    }
+}
+
+fn valid_identifier(s: &str) -> bool {
+    let mut chars = s.chars();
+    match chars.next() {
+        Some(c) if c == '_' || c.is_ascii_alphabetic() => {}
+        _ => return false,
+    }
+    chars.all(|c| c == '_' || c.is_ascii_alphanumeric())
+}
+
+/// Check a model's table for everything the FMI standards require (and what
+/// fmpy's validator checks). Returns a list of problems; empty = OK.
+/// Instantiation refuses models whose table has problems.
+pub fn validate_model(m: &ModelEntry) -> Vec<String> {
+    let mut p = Vec::new();
+    if !valid_identifier(m.name) {
+        p.push(format!(
+            "MODEL_NAME {:?} is not a C identifier (it is the modelIdentifier)",
+            m.name
+        ));
+    }
+    if m.token.is_empty() {
+        p.push("INSTANTIATION_TOKEN is empty".into());
+    }
+    let vars = (m.variables)();
+    let units = (m.units)();
+    for (i, v) in vars.iter().enumerate() {
+        let at = format!("variable {i} ({})", v.name);
+        if !valid_identifier(v.name) {
+            p.push(format!("{at}: name is not an identifier"));
+        }
+        if v.name == "time" {
+            p.push(format!(
+                "{at}: the name 'time' is reserved for the independent variable"
+            ));
+        }
+        if vars[..i].iter().any(|w| w.name == v.name) {
+            p.push(format!("{at}: duplicate name"));
+        }
+        if v.len == 0 {
+            p.push(format!("{at}: len must be >= 1"));
+        }
+        let start_ok = matches!(
+            (v.kind, v.start),
+            (_, Start::None)
+                | (VarKind::Float64, Start::Float64(_))
+                | (VarKind::Int32, Start::Int32(_))
+                | (VarKind::Boolean, Start::Boolean(_))
+                | (VarKind::String, Start::String(_))
+        );
+        if !start_ok {
+            p.push(format!(
+                "{at}: start value kind does not match {:?}",
+                v.kind
+            ));
+        }
+        let needs_start = matches!(
+            v.causality,
+            Causality::Parameter | Causality::StructuralParameter | Causality::Input
+        ) || v.variability == Variability::Constant;
+        if needs_start && v.start == Start::None {
+            p.push(format!(
+                "{at}: a start value is required for {:?}/{:?}",
+                v.causality, v.variability
+            ));
+        }
+        if v.variability == Variability::Continuous && v.kind != VarKind::Float64 {
+            p.push(format!("{at}: only Float64 variables can be continuous"));
+        }
+        use Causality as C;
+        use Variability as V;
+        let combo_ok = match v.causality {
+            C::Parameter | C::StructuralParameter => matches!(v.variability, V::Fixed | V::Tunable),
+            C::Input => matches!(v.variability, V::Discrete | V::Continuous),
+            C::Output => match v.variability {
+                V::Constant => true,
+                V::Discrete | V::Continuous => true,
+                V::Fixed | V::Tunable => false,
+            },
+            C::Local => match v.variability {
+                V::Constant => true,
+                // fixed/tunable locals must be calculated or approx
+                V::Fixed | V::Tunable => v.start == Start::None,
+                V::Discrete | V::Continuous => true,
+            },
+        };
+        if !combo_ok {
+            p.push(format!(
+                "{at}: causality {:?} with variability {:?} is not allowed",
+                v.causality, v.variability
+            ));
+        }
+        if let Some(u) = v.unit {
+            if v.kind != VarKind::Float64 {
+                p.push(format!("{at}: units are only allowed on Float64 variables"));
+            } else if find_unit(u, units).is_none() {
+                p.push(format!(
+                    "{at}: unit {u:?} is not defined (add it to FmuModel::units)"
+                ));
+            }
+        }
+        if v.causality == C::Output {
+            for &d in v.depends_on {
+                match vars.get(d) {
+                    None => p.push(format!("{at}: depends_on index {d} is out of range")),
+                    Some(w) if w.causality != C::Input => {
+                        p.push(format!("{at}: depends_on {d} ({}) is not an input", w.name))
+                    }
+                    _ => {}
+                }
+            }
+        } else if !v.depends_on.is_empty() {
+            p.push(format!("{at}: depends_on is only meaningful for outputs"));
+        }
+    }
+    if vars.len() + 1 > u32::MAX as usize / 2 {
+        p.push("too many variables".into());
+    }
+    let de = (m.default_experiment)();
+    if de.step_size.is_nan()
+        || de.step_size <= 0.0
+        || de.stop_time.is_nan()
+        || de.stop_time <= de.start_time
+    {
+        p.push("default experiment needs step_size > 0 and stop_time > start_time".into());
+    }
+    p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Bad;
+    static BAD_VARS: [VariableDesc; 4] = [
+        VariableDesc::new(
+            "time",
+            VarKind::Float64,
+            Causality::Input,
+            Variability::Continuous,
+            Start::Float64(0.0),
+        ),
+        VariableDesc::new(
+            "p",
+            VarKind::Float64,
+            Causality::Parameter,
+            Variability::Continuous,
+            Start::None,
+        ),
+        VariableDesc {
+            unit: Some("furlong"),
+            ..VariableDesc::new(
+                "q",
+                VarKind::Float64,
+                Causality::Local,
+                Variability::Continuous,
+                Start::None,
+            )
+        },
+        VariableDesc {
+            depends_on: &[1],
+            ..VariableDesc::new(
+                "y",
+                VarKind::Int32,
+                Causality::Output,
+                Variability::Continuous,
+                Start::Boolean(true),
+            )
+        },
+    ];
+    impl FmuModel for Bad {
+        const MODEL_NAME: &'static str = "bad name";
+        const INSTANTIATION_TOKEN: &'static str = "x";
+        const DESCRIPTION: &'static str = "";
+        fn variables() -> &'static [VariableDesc] {
+            &BAD_VARS
+        }
+        fn new(_: &InstanceContext) -> Result<Self, String> {
+            Ok(Bad)
+        }
+        fn set_f64(&mut self, _: usize, _: usize, _: f64) -> Result<(), String> {
+            Ok(())
+        }
+        fn get_f64(&mut self, _: usize, _: usize) -> Result<f64, String> {
+            Ok(0.0)
+        }
+        fn exit_initialization(&mut self, _: &Log) -> Result<(), String> {
+            Ok(())
+        }
+        fn do_step(&mut self, _: f64, _: f64, _: &Log) -> Result<(), String> {
+            Ok(())
+        }
+        fn save_state(&self) -> Result<Vec<u8>, String> {
+            Ok(vec![])
+        }
+        fn load_state(&mut self, _: &[u8]) -> Result<(), String> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn validation_finds_problems() {
+        let p = validate_model(&ModelEntry::of::<Bad>()).join("\n");
+        for needle in [
+            "not a C identifier",
+            "reserved",
+            "start value is required",
+            "not allowed",
+            "furlong",
+            "start value kind",
+            "only Float64",
+            "is not an input",
+        ] {
+            assert!(p.contains(needle), "missing {needle:?} in\n{p}");
+        }
+    }
+
+    #[test]
+    fn fmi2_layout_roundtrip() {
+        let l = Layout::new(&BAD_VARS);
+        for var in 0..BAD_VARS.len() {
+            assert_eq!(l.fmi2_lookup(l.fmi2_vr(var, 0)), Some((var, 0)));
+        }
+        assert_eq!(l.fmi2_lookup(0), None);
+        assert_eq!(l.fmi2_lookup(1000), None);
+        assert_eq!(l.fmi3_lookup(5), None);
+    }
+}

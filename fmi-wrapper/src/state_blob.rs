@@ -1,0 +1,177 @@
+//! Versioned, checksummed serialization of FMU states.
+//!
+//! Layout (all integers little endian):
+//! ```text
+//! offset  size  field
+//! 0       8     magic "FMIWSTAT"
+//! 8       2     format version (= 1)
+//! 10      1     FMI major version of the instance (2 or 3)
+//! 11      1     reserved (0)
+//! 12      4     n = byte length of the instantiation token
+//! 16      n     instantiation token (UTF-8)
+//! ..      1     interface state code
+//! ..      8     time (f64 bits)
+//! ..      8     start time (f64 bits)
+//! ..      1     stop time defined (0/1)
+//! ..      8     stop time (f64 bits)
+//! ..      8     m = byte length of the model payload
+//! ..      m     model payload (FmuModel::save_state)
+//! ..      4     CRC-32 of all preceding bytes
+//! ```
+//! Decoding checks size, checksum, magic, version, lengths and trailing
+//! bytes before anything is interpreted; the model payload is then handed to
+//! `FmuModel::load_state` (which must itself validate it).
+
+use crate::crc32::crc32;
+use crate::instance::{SavedState, St};
+
+pub const MAGIC: &[u8; 8] = b"FMIWSTAT";
+pub const FORMAT_VERSION: u16 = 1;
+
+pub fn encode(s: &SavedState) -> Vec<u8> {
+    let mut o = Vec::with_capacity(64 + s.token.len() + s.model.len());
+    o.extend_from_slice(MAGIC);
+    o.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    o.push(s.fmi);
+    o.push(0);
+    o.extend_from_slice(&(s.token.len() as u32).to_le_bytes());
+    o.extend_from_slice(s.token.as_bytes());
+    o.push(s.st.code());
+    o.extend_from_slice(&s.time.to_bits().to_le_bytes());
+    o.extend_from_slice(&s.start_time.to_bits().to_le_bytes());
+    o.push(s.stop_time.is_some() as u8);
+    o.extend_from_slice(&s.stop_time.unwrap_or(0.0).to_bits().to_le_bytes());
+    o.extend_from_slice(&(s.model.len() as u64).to_le_bytes());
+    o.extend_from_slice(&s.model);
+    let c = crc32(&o);
+    o.extend_from_slice(&c.to_le_bytes());
+    o
+}
+
+struct Rd<'a> {
+    b: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Rd<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        if self.b.len() - self.pos < n {
+            return Err("truncated".into());
+        }
+        let s = &self.b[self.pos..self.pos + n];
+        self.pos += n;
+        Ok(s)
+    }
+    fn u8(&mut self) -> Result<u8, String> {
+        Ok(self.take(1)?[0])
+    }
+    fn u32(&mut self) -> Result<u32, String> {
+        Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap()))
+    }
+    fn u64(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+    }
+    fn f64(&mut self) -> Result<f64, String> {
+        Ok(f64::from_bits(self.u64()?))
+    }
+}
+
+pub fn decode(bytes: &[u8]) -> Result<SavedState, String> {
+    const MIN: usize = 8 + 2 + 1 + 1 + 4 + 1 + 8 + 8 + 1 + 8 + 8 + 4;
+    if bytes.len() < MIN {
+        return Err(format!(
+            "too short ({} bytes, at least {MIN} needed)",
+            bytes.len()
+        ));
+    }
+    if &bytes[..8] != MAGIC {
+        return Err("bad magic (not an fmi-wrapper FMU state)".into());
+    }
+    let (body, tail) = bytes.split_at(bytes.len() - 4);
+    let want = u32::from_le_bytes(tail.try_into().unwrap());
+    let got = crc32(body);
+    if want != got {
+        return Err(format!(
+            "checksum mismatch (stored {want:08x}, computed {got:08x})"
+        ));
+    }
+    let mut r = Rd { b: body, pos: 8 };
+    let ver = u16::from_le_bytes(r.take(2)?.try_into().unwrap());
+    if ver != FORMAT_VERSION {
+        return Err(format!(
+            "unsupported format version {ver} (supported: {FORMAT_VERSION})"
+        ));
+    }
+    let fmi = r.u8()?;
+    let _reserved = r.u8()?;
+    let n = r.u32()? as usize;
+    let token = std::str::from_utf8(r.take(n)?)
+        .map_err(|_| "token is not UTF-8".to_string())?
+        .to_string();
+    let st = St::from_code(r.u8()?).ok_or("bad state code")?;
+    let time = r.f64()?;
+    let start_time = r.f64()?;
+    let has_stop = r.u8()?;
+    let stop = r.f64()?;
+    let m = r.u64()?;
+    if m > (body.len() - r.pos) as u64 {
+        return Err("truncated model payload".into());
+    }
+    let model = r.take(m as usize)?.to_vec();
+    if r.pos != body.len() {
+        return Err("trailing bytes".into());
+    }
+    if has_stop > 1 {
+        return Err("bad stop-time flag".into());
+    }
+    Ok(SavedState {
+        fmi,
+        token,
+        st,
+        time,
+        start_time,
+        stop_time: if has_stop == 1 { Some(stop) } else { None },
+        model,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> SavedState {
+        SavedState {
+            fmi: 3,
+            token: "{tok}".into(),
+            st: St::StepMode,
+            time: 0.5,
+            start_time: 0.0,
+            stop_time: Some(2.0),
+            model: vec![1, 2, 3, 4, 5],
+        }
+    }
+
+    #[test]
+    fn roundtrip() {
+        let s = sample();
+        assert_eq!(decode(&encode(&s)).unwrap(), s);
+    }
+
+    #[test]
+    fn every_single_bit_flip_and_truncation_is_rejected() {
+        let b = encode(&sample());
+        for i in 0..b.len() {
+            for bit in 0..8 {
+                let mut c = b.clone();
+                c[i] ^= 1 << bit;
+                assert!(decode(&c).is_err(), "flip at {i}/{bit} accepted");
+            }
+        }
+        for n in 0..b.len() {
+            assert!(decode(&b[..n]).is_err(), "truncation to {n} accepted");
+        }
+        let mut longer = b.clone();
+        longer.push(0);
+        assert!(decode(&longer).is_err());
+    }
+}

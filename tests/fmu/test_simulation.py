@@ -1,0 +1,172 @@
+"""Simulation with the FMUs: fmpy simulate_fmu with an input table, the closed loop in a Python
+master (equal to `plant-service simulate`), and an fmpy container FMU of controller + plant."""
+
+import copy
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+
+from conftest import VERSIONS, ClosedLoop
+
+H = 0.001
+STEPS = 10_000  # 10 s at 1 ms, as in Ex 4.3.1
+
+
+def _input_table(version, t, columns):
+    """fmpy input signals: FMI 2.0 one column per scalar `q[1]`, FMI 3.0 one (n,)-column per array."""
+    if version == 2:
+        names = [(f"{n}[{i + 1}]", vals[i]) for n, vals in columns.items() for i in range(2)]
+        dtype = [("time", np.float64)] + [(n, np.float64) for n, _ in names]
+        return np.array([(tk, *[v[k] for _, v in names]) for k, tk in enumerate(t)], dtype=dtype)
+    dtype = [("time", np.float64)] + [(n, np.float64, (2,)) for n in columns]
+    return np.array([(tk, *[(v[0][k], v[1][k]) for v in columns.values()]) for k, tk in enumerate(t)], dtype=dtype)
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_simulate_fmu_with_an_input_table(fmus, version):
+    """The no-NN baseline tau = Kv r, r = de + Lambda e, with the reference from the inputs
+    (use_external_reference): q = dq = 0, qd = [0.1 t, -0.2], dqd = [0.1, 0]."""
+    t = np.linspace(0.0, 1.0, 101)
+    zero = np.zeros_like(t)
+    columns = {
+        "q": (zero, zero), "dq": (zero, zero),
+        "qd": (0.1 * t, zero - 0.2), "dqd": (zero + 0.1, zero), "ddqd": (zero, zero),
+    }
+    res = simulate_fmu(
+        str(fmus[(version, "NnController")]),
+        start_values={"scenario": "ex4_no_nn", "use_external_reference": True, "Kv": 20.0, "lambda": 5.0},
+        input=_input_table(version, t, columns),
+        output=(["tau[1]", "tau[2]", "r_norm"] if version == 2 else ["tau", "r_norm"]),
+        stop_time=1.0, step_size=0.01, output_interval=0.01,
+    )
+    time = res["time"]
+    tau1, tau2 = (res["tau[1]"], res["tau[2]"]) if version == 2 else (res["tau"][:, 0], res["tau"][:, 1])
+    # fmpy samples the outputs at t_{k+1} right after DoStep, before it applies the inputs of
+    # t_{k+1}: the recorded tau(t_{k+1}) is Kv r(inputs of t_k). (Same-point feed-through is
+    # what the Python-master test checks.)
+    t_in = np.concatenate([[0.0], time[:-1]])
+    r1 = 0.1 + 5.0 * 0.1 * t_in
+    r2 = 5.0 * (-0.2) + np.zeros_like(t_in)
+    np.testing.assert_allclose(tau1, 20.0 * r1, atol=1e-12)
+    np.testing.assert_allclose(tau2, 20.0 * r2, atol=1e-12)
+    np.testing.assert_allclose(res["r_norm"], np.hypot(r1, r2), atol=1e-12)
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_simulate_fmu_default_scenario_runs(fmus, version):
+    """The default controller (Table 4.3.2) under simulate_fmu with a measured trajectory that
+    lags the reference: finite torques, weights that move."""
+    t = np.linspace(0.0, 2.0, 201)
+    columns = {"q": (np.sin(t - 0.1), np.cos(t - 0.1)), "dq": (np.cos(t - 0.1), -np.sin(t - 0.1)),
+               "qd": (0 * t, 0 * t), "dqd": (0 * t, 0 * t), "ddqd": (0 * t, 0 * t)}
+    res = simulate_fmu(str(fmus[(version, "NnController")]), input=_input_table(version, t, columns),
+                       output=["W_norm", "V_norm", "r_norm"], stop_time=2.0, step_size=0.01, output_interval=0.01)
+    assert np.all(np.isfinite(res["W_norm"])) and res["W_norm"][-1] > 0.0
+    assert np.all(res["r_norm"][1:] > 0.0)
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_closed_loop_python_master_equals_simulate(unzipped, reference_trajectory, version):
+    """set inputs -> get tau -> step plant -> DoStep: the trajectory of `plant-service simulate`."""
+    loop = ClosedLoop(version, unzipped)
+    got = loop.run(STEPS, H)
+    loop.free()
+    ref = reference_trajectory
+    assert got.shape[0] == len(ref["t"]) == STEPS + 1
+    columns = ["t", "q1", "q2", "dq1", "dq2", "tau1", "tau2", "r_norm", "W_norm", "V_norm"]
+    for i, name in enumerate(columns):
+        err = np.max(np.abs(got[:, i] - ref[name]))
+        assert err <= 1e-12, f"{name}: max |FMU - simulate| = {err:.3e}"
+    # in fact bit for bit: same code, same sampled-data contract
+    assert np.array_equal(got[:, :7], np.column_stack([ref[c] for c in columns[:7]]))
+
+
+def _container(tmp_path, controller_fmu, plant_fmu):
+    """FMI 3.0 container FMU (fmpy.container_fmu): plant.q/dq -> controller.q/dq,
+    controller.tau -> plant.tau; outputs q1, q2, tau1, tau2. The connections from the plant
+    come first so that the controller's tau is read after its inputs are set."""
+    from fmpy.container_fmu import Configuration
+    from fmpy.container_fmu.cli import create_container_fmu
+    from fmpy.container_fmu.config import Component, Connection
+    from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable, Unknown
+
+    cmd, pmd = read_model_description(str(controller_fmu)), read_model_description(str(plant_fmu))
+    assert cmd.fmiVersion == pmd.fmiVersion == "2.0"
+    ctrl = Component(name="controller", filename=controller_fmu, modelDescription=cmd)
+    plant = Component(name="plant", filename=plant_fmu, modelDescription=pmd)
+    cv = {v.name: v for v in cmd.modelVariables}
+    pv = {v.name: v for v in pmd.modelVariables}
+
+    md = ModelDescription()
+    md.fmiVersion = "3.0"
+    md.modelName = "NnArmLoop"
+    md.instantiationToken = "{6d1f3a8e-2b7c-4e0a-9c5d-1f2e3a4b5c6d}"
+    md.coSimulation = CoSimulation()
+    md.coSimulation.modelIdentifier = "container_fmu"
+    md.coSimulation.fixedInternalStepSize = H
+    md.defaultExperiment = DefaultExperiment()
+    md.defaultExperiment.startTime = "0.0"
+    md.defaultExperiment.stopTime = "10.0"
+    md.defaultExperiment.stepSize = str(H)
+
+    def output(name):
+        v = ModelVariable(type="Float64", variability="continuous", causality="output", name=name)
+        v.initial = "calculated"
+        md.modelVariables.append(v)
+        u = Unknown(variable=v)
+        u.dependencies, u.dependenciesKind = [], []
+        md.outputs.append(u)
+        md.initialUnknowns.append(Unknown(variable=v))
+        return v
+
+    md.modelVariables.append(ModelVariable(type="Float64", variability="continuous", causality="independent", name="time"))
+    outs = {n: output(n) for n in ["q1", "q2", "tau1", "tau2"]}
+
+    def f64(v):
+        # fmpy quirk: write_configuration() maps "Real" -> "Float64" for variable mappings but
+        # not for connections, and the container binary rejects "Real": pass a retyped copy.
+        c = copy.copy(v)
+        c.type = "Float64"
+        return c
+
+    connections = [
+        Connection(startElement=plant, startConnectors=[f64(pv[n])], endElement=ctrl, endConnectors=[cv[n]])
+        for n in ["q[1]", "q[2]", "dq[1]", "dq[2]"]
+    ] + [
+        Connection(startElement=ctrl, startConnectors=[f64(cv[n])], endElement=plant, endConnectors=[pv[n]])
+        for n in ["tau[1]", "tau[2]"]
+    ]
+    config = Configuration(
+        parallelDoStep=False,
+        modelDescription=md,
+        components=[ctrl, plant],
+        connections=connections,
+        variableMappings={
+            outs["q1"]: [(plant, pv["q[1]"])], outs["q2"]: [(plant, pv["q[2]"])],
+            outs["tau1"]: [(ctrl, cv["tau[1]"])], outs["tau2"]: [(ctrl, cv["tau[2]"])],
+        },
+    )
+    unzipdir = tmp_path / "container_build"
+    unzipdir.mkdir()
+    filename = tmp_path / "NnArmLoop.fmu"
+    create_container_fmu(config, unzipdir, filename)
+    return filename
+
+
+def test_container_fmu_tracks(fmus, tmp_path, reference_trajectory):
+    """NnController + TwoLinkArm in an fmpy container FMU, run by simulate_fmu: Ex 4.3.1 tracks
+    (max |e| over the second half < 0.05 rad on both joints)."""
+    filename = _container(tmp_path, fmus[(2, "NnController")], fmus[(2, "TwoLinkArm")])
+    res = simulate_fmu(str(filename), output=["q1", "q2", "tau1", "tau2"], stop_time=10.0, step_size=H, output_interval=0.01)
+    t = res["time"]
+    assert t[-1] == pytest.approx(10.0)
+    late = t >= 5.0
+    e1 = np.max(np.abs(np.sin(t[late]) - res["q1"][late]))
+    e2 = np.max(np.abs(np.cos(t[late]) - res["q2"][late]))
+    print(f"container: max |e| late = {e1:.4f} / {e2:.4f} rad")
+    assert e1 < 0.05 and e2 < 0.05, (e1, e2)
+    # how close the container's coupling is to the sampled-data contract of `simulate`
+    ref = reference_trajectory
+    ref_q1 = np.interp(t, ref["t"], ref["q1"])
+    print(f"container vs simulate: max |dq1| = {np.max(np.abs(res['q1'] - ref_q1)):.3e}")
