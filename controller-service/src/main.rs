@@ -5,6 +5,8 @@ use controller_service::serve::{run_controller, ControllerOptions};
 use shared_types::cli::{parse_seconds, scenario_path};
 use shared_types::ipc::WaitStrategy;
 use shared_types::recorder::OutputPaths;
+use shared_types::rt::RtRequest;
+use shared_types::transport::TransportKind;
 use shared_types::Scenario;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -39,13 +41,36 @@ struct Cli {
     /// Seconds the plant may stay silent (plus two periods) before the run is declared lost.
     #[arg(long, default_value = "0.1", value_parser = parse_seconds)]
     peer_timeout: Duration,
+    /// Override the scenario's run.period (must match the plant's).
+    #[arg(long, allow_negative_numbers = true)]
+    period: Option<f64>,
+    /// Transport: iceoryx2, uds or udp (must match the plant's).
+    #[arg(long, default_value = "iceoryx2")]
+    transport: TransportKind,
+    /// Pin this process to a core.
+    #[arg(long)]
+    pin_core: Option<usize>,
+    /// Run with SCHED_FIFO at this priority (1..=99) if the system allows it.
+    #[arg(long)]
+    rt_priority: Option<i32>,
+    /// Lock all memory (mlockall) if the system allows it.
+    #[arg(long)]
+    mlock: bool,
 }
 
 fn main() -> ExitCode {
     shared_types::cli::init_logging();
+    shared_types::ipc::quiet_iceoryx2_logging();
     let cli = Cli::parse();
     let path = scenario_path(cli.scenario);
-    let scenario = match Scenario::load(&path) {
+    let loaded = Scenario::load(&path).and_then(|mut s| {
+        if let Some(p) = cli.period {
+            s.run.period = p;
+            s.validate(&path)?;
+        }
+        Ok(s)
+    });
+    let scenario = match loaded {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
@@ -59,6 +84,12 @@ fn main() -> ExitCode {
     );
     let opts = ControllerOptions {
         run_id,
+        transport: cli.transport,
+        realtime_setup: RtRequest {
+            pin_core: cli.pin_core,
+            fifo_priority: cli.rt_priority,
+            mlock: cli.mlock,
+        },
         wait: cli.wait,
         out,
         connect_timeout: cli.connect_timeout,

@@ -21,6 +21,8 @@ use shared_types::recorder::{
     write_outputs, Layout, OutputError, OutputPaths, Recorder, RunInfo, SampleView, Summary,
 };
 use shared_types::reference::Reference;
+use shared_types::rt::{RtReport, RtRequest};
+use shared_types::transport::{IceoryxLink, Link, SocketLink, TransportKind};
 use shared_types::Scenario;
 use std::time::{Duration, Instant};
 
@@ -28,6 +30,9 @@ use std::time::{Duration, Instant};
 #[derive(Debug, Clone)]
 pub struct ControllerOptions {
     pub run_id: String,
+    pub transport: TransportKind,
+    /// Core pinning, SCHED_FIFO, mlockall (measurements; refusals are reported, not fatal).
+    pub realtime_setup: RtRequest,
     pub wait: WaitStrategy,
     pub out: OutputPaths,
     pub connect_timeout: Duration,
@@ -90,11 +95,33 @@ pub fn run_controller(
     scenario: &Scenario,
     opts: &ControllerOptions,
 ) -> Result<ControllerReport, ControllerError> {
-    quiet_iceoryx2_logging();
-    let node = create_node(&format!("controller-{}", std::process::id()))?;
-    let ep = ControllerEndpoint::controller(&node, &opts.run_id, opts.wait)?;
-    let waitset = new_waitset()?;
-    let waiter = ep.event_waiter(&waitset)?;
+    let rt = shared_types::rt::apply(&opts.realtime_setup);
+    match opts.transport {
+        TransportKind::Iceoryx2 => {
+            quiet_iceoryx2_logging();
+            let node = create_node(&format!("controller-{}", std::process::id()))?;
+            let ep = ControllerEndpoint::controller(&node, &opts.run_id, opts.wait)?;
+            let waitset = new_waitset()?;
+            let link = IceoryxLink {
+                endpoint: &ep,
+                waiter: ep.event_waiter(&waitset)?,
+            };
+            control_over(&link, scenario, opts, rt)
+        }
+        kind => {
+            let link =
+                SocketLink::<CommandMsg, StateMsg>::open(kind, &opts.run_id, false, opts.wait)?;
+            control_over(&link, scenario, opts, rt)
+        }
+    }
+}
+
+fn control_over(
+    ep: &dyn Link<CommandMsg, StateMsg>,
+    scenario: &Scenario,
+    opts: &ControllerOptions,
+    rt: RtReport,
+) -> Result<ControllerReport, ControllerError> {
     let mut ctrl = build_loop_controller(scenario);
     let layout = scenario.plant.layout();
     let fingerprint = scenario.fingerprint();
@@ -115,8 +142,9 @@ pub fn run_controller(
         _ => {
             return Ok(ControllerReport {
                 end: ControllerEnd::PeerLost(format!(
-                    "no plant connected to {} within {:.1} s",
-                    ep.names.command,
+                    "no plant connected to run {} over {} within {:.1} s",
+                    opts.run_id,
+                    opts.transport.name(),
                     opts.connect_timeout.as_secs_f64()
                 )),
                 summary: None,
@@ -144,7 +172,7 @@ pub fn run_controller(
             let _ = ep.send(abort(reason::INTERRUPTED, expected));
             break ControllerEnd::Interrupted;
         }
-        let outcome = ep.wait_for(&waiter, Instant::now() + silence, |s: &StateMsg| {
+        let outcome = ep.wait_for(Instant::now() + silence, &mut |s: &StateMsg| {
             s.seq >= expected || s.flags & (STATE_END | ABORT) != 0
         })?;
         let s = match outcome {
@@ -198,7 +226,13 @@ pub fn run_controller(
         }
         let recv = monotonic_ns();
         let r = run.get_or_insert_with(|| Run {
-            rec: new_recorder(scenario, ctrl.state_names(), s.steps, &opts.out),
+            rec: new_recorder(
+                scenario,
+                ctrl.state_names(),
+                s.steps,
+                &opts.out,
+                opts.transport,
+            ),
             rejected: 0,
             seq_gaps: 0,
         });
@@ -260,6 +294,8 @@ pub fn run_controller(
         Some(r) => {
             let mut extra = Map::new();
             extra.insert("side".into(), json!("controller"));
+            extra.insert("run_id".into(), json!(opts.run_id));
+            extra.insert("realtime_setup".into(), json!(rt));
             extra.insert("wait".into(), json!(opts.wait.name()));
             extra.insert("rejected_messages".into(), json!(r.rejected));
             extra.insert("seq_gaps".into(), json!(r.seq_gaps));
@@ -287,12 +323,13 @@ fn new_recorder(
     controller_state_names: &'static [&'static str],
     steps: u64,
     out: &OutputPaths,
+    transport: TransportKind,
 ) -> Recorder {
     let info = RunInfo {
         scenario: scenario.name.clone(),
         plant: scenario.plant.kind().to_owned(),
         controller: scenario.controller.kind().to_owned(),
-        transport: "iceoryx2".to_owned(),
+        transport: transport.name().to_owned(),
         period_s: scenario.run.period,
         duration_s: steps as f64 * scenario.run.period,
     };

@@ -3,10 +3,12 @@
 
 use clap::{Args, Parser, Subcommand};
 use plant_service::serve::{serve, ServeOptions};
-use plant_service::simulate::{simulate, with_duration, OutputPaths};
+use plant_service::simulate::{simulate, with_overrides, OutputPaths};
 use shared_types::cli::{parse_seconds, scenario_path};
 use shared_types::config::TimingMode;
 use shared_types::ipc::WaitStrategy;
+use shared_types::rt::RtRequest;
+use shared_types::transport::TransportKind;
 use shared_types::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command as Process, ExitCode};
@@ -50,6 +52,9 @@ struct CommonArgs {
     /// Override the scenario's run.duration (seconds, > 0).
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
+    /// Override the scenario's run.period, the control period h (seconds, > 0; e.g. 0.0001).
+    #[arg(long, allow_negative_numbers = true)]
+    period: Option<f64>,
 }
 
 #[derive(Args, Debug)]
@@ -77,6 +82,19 @@ struct ServeArgs {
     /// Realtime steps excluded from the latency statistics.
     #[arg(long, default_value_t = 100)]
     warmup_steps: u64,
+    /// Transport: iceoryx2 (shared memory), or the measured baselines uds (Unix datagram
+    /// sockets) and udp (loopback). Both sides must use the same.
+    #[arg(long, default_value = "iceoryx2")]
+    transport: TransportKind,
+    /// Pin this process to a core (launch: the plant to core N, the controller to core N+1).
+    #[arg(long)]
+    pin_core: Option<usize>,
+    /// Run with SCHED_FIFO at this priority (1..=99) if the system allows it.
+    #[arg(long)]
+    rt_priority: Option<i32>,
+    /// Lock all memory (mlockall) if the system allows it.
+    #[arg(long)]
+    mlock: bool,
 }
 
 fn parse_mode(s: &str) -> Result<TimingMode, String> {
@@ -91,6 +109,7 @@ fn parse_mode(s: &str) -> Result<TimingMode, String> {
 
 fn main() -> ExitCode {
     shared_types::cli::init_logging();
+    shared_types::ipc::quiet_iceoryx2_logging();
     let cli = Cli::parse();
     match cli.command {
         Command::Simulate(args) => run_simulate(args),
@@ -99,9 +118,9 @@ fn main() -> ExitCode {
     }
 }
 
-fn load_scenario(path: &Path, duration: Option<f64>) -> Result<Scenario, ExitCode> {
+fn load_scenario(path: &Path, args: &CommonArgs) -> Result<Scenario, ExitCode> {
     Scenario::load(path)
-        .and_then(|s| with_duration(s, duration, path))
+        .and_then(|s| with_overrides(s, args.duration, args.period, path))
         .map_err(|e| {
             eprintln!("error: {e}");
             ExitCode::from(2)
@@ -109,8 +128,8 @@ fn load_scenario(path: &Path, duration: Option<f64>) -> Result<Scenario, ExitCod
 }
 
 fn run_simulate(args: CommonArgs) -> ExitCode {
-    let path = scenario_path(args.scenario);
-    let scenario = match load_scenario(&path, args.duration) {
+    let path = scenario_path(args.scenario.clone());
+    let scenario = match load_scenario(&path, &args) {
         Ok(s) => s,
         Err(code) => return code,
     };
@@ -168,7 +187,7 @@ fn run_simulate(args: CommonArgs) -> ExitCode {
 
 fn run_serve(args: ServeArgs, launch: bool) -> ExitCode {
     let path = scenario_path(args.common.scenario.clone());
-    let scenario = match load_scenario(&path, args.common.duration) {
+    let scenario = match load_scenario(&path, &args.common) {
         Ok(s) => s,
         Err(code) => return code,
     };
@@ -190,6 +209,12 @@ fn run_serve(args: ServeArgs, launch: bool) -> ExitCode {
         .unwrap_or_else(|| PathBuf::from("results").join(&run_id));
     let opts = ServeOptions {
         run_id: run_id.clone(),
+        transport: args.transport,
+        realtime_setup: RtRequest {
+            pin_core: args.pin_core,
+            fifo_priority: args.rt_priority,
+            mlock: args.mlock,
+        },
         mode: args.mode.unwrap_or(scenario.run.mode),
         wait: args.wait,
         out: OutputPaths::new(&out_dir),
@@ -217,8 +242,9 @@ fn run_serve(args: ServeArgs, launch: bool) -> ExitCode {
             if code == 0 {
                 let rtt = &s.extra["latency"]["rtt_ns"];
                 println!(
-                    "{} over iceoryx2 ({:?}, {}): {} steps in {:.3} s, round trip p50 {} ns, p99 {} ns; max |e| late {:?} rad; digest {}",
+                    "{} over {} ({:?}, {}): {} steps in {:.3} s, round trip p50 {} ns, p99 {} ns; max |e| late {:?} rad; digest {}",
                     s.scenario,
+                    s.transport,
                     opts.mode,
                     opts.wait.name(),
                     s.steps,
@@ -290,12 +316,26 @@ fn spawn_controller(
     let mut cmd = Process::new(&bin);
     cmd.arg(scenario)
         .args(["--run-id", run_id, "--wait", args.wait.name()])
+        .args(["--transport", args.transport.name()])
         .arg("--out")
         .arg(out)
         .arg("--connect-timeout")
         .arg(format!("{}", args.connect_timeout.as_secs_f64()))
         .arg("--peer-timeout")
         .arg(format!("{}", args.peer_timeout.as_secs_f64()));
+    if let Some(p) = args.common.period {
+        cmd.arg("--period").arg(format!("{p}"));
+    }
+    if let Some(c) = args.pin_core {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        cmd.arg("--pin-core").arg(format!("{}", (c + 1) % cores));
+    }
+    if let Some(p) = args.rt_priority {
+        cmd.arg("--rt-priority").arg(format!("{p}"));
+    }
+    if args.mlock {
+        cmd.arg("--mlock");
+    }
     tracing::info!(controller = %bin.display(), run_id, "spawning the controller process");
     cmd.spawn()
         .map_err(|e| format!("cannot start {}: {e}", bin.display()))

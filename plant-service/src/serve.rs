@@ -29,13 +29,19 @@ use shared_types::messages::{
     MAX_STATE_DIM, STATE_END,
 };
 use shared_types::reference::Reference;
+use shared_types::rt::{RtReport, RtRequest};
+use shared_types::transport::{IceoryxLink, Link, SocketLink, TransportKind};
 use shared_types::Scenario;
+use std::io::Write;
 use std::time::{Duration, Instant};
 
 /// How to serve a scenario.
 #[derive(Debug, Clone)]
 pub struct ServeOptions {
     pub run_id: String,
+    pub transport: TransportKind,
+    /// Core pinning, SCHED_FIFO, mlockall (measurements; refusals are reported, not fatal).
+    pub realtime_setup: RtRequest,
     pub mode: TimingMode,
     pub wait: WaitStrategy,
     pub out: OutputPaths,
@@ -99,6 +105,11 @@ pub struct ServeReport {
 /// Counters of the link, reported in summary.json.
 struct LinkStats {
     rtt: Histogram<u64>,
+    compute: Histogram<u64>,
+    seq_gaps: u64,
+    last_lateness: u64,
+    /// latency.csv (realtime): one row per step.
+    per_step: Option<std::io::BufWriter<std::fs::File>>,
     lateness: Histogram<u64>,
     missed_deadlines: u64,
     stale_messages: u64,
@@ -111,6 +122,10 @@ impl LinkStats {
     fn new(warmup_steps: u64) -> Self {
         Self {
             rtt: Histogram::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds"),
+            compute: Histogram::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds"),
+            seq_gaps: 0,
+            last_lateness: 0,
+            per_step: None,
             lateness: Histogram::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds"),
             missed_deadlines: 0,
             stale_messages: 0,
@@ -120,8 +135,15 @@ impl LinkStats {
         }
     }
 
-    fn to_json(&self, mode: TimingMode, wait: WaitStrategy, samples: u64) -> Map<String, Value> {
+    fn summary_fields(&mut self, opts: &ServeOptions, samples: u64, rt: &RtReport) -> Map<String, Value> {
+        let (mode, wait) = (opts.mode, opts.wait);
+        if let Some(w) = self.per_step.as_mut() {
+            let _ = w.flush();
+        }
         let mut m = Map::new();
+        m.insert("run_id".into(), json!(opts.run_id));
+        m.insert("seq_gaps".into(), json!(self.seq_gaps));
+        m.insert("realtime_setup".into(), json!(rt));
         m.insert("loop_s".into(), json!(self.loop_seconds));
         let steps = samples.saturating_sub(1);
         let rate = if self.loop_seconds > 0.0 {
@@ -136,6 +158,7 @@ impl LinkStats {
             "latency".into(),
             json!({
                 "rtt_ns": percentiles(&self.rtt),
+            "compute_ns": percentiles(&self.compute),
                 "lateness_ns": percentiles(&self.lateness),
                 "warmup_steps": self.warmup_steps,
             }),
@@ -161,12 +184,33 @@ pub fn percentiles(h: &Histogram<u64>) -> Value {
 
 /// Serves `scenario` until it completes or fails; always writes the outputs.
 pub fn serve(scenario: &Scenario, opts: &ServeOptions) -> Result<ServeReport, ServeError> {
-    quiet_iceoryx2_logging();
-    let node = create_node(&format!("plant-{}", std::process::id()))?;
-    let ep = PlantEndpoint::plant(&node, &opts.run_id, opts.wait)?;
-    let waitset = new_waitset()?;
-    let waiter = ep.event_waiter(&waitset)?;
+    let rt = shared_types::rt::apply(&opts.realtime_setup);
+    match opts.transport {
+        TransportKind::Iceoryx2 => {
+            quiet_iceoryx2_logging();
+            let node = create_node(&format!("plant-{}", std::process::id()))?;
+            let ep = PlantEndpoint::plant(&node, &opts.run_id, opts.wait)?;
+            let waitset = new_waitset()?;
+            let link = IceoryxLink {
+                endpoint: &ep,
+                waiter: ep.event_waiter(&waitset)?,
+            };
+            serve_over(&link, scenario, opts, rt)
+        }
+        kind => {
+            let link =
+                SocketLink::<StateMsg, CommandMsg>::open(kind, &opts.run_id, true, opts.wait)?;
+            serve_over(&link, scenario, opts, rt)
+        }
+    }
+}
 
+fn serve_over(
+    link: &dyn Link<StateMsg, CommandMsg>,
+    scenario: &Scenario,
+    opts: &ServeOptions,
+    rt: RtReport,
+) -> Result<ServeReport, ServeError> {
     let mut plant = build_plant(scenario);
     let layout = Layout {
         state_names: plant.state_names(),
@@ -178,7 +222,7 @@ pub fn serve(scenario: &Scenario, opts: &ServeOptions) -> Result<ServeReport, Se
     opts.out.create()?;
     let csv = opts.out.trajectory();
     let mut rec = Recorder::new(
-        run_info(scenario, "iceoryx2"),
+        run_info(scenario, opts.transport.name()),
         layout,
         Reference::from_config(&scenario.reference),
         steps,
@@ -194,26 +238,29 @@ pub fn serve(scenario: &Scenario, opts: &ServeOptions) -> Result<ServeReport, Se
         0
     });
 
-    let end = match ep.wait_for_peer(opts.connect_timeout, "controller") {
+    let latency_csv = opts.out.dir.join("latency.csv");
+    if opts.mode == TimingMode::Realtime {
+        let file = std::fs::File::create(&latency_csv).map_err(|source| SimError::Io {
+            path: latency_csv.clone(),
+            source,
+        })?;
+        let mut w = std::io::BufWriter::new(file);
+        let _ = writeln!(w, "k,rtt_ns,compute_ns,lateness_ns");
+        stats.per_step = Some(w);
+    }
+    let end = match link.wait_for_peer(opts.connect_timeout, "controller") {
         WaitOutcome::Message(()) => {
             tracing::info!(run_id = %opts.run_id, mode = ?opts.mode, wait = opts.wait.name(), steps, "controller connected; running");
             let started = Instant::now();
-            let end = run_loop(
-                scenario,
-                opts,
-                &ep,
-                &waiter,
-                plant.as_mut(),
-                &mut rec,
-                &mut stats,
-            )?;
+            let end = run_loop(scenario, opts, link, plant.as_mut(), &mut rec, &mut stats)?;
             stats.loop_seconds = started.elapsed().as_secs_f64();
             end
         }
         WaitOutcome::Interrupted => ServeEnd::Interrupted,
         _ => ServeEnd::PeerLost(format!(
-            "no controller connected to {} within {:.1} s",
-            ep.names.state,
+            "no controller connected to run {} over {} within {:.1} s",
+            opts.run_id,
+            opts.transport.name(),
             opts.connect_timeout.as_secs_f64()
         )),
     };
@@ -238,7 +285,7 @@ pub fn serve(scenario: &Scenario, opts: &ServeOptions) -> Result<ServeReport, Se
         },
         ..StateMsg::default()
     };
-    if let Err(e) = ep.send(last) {
+    if let Err(e) = link.send(last) {
         tracing::debug!("could not send the final state message: {e}");
     }
     if end != ServeEnd::Completed {
@@ -248,10 +295,7 @@ pub fn serve(scenario: &Scenario, opts: &ServeOptions) -> Result<ServeReport, Se
         );
     }
     let summary = rec
-        .finish(
-            &end.describe(),
-            stats.to_json(opts.mode, opts.wait, rec.samples()),
-        )
+        .finish(&end.describe(), stats.summary_fields(opts, rec.samples(), &rt))
         .map_err(|source| SimError::Io { path: csv, source })?;
     write_outputs(&opts.out, &summary, &rec)?;
     Ok(ServeReport { end, summary })
@@ -260,8 +304,7 @@ pub fn serve(scenario: &Scenario, opts: &ServeOptions) -> Result<ServeReport, Se
 fn run_loop(
     scenario: &Scenario,
     opts: &ServeOptions,
-    ep: &PlantEndpoint,
-    waiter: &shared_types::ipc::EventWaiter<'_>,
+    link: &dyn Link<StateMsg, CommandMsg>,
     plant: &mut dyn Plant,
     rec: &mut Recorder,
     stats: &mut LinkStats,
@@ -297,7 +340,7 @@ fn run_loop(
         };
         msg.x[..x.len()].copy_from_slice(x);
         msg.send_time_ns = monotonic_ns();
-        ep.send(msg)?;
+        link.send(msg)?;
         Ok(Ok(msg.send_time_ns))
     };
 
@@ -310,6 +353,7 @@ fn run_loop(
         }
         if realtime {
             let lateness = wait_until(deadline(k), opts.wait);
+            stats.last_lateness = lateness;
             if k >= stats.warmup_steps {
                 stats.lateness.saturating_record(lateness.max(1));
             }
@@ -329,14 +373,18 @@ fn run_loop(
             Instant::now() + opts.peer_timeout
         };
         let mut stale = 0;
-        let outcome = ep.wait_for(waiter, wait_until_t, |c: &CommandMsg| {
+        let mut ahead = 0;
+        let outcome = link.wait_for(wait_until_t, &mut |c: &CommandMsg| {
             let ok = c.seq == k || c.flags & ABORT != 0;
-            if !ok {
+            if c.seq < k {
                 stale += 1;
+            } else if !ok {
+                ahead += 1;
             }
             ok
         })?;
         stats.stale_messages += stale;
+        stats.seq_gaps += ahead;
         let mut cmd = None;
         match outcome {
             WaitOutcome::Message(c) if c.flags & ABORT != 0 => {
@@ -348,10 +396,14 @@ fn run_loop(
             WaitOutcome::Message(c) => {
                 silent_since = None;
                 let received = monotonic_ns();
+                let rtt = received.saturating_sub(sent_ns).max(1);
+                let compute = c.send_time_ns.saturating_sub(c.recv_time_ns).max(1);
                 if k >= stats.warmup_steps {
-                    stats
-                        .rtt
-                        .saturating_record(received.saturating_sub(sent_ns).max(1));
+                    stats.rtt.saturating_record(rtt);
+                    stats.compute.saturating_record(compute);
+                }
+                if let Some(w) = stats.per_step.as_mut() {
+                    let _ = writeln!(w, "{k},{rtt},{compute},{}", stats.last_lateness);
                 }
                 if c.flags & COMMAND_REJECTED_STATE != 0 || !c.is_finite() || c.dim as usize != n_u
                 {
@@ -363,9 +415,15 @@ fn run_loop(
                 cmd = Some(c);
             }
             WaitOutcome::TimedOut if realtime => {
-                stats.missed_deadlines += 1;
+                // Warm-up steps are excluded from every statistic (their count is reported).
+                if k >= stats.warmup_steps {
+                    stats.missed_deadlines += 1;
+                }
+                if let Some(w) = stats.per_step.as_mut() {
+                    let _ = writeln!(w, "{k},,,{}", stats.last_lateness);
+                }
                 let since = *silent_since.get_or_insert_with(Instant::now);
-                if ep.peer_dead() {
+                if link.peer_dead() {
                     return Ok(lost(format!("the controller process died (dead iceoryx2 node detected) before answering state {k}")));
                 }
                 if since.elapsed() >= opts.peer_timeout {

@@ -95,28 +95,44 @@ pub fn simulate(
     Ok(summary)
 }
 
-/// Applies a `--duration` override.
-pub fn with_duration(
+/// Applies `--duration` and `--period` overrides and re-validates; errors name the flag.
+pub fn with_overrides(
     mut scenario: Scenario,
     duration: Option<f64>,
+    period: Option<f64>,
     file: &Path,
 ) -> Result<Scenario, shared_types::ConfigError> {
+    if duration.is_none() && period.is_none() {
+        return Ok(scenario);
+    }
     if let Some(d) = duration {
         scenario.run.duration = d;
-        scenario.validate(file).map_err(|e| match e {
+    }
+    if let Some(p) = period {
+        scenario.run.period = p;
+    }
+    scenario.validate(file).map_err(|e| match e {
+        shared_types::ConfigError::InvalidValue {
+            file,
+            key,
+            value,
+            reason,
+        } if (key == "run.duration" && duration.is_some())
+            || (key == "run.period" && period.is_some()) =>
+        {
+            let flag = if key == "run.duration" {
+                "--duration"
+            } else {
+                "--period"
+            };
             shared_types::ConfigError::InvalidValue {
                 file,
-                key,
+                key: flag.into(),
                 value,
                 reason,
-            } if key == "run.duration" => shared_types::ConfigError::InvalidValue {
-                file,
-                key: "--duration".into(),
-                value,
-                reason,
-            },
-            other => other,
-        })?;
-    }
+            }
+        }
+        other => other,
+    })?;
     Ok(scenario)
 }

@@ -101,6 +101,8 @@ pub enum IpcError {
     },
     #[error("iceoryx2 failed to {what}: {detail}")]
     Iceoryx { what: String, detail: String },
+    #[error("socket transport failed to {what}: {detail}")]
+    Socket { what: String, detail: String },
 }
 
 fn iox(what: impl Into<String>, e: impl Debug) -> IpcError {
@@ -198,7 +200,7 @@ fn open_pubsub<T: Debug + ZeroCopySend>(
         .max_subscribers(2)
         .max_nodes(4)
         .history_size(0)
-        .subscriber_max_buffer_size(4)
+        .subscriber_max_buffer_size(16)
         .enable_safe_overflow(true)
         .open_or_create();
     match result {

@@ -15,6 +15,8 @@ pub mod plot;
 pub mod recorder;
 pub mod reference;
 pub mod rng;
+pub mod rt;
+pub mod transport;
 pub mod two_link_arm;
 
 pub use config::Scenario;

@@ -1,5 +1,7 @@
 //! Helpers for the cross-crate integration tests: where the workspace, its scenarios and its
-//! binaries are.
+//! binaries are; the latency harness ([`latency`]).
+
+pub mod latency;
 
 use shared_types::Scenario;
 use std::path::PathBuf;

@@ -1,0 +1,400 @@
+//! The transports the two processes can talk over: iceoryx2 shared memory (the product) and,
+//! as measured baselines with the same messages and the same loop, Unix domain datagram
+//! sockets and UDP on loopback.
+//!
+//! [`Link`] is what the plant and controller loops use; it is object safe, so a loop is written
+//! once for every transport.
+
+use crate::ipc::{Endpoint, EventWaiter, IpcError, WaitOutcome, WaitStrategy, LIVENESS_CHECK};
+use crate::messages::{CommandMsg, StateMsg};
+use iceoryx2::prelude::ZeroCopySend;
+use serde::{Deserialize, Serialize};
+use std::cell::Cell;
+use std::fmt::Debug;
+use std::io::ErrorKind;
+use std::marker::PhantomData;
+use std::net::UdpSocket;
+use std::os::unix::net::UnixDatagram;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Which transport a run uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TransportKind {
+    /// iceoryx2 zero-copy shared memory.
+    #[default]
+    Iceoryx2,
+    /// Unix domain datagram sockets (baseline).
+    Uds,
+    /// UDP on 127.0.0.1 (baseline).
+    Udp,
+}
+
+impl TransportKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            TransportKind::Iceoryx2 => "iceoryx2",
+            TransportKind::Uds => "uds",
+            TransportKind::Udp => "udp",
+        }
+    }
+}
+
+impl std::str::FromStr for TransportKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "iceoryx2" => Ok(TransportKind::Iceoryx2),
+            "uds" => Ok(TransportKind::Uds),
+            "udp" => Ok(TransportKind::Udp),
+            other => Err(format!(
+                "unknown transport {other:?} (expected iceoryx2, uds or udp)"
+            )),
+        }
+    }
+}
+
+/// One side of a plant↔controller link, sending `Tx` and receiving `Rx`.
+pub trait Link<Tx, Rx> {
+    /// The transport's name for summary.json.
+    fn transport(&self) -> TransportKind;
+    /// Waits until the peer is there (logging what it waits for).
+    fn wait_for_peer(&self, timeout: Duration, peer: &str) -> WaitOutcome<()>;
+    /// Sends one message.
+    fn send(&self, msg: Tx) -> Result<(), IpcError>;
+    /// Waits for a message `accept` takes, until `deadline`; see [`Endpoint::wait_for`].
+    fn wait_for(
+        &self,
+        deadline: Instant,
+        accept: &mut dyn FnMut(&Rx) -> bool,
+    ) -> Result<WaitOutcome<Rx>, IpcError>;
+    /// The peer is known to be gone (dead node, refused socket).
+    fn peer_dead(&self) -> bool;
+}
+
+/// The iceoryx2 endpoint with its WaitSet, as a [`Link`].
+pub struct IceoryxLink<
+    'a,
+    Tx: Debug + ZeroCopySend + Copy + 'static,
+    Rx: Debug + ZeroCopySend + Copy + 'static,
+> {
+    pub endpoint: &'a Endpoint<Tx, Rx>,
+    pub waiter: EventWaiter<'a>,
+}
+
+impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy + 'static>
+    Link<Tx, Rx> for IceoryxLink<'_, Tx, Rx>
+{
+    fn transport(&self) -> TransportKind {
+        TransportKind::Iceoryx2
+    }
+    fn wait_for_peer(&self, timeout: Duration, peer: &str) -> WaitOutcome<()> {
+        self.endpoint.wait_for_peer(timeout, peer)
+    }
+    #[inline]
+    fn send(&self, msg: Tx) -> Result<(), IpcError> {
+        self.endpoint.send(msg)
+    }
+    #[inline]
+    fn wait_for(
+        &self,
+        deadline: Instant,
+        accept: &mut dyn FnMut(&Rx) -> bool,
+    ) -> Result<WaitOutcome<Rx>, IpcError> {
+        self.endpoint.wait_for(&self.waiter, deadline, accept)
+    }
+    fn peer_dead(&self) -> bool {
+        self.endpoint.peer_dead()
+    }
+}
+
+/// Plain-old-data messages that may be sent as their bytes.
+///
+/// # Safety
+/// Implement only for `#[repr(C)]` types without padding whose fields accept every bit pattern.
+pub unsafe trait Pod: Copy {}
+// SAFETY: both are #[repr(C)], built from u64/u32/f64 fields laid out without padding (the
+// size assertions in tests/messages_and_fingerprint.rs check it).
+unsafe impl Pod for StateMsg {}
+// SAFETY: as above.
+unsafe impl Pod for CommandMsg {}
+
+fn as_bytes<T: Pod>(v: &T) -> &[u8] {
+    // SAFETY: T is Pod (no padding), so all size_of::<T>() bytes are initialised.
+    unsafe { std::slice::from_raw_parts((v as *const T).cast::<u8>(), std::mem::size_of::<T>()) }
+}
+
+fn from_bytes<T: Pod>(b: &[u8]) -> T {
+    assert_eq!(b.len(), std::mem::size_of::<T>());
+    // SAFETY: the length matches and every bit pattern is a valid T (Pod).
+    unsafe { std::ptr::read_unaligned(b.as_ptr().cast::<T>()) }
+}
+
+/// Handshake datagrams (shorter than any message, so they never parse as one).
+const HELLO: &[u8] = b"H";
+const ACK: &[u8] = b"A";
+
+enum Socket {
+    Unix(UnixDatagram),
+    Udp(UdpSocket),
+}
+
+impl Socket {
+    fn send(&self, b: &[u8]) -> std::io::Result<usize> {
+        match self {
+            Socket::Unix(s) => s.send(b),
+            Socket::Udp(s) => s.send(b),
+        }
+    }
+    fn recv(&self, b: &mut [u8]) -> std::io::Result<usize> {
+        match self {
+            Socket::Unix(s) => s.recv(b),
+            Socket::Udp(s) => s.recv(b),
+        }
+    }
+    fn set_nonblocking(&self, on: bool) -> std::io::Result<()> {
+        match self {
+            Socket::Unix(s) => s.set_nonblocking(on),
+            Socket::Udp(s) => s.set_nonblocking(on),
+        }
+    }
+    fn set_read_timeout(&self, d: Option<Duration>) -> std::io::Result<()> {
+        match self {
+            Socket::Unix(s) => s.set_read_timeout(d),
+            Socket::Udp(s) => s.set_read_timeout(d),
+        }
+    }
+}
+
+/// A datagram-socket link (UDS or UDP) carrying the same messages as iceoryx2.
+pub struct SocketLink<Tx: Pod, Rx: Pod> {
+    kind: TransportKind,
+    socket: Socket,
+    wait: WaitStrategy,
+    peer: String,
+    /// Our own socket file (UDS), removed on drop.
+    own_path: Option<PathBuf>,
+    peer_gone: Cell<bool>,
+    _msgs: PhantomData<(Tx, Rx)>,
+}
+
+/// Socket addresses of a run: file paths for UDS, loopback ports for UDP (derived from the run
+/// id so that parallel runs do not collide).
+fn addresses(kind: TransportKind, run_id: &str) -> (String, String) {
+    match kind {
+        TransportKind::Uds => {
+            let dir = std::env::temp_dir();
+            (
+                dir.join(format!("nncontrol-{run_id}-plant.sock"))
+                    .display()
+                    .to_string(),
+                dir.join(format!("nncontrol-{run_id}-controller.sock"))
+                    .display()
+                    .to_string(),
+            )
+        }
+        _ => {
+            let mut h: u32 = 2166136261;
+            for b in run_id.bytes() {
+                h = (h ^ b as u32).wrapping_mul(16777619);
+            }
+            let port = 20000 + (h % 10000) as u16 * 2;
+            (
+                format!("127.0.0.1:{port}"),
+                format!("127.0.0.1:{}", port + 1),
+            )
+        }
+    }
+}
+
+fn io_err(kind: TransportKind, what: &str, e: std::io::Error) -> IpcError {
+    IpcError::Socket {
+        what: format!("{what} ({})", kind.name()),
+        detail: e.to_string(),
+    }
+}
+
+impl<Tx: Pod, Rx: Pod> SocketLink<Tx, Rx> {
+    /// Opens our side of run `run_id`; `plant` chooses which of the two addresses is ours.
+    pub fn open(
+        kind: TransportKind,
+        run_id: &str,
+        plant: bool,
+        wait: WaitStrategy,
+    ) -> Result<Self, IpcError> {
+        let (plant_addr, ctrl_addr) = addresses(kind, run_id);
+        let (ours, peer) = if plant {
+            (plant_addr, ctrl_addr)
+        } else {
+            (ctrl_addr, plant_addr)
+        };
+        let (socket, own_path) = match kind {
+            TransportKind::Uds => {
+                // Our own socket file left by a crashed run would block bind.
+                let _ = std::fs::remove_file(&ours);
+                let s = UnixDatagram::bind(&ours)
+                    .map_err(|e| io_err(kind, &format!("bind {ours}"), e))?;
+                (Socket::Unix(s), Some(PathBuf::from(&ours)))
+            }
+            _ => {
+                let s =
+                    UdpSocket::bind(&ours).map_err(|e| io_err(kind, &format!("bind {ours}"), e))?;
+                s.connect(&peer)
+                    .map_err(|e| io_err(kind, &format!("connect {peer}"), e))?;
+                (Socket::Udp(s), None)
+            }
+        };
+        let nonblocking = wait != WaitStrategy::Event;
+        socket
+            .set_nonblocking(nonblocking)
+            .map_err(|e| io_err(kind, "configure the socket", e))?;
+        Ok(Self {
+            kind,
+            socket,
+            wait,
+            peer,
+            own_path,
+            peer_gone: Cell::new(false),
+            _msgs: PhantomData,
+        })
+    }
+
+    fn connect(&self) -> bool {
+        match &self.socket {
+            Socket::Unix(s) => s.connect(&self.peer).is_ok(),
+            Socket::Udp(_) => true,
+        }
+    }
+
+    /// One non-blocking or timed receive: Ok(Some(len)) with data in `buf`.
+    fn recv_once(&self, buf: &mut [u8], timeout: Duration) -> std::io::Result<Option<usize>> {
+        if self.wait == WaitStrategy::Event {
+            self.socket
+                .set_read_timeout(Some(timeout.max(Duration::from_micros(1))))?;
+        }
+        match self.socket.recv(buf) {
+            Ok(n) => Ok(Some(n)),
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    ErrorKind::WouldBlock | ErrorKind::TimedOut | ErrorKind::Interrupted
+                ) =>
+            {
+                Ok(None)
+            }
+            Err(e) => Err(e),
+        }
+    }
+}
+
+impl<Tx: Pod, Rx: Pod> Drop for SocketLink<Tx, Rx> {
+    fn drop(&mut self) {
+        if let Some(p) = &self.own_path {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
+impl<Tx: Pod, Rx: Pod> Link<Tx, Rx> for SocketLink<Tx, Rx> {
+    fn transport(&self) -> TransportKind {
+        self.kind
+    }
+
+    fn wait_for_peer(&self, timeout: Duration, peer: &str) -> WaitOutcome<()> {
+        tracing::info!(socket = %self.peer, "waiting for the {peer} over {} (timeout {:.1} s)", self.kind.name(), timeout.as_secs_f64());
+        let start = Instant::now();
+        let mut buf = [0u8; 512];
+        let mut last_hello = start - Duration::from_secs(1);
+        loop {
+            if crate::ipc::termination_requested() {
+                return WaitOutcome::Interrupted;
+            }
+            if start.elapsed() >= timeout {
+                return WaitOutcome::TimedOut;
+            }
+            // The peer's socket may not exist yet: connect until it does.
+            let connected = self.connect();
+            if connected && last_hello.elapsed() >= Duration::from_millis(5) {
+                let _ = self.socket.send(HELLO);
+                last_hello = Instant::now();
+            }
+            match self.recv_once(&mut buf, Duration::from_millis(1)) {
+                Ok(Some(n)) if &buf[..n] == HELLO && self.connect() => {
+                    let _ = self.socket.send(ACK);
+                    return WaitOutcome::Message(());
+                }
+                Ok(Some(n)) if &buf[..n] == ACK && self.connect() => {
+                    return WaitOutcome::Message(())
+                }
+                _ => std::thread::sleep(Duration::from_micros(200)),
+            }
+        }
+    }
+
+    #[inline]
+    fn send(&self, msg: Tx) -> Result<(), IpcError> {
+        match self.socket.send(as_bytes(&msg)) {
+            Ok(_) => Ok(()),
+            Err(e) if matches!(e.kind(), ErrorKind::ConnectionRefused | ErrorKind::NotFound) => {
+                self.peer_gone.set(true);
+                Ok(())
+            }
+            Err(e) => Err(io_err(self.kind, "send", e)),
+        }
+    }
+
+    fn wait_for(
+        &self,
+        deadline: Instant,
+        accept: &mut dyn FnMut(&Rx) -> bool,
+    ) -> Result<WaitOutcome<Rx>, IpcError> {
+        let mut buf = [0u8; 512];
+        let size = std::mem::size_of::<Rx>();
+        let mut polls: u32 = 0;
+        loop {
+            if self.peer_gone.get() {
+                return Ok(WaitOutcome::PeerDied);
+            }
+            let now = Instant::now();
+            let left = deadline.saturating_duration_since(now).min(LIVENESS_CHECK);
+            match self.recv_once(&mut buf, left) {
+                Ok(Some(n)) if n == size => {
+                    let m: Rx = from_bytes(&buf[..n]);
+                    if accept(&m) {
+                        return Ok(WaitOutcome::Message(m));
+                    }
+                    continue;
+                }
+                // A late handshake datagram: answer and go on.
+                Ok(Some(n)) if &buf[..n] == HELLO => {
+                    let _ = self.socket.send(ACK);
+                    continue;
+                }
+                Ok(Some(_)) => continue,
+                Ok(None) => {}
+                Err(e) if e.kind() == ErrorKind::ConnectionRefused => {
+                    self.peer_gone.set(true);
+                    return Ok(WaitOutcome::PeerDied);
+                }
+                Err(e) => return Err(io_err(self.kind, "receive", e)),
+            }
+            match self.wait {
+                WaitStrategy::Spin => std::hint::spin_loop(),
+                WaitStrategy::SpinYield => std::thread::yield_now(),
+                WaitStrategy::Event => {}
+            }
+            polls = polls.wrapping_add(1);
+            if polls % 64 == 0 && crate::ipc::termination_requested() {
+                return Ok(WaitOutcome::Interrupted);
+            }
+            if Instant::now() >= deadline {
+                return Ok(WaitOutcome::TimedOut);
+            }
+        }
+    }
+
+    fn peer_dead(&self) -> bool {
+        self.peer_gone.get()
+    }
+}

@@ -1,0 +1,109 @@
+//! The latency harness measures what it claims: a short realtime run (2 s at 1 kHz) over
+//! iceoryx2 with busy polling, and one over the Unix-socket baseline. Only generous bounds on
+//! the figures themselves: those come from `latency-report`, not from a timed test.
+
+use serde_json::Value;
+use tests::latency::{draw_cdf, rtt_samples, run, table, Config};
+
+fn measure(transport: &str, wait: &str) -> (Value, std::path::PathBuf) {
+    let cfg = Config {
+        transport: transport.into(),
+        wait: wait.into(),
+        period_s: 1e-3,
+        duration_s: 2.0,
+        warmup_steps: 100,
+        pin: true,
+        rt_priority: Some(10),
+        mlock: true,
+        scenario: tests::scenario_path("ex4_3_1_two_layer_nn"),
+    };
+    let dir = tests::temp_dir(&format!("latency-{transport}-{wait}"));
+    let entry = run(
+        &cfg,
+        &dir,
+        &format!("t-lat-{transport}-{}", std::process::id()),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    (entry, dir)
+}
+
+fn check_entry(e: &Value) {
+    for key in [
+        "transport",
+        "wait",
+        "period_s",
+        "steps",
+        "warmup_steps",
+        "rtt_ns",
+        "compute_ns",
+        "lateness_ns",
+        "missed_deadlines",
+        "seq_gaps",
+        "pinned",
+        "rt_priority",
+    ] {
+        assert!(e.get(key).is_some(), "entry lacks {key}: {e}");
+    }
+    assert_eq!(e["ended"], "completed");
+    let samples = e["samples"].as_u64().unwrap();
+    assert_eq!(samples, 2001);
+    let measured = samples - e["warmup_steps"].as_u64().unwrap();
+    let missed = e["missed_deadlines"].as_u64().unwrap();
+    let rtt = e["rtt_ns"]["count"].as_u64().unwrap();
+    // Every measured step is either a round trip or a missed deadline, never both or neither.
+    assert_eq!(
+        rtt + missed,
+        measured,
+        "{rtt} round trips + {missed} misses vs {measured} steps"
+    );
+    assert_eq!(e["compute_ns"]["count"].as_u64().unwrap(), rtt);
+    assert_eq!(e["lateness_ns"]["count"].as_u64().unwrap(), measured);
+    assert_eq!(e["seq_gaps"], 0);
+    for h in ["rtt_ns", "compute_ns", "lateness_ns"] {
+        let p = |k: &str| e[h][k].as_u64().unwrap();
+        assert!(
+            p("p50") <= p("p90")
+                && p("p90") <= p("p99")
+                && p("p99") <= p("p999")
+                && p("p999") <= p("max"),
+            "{h} percentiles out of order: {}",
+            e[h]
+        );
+    }
+    // Pinning/priority are tried; what was obtained is recorded (null if refused).
+    assert!(e["pinned"].is_null() || e["pinned"].is_u64());
+    assert!(e["rt_priority"].is_null() || e["rt_priority"].is_i64());
+}
+
+#[test]
+fn harness_counts_every_step_over_iceoryx2_busy_polling() {
+    let (e, dir) = measure("iceoryx2", "spin");
+    check_entry(&e);
+    assert!(
+        e["rtt_ns"]["p50"].as_u64().unwrap() < 500_000,
+        "p50 {}",
+        e["rtt_ns"]["p50"]
+    );
+    // latency.csv has one row per step (warm-up included); misses have no round trip.
+    let rows = std::fs::read_to_string(dir.join("latency.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(rows, 1 + 2001);
+    let samples = rtt_samples(&dir);
+    let counted = e["rtt_ns"]["count"].as_u64().unwrap() as usize;
+    assert!(samples.len() >= counted && samples.len() <= counted + 100);
+    let png = dir.join("cdf.png");
+    draw_cdf(&png, "test", &samples, &e).unwrap();
+    assert!(std::fs::metadata(&png).unwrap().len() > 5_000);
+    assert!(table(std::slice::from_ref(&e)).contains("iceoryx2-spin-1ms"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn harness_counts_every_step_over_the_unix_socket_baseline() {
+    let (e, dir) = measure("uds", "event");
+    check_entry(&e);
+    assert_eq!(e["transport"], "uds");
+    std::fs::remove_dir_all(&dir).ok();
+}
