@@ -13,7 +13,9 @@ fn scenario(name: &str) -> Scenario {
 
 fn bench_controller(c: &mut Criterion, label: &str, name: &str) {
     let s = scenario(name);
-    let shared_types::config::PlantConfig::TwoLinkArm(arm) = &s.plant;
+    let shared_types::config::PlantConfig::TwoLinkArm(arm) = &s.plant else {
+        panic!("{name}: not an arm scenario");
+    };
     let mut ctrl = ArmController::from_config(&s.controller, &arm.params());
     let mut k = 0u64;
     c.bench_function(label, |b| {

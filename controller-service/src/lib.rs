@@ -1,5 +1,7 @@
-//! The robot-arm controllers of Lewis, Jagannathan & Yeşildirek (1999), chapters 3 and 4, as
-//! pure code: no I/O, no clocks, no globals, no heap allocation per step.
+//! The controllers of Lewis, Jagannathan & Yeşildirek (1999) — the robot-arm controllers of
+//! chapters 3 and 4 and the nonlinear-system controllers of chapters 2 and 6 ([`brunovsky`],
+//! [`feedback_linearization`], [`nn_known_g`], [`nn_unknown_g`], [`cstr_nn`], [`open_loop`],
+//! run by [`brunovsky_loop`]) — as pure code: no I/O, no clocks, no globals, no heap allocation per step.
 //!
 //! Every controller follows the sampled-data contract of `docs/semantics.md`:
 //! [`ArmControlLaw::torque`] takes the sample at t_k (measured q_k, q̇_k and the reference at
@@ -11,15 +13,24 @@
 //! validated [`ControllerConfig`] by [`ArmController::from_config`].
 
 pub mod adaptive;
+pub mod brunovsky;
+pub mod brunovsky_loop;
 pub mod computed_torque;
+pub mod cstr_nn;
+pub mod design_error;
+pub mod feedback_linearization;
 pub mod filtered_error;
 pub mod functional_link_nn;
 pub mod independent_joint_pd;
 pub mod loop_controller;
+pub mod nn_known_g;
+pub mod nn_unknown_g;
 pub mod no_nn;
+pub mod open_loop;
 pub mod pd_gravity;
 pub mod robust_saturation;
 pub mod serve;
+pub mod sigmoid_net;
 pub mod two_layer_nn;
 
 pub use loop_controller::{build_loop_controller, LoopController, ReferencedArmController};
@@ -235,6 +246,13 @@ impl ArmController {
             ControllerConfig::NoNn { kv, lambda } => {
                 ArmController::NoNn(no_nn::NoNn::new(*kv, *lambda))
             }
+            ControllerConfig::OpenLoop { .. }
+            | ControllerConfig::FeedbackLinearization { .. }
+            | ControllerConfig::NnKnownG { .. }
+            | ControllerConfig::NnUnknownG { .. } => panic!(
+                "{} is a ch. 2/6 controller, not an arm controller (scenario validation rejects this pairing)",
+                cfg.kind()
+            ),
         }
     }
 

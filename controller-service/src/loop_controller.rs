@@ -41,7 +41,9 @@ impl ReferencedArmController {
 
     /// The controller of a validated scenario.
     pub fn from_scenario(s: &Scenario) -> Self {
-        let PlantConfig::TwoLinkArm(arm) = &s.plant;
+        let PlantConfig::TwoLinkArm(arm) = &s.plant else {
+            panic!("{}: the arm controllers need the two-link arm", s.name);
+        };
         Self::new(
             Reference::from_config(&s.reference),
             ArmController::from_config(&s.controller, &arm.params()),
@@ -88,5 +90,8 @@ impl LoopController for ReferencedArmController {
 pub fn build_loop_controller(s: &Scenario) -> Box<dyn LoopController> {
     match &s.plant {
         PlantConfig::TwoLinkArm(_) => Box::new(ReferencedArmController::from_scenario(s)),
+        PlantConfig::VanDerPol(_) | PlantConfig::ThreeState(_) | PlantConfig::Cstr(_) => {
+            crate::brunovsky_loop::build(s)
+        }
     }
 }

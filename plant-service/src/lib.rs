@@ -1,6 +1,8 @@
 //! Plants and their integrators, and the closed-loop machinery every transport shares.
 //!
 //! * [`plant`]: the [`Plant`] abstraction; [`two_link_arm`]: the arm of chapter 3; [`rk4`].
+//! * [`brunovsky`]: the nonlinear plants of chapters 2 and 6 (Van der Pol, the §2.4.1 example,
+//!   the CSTR).
 //! * [`closed_loop`]: the in-process runner, the reference implementation of the sampled-data
 //!   contract (docs/semantics.md).
 //! * [`recorder`] and [`plot`] (re-exported from shared-types, shared by both processes):
@@ -8,6 +10,7 @@
 //! * [`serve`]: the plant process over iceoryx2.
 //! * [`setup`]: plant and controller from a scenario.
 
+pub mod brunovsky;
 pub mod closed_loop;
 pub mod plant;
 pub mod rk4;

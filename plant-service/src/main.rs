@@ -167,7 +167,7 @@ fn run_simulate(args: CommonArgs) -> ExitCode {
     match result {
         Ok(summary) => {
             println!(
-                "{}: {} steps in {:.3} s, rms error late {:?} rad, max |e| late {:?} rad, ended: {}",
+                "{}: {} steps in {:.3} s, rms error late {:?}, max |e| late {:?} (output units), ended: {}",
                 summary.scenario,
                 summary.steps,
                 started.elapsed().as_secs_f64(),
@@ -242,7 +242,7 @@ fn run_serve(args: ServeArgs, launch: bool) -> ExitCode {
             if code == 0 {
                 let rtt = &s.extra["latency"]["rtt_ns"];
                 println!(
-                    "{} over {} ({:?}, {}): {} steps in {:.3} s, round trip p50 {} ns, p99 {} ns; max |e| late {:?} rad; digest {}",
+                    "{} over {} ({:?}, {}): {} steps in {:.3} s, round trip p50 {} ns, p99 {} ns; max |e| late {:?}; digest {}",
                     s.scenario,
                     s.transport,
                     opts.mode,

@@ -135,7 +135,12 @@ impl LinkStats {
         }
     }
 
-    fn summary_fields(&mut self, opts: &ServeOptions, samples: u64, rt: &RtReport) -> Map<String, Value> {
+    fn summary_fields(
+        &mut self,
+        opts: &ServeOptions,
+        samples: u64,
+        rt: &RtReport,
+    ) -> Map<String, Value> {
         let (mode, wait) = (opts.mode, opts.wait);
         if let Some(w) = self.per_step.as_mut() {
             let _ = w.flush();
@@ -295,7 +300,10 @@ fn serve_over(
         );
     }
     let summary = rec
-        .finish(&end.describe(), stats.summary_fields(opts, rec.samples(), &rt))
+        .finish(
+            &end.describe(),
+            stats.summary_fields(opts, rec.samples(), &rt),
+        )
         .map_err(|source| SimError::Io { path: csv, source })?;
     write_outputs(&opts.out, &summary, &rec)?;
     Ok(ServeReport { end, summary })

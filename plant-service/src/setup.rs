@@ -1,14 +1,36 @@
 //! Plant and controller of a validated scenario.
 
+use crate::brunovsky::{BrunovskyPlant, ControlledVanDerPol, Cstr, CstrPlant, ThreeStateExample};
 use crate::plant::Plant;
 use crate::two_link_arm::TwoLinkArm;
 use controller_service::LoopController;
-use shared_types::config::{PlantConfig, Scenario};
+use shared_types::config::{PlantConfig, Scenario, THREE_STATE_LAYOUT, VAN_DER_POL_LAYOUT};
 
 /// The scenario's plant in its initial state.
 pub fn build_plant(s: &Scenario) -> Box<dyn Plant> {
     match &s.plant {
         PlantConfig::TwoLinkArm(cfg) => Box::new(TwoLinkArm::from_config(cfg, s.run.substeps)),
+        PlantConfig::VanDerPol(cfg) => Box::new(BrunovskyPlant::new(
+            ControlledVanDerPol {
+                gain: cfg.input_gain,
+            },
+            cfg.x0,
+            s.run.substeps,
+            "van_der_pol",
+            VAN_DER_POL_LAYOUT,
+        )),
+        PlantConfig::ThreeState(cfg) => Box::new(BrunovskyPlant::new(
+            ThreeStateExample,
+            cfg.x0,
+            s.run.substeps,
+            "three_state",
+            THREE_STATE_LAYOUT,
+        )),
+        PlantConfig::Cstr(cfg) => Box::new(CstrPlant::new(
+            Cstr::from_config(cfg),
+            cfg.x0,
+            s.run.substeps,
+        )),
     }
 }
 

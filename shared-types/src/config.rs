@@ -180,6 +180,112 @@ impl ArmPlantConfig {
 pub enum PlantConfig {
     /// Two-link planar elbow arm (ch. 3).
     TwoLinkArm(ArmPlantConfig),
+    /// Van der Pol oscillator in Brunovsky form, Ex 2.1.2 (open loop) and the controlled forms
+    /// of Ex 6.3.1 / 6.3.2 (ch. 2 and 6).
+    VanDerPol(VanDerPolConfig),
+    /// The three-state feedback-linearization example of §2.4.1 (Ex 2.4.1).
+    ThreeState(ThreeStateConfig),
+    /// The continuous stirred-tank reactor of Ex 6.3.3, dimensionless model (6.3.37).
+    Cstr(CstrConfig),
+}
+
+/// Input gain g(x) of the Van der Pol plant `x1' = x2`, `x2' = (1 − x1²) x2 − x1 + g(x) u`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VdpInputGain {
+    /// g = 1: Ex 2.1.2 (with u = 0 the free oscillator and its limit cycle).
+    #[default]
+    Unit,
+    /// Ex 6.3.1, eq. (6.3.33): g = 1 + x1² + x2² (well-defined relative degree, g ≥ 1).
+    WellDefined,
+    /// Ex 6.3.2, eq. (6.3.34): g = x1² (ill-defined relative degree: g = 0 at x1 = 0).
+    IllDefined,
+}
+
+/// The Van der Pol plant (state [x1, x2], output x1, input u).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VanDerPolConfig {
+    /// Input gain g(x) (default `"unit"`).
+    #[serde(default)]
+    pub input_gain: VdpInputGain,
+    /// Initial state [x1, x2] (default [0, 0]).
+    #[serde(default)]
+    pub x0: [f64; 2],
+}
+
+/// The three-state example of §2.4.1 (state [x1, x2, x3], output y = x1, input u).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThreeStateConfig {
+    /// Initial state (default [0, 0, 0]; the book's is not in the extract).
+    #[serde(default)]
+    pub x0: [f64; 3],
+}
+
+/// How the physical inlet-temperature step ΔT_f (K) enters the dimensionless CSTR model as d.
+/// The book only says "a 5 K increase"; the mapping is a reconstruction **[rec]**.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InletDisturbanceScaling {
+    /// Default: d = γ ΔT_f / T_fd (x2 = γ (T − T_fd)/T_fd); 5 K ⇒ d = 1/3. Reproduces the
+    /// book's open-loop figures.
+    #[default]
+    Dimensionless,
+    /// d = ΔT_f numerically (5 K ⇒ d = 5); kept to document that it does not reproduce the
+    /// book (rise ≈ 100 K in case 1).
+    Raw,
+}
+
+/// The CSTR of Ex 6.3.3 in the dimensionless form (6.3.37):
+/// `x1' = −x1 + Da(1 − x1)e^{x2/(1+x2/γ)}`,
+/// `x2' = −x2 + B Da(1 − x1)e^{x2/(1+x2/γ)} − β(x2 − x2c) + d(t) + β u`.
+/// The plant's state vector as every transport sees it is `[T_K, x1, x2]` with the reactor
+/// temperature `T_K = T_fd (1 + x2/γ)` in kelvin first (the tracked output; see
+/// [`CSTR_LAYOUT`]). Time is dimensionless.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CstrConfig {
+    /// Heat of reaction B (case 1/2/3: 7, 8, 11).
+    pub b: f64,
+    /// Heat-transfer coefficient β (0.5, 0.3, 1.5).
+    pub beta: f64,
+    /// Damköhler number Da (0.110, 0.072, 0.135).
+    pub da: f64,
+    /// Activation energy γ (default 20, the book's).
+    #[serde(default = "d_cstr_gamma")]
+    pub gamma: f64,
+    /// Nominal coolant temperature x2c, dimensionless (default 0 **[rec]**).
+    #[serde(default)]
+    pub x2c: f64,
+    /// Nominal feed temperature T_fd in K (default 300).
+    #[serde(default = "d_cstr_t_fd")]
+    pub t_fd: f64,
+    /// Time of the inlet-temperature step (default 40).
+    #[serde(default = "d_cstr_step_time")]
+    pub step_time: f64,
+    /// Size of the inlet-temperature step in K (default +5; 0 disables it).
+    #[serde(default = "d_cstr_step_kelvin")]
+    pub step_kelvin: f64,
+    /// How the step enters the model (default `"dimensionless"`).
+    #[serde(default)]
+    pub disturbance_scaling: InletDisturbanceScaling,
+    /// Initial [x1, x2] (default [0, 0] **[rec]**: x2 = 0 is T = T_fd).
+    #[serde(default)]
+    pub x0: [f64; 2],
+}
+
+fn d_cstr_gamma() -> f64 {
+    20.0
+}
+fn d_cstr_t_fd() -> f64 {
+    300.0
+}
+fn d_cstr_step_time() -> f64 {
+    40.0
+}
+fn d_cstr_step_kelvin() -> f64 {
+    5.0
 }
 
 /// Names of a plant's signals: CSV columns, and the dimensions every transport uses.
@@ -200,10 +306,38 @@ pub const TWO_LINK_ARM_LAYOUT: PlantLayout = PlantLayout {
     input_names: &["tau1", "tau2"],
 };
 
+/// The Van der Pol plant's signals.
+pub const VAN_DER_POL_LAYOUT: PlantLayout = PlantLayout {
+    state_names: &["x1", "x2"],
+    output_names: &["x1"],
+    input_names: &["u"],
+};
+
+/// The three-state example's signals (y = x1; x2 is the internal dynamics).
+pub const THREE_STATE_LAYOUT: PlantLayout = PlantLayout {
+    state_names: &["x1", "x2", "x3"],
+    output_names: &["x1"],
+    input_names: &["u"],
+};
+
+/// The CSTR's signals. The output is the reactor temperature, which is a function of x2; so
+/// that the recorder's rule "the first `output_names.len()` states are the outputs" holds, the
+/// state vector starts with `T_K = T_fd (1 + x2/γ)` in kelvin, followed by the model states x1
+/// (conversion) and x2 (dimensionless temperature). The reference, e, the plot and summary.json
+/// are therefore in kelvin.
+pub const CSTR_LAYOUT: PlantLayout = PlantLayout {
+    state_names: &["T_K", "x1", "x2"],
+    output_names: &["T_K"],
+    input_names: &["u"],
+};
+
 impl PlantConfig {
     pub fn kind(&self) -> &'static str {
         match self {
             PlantConfig::TwoLinkArm(_) => "two_link_arm",
+            PlantConfig::VanDerPol(_) => "van_der_pol",
+            PlantConfig::ThreeState(_) => "three_state",
+            PlantConfig::Cstr(_) => "cstr",
         }
     }
 
@@ -211,6 +345,9 @@ impl PlantConfig {
     pub fn layout(&self) -> PlantLayout {
         match self {
             PlantConfig::TwoLinkArm(_) => TWO_LINK_ARM_LAYOUT,
+            PlantConfig::VanDerPol(_) => VAN_DER_POL_LAYOUT,
+            PlantConfig::ThreeState(_) => THREE_STATE_LAYOUT,
+            PlantConfig::Cstr(_) => CSTR_LAYOUT,
         }
     }
 }
@@ -308,6 +445,69 @@ fn d_init_scale() -> f64 {
     0.1
 }
 
+/// First-layer (V) initialisation of a ch. 6 net. The book states "Θ_f(0) = 0, g-net weights
+/// 0.4" without saying whether Θ includes V: an explicit **[rec]** option.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HiddenInitKind {
+    /// V uniform in ±half_width from a SplitMix64 stream seeded by `seed` (default).
+    #[default]
+    Uniform,
+    /// Every V entry equals `value` (literal reading; all neurons stay identical).
+    Constant,
+}
+
+/// Initial weights of one ch. 6 net: output weights all `w0`, first layer per `hidden`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NetInitConfig {
+    /// Every output weight's initial value.
+    pub w0: f64,
+    /// First-layer initialisation (default `"uniform"`).
+    #[serde(default)]
+    pub hidden: HiddenInitKind,
+    /// Half width of the uniform V (default 1).
+    #[serde(default = "d_one_f")]
+    pub half_width: f64,
+    /// Seed of the uniform V (default 1).
+    #[serde(default = "d_seed")]
+    pub seed: u64,
+    /// Value of every V entry with `hidden = "constant"` (default 0).
+    #[serde(default)]
+    pub value: f64,
+}
+
+fn d_one_f() -> f64 {
+    1.0
+}
+
+/// K_v of the ch. 6 controllers, v = −K_v r − Y_d (6.3.16–6.3.17).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KvSchedule {
+    /// K_v = K_N (default; the book's time-varying terms are lost in the OCR).
+    #[default]
+    Constant,
+    /// **[rec]** K_v = K_N + K_Z (‖Θ̂_f‖_F + Θ_fm) (the sheet's formula, truncated after the
+    /// f-net term).
+    WeightNorm,
+}
+
+/// Approximation of sgn(r) in the robustifying term u_r (6.3.15).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SignKind {
+    /// tanh(r / sign_width) (default; Ex 6.3.1: "sgn(r) is approximated by a hyperbolic
+    /// tangent"; the width is **[rec]**).
+    #[default]
+    Tanh,
+    /// The exact signum.
+    Sign,
+}
+
+/// Hidden-layer sizes the ch. 6 controllers are compiled for (weights are statically sized).
+pub const BRUNOVSKY_HIDDEN: &[usize] = &[1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20];
+
 /// The controller and its gains. Gains are scalars multiplying the identity.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
@@ -395,6 +595,53 @@ pub enum ControllerConfig {
     },
     /// τ = Kv r: the "no NN" baseline of chapter 4.
     NoNn { kv: f64, lambda: f64 },
+    /// Open loop: u = the nominal input (default 0 per input), e.g. the CSTR's nominal coolant
+    /// temperature x2c, the free Van der Pol oscillator (ch. 2 and 6 plants).
+    OpenLoop {
+        #[serde(default)]
+        u: Option<Vec<f64>>,
+    },
+    /// Input–output feedback linearization (§2.4.1): u = (−f + y_d'' + Kd ė + Kp e [+ Ki ∫e])/g,
+    /// eqs. 2.4.14 (PD) / 2.4.19 (PID, when `ki` is given) / 2.4.24 (Brunovsky form). The
+    /// controller uses the exact plant model (three_state or van_der_pol plants).
+    FeedbackLinearization { kp: f64, kd: f64, ki: Option<f64> },
+    /// NN controller with known g, Table 6.2.1 (van_der_pol plants).
+    NnKnownG {
+        lambda: Vec<f64>,
+        k_n: f64,
+        kappa: f64,
+        m_f: f64,
+        n_f: f64,
+        hidden: usize,
+        f_init: NetInitConfig,
+    },
+    /// NN controller with unknown f and g, Table 6.3.1 (van_der_pol and cstr plants).
+    NnUnknownG {
+        lambda: Vec<f64>,
+        k_n: f64,
+        #[serde(default)]
+        kv_schedule: KvSchedule,
+        #[serde(default)]
+        k_z: f64,
+        #[serde(default)]
+        theta_fm: f64,
+        s: f64,
+        gamma: f64,
+        mu: f64,
+        g_low: f64,
+        kappa: f64,
+        m_f: f64,
+        n_f: f64,
+        m_g: f64,
+        n_g: f64,
+        #[serde(default)]
+        sign: SignKind,
+        #[serde(default = "d_one_f")]
+        sign_width: f64,
+        hidden: usize,
+        f_init: NetInitConfig,
+        g_init: NetInitConfig,
+    },
 }
 
 impl ControllerConfig {
@@ -410,6 +657,10 @@ impl ControllerConfig {
             ControllerConfig::Flnn { .. } => "flnn",
             ControllerConfig::TwoLayerNn { .. } => "two_layer_nn",
             ControllerConfig::NoNn { .. } => "no_nn",
+            ControllerConfig::OpenLoop { .. } => "open_loop",
+            ControllerConfig::FeedbackLinearization { .. } => "feedback_linearization",
+            ControllerConfig::NnKnownG { .. } => "nn_known_g",
+            ControllerConfig::NnUnknownG { .. } => "nn_unknown_g",
         }
     }
 }
@@ -497,6 +748,26 @@ impl Scenario {
                     v.nonneg("plant.disturbance.omega", d.omega)?;
                 }
             }
+            PlantConfig::VanDerPol(p) => v.finite_arr("plant.x0", &p.x0)?,
+            PlantConfig::ThreeState(p) => v.finite_arr("plant.x0", &p.x0)?,
+            PlantConfig::Cstr(p) => {
+                v.positive("plant.b", p.b)?;
+                v.positive("plant.beta", p.beta)?;
+                v.positive("plant.da", p.da)?;
+                v.positive("plant.gamma", p.gamma)?;
+                v.positive("plant.t_fd", p.t_fd)?;
+                v.finite("plant.x2c", p.x2c)?;
+                v.nonneg("plant.step_time", p.step_time)?;
+                v.finite("plant.step_kelvin", p.step_kelvin)?;
+                v.finite_arr("plant.x0", &p.x0)?;
+                if p.x0[1] <= -p.gamma {
+                    return Err(v.err(
+                        "plant.x0[1]",
+                        p.x0[1],
+                        "must be > -gamma (T = T_fd (1 + x2/gamma) > 0 K)",
+                    ));
+                }
+            }
         }
         let channels = self.plant.layout().output_names.len();
         match &self.reference {
@@ -526,6 +797,30 @@ impl Scenario {
     }
 
     fn validate_controller(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        if let Some(allowed) = self.brunovsky_controller_plants() {
+            if !allowed.contains(&self.plant.kind()) {
+                return Err(v.err(
+                    "controller.kind",
+                    format!("{:?}", self.controller.kind()),
+                    &format!(
+                        "is not available for plant.kind = {:?} (it needs one of {allowed:?})",
+                        self.plant.kind()
+                    ),
+                ));
+            }
+            return self.validate_brunovsky_controller(v);
+        }
+        if !matches!(self.plant, PlantConfig::TwoLinkArm(_)) {
+            return Err(v.err(
+                "controller.kind",
+                format!("{:?}", self.controller.kind()),
+                &format!(
+                    "is a robot-arm controller (ch. 3-4); plant.kind = {:?} takes open_loop, \
+                     feedback_linearization, nn_known_g or nn_unknown_g",
+                    self.plant.kind()
+                ),
+            ));
+        }
         let model = |m: &ModelConfig| -> Result<(), ConfigError> {
             match m {
                 Some(p) => v.arm("controller.model", p),
@@ -652,6 +947,154 @@ impl Scenario {
                 v.positive("controller.kv", *kv)?;
                 v.positive("controller.lambda", *lambda)
             }
+            ControllerConfig::OpenLoop { .. }
+            | ControllerConfig::FeedbackLinearization { .. }
+            | ControllerConfig::NnKnownG { .. }
+            | ControllerConfig::NnUnknownG { .. } => unreachable!("handled above"),
+        }
+    }
+
+    /// The plant kinds a ch. 2/6 controller runs on (None for the arm controllers).
+    fn brunovsky_controller_plants(&self) -> Option<&'static [&'static str]> {
+        match &self.controller {
+            ControllerConfig::OpenLoop { .. } => Some(&["van_der_pol", "three_state", "cstr"]),
+            ControllerConfig::FeedbackLinearization { .. } => Some(&["three_state", "van_der_pol"]),
+            ControllerConfig::NnKnownG { .. } => Some(&["van_der_pol"]),
+            ControllerConfig::NnUnknownG { .. } => Some(&["van_der_pol", "cstr"]),
+            _ => None,
+        }
+    }
+
+    /// Length n of the Brunovsky chain the ch. 6 NN controllers work on: 2 for the Van der Pol
+    /// plants, 1 for the CSTR (relative degree 1 in x2).
+    pub fn chain_length(&self) -> usize {
+        match &self.plant {
+            PlantConfig::Cstr(_) => 1,
+            _ => 2,
+        }
+    }
+
+    /// The design conditions of §2.4.1 and Tables 6.2.1 / 6.3.1, checked at load time.
+    fn validate_brunovsky_controller(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        match &self.controller {
+            ControllerConfig::OpenLoop { u } => {
+                if let Some(u) = u {
+                    v.channels_named(
+                        "controller.u",
+                        u,
+                        self.plant.layout().input_names.len(),
+                        "plant input",
+                    )?;
+                }
+                Ok(())
+            }
+            ControllerConfig::FeedbackLinearization { kp, kd, ki } => {
+                v.positive("controller.kp", *kp)?;
+                v.positive("controller.kd", *kd)?;
+                if let Some(ki) = ki {
+                    v.nonneg("controller.ki", *ki)?;
+                    if *ki >= kp * kd {
+                        return Err(v.err(
+                            "controller.ki",
+                            *ki,
+                            &format!(
+                                "must be < kp*kd = {} (Hurwitz s^3 + kd s^2 + kp s + ki, eq. 2.4.19)",
+                                kp * kd
+                            ),
+                        ));
+                    }
+                }
+                Ok(())
+            }
+            ControllerConfig::NnKnownG {
+                lambda,
+                k_n,
+                kappa,
+                m_f,
+                n_f,
+                hidden,
+                f_init,
+            } => {
+                v.lambda_chain("controller.lambda", lambda, self.chain_length())?;
+                v.positive("controller.k_n", *k_n)?;
+                v.positive("controller.kappa", *kappa)?;
+                v.positive("controller.m_f", *m_f)?;
+                v.positive("controller.n_f", *n_f)?;
+                v.brunovsky_hidden("controller.hidden", *hidden)?;
+                v.net_init("controller.f_init", f_init)
+            }
+            ControllerConfig::NnUnknownG {
+                lambda,
+                k_n,
+                kv_schedule,
+                k_z,
+                theta_fm,
+                s,
+                gamma,
+                mu,
+                g_low,
+                kappa,
+                m_f,
+                n_f,
+                m_g,
+                n_g,
+                sign,
+                sign_width,
+                hidden,
+                f_init,
+                g_init,
+            } => {
+                v.lambda_chain("controller.lambda", lambda, self.chain_length())?;
+                v.positive("controller.k_n", *k_n)?;
+                if *kv_schedule == KvSchedule::WeightNorm {
+                    v.nonneg("controller.k_z", *k_z)?;
+                    v.nonneg("controller.theta_fm", *theta_fm)?;
+                } else if *k_z != 0.0 || *theta_fm != 0.0 {
+                    return Err(v.err(
+                        if *k_z != 0.0 {
+                            "controller.k_z"
+                        } else {
+                            "controller.theta_fm"
+                        },
+                        if *k_z != 0.0 { *k_z } else { *theta_fm },
+                        "is used only with kv_schedule = \"weight_norm\"",
+                    ));
+                }
+                // Table 6.3.1 design conditions: s > 0, 0 < γ < ln 2 / s, μ ≥ 2, g_low > 0.
+                v.positive("controller.s", *s)?;
+                v.positive("controller.gamma", *gamma)?;
+                let limit = std::f64::consts::LN_2 / s;
+                if *gamma >= limit {
+                    return Err(v.err(
+                        "controller.gamma",
+                        *gamma,
+                        &format!(
+                            "must be < ln 2 / s = {limit:.6} (s = {s}; Table 6.3.1 design condition)"
+                        ),
+                    ));
+                }
+                v.finite("controller.mu", *mu)?;
+                if *mu < 2.0 {
+                    return Err(v.err(
+                        "controller.mu",
+                        *mu,
+                        "must be >= 2 (Table 6.3.1 design condition)",
+                    ));
+                }
+                v.positive("controller.g_low", *g_low)?;
+                v.positive("controller.kappa", *kappa)?;
+                v.positive("controller.m_f", *m_f)?;
+                v.positive("controller.n_f", *n_f)?;
+                v.positive("controller.m_g", *m_g)?;
+                v.positive("controller.n_g", *n_g)?;
+                if *sign == SignKind::Tanh {
+                    v.positive("controller.sign_width", *sign_width)?;
+                }
+                v.brunovsky_hidden("controller.hidden", *hidden)?;
+                v.net_init("controller.f_init", f_init)?;
+                v.net_init("controller.g_init", g_init)
+            }
+            _ => unreachable!("only ch. 2/6 controllers"),
         }
     }
 
@@ -752,6 +1195,61 @@ impl Validator<'_> {
             ));
         }
         self.finite_arr(key, xs)
+    }
+
+    fn channels_named(
+        &self,
+        key: &str,
+        xs: &[f64],
+        n: usize,
+        what: &str,
+    ) -> Result<(), ConfigError> {
+        if xs.len() != n {
+            return Err(self.err(
+                key,
+                format!("{xs:?}"),
+                &format!("needs exactly {n} values, one per {what}"),
+            ));
+        }
+        self.finite_arr(key, xs)
+    }
+
+    /// Λ = [λ1 … λ_{n−1}, 1] (eq. 6.3.22): n entries, λ_i > 0, the last exactly 1.
+    fn lambda_chain(&self, key: &str, lambda: &[f64], n: usize) -> Result<(), ConfigError> {
+        if lambda.len() != n {
+            return Err(self.err(
+                key,
+                format!("{lambda:?}"),
+                &format!("needs exactly {n} values (the Brunovsky chain length of this plant)"),
+            ));
+        }
+        for (i, l) in lambda.iter().enumerate().take(n - 1) {
+            self.positive(&format!("{key}[{i}]"), *l)?;
+        }
+        if lambda[n - 1] != 1.0 {
+            return Err(self.err(
+                &format!("{key}[{}]", n - 1),
+                lambda[n - 1],
+                "must be 1 (Λ = [λ1 … λ_(n-1), 1], eq. 6.3.22)",
+            ));
+        }
+        Ok(())
+    }
+
+    fn brunovsky_hidden(&self, key: &str, h: usize) -> Result<(), ConfigError> {
+        if BRUNOVSKY_HIDDEN.contains(&h) {
+            Ok(())
+        } else {
+            Err(self.err(key, h, &format!("must be one of {BRUNOVSKY_HIDDEN:?}")))
+        }
+    }
+
+    fn net_init(&self, key: &str, n: &NetInitConfig) -> Result<(), ConfigError> {
+        self.finite(&format!("{key}.w0"), n.w0)?;
+        match n.hidden {
+            HiddenInitKind::Uniform => self.nonneg(&format!("{key}.half_width"), n.half_width),
+            HiddenInitKind::Constant => self.finite(&format!("{key}.value"), n.value),
+        }
     }
 
     fn hidden(&self, key: &str, h: usize) -> Result<(), ConfigError> {

@@ -2,6 +2,7 @@
 
 import inspect
 import subprocess
+import tomllib
 import zipfile
 
 import pytest
@@ -73,7 +74,12 @@ def test_fmu_layout(fmus, version, model):
     assert "modelDescription.xml" in names
     assert f"binaries/{plat}/{model}.so" in names
     if model == "NnController":
-        shipped = {p.name for p in (ROOT / "scenarios").glob("*.toml")}
+        # NnController drives the two-link arm: it packs every arm scenario, and only those.
+        shipped = {
+            p.name
+            for p in (ROOT / "scenarios").glob("*.toml")
+            if tomllib.loads(p.read_text())["plant"]["kind"] == "two_link_arm"
+        }
         packed = {n[len("resources/"):] for n in names if n.startswith("resources/")}
         assert shipped and shipped == packed
     md = read_model_description(str(fmus[(version, model)]))

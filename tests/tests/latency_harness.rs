@@ -12,8 +12,10 @@ fn measure(transport: &str, wait: &str) -> (Value, std::path::PathBuf) {
         period_s: 1e-3,
         duration_s: 2.0,
         warmup_steps: 100,
-        pin: true,
-        rt_priority: Some(10),
+        // No SCHED_FIFO here: two FIFO spinners pinned to the two cores of a CI machine would
+        // starve every other test process. The report binary offers it (--rt-priority).
+        pin: false,
+        rt_priority: None,
         mlock: true,
         scenario: tests::scenario_path("ex4_3_1_two_layer_nn"),
     };

@@ -554,7 +554,12 @@ impl NnController {
             t.insert("kind".into(), toml::Value::String(kind.clone()));
             t
         };
-        let PlantConfig::TwoLinkArm(arm) = &scenario.plant;
+        let PlantConfig::TwoLinkArm(arm) = &scenario.plant else {
+            return Err(ModelError::ControllerOverride(format!(
+                "scenario plant `{}` is not the two-link arm NnController drives",
+                scenario.plant.kind()
+            )));
+        };
         for (g, v) in GAINS.iter().zip(&o.gains) {
             let Some(v) = *v else { continue };
             match g.target {
@@ -908,7 +913,12 @@ impl FmuModel for NnController {
 
     fn exit_initialization(&mut self, log: &Log) -> Result<(), String> {
         let scenario = self.effective_scenario()?;
-        let PlantConfig::TwoLinkArm(arm) = &scenario.plant;
+        let PlantConfig::TwoLinkArm(arm) = &scenario.plant else {
+            return Err(format!(
+                "scenario plant `{}` is not the two-link arm NnController drives",
+                scenario.plant.kind()
+            ));
+        };
         let plant_params = arm.params();
         let law = ArmController::from_config(&scenario.controller, &plant_params);
         let reference = Reference::from_config(&scenario.reference);
@@ -1071,10 +1081,19 @@ mod tests {
 
     #[test]
     fn every_shipped_scenario_builds() {
-        for (file, _) in scenarios::SCENARIO_FILES {
+        for (file, text) in scenarios::SCENARIO_FILES {
             let name = file.trim_end_matches(".toml").to_owned();
-            built(|c| c.set_str(var::SCENARIO, 0, &name).unwrap())
-                .unwrap_or_else(|e| panic!("{file}: {e}"));
+            let arm = Scenario::from_toml_str(text, std::path::Path::new(file), &name)
+                .map(|s| matches!(s.plant, PlantConfig::TwoLinkArm(_)))
+                .unwrap_or(true);
+            let result = built(|c| c.set_str(var::SCENARIO, 0, &name).unwrap());
+            if arm {
+                result.unwrap_or_else(|e| panic!("{file}: {e}"));
+            } else {
+                // The ch. 2/6 scenarios (Brunovsky plants) are not for the arm controller FMU.
+                let e = result.err().unwrap_or_else(|| panic!("{file}: accepted"));
+                assert!(e.contains("not the two-link arm"), "{file}: {e}");
+            }
         }
     }
 

@@ -56,10 +56,15 @@ pub fn read(name: &str, resource_dir: Option<&Path>) -> Result<(String, String),
         .ok_or_else(|| unknown(name))
 }
 
-/// `(resources/ path, bytes)` of every scenario, for [`crate::FmuModel::resource_files`].
+/// `(resources/ path, bytes)` of every two-link-arm scenario (the ones NnController can run),
+/// for [`crate::FmuModel::resource_files`].
 pub fn resource_files() -> Vec<(String, Vec<u8>)> {
     SCENARIO_FILES
         .iter()
+        .filter(|(f, text)| {
+            shared_types::Scenario::from_toml_str(text, Path::new(f), f)
+                .is_ok_and(|s| matches!(s.plant, shared_types::config::PlantConfig::TwoLinkArm(_)))
+        })
         .map(|(f, text)| ((*f).to_owned(), text.as_bytes().to_vec()))
         .collect()
 }

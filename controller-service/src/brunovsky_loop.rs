@@ -1,0 +1,403 @@
+//! The chapter 2 and 6 controllers as [`LoopController`]s: each owns its reference (it
+//! evaluates y_d and its derivatives up to the chain length at t_k), maps the plant's state
+//! vector to the controller's and writes u_k.
+//!
+//! | plant | controller kinds | controller's x | reference |
+//! |---|---|---|---|
+//! | `van_der_pol` | `open_loop`, `feedback_linearization` (2.4.24), `nn_known_g` (Table 6.2.1), `nn_unknown_g` (Table 6.3.1) | [x1, x2] | y_d = x1_d |
+//! | `three_state` | `open_loop`, `feedback_linearization` (2.4.14 / 2.4.19) | [x1, x2, x3] | y_d = x1_d |
+//! | `cstr` | `open_loop`, `nn_unknown_g` | [x1, x2] (plant state `[T_K, x1, x2]` minus T_K) | T_d in K, converted to x2_d = γ(T_d/T_fd − 1) |
+//!
+//! The NN sizes are compile-time constants; `hidden` in a scenario selects one of the compiled
+//! sizes ([`BRUNOVSKY_HIDDEN`]).
+
+use crate::brunovsky::{Controller, DiagnosticValues, SignApprox};
+use crate::feedback_linearization::{
+    FeedbackLinearization, FlConfig, OuterLoop, ThreeStateModel, VanDerPolModel,
+};
+use crate::nn_known_g::{KnownGConfig, NnKnownG};
+use crate::nn_unknown_g::{GainSchedule, NetInit, NnUnknownG, UnknownGConfig};
+use crate::open_loop::OpenLoop;
+use crate::sigmoid_net::HiddenInit;
+use crate::{LoopController, MAX_STATE_VALUES};
+use shared_types::config::{
+    ControllerConfig, HiddenInitKind, KvSchedule, NetInitConfig, PlantConfig, Scenario, SignKind,
+    BRUNOVSKY_HIDDEN,
+};
+use shared_types::reference::{Reference, MAX_DERIVATIVE};
+
+/// How the reference (in plant output units) becomes the controller's y_d.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OutputMap {
+    /// y_d as is.
+    Identity,
+    /// CSTR: T_d (K) → x2_d = γ (T_d/T_fd − 1), derivatives × γ/T_fd.
+    CstrTemperature {
+        /// γ.
+        gamma: f64,
+        /// T_fd (K).
+        t_fd: f64,
+    },
+}
+
+/// A ch. 2/6 controller with its reference, under the sampled-data contract.
+#[derive(Debug, Clone)]
+pub struct BrunovskyLoop<C: Controller> {
+    /// The control law.
+    pub law: C,
+    reference: Reference,
+    map: OutputMap,
+    /// Derivatives of y_d the law uses (the chain length / relative degree).
+    order: usize,
+    /// Index in the plant state of the controller's first state, and how many.
+    offset: usize,
+    len: usize,
+    kind: &'static str,
+    last: Option<C::Diagnostics>,
+}
+
+impl<C: Controller> BrunovskyLoop<C>
+where
+    C::Diagnostics: DiagnosticValues,
+{
+    /// `law` reading `x[offset..offset + len]` of the plant state and the reference's
+    /// derivatives up to `order`.
+    pub fn new(
+        law: C,
+        reference: Reference,
+        map: OutputMap,
+        order: usize,
+        offset: usize,
+        len: usize,
+        kind: &'static str,
+    ) -> Self {
+        Self {
+            law,
+            reference,
+            map,
+            order: order.min(MAX_DERIVATIVE),
+            offset,
+            len,
+            kind,
+            last: None,
+        }
+    }
+
+    /// The diagnostics of the last sample.
+    pub fn last_diagnostics(&self) -> Option<&C::Diagnostics> {
+        self.last.as_ref()
+    }
+}
+
+impl<C> LoopController for BrunovskyLoop<C>
+where
+    C: Controller + Send,
+    C::Diagnostics: DiagnosticValues,
+{
+    #[inline]
+    fn control(&mut self, t: f64, x: &[f64], u: &mut [f64]) {
+        let mut yd = [0.0; MAX_DERIVATIVE + 1];
+        for (i, v) in yd.iter_mut().enumerate().take(self.order + 1) {
+            *v = self.reference.value(0, i, t);
+        }
+        if let OutputMap::CstrTemperature { gamma, t_fd } = self.map {
+            yd[0] = gamma * (yd[0] / t_fd - 1.0);
+            for v in yd.iter_mut().skip(1) {
+                *v = gamma * *v / t_fd;
+            }
+        }
+        let out = self
+            .law
+            .control(t, &x[self.offset..self.offset + self.len], &yd);
+        u[0] = out.u;
+        self.last = Some(out.diagnostics);
+    }
+    #[inline]
+    fn advance(&mut self, h: f64) {
+        self.law.advance(h);
+    }
+    fn r_norm(&self) -> f64 {
+        self.last.map_or(0.0, |d| d.r_abs())
+    }
+    fn state_names(&self) -> &'static [&'static str] {
+        C::Diagnostics::NAMES
+    }
+    fn state_values(&self, out: &mut [f64]) {
+        let n = C::Diagnostics::NAMES.len().min(MAX_STATE_VALUES);
+        match &self.last {
+            Some(d) => d.values(out),
+            None => out[..n].fill(0.0),
+        }
+    }
+    fn kind(&self) -> &'static str {
+        self.kind
+    }
+}
+
+/// Expands `$body` with `$l` bound to the compile-time hidden size equal to `$h`
+/// (one of [`BRUNOVSKY_HIDDEN`]).
+#[macro_export]
+macro_rules! with_hidden {
+    ($h:expr, $l:ident => $body:expr) => {
+        match $h {
+            1 => {
+                const $l: usize = 1;
+                $body
+            }
+            2 => {
+                const $l: usize = 2;
+                $body
+            }
+            3 => {
+                const $l: usize = 3;
+                $body
+            }
+            4 => {
+                const $l: usize = 4;
+                $body
+            }
+            5 => {
+                const $l: usize = 5;
+                $body
+            }
+            6 => {
+                const $l: usize = 6;
+                $body
+            }
+            8 => {
+                const $l: usize = 8;
+                $body
+            }
+            10 => {
+                const $l: usize = 10;
+                $body
+            }
+            12 => {
+                const $l: usize = 12;
+                $body
+            }
+            16 => {
+                const $l: usize = 16;
+                $body
+            }
+            20 => {
+                const $l: usize = 20;
+                $body
+            }
+            h => panic!(
+                "hidden = {h} is not one of {:?} (validated at load)",
+                $crate::brunovsky_loop::HIDDEN_SIZES
+            ),
+        }
+    };
+}
+
+/// The compiled hidden sizes (= [`BRUNOVSKY_HIDDEN`]).
+pub const HIDDEN_SIZES: &[usize] = BRUNOVSKY_HIDDEN;
+
+/// A net's initial weights from the scenario.
+pub fn net_init(c: &NetInitConfig) -> NetInit {
+    NetInit {
+        w0: c.w0,
+        hidden: match c.hidden {
+            HiddenInitKind::Uniform => HiddenInit::Uniform {
+                half_width: c.half_width,
+                seed: c.seed,
+            },
+            HiddenInitKind::Constant => HiddenInit::Constant(c.value),
+        },
+    }
+}
+
+fn lambda<const N: usize>(l: &[f64]) -> [f64; N] {
+    let mut a = [0.0; N];
+    a.copy_from_slice(&l[..N]);
+    a
+}
+
+/// The Table 6.3.1 design of an `nn_unknown_g` controller config (chain length `N`, first chain
+/// state at `chain_start` of the controller's x). Panics on another kind.
+pub fn unknown_g_config<const N: usize>(
+    c: &ControllerConfig,
+    chain_start: usize,
+) -> UnknownGConfig<N> {
+    let ControllerConfig::NnUnknownG {
+        lambda: l,
+        k_n,
+        kv_schedule,
+        k_z,
+        theta_fm,
+        s,
+        gamma,
+        mu,
+        g_low,
+        kappa,
+        m_f,
+        n_f,
+        m_g,
+        n_g,
+        sign,
+        sign_width,
+        f_init,
+        g_init,
+        ..
+    } = c
+    else {
+        panic!("not an nn_unknown_g controller: {}", c.kind());
+    };
+    UnknownGConfig {
+        lambda: lambda::<N>(l),
+        k_n: *k_n,
+        gain_schedule: match kv_schedule {
+            KvSchedule::Constant => GainSchedule::Constant,
+            KvSchedule::WeightNorm => GainSchedule::WeightNorm {
+                k_z: *k_z,
+                theta_fm: *theta_fm,
+            },
+        },
+        s: *s,
+        gamma: *gamma,
+        mu: *mu,
+        g_low: *g_low,
+        kappa: *kappa,
+        m_f: *m_f,
+        n_f: *n_f,
+        m_g: *m_g,
+        n_g: *n_g,
+        sign: match sign {
+            SignKind::Tanh => SignApprox::Tanh { width: *sign_width },
+            SignKind::Sign => SignApprox::Sign,
+        },
+        chain_start,
+        f_init: net_init(f_init),
+        g_init: net_init(g_init),
+    }
+}
+
+/// The Table 6.2.1 design of an `nn_known_g` controller config. Panics on another kind.
+pub fn known_g_config<const N: usize>(c: &ControllerConfig, chain_start: usize) -> KnownGConfig<N> {
+    let ControllerConfig::NnKnownG {
+        lambda: l,
+        k_n,
+        kappa,
+        m_f,
+        n_f,
+        f_init,
+        ..
+    } = c
+    else {
+        panic!("not an nn_known_g controller: {}", c.kind());
+    };
+    KnownGConfig {
+        lambda: lambda::<N>(l),
+        k_n: *k_n,
+        kappa: *kappa,
+        m_f: *m_f,
+        n_f: *n_f,
+        chain_start,
+        f_init: net_init(f_init),
+    }
+}
+
+/// The feedback-linearization outer loop of a `feedback_linearization` config.
+pub fn fl_config(c: &ControllerConfig) -> FlConfig<2> {
+    let ControllerConfig::FeedbackLinearization { kp, kd, ki } = c else {
+        panic!("not a feedback_linearization controller: {}", c.kind());
+    };
+    FlConfig {
+        gains: [*kp, *kd],
+        outer: match ki {
+            None => OuterLoop::Pd,
+            Some(ki) => OuterLoop::Pid { ki: *ki },
+        },
+    }
+}
+
+fn boxed<C>(
+    law: C,
+    s: &Scenario,
+    map: OutputMap,
+    order: usize,
+    offset: usize,
+    len: usize,
+) -> Box<dyn LoopController>
+where
+    C: Controller + Send + 'static,
+    C::Diagnostics: DiagnosticValues,
+{
+    Box::new(BrunovskyLoop::new(
+        law,
+        Reference::from_config(&s.reference),
+        map,
+        order,
+        offset,
+        len,
+        s.controller.kind(),
+    ))
+}
+
+fn design<T>(s: &Scenario, e: crate::design_error::DesignError) -> T {
+    panic!("scenario {}: design condition violated: {e}", s.name)
+}
+
+/// The controller of a validated scenario with a ch. 2/6 plant.
+///
+/// # Panics
+/// On an invalid scenario (validation at load time rules these out).
+pub fn build(s: &Scenario) -> Box<dyn LoopController> {
+    let id = OutputMap::Identity;
+    match (&s.plant, &s.controller) {
+        (p, ControllerConfig::OpenLoop { u }) => {
+            let n = s.plant.layout().state_names.len();
+            let law = OpenLoop {
+                u: u.as_ref().map_or(0.0, |u| u[0]),
+            };
+            let _ = p;
+            boxed(law, s, id, 0, 0, n)
+        }
+        (PlantConfig::ThreeState(_), c @ ControllerConfig::FeedbackLinearization { .. }) => {
+            let law = FeedbackLinearization::new(ThreeStateModel, fl_config(c))
+                .unwrap_or_else(|e| design(s, e));
+            boxed(law, s, id, 2, 0, 3)
+        }
+        (PlantConfig::VanDerPol(p), c @ ControllerConfig::FeedbackLinearization { .. }) => {
+            let model = VanDerPolModel { gain: p.input_gain };
+            let law =
+                FeedbackLinearization::new(model, fl_config(c)).unwrap_or_else(|e| design(s, e));
+            boxed(law, s, id, 2, 0, 2)
+        }
+        (PlantConfig::VanDerPol(p), c @ ControllerConfig::NnKnownG { hidden, .. }) => {
+            let model = VanDerPolModel { gain: p.input_gain };
+            let cfg = known_g_config::<2>(c, 0);
+            with_hidden!(*hidden, L => {
+                let law = NnKnownG::<_, 2, 3, L>::new(cfg, move |x: &[f64]| model.g(x))
+                    .unwrap_or_else(|e| design(s, e));
+                boxed(law, s, id, 2, 0, 2)
+            })
+        }
+        (PlantConfig::VanDerPol(_), c @ ControllerConfig::NnUnknownG { hidden, .. }) => {
+            let cfg = unknown_g_config::<2>(c, 0);
+            with_hidden!(*hidden, L => {
+                let law = NnUnknownG::<2, 3, L>::new(cfg).unwrap_or_else(|e| design(s, e));
+                boxed(law, s, id, 2, 0, 2)
+            })
+        }
+        (PlantConfig::Cstr(p), c @ ControllerConfig::NnUnknownG { hidden, .. }) => {
+            // Relative degree 1 in x2: chain [x2] at index 1 of the controller's x = [x1, x2].
+            let cfg = unknown_g_config::<1>(c, 1);
+            let map = OutputMap::CstrTemperature {
+                gamma: p.gamma,
+                t_fd: p.t_fd,
+            };
+            with_hidden!(*hidden, L => {
+                let law = NnUnknownG::<1, 3, L>::new(cfg).unwrap_or_else(|e| design(s, e));
+                boxed(law, s, map, 1, 1, 2)
+            })
+        }
+        (p, c) => panic!(
+            "controller {} is not available for plant {} (validated at load)",
+            c.kind(),
+            p.kind()
+        ),
+    }
+}
