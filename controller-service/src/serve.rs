@@ -186,7 +186,8 @@ fn control_over(
             }
             WaitOutcome::PeerDied => {
                 break ControllerEnd::PeerLost(format!(
-                    "the plant process died (dead iceoryx2 node detected) before sending state {expected}"
+                    "the plant process died ({}) before sending state {expected}",
+                    ep.death_evidence()
                 ))
             }
             WaitOutcome::PeerLeft => {

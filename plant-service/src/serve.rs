@@ -432,7 +432,10 @@ fn run_loop(
                 }
                 let since = *silent_since.get_or_insert_with(Instant::now);
                 if link.peer_dead() {
-                    return Ok(lost(format!("the controller process died (dead iceoryx2 node detected) before answering state {k}")));
+                    return Ok(lost(format!(
+                        "the controller process died ({}) before answering state {k}",
+                        link.death_evidence()
+                    )));
                 }
                 if since.elapsed() >= opts.peer_timeout {
                     return Ok(lost(format!(
@@ -449,7 +452,8 @@ fn run_loop(
             }
             WaitOutcome::PeerDied => {
                 return Ok(lost(format!(
-                    "the controller process died (dead iceoryx2 node detected) before answering state {k}"
+                    "the controller process died ({}) before answering state {k}",
+                    link.death_evidence()
                 )));
             }
             WaitOutcome::PeerLeft => {

@@ -579,7 +579,8 @@ pub fn new_waitset() -> Result<WaitSet<Svc>, IpcError> {
         .map_err(|e| iox("create a WaitSet", e))
 }
 
-/// Silences iceoryx2's own console logger below warnings unless IOX2_LOG_LEVEL says otherwise.
+/// Silences iceoryx2's own console logger below errors unless IOX2_LOG_LEVEL says otherwise
+/// (its "no config file was loaded" warning is expected: we use the defaults).
 pub fn quiet_iceoryx2_logging() {
-    set_log_level_from_env_or(LogLevel::Warn);
+    set_log_level_from_env_or(LogLevel::Error);
 }

@@ -71,6 +71,14 @@ pub trait Link<Tx, Rx> {
     ) -> Result<WaitOutcome<Rx>, IpcError>;
     /// The peer is known to be gone (dead node, refused socket).
     fn peer_dead(&self) -> bool;
+    /// How this transport learns that the peer died (for messages).
+    fn death_evidence(&self) -> &'static str {
+        match self.transport() {
+            TransportKind::Iceoryx2 => "dead iceoryx2 node detected",
+            TransportKind::Uds => "its Unix socket refuses messages",
+            TransportKind::Udp => "its UDP port is unreachable",
+        }
+    }
 }
 
 /// The iceoryx2 endpoint with its WaitSet, as a [`Link`].
@@ -334,13 +342,27 @@ impl<Tx: Pod, Rx: Pod> Link<Tx, Rx> for SocketLink<Tx, Rx> {
 
     #[inline]
     fn send(&self, msg: Tx) -> Result<(), IpcError> {
-        match self.socket.send(as_bytes(&msg)) {
-            Ok(_) => Ok(()),
-            Err(e) if matches!(e.kind(), ErrorKind::ConnectionRefused | ErrorKind::NotFound) => {
-                self.peer_gone.set(true);
-                Ok(())
+        let give_up = Instant::now() + Duration::from_millis(5);
+        loop {
+            match self.socket.send(as_bytes(&msg)) {
+                Ok(_) => return Ok(()),
+                Err(e)
+                    if matches!(e.kind(), ErrorKind::ConnectionRefused | ErrorKind::NotFound) =>
+                {
+                    self.peer_gone.set(true);
+                    return Ok(());
+                }
+                // The peer's receive queue is full (it is behind): retry briefly, then drop the
+                // message — the peer then misses that step, which the statistics show.
+                Err(e) if e.kind() == ErrorKind::WouldBlock => {
+                    if Instant::now() >= give_up {
+                        tracing::debug!("{}: peer queue full, message dropped", self.kind.name());
+                        return Ok(());
+                    }
+                    std::thread::yield_now();
+                }
+                Err(e) => return Err(io_err(self.kind, "send", e)),
             }
-            Err(e) => Err(io_err(self.kind, "send", e)),
         }
     }
 

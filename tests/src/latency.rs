@@ -119,6 +119,33 @@ pub fn run(cfg: &Config, out: &Path, run_id: &str) -> Result<Value, String> {
     }))
 }
 
+/// How often this machine stops a busy thread: spins for `seconds` reading the clock and
+/// records every gap between two reads longer than 100 µs. On a shared VM these stalls (vCPU
+/// steal, host scheduling) bound what any transport can achieve.
+pub fn stall_probe(seconds: f64) -> Value {
+    let start = std::time::Instant::now();
+    let mut last = start;
+    let (mut gaps, mut over_1ms, mut max_gap) = (0u64, 0u64, std::time::Duration::ZERO);
+    while last.duration_since(start).as_secs_f64() < seconds {
+        let now = std::time::Instant::now();
+        let gap = now - last;
+        if gap > std::time::Duration::from_micros(100) {
+            gaps += 1;
+            if gap > std::time::Duration::from_millis(1) {
+                over_1ms += 1;
+            }
+            max_gap = max_gap.max(gap);
+        }
+        last = now;
+    }
+    json!({
+        "duration_s": seconds,
+        "gaps_over_100us": gaps,
+        "gaps_over_1ms": over_1ms,
+        "max_gap_us": max_gap.as_secs_f64() * 1e6,
+    })
+}
+
 /// CPU model, core count and kernel of this machine.
 pub fn machine() -> Value {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")

@@ -128,7 +128,10 @@ fn main() {
                         }
                         configs.push(entry);
                     }
-                    Err(e) => fail(e),
+                    Err(e) => {
+                        eprintln!("warning: {e}");
+                        configs.push(json!({ "label": cfg.label(), "transport": cfg.transport, "wait": cfg.wait, "period_s": period, "error": e }));
+                    }
                 }
             }
         }
@@ -157,8 +160,12 @@ fn main() {
             }
         }
     }
+    eprintln!("probing how often this machine stalls a busy thread (5 s) ...");
+    let stalls = tests::latency::stall_probe(5.0);
+    let mut machine = machine();
+    machine["stall_probe"] = stalls.clone();
     let report = json!({
-        "machine": machine(),
+        "machine": machine,
         "command": std::env::args().collect::<Vec<_>>().join(" "),
         "duration_s": duration,
         "configs": configs,
@@ -178,5 +185,9 @@ fn main() {
             r["baseline_p50_over_iceoryx2_p50"].as_f64().unwrap_or(0.0)
         );
     }
+    println!(
+        "machine stall probe: a lone busy thread was stopped {} times for > 100 µs ({} > 1 ms, longest {:.0} µs) in {} s",
+        stalls["gaps_over_100us"], stalls["gaps_over_1ms"], stalls["max_gap_us"].as_f64().unwrap_or(0.0), stalls["duration_s"]
+    );
     println!("report: {}", path.display());
 }
