@@ -18,7 +18,7 @@ if [ ${#need_apt[@]} -gt 0 ]; then
 fi
 
 # One build of everything (binaries, tests, benches compile-checked) in the release profile.
-cargo build --release --workspace --bins
+cargo build --release --workspace
 cargo test --release --workspace --no-run
 cargo run --release -p fmi-wrapper --bin fmu-package
 

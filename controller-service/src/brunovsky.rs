@@ -33,6 +33,25 @@ pub trait Controller {
     fn advance(&mut self, h: f64);
 }
 
+/// The mutable state of a [`Controller`] — everything that changes after construction (NN
+/// weights, integrators, the sample stored by `control` for `advance`) — as a serde value, for
+/// checkpointing (e.g. FMU get/set state). The design parameters are not part of it: restore
+/// into a controller built from the same configuration.
+pub trait ControllerState: Controller {
+    /// The state value.
+    type State: Clone + core::fmt::Debug + serde::Serialize + serde::de::DeserializeOwned;
+    /// A copy of the mutable state.
+    fn controller_state(&self) -> Self::State;
+    /// Restores a state taken with [`ControllerState::controller_state`].
+    fn set_controller_state(&mut self, s: Self::State);
+}
+
+impl ControllerState for crate::open_loop::OpenLoop {
+    type State = ();
+    fn controller_state(&self) {}
+    fn set_controller_state(&mut self, _s: ()) {}
+}
+
 /// Smooth approximation of sgn(·) used in the robustifying term u_r (eq. 6.3.15).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SignApprox {

@@ -11,7 +11,7 @@
 //! The NN sizes are compile-time constants; `hidden` in a scenario selects one of the compiled
 //! sizes ([`BRUNOVSKY_HIDDEN`]).
 
-use crate::brunovsky::{Controller, DiagnosticValues, SignApprox};
+use crate::brunovsky::{Controller, ControllerState, DiagnosticValues, SignApprox};
 use crate::feedback_linearization::{
     FeedbackLinearization, FlConfig, OuterLoop, ThreeStateModel, VanDerPolModel,
 };
@@ -86,6 +86,62 @@ where
     /// The diagnostics of the last sample.
     pub fn last_diagnostics(&self) -> Option<&C::Diagnostics> {
         self.last.as_ref()
+    }
+}
+
+/// The mutable state of a [`BrunovskyLoop`]: the law's [`ControllerState`] and the diagnostics
+/// of the last sample (the reference, the output map and the design are fixed at build).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct LoopState<S, D> {
+    /// The control law's state.
+    pub law: S,
+    /// The diagnostics of the last sample.
+    pub last: Option<D>,
+}
+
+impl<C: ControllerState> BrunovskyLoop<C>
+where
+    C::Diagnostics: DiagnosticValues,
+{
+    /// A copy of the mutable state.
+    pub fn loop_state(&self) -> LoopState<C::State, C::Diagnostics> {
+        LoopState {
+            law: self.law.controller_state(),
+            last: self.last,
+        }
+    }
+
+    /// Restores a state taken with [`BrunovskyLoop::loop_state`] from a loop built from the
+    /// same scenario.
+    pub fn set_loop_state(&mut self, s: LoopState<C::State, C::Diagnostics>) {
+        self.law.set_controller_state(s.law);
+        self.last = s.last;
+    }
+}
+
+/// Receives the concrete [`BrunovskyLoop`] that [`build_with`] builds (a generic callback:
+/// [`build`] boxes it; an FMU keeps it with its serializable state).
+pub trait LoopSink {
+    /// What the sink returns.
+    type Out;
+    /// Takes the built loop.
+    fn accept<C>(self, l: BrunovskyLoop<C>) -> Self::Out
+    where
+        C: ControllerState + Send + 'static,
+        C::Diagnostics: DiagnosticValues + serde::Serialize + serde::de::DeserializeOwned;
+}
+
+/// The [`LoopSink`] of [`build`]: `Box<dyn LoopController>`.
+struct BoxSink;
+
+impl LoopSink for BoxSink {
+    type Out = Box<dyn LoopController>;
+    fn accept<C>(self, l: BrunovskyLoop<C>) -> Self::Out
+    where
+        C: ControllerState + Send + 'static,
+        C::Diagnostics: DiagnosticValues + serde::Serialize + serde::de::DeserializeOwned,
+    {
+        Box::new(l)
     }
 }
 
@@ -313,19 +369,20 @@ pub fn fl_config(c: &ControllerConfig) -> FlConfig<2> {
     }
 }
 
-fn boxed<C>(
+fn boxed<C, K: LoopSink>(
+    sink: K,
     law: C,
     s: &Scenario,
     map: OutputMap,
     order: usize,
     offset: usize,
     len: usize,
-) -> Box<dyn LoopController>
+) -> K::Out
 where
-    C: Controller + Send + 'static,
-    C::Diagnostics: DiagnosticValues,
+    C: ControllerState + Send + 'static,
+    C::Diagnostics: DiagnosticValues + serde::Serialize + serde::de::DeserializeOwned,
 {
-    Box::new(BrunovskyLoop::new(
+    sink.accept(BrunovskyLoop::new(
         law,
         Reference::from_config(&s.reference),
         map,
@@ -345,6 +402,14 @@ fn design<T>(s: &Scenario, e: crate::design_error::DesignError) -> T {
 /// # Panics
 /// On an invalid scenario (validation at load time rules these out).
 pub fn build(s: &Scenario) -> Box<dyn LoopController> {
+    build_with(s, BoxSink)
+}
+
+/// [`build`], handing the concrete loop to `sink`.
+///
+/// # Panics
+/// On an invalid scenario (validation at load time rules these out).
+pub fn build_with<K: LoopSink>(s: &Scenario, sink: K) -> K::Out {
     let id = OutputMap::Identity;
     match (&s.plant, &s.controller) {
         (p, ControllerConfig::OpenLoop { u }) => {
@@ -353,18 +418,18 @@ pub fn build(s: &Scenario) -> Box<dyn LoopController> {
                 u: u.as_ref().map_or(0.0, |u| u[0]),
             };
             let _ = p;
-            boxed(law, s, id, 0, 0, n)
+            boxed(sink, law, s, id, 0, 0, n)
         }
         (PlantConfig::ThreeState(_), c @ ControllerConfig::FeedbackLinearization { .. }) => {
             let law = FeedbackLinearization::new(ThreeStateModel, fl_config(c))
                 .unwrap_or_else(|e| design(s, e));
-            boxed(law, s, id, 2, 0, 3)
+            boxed(sink, law, s, id, 2, 0, 3)
         }
         (PlantConfig::VanDerPol(p), c @ ControllerConfig::FeedbackLinearization { .. }) => {
             let model = VanDerPolModel { gain: p.input_gain };
             let law =
                 FeedbackLinearization::new(model, fl_config(c)).unwrap_or_else(|e| design(s, e));
-            boxed(law, s, id, 2, 0, 2)
+            boxed(sink, law, s, id, 2, 0, 2)
         }
         (PlantConfig::VanDerPol(p), c @ ControllerConfig::NnKnownG { hidden, .. }) => {
             let model = VanDerPolModel { gain: p.input_gain };
@@ -372,14 +437,14 @@ pub fn build(s: &Scenario) -> Box<dyn LoopController> {
             with_hidden!(*hidden, L => {
                 let law = NnKnownG::<_, 2, 3, L>::new(cfg, move |x: &[f64]| model.g(x))
                     .unwrap_or_else(|e| design(s, e));
-                boxed(law, s, id, 2, 0, 2)
+                boxed(sink, law, s, id, 2, 0, 2)
             })
         }
         (PlantConfig::VanDerPol(_), c @ ControllerConfig::NnUnknownG { hidden, .. }) => {
             let cfg = unknown_g_config::<2>(c, 0);
             with_hidden!(*hidden, L => {
                 let law = NnUnknownG::<2, 3, L>::new(cfg).unwrap_or_else(|e| design(s, e));
-                boxed(law, s, id, 2, 0, 2)
+                boxed(sink, law, s, id, 2, 0, 2)
             })
         }
         (PlantConfig::Cstr(p), c @ ControllerConfig::NnUnknownG { hidden, .. }) => {
@@ -391,7 +456,7 @@ pub fn build(s: &Scenario) -> Box<dyn LoopController> {
             };
             with_hidden!(*hidden, L => {
                 let law = NnUnknownG::<1, 3, L>::new(cfg).unwrap_or_else(|e| design(s, e));
-                boxed(law, s, map, 1, 1, 2)
+                boxed(sink, law, s, map, 1, 1, 2)
             })
         }
         (p, c) => panic!(

@@ -159,7 +159,7 @@ impl FlConfig<2> {
 }
 
 /// Diagnostics of one feedback-linearization sample.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FlDiagnostics {
     /// e = y_d − y.
     pub e: f64,
@@ -258,6 +258,30 @@ impl<M: IoModel<R>, const R: usize> Controller for FeedbackLinearization<M, R> {
                 self.integral += h * e;
             }
         }
+    }
+}
+
+/// The mutable state of [`FeedbackLinearization`] ([`crate::brunovsky::ControllerState`]): the
+/// integrator ε and the pending error sample.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FlState {
+    integral: f64,
+    pending_e: Option<f64>,
+}
+
+impl<M: IoModel<R>, const R: usize> crate::brunovsky::ControllerState
+    for FeedbackLinearization<M, R>
+{
+    type State = FlState;
+    fn controller_state(&self) -> FlState {
+        FlState {
+            integral: self.integral,
+            pending_e: self.pending_e,
+        }
+    }
+    fn set_controller_state(&mut self, s: FlState) {
+        self.integral = s.integral;
+        self.pending_e = s.pending_e;
     }
 }
 

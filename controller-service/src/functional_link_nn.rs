@@ -25,6 +25,7 @@ use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 use shared_types::config::{FlnnBasis, FlnnTuning, MAX_HIDDEN};
 use shared_types::rng::SplitMix64;
+use shared_types::two_link_arm::sgn;
 
 /// Size of the physics basis.
 pub const PHYSICS_BASIS_LEN: usize = 14;
@@ -136,18 +137,6 @@ impl FunctionalLinkNn {
                 }
             }
         }
-    }
-}
-
-/// sgn with sgn(0) = 0.
-#[inline]
-fn sgn(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
     }
 }
 

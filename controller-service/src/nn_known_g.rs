@@ -14,11 +14,12 @@
 //! degree, §6.1.2). Any robustifying term of the printed Table 6.2.1 is not in the extract and is
 //! not implemented (known gap).
 
-use crate::brunovsky::{filtered_error, ControlOutput, Controller};
+use crate::brunovsky::{filtered_error, ControlOutput, Controller, ControllerState};
 use crate::design_error::{finite, indexed, positive, DesignError};
 use crate::nn_unknown_g::NetInit;
 use crate::sigmoid_net::{augment, NetEval, TwoLayerNet};
 use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
 
 /// Design parameters of the Table 6.2.1 controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,7 +66,7 @@ impl<const N: usize> KnownGConfig<N> {
 }
 
 /// Diagnostics of one Table 6.2.1 sample.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct KnownGDiagnostics {
     /// e1 = x_1 − y_d.
     pub e1: f64,
@@ -133,6 +134,30 @@ impl<G: Fn(&[f64]) -> f64, const N: usize, const NA: usize, const L: usize> Cont
             .f_net
             .tuning_rates(&ef, &xa, r, c.kappa * r.abs(), c.m_f, c.n_f);
         self.f_net.euler(h, &dw, &dv);
+    }
+}
+
+/// The mutable state of [`NnKnownG`] ([`ControllerState`]): the f-net and the pending sample.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+pub struct KnownGState<const NA: usize, const L: usize> {
+    /// f-net.
+    pub f_net: TwoLayerNet<NA, L>,
+    pending: Option<(SVector<f64, NA>, NetEval<L>, f64)>,
+}
+
+impl<G: Fn(&[f64]) -> f64, const N: usize, const NA: usize, const L: usize> ControllerState
+    for NnKnownG<G, N, NA, L>
+{
+    type State = KnownGState<NA, L>;
+    fn controller_state(&self) -> Self::State {
+        KnownGState {
+            f_net: self.f_net,
+            pending: self.pending,
+        }
+    }
+    fn set_controller_state(&mut self, s: Self::State) {
+        self.f_net = s.f_net;
+        self.pending = s.pending;
     }
 }
 

@@ -39,10 +39,11 @@
 //! the constant is max(10, 6.07) = 10 and the bound is `40|−f̂ + v| + 10`: the peaks are set by
 //! g_low (through 1/g_low) and s, as the book states.
 
-use crate::brunovsky::{filtered_error, ControlOutput, Controller, SignApprox};
+use crate::brunovsky::{filtered_error, ControlOutput, Controller, ControllerState, SignApprox};
 use crate::design_error::{finite, indexed, non_negative, positive, DesignError};
 use crate::sigmoid_net::{augment, HiddenInit, NetEval, TwoLayerNet};
 use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
 
 /// Filtered-error gain K_v of v = −K_v r − Y_d (6.3.16–6.3.17).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -234,7 +235,7 @@ impl<const N: usize> UnknownGConfig<N> {
 }
 
 /// Diagnostic signals of one Table 6.3.1 sample.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct UnknownGDiagnostics {
     /// Output tracking error e1 = x_1 − y_d (chapter-6 sign).
     pub e1: f64,
@@ -258,7 +259,7 @@ pub struct UnknownGDiagnostics {
     pub blend: f64,
 }
 
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 struct Pending<const NA: usize, const L: usize> {
     xa: SVector<f64, NA>,
     ef: NetEval<L>,
@@ -398,6 +399,32 @@ impl<const N: usize, const NA: usize, const L: usize> Controller for NnUnknownG<
             self.g_net.euler(h, &dwg, &dvg);
         }
         self.f_net.euler(h, &dwf, &dvf);
+    }
+}
+
+/// The mutable state of [`NnUnknownG`] ([`ControllerState`]): both nets and the pending sample.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+pub struct UnknownGState<const NA: usize, const L: usize> {
+    /// f-net.
+    pub f_net: TwoLayerNet<NA, L>,
+    /// g-net.
+    pub g_net: TwoLayerNet<NA, L>,
+    pending: Option<Pending<NA, L>>,
+}
+
+impl<const N: usize, const NA: usize, const L: usize> ControllerState for NnUnknownG<N, NA, L> {
+    type State = UnknownGState<NA, L>;
+    fn controller_state(&self) -> Self::State {
+        UnknownGState {
+            f_net: self.f_net,
+            g_net: self.g_net,
+            pending: self.pending,
+        }
+    }
+    fn set_controller_state(&mut self, s: Self::State) {
+        self.f_net = s.f_net;
+        self.g_net = s.g_net;
+        self.pending = s.pending;
     }
 }
 

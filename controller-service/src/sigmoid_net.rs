@@ -7,6 +7,7 @@
 //! The output layer has no threshold (equation sheet, chapter 6: `f̂ = W_fᵀ σ(V_fᵀ x)`).
 
 use nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
 
 /// Logistic sigmoid σ(z) = 1/(1 + e^{−z}).
 #[inline]
@@ -54,7 +55,7 @@ pub enum HiddenInit {
 }
 
 /// Result of one forward pass, kept for the tuning law.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NetEval<const L: usize> {
     /// Hidden pre-activations z = Vᵀ x̄.
     pub z: SVector<f64, L>,
@@ -67,7 +68,7 @@ pub struct NetEval<const L: usize> {
 }
 
 /// Two-layer network with `NA` augmented inputs and `L` hidden sigmoids, scalar output.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TwoLayerNet<const NA: usize, const L: usize> {
     /// First-layer weights (NA × L); row 0 multiplies the constant input 1.
     pub v: SMatrix<f64, NA, L>,

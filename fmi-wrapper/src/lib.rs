@@ -4,8 +4,9 @@
 //! FMI 2.0 CS **and** FMI 3.0 CS C APIs) and a library (`rlib`) with:
 //!
 //! * the generic FMI layer over the [`FmuModel`] trait (no FMI types in a model);
-//! * the project's two models, [`models::NnController`] (`NnController.fmu`) and
-//!   [`models::TwoLinkArmFmu`] (`TwoLinkArm.fmu`), which call exactly the code of
+//! * the project's models, [`models::NnController`] (`NnController.fmu`),
+//!   [`models::TwoLinkArmFmu`] (`TwoLinkArm.fmu`), [`models::NnBrunovsky`] (`NnBrunovsky.fmu`)
+//!   and [`models::VanDerPolFmu`] (`VanDerPol.fmu`), which call exactly the code of
 //!   `controller-service` and `plant-service` that `plant-service simulate` runs;
 //! * the `fmu-package` tool that writes `target/fmu/*.fmu` from the built library.
 //!
@@ -62,4 +63,9 @@ pub mod zip;
 pub use model::*;
 pub use registry::{validate_model, Layout, ModelEntry, LOG_CATEGORIES};
 
-crate::export_fmus!(models::NnController, models::TwoLinkArmFmu);
+crate::export_fmus!(
+    models::NnController,
+    models::TwoLinkArmFmu,
+    models::NnBrunovsky,
+    models::VanDerPolFmu
+);

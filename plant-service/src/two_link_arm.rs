@@ -8,7 +8,7 @@ use nalgebra::SVector;
 use shared_types::config::{
     ArmPlantConfig, DisturbanceConfig, FrictionConfig, TWO_LINK_ARM_LAYOUT,
 };
-use shared_types::two_link_arm::{solve2, ArmParams};
+use shared_types::two_link_arm::{sgn, solve2, ArmParams};
 use shared_types::Vec2;
 
 /// State vector [q1, q2, q̇1, q̇2].
@@ -93,17 +93,6 @@ impl TwoLinkArm {
             ArmState::new(dq[0], dq[1], ddq[0], ddq[1])
         };
         self.x = rk4(f, t, &self.x, h, self.substeps);
-    }
-}
-
-#[inline]
-fn sgn(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
     }
 }
 

@@ -146,3 +146,15 @@ pub fn solve2(m: &Mat2, b: &Vec2) -> Vec2 {
         (m[(0, 0)] * b[1] - m[(1, 0)] * b[0]) / det,
     )
 }
+
+/// sgn with sgn(0) = 0 (Coulomb friction F_c sgn(q̇) and the FLNN physics basis).
+#[inline]
+pub fn sgn(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}

@@ -168,3 +168,4 @@ def test_packager_lists_both_models():
     out = subprocess.run([str(exe), "--lib", str(TARGET / "release" / "libfmi_wrapper.so"), "--list"],
                          capture_output=True, text=True, check=True).stdout
     assert "NnController\t{" in out and "TwoLinkArm\t{" in out
+    assert "NnBrunovsky\t{" in out and "VanDerPol\t{" in out

@@ -5,6 +5,8 @@
 //! cargo run --release -p fmi-wrapper --bin fmu-package
 //!   -> target/fmu/NnController.fmu  target/fmu/NnController_fmi3.fmu
 //!      target/fmu/TwoLinkArm.fmu    target/fmu/TwoLinkArm_fmi3.fmu
+//!      target/fmu/NnBrunovsky.fmu   target/fmu/NnBrunovsky_fmi3.fmu
+//!      target/fmu/VanDerPol.fmu     target/fmu/VanDerPol_fmi3.fmu
 //! ```
 //!
 //! modelDescription.xml, the resources and the symbol check all come from the library itself

@@ -1,22 +1,29 @@
-//! The project's two FMUs, implemented (only) through [`crate::FmuModel`]:
+//! The project's FMUs, implemented (only) through [`crate::FmuModel`]:
 //!
 //! * [`NnController`] (`NnController.fmu`): any controller of `controller-service`
 //!   — by default the two-layer NN of Table 4.3.2 (Ex 4.3.1) — built from a scenario file;
 //! * [`TwoLinkArmFmu`] (`TwoLinkArm.fmu`): the two-link arm plant of chapter 3 from
-//!   `plant-service`.
+//!   `plant-service`;
+//! * [`NnBrunovsky`] (`NnBrunovsky.fmu`): the chapter 2/6 controllers of the Van der Pol system
+//!   — by default the NN with unknown f and g of Table 6.3.1 (Ex 6.3.1);
+//! * [`VanDerPolFmu`] (`VanDerPol.fmu`): the controlled Van der Pol plant from `plant-service`.
 //!
 //! Both call exactly the code `plant-service simulate` runs (`ArmControlLaw::torque` /
 //! `advance`, `TwoLinkArm::step_torque`), so a master that follows the sampled-data contract of
 //! `docs/semantics.md` reproduces `simulate` bit for bit.
 
 pub mod error;
+pub mod nn_brunovsky;
 pub mod nn_controller;
 pub mod scenarios;
 pub mod two_link_arm;
+pub mod van_der_pol;
 
 pub use error::ModelError;
+pub use nn_brunovsky::NnBrunovsky;
 pub use nn_controller::NnController;
 pub use two_link_arm::TwoLinkArmFmu;
+pub use van_der_pol::VanDerPolFmu;
 
 /// Bit-exact sample times `t_k = t_anchor + k·h` under a master's communication points.
 ///

@@ -62,7 +62,7 @@ pub fn resource_files() -> Vec<(String, Vec<u8>)> {
     SCENARIO_FILES
         .iter()
         .filter(|(f, text)| {
-            shared_types::Scenario::from_toml_str(text, Path::new(f), f)
+            shared_types::Scenario::from_toml_str(text, Path::new(f), f.trim_end_matches(".toml"))
                 .is_ok_and(|s| matches!(s.plant, shared_types::config::PlantConfig::TwoLinkArm(_)))
         })
         .map(|(f, text)| ((*f).to_owned(), text.as_bytes().to_vec()))

@@ -88,6 +88,11 @@ impl<D: Dynamics<N>, const N: usize> BrunovskyPlant<D, N> {
     pub fn x(&self) -> &SVector<f64, N> {
         &self.x
     }
+
+    /// Sets the current state (e.g. to restore a checkpoint).
+    pub fn set_x(&mut self, x: [f64; N]) {
+        self.x = SVector::from(x);
+    }
 }
 
 impl<D: Dynamics<N> + Send, const N: usize> Plant for BrunovskyPlant<D, N> {

@@ -1,0 +1,497 @@
+//! `NnBrunovsky`: a chapter 2/6 controller of `controller-service` for the Van der Pol system in
+//! Brunovsky form, as a co-simulation FMU.
+//!
+//! # Behaviour (the sampled-data contract of `docs/semantics.md`)
+//!
+//! * At ExitInitializationMode the scenario `resources/<scenario>.toml` is loaded (default
+//!   `ex6_3_1_van_der_pol`, Table 6.3.1); its plant must be `van_der_pol` and its controller one
+//!   of `nn_unknown_g` (Table 6.3.1), `nn_known_g` (Table 6.2.1) or `feedback_linearization`
+//!   (2.4.24). The controller and its reference are built by
+//!   [`controller_service::brunovsky_loop::build_with`] — the code `plant-service simulate` runs.
+//! * After the master sets `x` at `t_k`, reading `u` (or a diagnostic) returns u_k computed from
+//!   x_k, the reference y_d at `t_k` (computed as in [`super::SampleClock`]) and the controller
+//!   state at `t_k`, once per step; `u` depends directly on `x` (ModelStructure).
+//! * `DoStep(t_k, h)` computes u_k first if the master never read it, then advances the
+//!   controller by one forward-Euler step of length h.
+//!
+//! # Outputs
+//!
+//! `u`, `r_norm` (|r|; |e| for feedback linearization) and the controller's named state values
+//! (`LoopController::state_names`): `f_hat`, `g_hat`, `I`, `u_c` (`nn_unknown_g`); `f_hat`, `g`,
+//! `r` (`nn_known_g`); `v`, `f`, `g`, `integral` (`feedback_linearization`). An output the chosen
+//! kind does not have reads 0.
+//!
+//! # State
+//!
+//! The FMU state holds the scenario text, the inputs, the clock, the cached outputs and the
+//! loop's [`controller_service::brunovsky_loop::LoopState`] (NN weights, integrator, the pending
+//! sample): restoring it rebuilds the loop from the scenario and then overwrites its mutable state.
+
+use super::{scenarios, ModelError, SampleClock};
+use crate::model::{
+    codec, Causality as C, DefaultExperiment, FmuModel, InstanceContext, Log, Start, VarKind as K,
+    Variability as V, VariableDesc,
+};
+use controller_service::brunovsky::{ControllerState, DiagnosticValues};
+use controller_service::brunovsky_loop::{build_with, BrunovskyLoop, LoopSink};
+use controller_service::{LoopController, MAX_STATE_VALUES};
+use serde::{Deserialize, Serialize};
+use shared_types::config::PlantConfig;
+use shared_types::Scenario;
+use std::path::{Path, PathBuf};
+
+/// The default scenario (Ex 6.3.1).
+pub const DEFAULT_SCENARIO: &str = "ex6_3_1_van_der_pol";
+
+/// The controller kinds NnBrunovsky runs.
+pub const KINDS: &[&str] = &["nn_unknown_g", "nn_known_g", "feedback_linearization"];
+
+/// Index of each variable in [`VARIABLES`].
+pub mod var {
+    pub const X: usize = 0;
+    pub const U: usize = 1;
+    pub const R_NORM: usize = 2;
+    /// First of the named state values ([`super::STATE_OUTPUTS`]).
+    pub const FIRST_STATE: usize = 3;
+    pub const SCENARIO: usize = FIRST_STATE + super::STATE_OUTPUTS.len();
+}
+
+/// The named state values exposed as outputs (the union over [`KINDS`]) and their descriptions.
+pub const STATE_OUTPUTS: [(&str, &str); 9] = [
+    ("f_hat", "NN estimate of f(x) (nn_unknown_g, nn_known_g)"),
+    ("g_hat", "NN estimate of g(x) (nn_unknown_g)"),
+    ("I", "Indicator I of (6.3.18), 1 or 0 (nn_unknown_g)"),
+    ("u_c", "Certainty-equivalent control u_c (nn_unknown_g)"),
+    ("g", "Known g(x) (nn_known_g, feedback_linearization)"),
+    ("r", "Filtered error r (nn_known_g)"),
+    ("v", "Outer-loop signal v (feedback_linearization)"),
+    ("f", "Model f(x) (feedback_linearization)"),
+    (
+        "integral",
+        "Integrator state (feedback_linearization, PID outer loop)",
+    ),
+];
+
+const fn output(name: &'static str, description: &'static str) -> VariableDesc {
+    VariableDesc {
+        description,
+        depends_on: &[var::X],
+        ..VariableDesc::new(name, K::Float64, C::Output, V::Continuous, Start::None)
+    }
+}
+
+const fn state_output(i: usize) -> VariableDesc {
+    output(STATE_OUTPUTS[i].0, STATE_OUTPUTS[i].1)
+}
+
+/// The variable table.
+pub static VARIABLES: [VariableDesc; 13] = [
+    VariableDesc {
+        len: 2,
+        description: "Plant state x_k = [x1, x2] at the communication point",
+        ..VariableDesc::new("x", K::Float64, C::Input, V::Continuous, Start::Float64(0.0))
+    },
+    output("u", "Control input u_k (direct feed-through from x)"),
+    output("r_norm", "|r| of the sample (|e| for feedback linearization)"),
+    state_output(0),
+    state_output(1),
+    state_output(2),
+    state_output(3),
+    state_output(4),
+    state_output(5),
+    state_output(6),
+    state_output(7),
+    state_output(8),
+    VariableDesc {
+        description: "Scenario in resources/ (van_der_pol plant; nn_unknown_g, nn_known_g or feedback_linearization)",
+        ..VariableDesc::new(
+            "scenario",
+            K::String,
+            C::Parameter,
+            V::Fixed,
+            Start::String(DEFAULT_SCENARIO),
+        )
+    },
+];
+
+/// A [`BrunovskyLoop`] whose mutable state serializes.
+trait StatefulLoop: LoopController {
+    fn save(&self) -> Result<Vec<u8>, String>;
+    fn load(&mut self, bytes: &[u8]) -> Result<(), String>;
+}
+
+impl<C> StatefulLoop for BrunovskyLoop<C>
+where
+    C: ControllerState + Send + 'static,
+    C::Diagnostics: DiagnosticValues + Serialize + serde::de::DeserializeOwned,
+{
+    fn save(&self) -> Result<Vec<u8>, String> {
+        codec::encode(&self.loop_state())
+    }
+    fn load(&mut self, bytes: &[u8]) -> Result<(), String> {
+        self.set_loop_state(codec::decode(bytes)?);
+        Ok(())
+    }
+}
+
+struct FmuSink;
+
+impl LoopSink for FmuSink {
+    type Out = Box<dyn StatefulLoop>;
+    fn accept<C>(self, l: BrunovskyLoop<C>) -> Self::Out
+    where
+        C: ControllerState + Send + 'static,
+        C::Diagnostics: DiagnosticValues + Serialize + serde::de::DeserializeOwned,
+    {
+        Box::new(l)
+    }
+}
+
+/// `(resources/ path, bytes)` of every scenario NnBrunovsky runs.
+pub fn resource_files() -> Vec<(String, Vec<u8>)> {
+    scenarios::SCENARIO_FILES
+        .iter()
+        .filter(|(f, text)| {
+            Scenario::from_toml_str(text, Path::new(f), f.trim_end_matches(".toml"))
+                .is_ok_and(|s| accepted(&s).is_ok())
+        })
+        .map(|(f, text)| ((*f).to_owned(), text.as_bytes().to_vec()))
+        .collect()
+}
+
+fn accepted(s: &Scenario) -> Result<(), String> {
+    if !matches!(s.plant, PlantConfig::VanDerPol(_)) {
+        return Err(format!(
+            "scenario {}: plant `{}` is not the van_der_pol system NnBrunovsky drives",
+            s.name,
+            s.plant.kind()
+        ));
+    }
+    let kind = s.controller.kind();
+    if !KINDS.contains(&kind) {
+        return Err(format!(
+            "scenario {}: controller kind `{kind}` is not one of {KINDS:?}",
+            s.name
+        ));
+    }
+    Ok(())
+}
+
+/// Parses and checks a scenario text and builds its loop.
+fn build_loop(file: &str, text: &str) -> Result<Box<dyn StatefulLoop>, String> {
+    let shown = PathBuf::from("resources").join(file);
+    let stem = file.trim_end_matches(".toml");
+    let scenario = Scenario::from_toml_str(text, &shown, stem).map_err(|source| {
+        String::from(ModelError::Config {
+            source,
+            hint: String::new(),
+        })
+    })?;
+    accepted(&scenario)?;
+    Ok(build_with(&scenario, FmuSink))
+}
+
+struct Running {
+    file: String,
+    text: String,
+    lp: Box<dyn StatefulLoop>,
+}
+
+/// What [`FmuModel::save_state`] writes (bincode).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Snapshot {
+    x: [f64; 2],
+    scenario: Option<String>,
+    /// (file, scenario text, loop state) once initialized.
+    running: Option<(String, String, Vec<u8>)>,
+    clock: SampleClock,
+    u: f64,
+    r_norm: f64,
+    values: Vec<f64>,
+    is_current: bool,
+}
+
+/// The controller FMU. See the [module docs](self).
+pub struct NnBrunovsky {
+    x: [f64; 2],
+    scenario: Option<String>,
+    resource_dir: Option<PathBuf>,
+    running: Option<Running>,
+    clock: SampleClock,
+    u: f64,
+    r_norm: f64,
+    values: [f64; MAX_STATE_VALUES],
+    /// u_k and the diagnostics have been computed from the current x at the current t_k.
+    is_current: bool,
+}
+
+impl NnBrunovsky {
+    /// A controller with all start values, reading scenarios from `resource_dir` (or the
+    /// embedded copies).
+    pub fn with_resources(resource_dir: Option<PathBuf>) -> Self {
+        NnBrunovsky {
+            x: [0.0; 2],
+            scenario: None,
+            resource_dir,
+            running: None,
+            clock: SampleClock::new(0.0),
+            u: 0.0,
+            r_norm: 0.0,
+            values: [0.0; MAX_STATE_VALUES],
+            is_current: false,
+        }
+    }
+
+    fn scenario_name(&self) -> &str {
+        self.scenario.as_deref().unwrap_or(DEFAULT_SCENARIO)
+    }
+
+    #[inline]
+    fn ensure_control(&mut self) {
+        if self.is_current {
+            return;
+        }
+        let Some(run) = self.running.as_mut() else {
+            return;
+        };
+        let mut u = [0.0];
+        run.lp.control(self.clock.now(), &self.x, &mut u);
+        self.u = u[0];
+        self.r_norm = run.lp.r_norm();
+        run.lp.state_values(&mut self.values);
+        self.is_current = true;
+    }
+
+    fn named_state(&mut self, name: &str) -> f64 {
+        self.ensure_control();
+        let Some(run) = self.running.as_ref() else {
+            return 0.0;
+        };
+        run.lp
+            .state_names()
+            .iter()
+            .position(|n| *n == name)
+            .filter(|&i| i < MAX_STATE_VALUES)
+            .map_or(0.0, |i| self.values[i])
+    }
+}
+
+impl FmuModel for NnBrunovsky {
+    const MODEL_NAME: &'static str = "NnBrunovsky";
+    const INSTANTIATION_TOKEN: &'static str = "{5e0a7c3b-91d4-4f2a-b6e8-3c7d2a9f1b44}";
+    const DESCRIPTION: &'static str = "Controller for the Van der Pol system in Brunovsky form of Lewis, Jagannathan & Yesildirek (1999), default the NN controller with unknown f and g of Table 6.3.1 (Ex 6.3.1), built from a scenario file";
+
+    fn variables() -> &'static [VariableDesc] {
+        &VARIABLES
+    }
+    fn default_experiment() -> DefaultExperiment {
+        DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 20.0,
+            step_size: 0.001,
+            tolerance: None,
+        }
+    }
+    fn resource_files() -> Vec<(String, Vec<u8>)> {
+        resource_files()
+    }
+    fn new(ctx: &InstanceContext) -> Result<Self, String> {
+        Ok(NnBrunovsky::with_resources(ctx.resource_dir.clone()))
+    }
+
+    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), String> {
+        match var {
+            var::X => self.x[elem] = v,
+            _ => {
+                return Err(ModelError::Access {
+                    var,
+                    kind: "Float64",
+                }
+                .into())
+            }
+        }
+        self.is_current = false;
+        Ok(())
+    }
+
+    #[inline]
+    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, String> {
+        Ok(match var {
+            var::X => self.x[elem],
+            var::U => {
+                self.ensure_control();
+                self.u
+            }
+            var::R_NORM => {
+                self.ensure_control();
+                self.r_norm
+            }
+            s if (var::FIRST_STATE..var::SCENARIO).contains(&s) => {
+                self.named_state(STATE_OUTPUTS[s - var::FIRST_STATE].0)
+            }
+            _ => {
+                return Err(ModelError::Access {
+                    var,
+                    kind: "Float64",
+                }
+                .into())
+            }
+        })
+    }
+
+    fn set_str(&mut self, var: usize, _elem: usize, v: &str) -> Result<(), String> {
+        match var {
+            var::SCENARIO => {
+                self.scenario = Some(v.to_owned());
+                Ok(())
+            }
+            _ => Err(ModelError::Access {
+                var,
+                kind: "String",
+            }
+            .into()),
+        }
+    }
+    fn get_str(&mut self, var: usize, _elem: usize) -> Result<String, String> {
+        match var {
+            var::SCENARIO => Ok(self.scenario_name().to_owned()),
+            _ => Err(ModelError::Access {
+                var,
+                kind: "String",
+            }
+            .into()),
+        }
+    }
+
+    fn enter_initialization(
+        &mut self,
+        start_time: f64,
+        _stop_time: Option<f64>,
+        _log: &Log,
+    ) -> Result<(), String> {
+        self.clock = SampleClock::new(start_time);
+        self.is_current = false;
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self, log: &Log) -> Result<(), String> {
+        let (file, text) = scenarios::read(self.scenario_name(), self.resource_dir.as_deref())?;
+        let lp = build_loop(&file, &text)?;
+        log.info(&format!(
+            "NnBrunovsky: scenario {file}, controller {}, state values {:?}",
+            lp.kind(),
+            lp.state_names()
+        ));
+        self.running = Some(Running { file, text, lp });
+        self.is_current = false;
+        Ok(())
+    }
+
+    #[inline]
+    fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), String> {
+        self.ensure_control();
+        if let Some(run) = self.running.as_mut() {
+            run.lp.advance(h);
+        }
+        self.clock.advance(t, h);
+        self.is_current = false;
+        Ok(())
+    }
+
+    fn save_state(&self) -> Result<Vec<u8>, String> {
+        let running = match &self.running {
+            None => None,
+            Some(r) => Some((r.file.clone(), r.text.clone(), r.lp.save()?)),
+        };
+        codec::encode(&Snapshot {
+            x: self.x,
+            scenario: self.scenario.clone(),
+            running,
+            clock: self.clock,
+            u: self.u,
+            r_norm: self.r_norm,
+            values: self.values.to_vec(),
+            is_current: self.is_current,
+        })
+    }
+
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let s: Snapshot = codec::decode(bytes)?;
+        if s.values.len() != MAX_STATE_VALUES {
+            return Err(ModelError::State(format!(
+                "state holds {} state values, expected {MAX_STATE_VALUES}",
+                s.values.len()
+            ))
+            .into());
+        }
+        let running = match s.running {
+            None => None,
+            Some((file, text, state)) => {
+                let mut lp = build_loop(&file, &text)?;
+                lp.load(&state)?;
+                Some(Running { file, text, lp })
+            }
+        };
+        // assign only once everything decoded (atomic)
+        self.x = s.x;
+        self.scenario = s.scenario;
+        self.running = running;
+        self.clock = s.clock;
+        self.u = s.u;
+        self.r_norm = s.r_norm;
+        self.values.copy_from_slice(&s.values);
+        self.is_current = s.is_current;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_is_valid_and_default_scenario_is_packed() {
+        assert!(crate::validate_model(&crate::ModelEntry::of::<NnBrunovsky>()).is_empty());
+        let files: Vec<String> = resource_files().into_iter().map(|(f, _)| f).collect();
+        assert!(
+            files.contains(&format!("{DEFAULT_SCENARIO}.toml")),
+            "{files:?}"
+        );
+        assert!(!files.iter().any(|f| f.starts_with("ex4_")), "{files:?}");
+    }
+
+    #[test]
+    fn arm_scenario_is_refused() {
+        let mut c = NnBrunovsky::with_resources(None);
+        c.set_str(var::SCENARIO, 0, "ex4_3_1_two_layer_nn").unwrap();
+        let e = c.exit_initialization(&Log::discard()).unwrap_err();
+        assert!(e.contains("van_der_pol"), "{e}");
+    }
+
+    #[test]
+    fn state_round_trip_is_exact_between_control_and_step() {
+        let mut a = NnBrunovsky::with_resources(None);
+        a.exit_initialization(&Log::discard()).unwrap();
+        let h = 1e-3;
+        for k in 0..50 {
+            a.set_f64(var::X, 0, 1.0 + 0.01 * k as f64).unwrap();
+            a.set_f64(var::X, 1, 1.0).unwrap();
+            a.get_f64(var::U, 0).unwrap();
+            a.do_step(k as f64 * h, h, &Log::discard()).unwrap();
+        }
+        a.set_f64(var::X, 0, 0.7).unwrap();
+        a.get_f64(var::U, 0).unwrap();
+        let blob = a.save_state().unwrap();
+        let mut b = NnBrunovsky::with_resources(None);
+        b.load_state(&blob).unwrap();
+        for k in 50..100 {
+            let mut us = [0.0; 2];
+            for (m, u) in [&mut a, &mut b].into_iter().zip(&mut us) {
+                *u = m.get_f64(var::U, 0).unwrap();
+                m.do_step(k as f64 * h, h, &Log::discard()).unwrap();
+                m.set_f64(var::X, 0, 0.9).unwrap();
+            }
+            assert_eq!(us[0].to_bits(), us[1].to_bits());
+        }
+    }
+}
