@@ -35,28 +35,9 @@ pub trait IoModel<const R: usize> {
 /// Differentiating y twice (eq. 2.4.4): `ÿ = f(x) + g(x) u` with
 /// `f = sin x1 + x2 x3 + x1 x2²`, `g = 1 + x1²` (relative degree 2, well defined).
 /// The internal dynamics is x2 (eq. 2.4.17); the zero dynamics `x2' = −2 x2` (2.4.18) is AS.
-/// (The plant itself is `plant_service::brunovsky::ThreeStateExample`; a test checks that
-/// `ÿ = f + g u` of this model equals the plant's.)
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ThreeStateModel;
-
-impl ThreeStateModel {
-    /// `f(x) = sin x1 + x2 x3 + x1 x2²` (eq. 2.4.4).
-    #[inline]
-    pub fn f(x: &[f64]) -> f64 {
-        x[0].sin() + x[1] * x[2] + x[0] * x[1] * x[1]
-    }
-    /// `g(x) = 1 + x1²` (eq. 2.4.4).
-    #[inline]
-    pub fn g(x: &[f64]) -> f64 {
-        1.0 + x[0] * x[0]
-    }
-    /// `ẏ = x1 x2 + x3`.
-    #[inline]
-    pub fn y_dot(x: &[f64]) -> f64 {
-        x[0] * x[1] + x[2]
-    }
-}
+/// The plant `plant_service::brunovsky::ThreeStateExample` integrates this same shared model
+/// (`shared_types::nonlinear_models`); a test also checks `ÿ = f + g u` against the plant's ODE.
+pub use shared_types::nonlinear_models::{ThreeStateModel, VanDerPolModel};
 
 impl IoModel<2> for ThreeStateModel {
     /// `[x1, x1 x2 + x3]` (eq. 2.4.4).
@@ -77,41 +58,6 @@ pub use shared_types::config::VdpInputGain;
 /// Examples 2.1.2 / 6.3.1 / 6.3.2: `x1' = x2`, `x2' = f(x) + g(x) u` with
 /// `f(x) = (1 − x1²) x2 − x1` and `g` per [`VdpInputGain`] (1, `1 + x1² + x2²` (6.3.33) or
 /// `x1²` (6.3.34)). The plant is `plant_service::brunovsky::VanDerPol`, which uses this model.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct VanDerPolModel {
-    /// Which example's input gain is used.
-    pub gain: VdpInputGain,
-}
-
-impl VanDerPolModel {
-    /// Example 6.3.1 (g = 1 + x1² + x2²).
-    pub const fn ex_6_3_1() -> Self {
-        Self {
-            gain: VdpInputGain::WellDefined,
-        }
-    }
-    /// Example 6.3.2 (g = x1²).
-    pub const fn ex_6_3_2() -> Self {
-        Self {
-            gain: VdpInputGain::IllDefined,
-        }
-    }
-    /// Drift `f(x) = (1 − x1²) x2 − x1`.
-    #[inline]
-    pub fn f(&self, x: &[f64]) -> f64 {
-        (1.0 - x[0] * x[0]) * x[1] - x[0]
-    }
-    /// Input gain `g(x)`.
-    #[inline]
-    pub fn g(&self, x: &[f64]) -> f64 {
-        match self.gain {
-            VdpInputGain::Unit => 1.0,
-            VdpInputGain::WellDefined => 1.0 + x[0] * x[0] + x[1] * x[1],
-            VdpInputGain::IllDefined => x[0] * x[0],
-        }
-    }
-}
-
 impl IoModel<2> for VanDerPolModel {
     /// Brunovsky form: `[x1, x2]` (eq. 2.4.20).
     fn output_derivatives(&self, x: &[f64]) -> [f64; 2] {

@@ -200,7 +200,10 @@ fn open_pubsub<T: Debug + ZeroCopySend>(
         .max_subscribers(2)
         .max_nodes(4)
         .history_size(0)
-        .subscriber_max_buffer_size(16)
+        // Deep enough to ride out a 256-period stall of the receiver (seen on shared VMs)
+        // without dropping states: a late controller then answers stale states, which the
+        // plant counts, instead of silently skipping some.
+        .subscriber_max_buffer_size(256)
         .enable_safe_overflow(true)
         .open_or_create();
     match result {

@@ -11,6 +11,7 @@ pub mod config;
 pub mod error;
 pub mod ipc;
 pub mod messages;
+pub mod nonlinear_models;
 pub mod plot;
 pub mod recorder;
 pub mod reference;

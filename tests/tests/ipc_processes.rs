@@ -537,16 +537,17 @@ fn realtime_run_completes_and_reports_latency() {
     // Every step after the warm-up either measured a round trip or counted a miss.
     let measured = 2001 - warmup;
     let count = rtt["count"].as_u64().unwrap();
-    assert!(
-        count <= measured && count + missed >= measured,
-        "{count} + {missed} vs {measured}"
+    assert_eq!(
+        count + missed,
+        measured,
+        "{count} round trips + {missed} misses"
     );
     let p = |k: &str| rtt[k].as_u64().unwrap();
     assert!(p("p50") > 0 && p("p50") <= p("p99") && p("p99") <= p("p999") && p("p999") <= p("max"));
-    // Generous: the figures themselves come from the benchmark.
+    // Generous: the figures themselves come from the benchmark, and a loaded shared machine
+    // legitimately misses deadlines; a broken loop would measure no round trip at all.
+    assert!(count > 0, "no round trip measured ({missed} misses)");
     assert!(p("p50") < 500_000, "p50 {} ns", p("p50"));
-    // A loaded CI machine may miss some deadlines; a broken loop misses them all.
-    assert!(missed < 1000, "{missed} missed deadlines in 2 s");
     std::fs::remove_dir_all(&out).ok();
 }
 

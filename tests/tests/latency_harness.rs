@@ -5,7 +5,12 @@
 use serde_json::Value;
 use tests::latency::{draw_cdf, rtt_samples, run, table, Config};
 
+/// The harness tests run one at a time: two realtime co-simulations on a 2-core machine would
+/// measure each other.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn measure(transport: &str, wait: &str) -> (Value, std::path::PathBuf) {
+    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
     let cfg = Config {
         transport: transport.into(),
         wait: wait.into(),

@@ -14,26 +14,7 @@ use nalgebra::Vector3;
 /// Differentiating y twice (eq. 2.4.4): `ÿ = f(x) + g(x) u` with
 /// `f = sin x1 + x2 x3 + x1 x2²`, `g = 1 + x1²` (relative degree 2, well defined).
 /// The internal dynamics is x2 (eq. 2.4.17); the zero dynamics `x2' = −2 x2` (2.4.18) is AS.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ThreeStateExample;
-
-impl ThreeStateExample {
-    /// `f(x) = sin x1 + x2 x3 + x1 x2²` (eq. 2.4.4).
-    #[inline]
-    pub fn f(x: &[f64]) -> f64 {
-        x[0].sin() + x[1] * x[2] + x[0] * x[1] * x[1]
-    }
-    /// `g(x) = 1 + x1²` (eq. 2.4.4).
-    #[inline]
-    pub fn g(x: &[f64]) -> f64 {
-        1.0 + x[0] * x[0]
-    }
-    /// `ẏ = x1 x2 + x3`.
-    #[inline]
-    pub fn y_dot(x: &[f64]) -> f64 {
-        x[0] * x[1] + x[2]
-    }
-}
+pub use shared_types::nonlinear_models::ThreeStateModel as ThreeStateExample;
 
 impl Dynamics<3> for ThreeStateExample {
     #[inline]

@@ -20,43 +20,9 @@ impl Dynamics<2> for VanDerPol {
     }
 }
 
-/// Controlled Van der Pol system in Brunovsky form, Examples 6.3.1 / 6.3.2:
-/// `x1' = x2`, `x2' = f(x) + g(x) u` with `f(x) = (1 − x1²) x2 − x1` and `g` per [`VdpInputGain`]
-/// (`Unit` is [`VanDerPol`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ControlledVanDerPol {
-    /// Which example's input gain is used.
-    pub gain: VdpInputGain,
-}
-
-impl ControlledVanDerPol {
-    /// Example 6.3.1 (g = 1 + x1² + x2²).
-    pub const fn ex_6_3_1() -> Self {
-        Self {
-            gain: VdpInputGain::WellDefined,
-        }
-    }
-    /// Example 6.3.2 (g = x1²).
-    pub const fn ex_6_3_2() -> Self {
-        Self {
-            gain: VdpInputGain::IllDefined,
-        }
-    }
-    /// Drift `f(x) = (1 − x1²) x2 − x1` (unknown to the NN controller; used by tests only).
-    #[inline]
-    pub fn f(&self, x: &[f64]) -> f64 {
-        (1.0 - x[0] * x[0]) * x[1] - x[0]
-    }
-    /// Input gain `g(x)`.
-    #[inline]
-    pub fn g(&self, x: &[f64]) -> f64 {
-        match self.gain {
-            VdpInputGain::Unit => 1.0,
-            VdpInputGain::WellDefined => 1.0 + x[0] * x[0] + x[1] * x[1],
-            VdpInputGain::IllDefined => x[0] * x[0],
-        }
-    }
-}
+/// Controlled Van der Pol system in Brunovsky form, Examples 6.3.1 / 6.3.2: the shared model
+/// ([`shared_types::nonlinear_models::VanDerPolModel`]) integrated as a plant.
+pub use shared_types::nonlinear_models::VanDerPolModel as ControlledVanDerPol;
 
 impl Dynamics<2> for ControlledVanDerPol {
     #[inline]

@@ -50,7 +50,7 @@ fn schema_v0(run_id: &str, seconds: f64) {
         .max_subscribers(2)
         .max_nodes(4)
         .history_size(0)
-        .subscriber_max_buffer_size(16)
+        .subscriber_max_buffer_size(256)
         .enable_safe_overflow(true)
         .open_or_create()
         .expect("create v0 service");
