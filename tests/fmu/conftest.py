@@ -33,10 +33,9 @@ def fmu_path(version, model):
     return FMU_DIR / (f"{model}.fmu" if version == 2 else f"{model}_fmi3.fmu")
 
 
-@pytest.fixture(scope="session")
-def fmus():
-    """{(version, model): path of the packaged .fmu}"""
-    paths = {(v, m): fmu_path(v, m) for v in VERSIONS for m in MODELS}
+def packaged(models):
+    """{(version, model): path of the packaged .fmu} for `models`; fails if any is missing."""
+    paths = {(v, m): fmu_path(v, m) for v in VERSIONS for m in models}
     missing = [str(p) for p in paths.values() if not p.is_file()]
     if missing:
         pytest.fail("FMUs not built (run `cargo run --release -p fmi-wrapper --bin fmu-package`): "
@@ -44,17 +43,27 @@ def fmus():
     return paths
 
 
-@pytest.fixture(scope="session")
-def unzipped(fmus, tmp_path_factory):
-    """{(version, model): extracted directory}"""
-    base = tmp_path_factory.mktemp("unzipped")
+def extract_all(paths, base):
+    """{(version, model): directory} with each .fmu of `paths` extracted below `base`."""
     out = {}
-    for key, path in fmus.items():
+    for key, path in paths.items():
         d = base / f"fmi{key[0]}_{key[1]}"
         with zipfile.ZipFile(path) as z:
             z.extractall(d)
         out[key] = d
     return out
+
+
+@pytest.fixture(scope="session")
+def fmus():
+    """{(version, model): path of the packaged .fmu}"""
+    return packaged(MODELS)
+
+
+@pytest.fixture(scope="session")
+def unzipped(fmus, tmp_path_factory):
+    """{(version, model): extracted directory}"""
+    return extract_all(fmus, tmp_path_factory.mktemp("unzipped"))
 
 
 def read_trajectory(path):

@@ -10,7 +10,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from conftest import ROOT, TARGET, VERSIONS, Slave, fmu_path, read_trajectory
+from conftest import ROOT, TARGET, VERSIONS, Slave, extract_all, packaged, read_trajectory
 
 MODELS = ["NnBrunovsky", "VanDerPol"]
 SCENARIO = ROOT / "scenarios" / "ex6_3_1_van_der_pol.toml"
@@ -21,24 +21,12 @@ DIAG = ["r_norm", "f_hat", "g_hat", "I", "u_c"]  # the CSV's diagnostic columns 
 
 @pytest.fixture(scope="module")
 def bfmus():
-    paths = {(v, m): fmu_path(v, m) for v in VERSIONS for m in MODELS}
-    missing = [str(p) for p in paths.values() if not p.is_file()]
-    if missing:
-        pytest.fail("FMUs not built (run `cargo run --release -p fmi-wrapper --bin fmu-package`): "
-                    + ", ".join(missing))
-    return paths
+    return packaged(MODELS)
 
 
 @pytest.fixture(scope="module")
 def bunzipped(bfmus, tmp_path_factory):
-    base = tmp_path_factory.mktemp("unzipped_brunovsky")
-    out = {}
-    for key, path in bfmus.items():
-        d = base / f"fmi{key[0]}_{key[1]}"
-        with zipfile.ZipFile(path) as z:
-            z.extractall(d)
-        out[key] = d
-    return out
+    return extract_all(bfmus, tmp_path_factory.mktemp("unzipped_brunovsky"))
 
 
 @pytest.fixture(scope="module")
