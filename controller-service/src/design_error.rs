@@ -111,3 +111,22 @@ pub(crate) fn indexed(prefix: &'static str, i: usize) -> &'static str {
         _ => GAINS.get(i).copied().unwrap_or("gains[i]"),
     }
 }
+
+/// The filtered-error weights Λ = [λ1 … λ_{n−1}, 1] of chapter 6 (r = Λᵀe): a non-empty chain,
+/// every λ_i > 0 and the last entry exactly 1.
+pub(crate) fn filtered_error_weights<const N: usize>(lambda: &[f64; N]) -> Result<(), DesignError> {
+    if N == 0 {
+        return Err(DesignError::IndexOutOfRange {
+            param: "N",
+            value: 0,
+        });
+    }
+    for (i, &l) in lambda.iter().enumerate().take(N - 1) {
+        positive(indexed("lambda", i), l)?;
+    }
+    let last = finite("lambda[last]", lambda[N - 1])?;
+    if last != 1.0 {
+        return Err(DesignError::LambdaLastNotOne { value: last });
+    }
+    Ok(())
+}

@@ -15,7 +15,7 @@
 //! not implemented (known gap).
 
 use crate::brunovsky::{filtered_error, ControlOutput, Controller, ControllerState};
-use crate::design_error::{finite, indexed, positive, DesignError};
+use crate::design_error::{filtered_error_weights, finite, positive, DesignError};
 use crate::nn_unknown_g::NetInit;
 use crate::sigmoid_net::{augment, NetEval, TwoLayerNet};
 use nalgebra::SVector;
@@ -43,19 +43,7 @@ pub struct KnownGConfig<const N: usize> {
 impl<const N: usize> KnownGConfig<N> {
     /// Checks the design conditions (Λ > 0 with last entry 1, K_N, κ, M_f, N_f > 0, finite).
     pub fn validate(&self) -> Result<(), DesignError> {
-        if N == 0 {
-            return Err(DesignError::IndexOutOfRange {
-                param: "N",
-                value: 0,
-            });
-        }
-        for (i, &l) in self.lambda.iter().enumerate().take(N - 1) {
-            positive(indexed("lambda", i), l)?;
-        }
-        let last = finite("lambda[last]", self.lambda[N - 1])?;
-        if last != 1.0 {
-            return Err(DesignError::LambdaLastNotOne { value: last });
-        }
+        filtered_error_weights(&self.lambda)?;
         positive("k_n", self.k_n)?;
         positive("kappa", self.kappa)?;
         positive("m_f", self.m_f)?;

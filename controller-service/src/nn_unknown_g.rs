@@ -40,7 +40,7 @@
 //! g_low (through 1/g_low) and s, as the book states.
 
 use crate::brunovsky::{filtered_error, ControlOutput, Controller, ControllerState, SignApprox};
-use crate::design_error::{finite, indexed, non_negative, positive, DesignError};
+use crate::design_error::{filtered_error_weights, finite, non_negative, positive, DesignError};
 use crate::sigmoid_net::{augment, HiddenInit, NetEval, TwoLayerNet};
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
@@ -157,19 +157,7 @@ impl UnknownGConfig<2> {
 impl<const N: usize> UnknownGConfig<N> {
     /// Checks every design condition of Table 6.3.1.
     pub fn validate(&self) -> Result<(), DesignError> {
-        if N == 0 {
-            return Err(DesignError::IndexOutOfRange {
-                param: "N",
-                value: 0,
-            });
-        }
-        for (i, &l) in self.lambda.iter().enumerate().take(N - 1) {
-            positive(indexed("lambda", i), l)?;
-        }
-        let last = finite("lambda[last]", self.lambda[N - 1])?;
-        if last != 1.0 {
-            return Err(DesignError::LambdaLastNotOne { value: last });
-        }
+        filtered_error_weights(&self.lambda)?;
         positive("k_n", self.k_n)?;
         if let GainSchedule::WeightNorm { k_z, theta_fm } = self.gain_schedule {
             non_negative("k_z", k_z)?;

@@ -91,8 +91,6 @@ pub enum ServeError {
     Ipc(#[from] IpcError),
     #[error(transparent)]
     Output(#[from] SimError),
-    #[error(transparent)]
-    Write(#[from] shared_types::recorder::OutputError),
 }
 
 /// The outcome of a served run (outputs are written in every case).

@@ -1,26 +1,15 @@
 //! `simulate`: the closed loop in one process, with outputs.
 
 use crate::closed_loop::{run_in_process, LoopEnd};
-use crate::recorder::{Layout, OutputError, Recorder, RunInfo, Summary};
+use crate::recorder::{Layout, Recorder, RunInfo, Summary};
 use crate::setup::{build_controller, build_plant};
 use shared_types::reference::Reference;
 use shared_types::Scenario;
 use std::ops::ControlFlow;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// Errors of a run with outputs.
-#[derive(Debug, thiserror::Error)]
-pub enum SimError {
-    #[error("cannot write {path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error(transparent)]
-    Output(#[from] OutputError),
-}
-
+/// Errors of a run with outputs (the recorder's: a path that cannot be written, or the plot).
+pub use shared_types::recorder::OutputError as SimError;
 pub use shared_types::recorder::{write_outputs, OutputPaths};
 
 /// The run identification of `scenario` over `transport`.

@@ -184,7 +184,9 @@ pub fn create_node(name: &str) -> Result<Node<Svc>, IpcError> {
     Ok(node)
 }
 
-fn open_pubsub<T: Debug + ZeroCopySend>(
+/// Opens (or creates) a publish-subscribe service with the settings both sides must share.
+/// Public so that tools and tests open services exactly as the binaries do.
+pub fn open_pubsub<T: Debug + ZeroCopySend>(
     node: &Node<Svc>,
     name: &str,
 ) -> Result<PubSubService<Svc, T, ()>, IpcError> {

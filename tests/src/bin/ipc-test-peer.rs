@@ -6,7 +6,9 @@
 //!   every 10th step (zero torque otherwise), until the plant ends the run.
 
 use iceoryx2::prelude::*;
-use shared_types::ipc::{create_node, new_waitset, ControllerEndpoint, WaitOutcome, WaitStrategy};
+use shared_types::ipc::{
+    create_node, new_waitset, open_pubsub, ControllerEndpoint, WaitOutcome, WaitStrategy,
+};
 use shared_types::messages::{CommandMsg, StateMsg, ABORT, STATE_END};
 use std::time::{Duration, Instant};
 
@@ -42,17 +44,8 @@ fn main() {
 
 fn schema_v0(run_id: &str, seconds: f64) {
     let node = create_node("schema-v0-peer").expect("node");
-    let name = ServiceName::new(&format!("nncontrol/{run_id}/state")).expect("name");
-    let _service = node
-        .service_builder(&name)
-        .publish_subscribe::<StateMsgV0>()
-        .max_publishers(2)
-        .max_subscribers(2)
-        .max_nodes(4)
-        .history_size(0)
-        .subscriber_max_buffer_size(256)
-        .enable_safe_overflow(true)
-        .open_or_create()
+    // The project's own builder, so only the message type differs from a real plant's.
+    let _service = open_pubsub::<StateMsgV0>(&node, &format!("nncontrol/{run_id}/state"))
         .expect("create v0 service");
     println!("ready");
     std::thread::sleep(Duration::from_secs_f64(seconds));
