@@ -31,7 +31,7 @@ fn benches(c: &mut Criterion) {
     });
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/ex6_3_1_van_der_pol.toml");
     let s = Scenario::load(p).expect("scenario loads");
-    let mut lc = controller_service::build_loop_controller(&s);
+    let mut lc = controller_service::build_loop_controller(&s).unwrap();
     let mut u = [0.0];
     let mut k = 0usize;
     c.bench_function(

@@ -16,7 +16,7 @@ fn bench_controller(c: &mut Criterion, label: &str, name: &str) {
     let shared_types::config::PlantConfig::TwoLinkArm(arm) = &s.plant else {
         panic!("{name}: not an arm scenario");
     };
-    let mut ctrl = ArmController::from_config(&s.controller, &arm.params());
+    let mut ctrl = ArmController::from_config(&s.controller, &arm.params()).unwrap();
     let mut k = 0u64;
     c.bench_function(label, |b| {
         b.iter(|| {

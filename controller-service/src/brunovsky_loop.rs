@@ -19,10 +19,11 @@ use crate::nn_known_g::{KnownGConfig, NnKnownG};
 use crate::nn_unknown_g::{GainSchedule, NetInit, NnUnknownG, UnknownGConfig};
 use crate::open_loop::OpenLoop;
 use crate::sigmoid_net::HiddenInit;
+use crate::BuildError;
 use crate::{LoopController, MAX_STATE_VALUES};
 use shared_types::config::{
-    ControllerConfig, HiddenInitKind, KvSchedule, NetInitConfig, PlantConfig, Scenario, SignKind,
-    BRUNOVSKY_HIDDEN,
+    ControllerConfig, FeedbackLinearizationConfig, HiddenInitKind, KvSchedule, NetInitConfig,
+    NnKnownGConfig, NnUnknownGConfig, PlantConfig, Scenario, SignKind, BRUNOVSKY_HIDDEN,
 };
 use shared_types::reference::{Reference, MAX_DERIVATIVE};
 
@@ -190,8 +191,8 @@ where
     }
 }
 
-/// Expands `$body` with `$l` bound to the compile-time hidden size equal to `$h`
-/// (one of [`BRUNOVSKY_HIDDEN`]).
+/// Expands `$body` (a `Result<_, BuildError>`) with `$l` bound to the compile-time hidden size
+/// equal to `$h` (one of [`BRUNOVSKY_HIDDEN`]); another size is [`crate::BuildError::Hidden`].
 #[macro_export]
 macro_rules! with_hidden {
     ($h:expr, $l:ident => $body:expr) => {
@@ -240,10 +241,10 @@ macro_rules! with_hidden {
                 const $l: usize = 20;
                 $body
             }
-            h => panic!(
-                "hidden = {h} is not one of {:?} (validated at load)",
-                $crate::brunovsky_loop::HIDDEN_SIZES
-            ),
+            h => Err($crate::BuildError::Hidden {
+                hidden: h,
+                supported: format!("{:?}", $crate::brunovsky_loop::HIDDEN_SIZES),
+            }),
         }
     };
 }
@@ -265,107 +266,81 @@ pub fn net_init(c: &NetInitConfig) -> NetInit {
     }
 }
 
-fn lambda<const N: usize>(l: &[f64]) -> [f64; N] {
+fn lambda<const N: usize>(l: &[f64]) -> Result<[f64; N], BuildError> {
     let mut a = [0.0; N];
-    a.copy_from_slice(&l[..N]);
-    a
+    if l.len() != N {
+        return Err(BuildError::Invalid(format!(
+            "`lambda` has {} entries; this plant's Brunovsky chain needs {N}",
+            l.len()
+        )));
+    }
+    a.copy_from_slice(l);
+    Ok(a)
 }
 
-/// The Table 6.3.1 design of an `nn_unknown_g` controller config (chain length `N`, first chain
-/// state at `chain_start` of the controller's x). Panics on another kind.
+/// The Table 6.3.1 design of an `nn_unknown_g` config (chain length `N`, first chain state at
+/// `chain_start` of the controller's x).
 pub fn unknown_g_config<const N: usize>(
-    c: &ControllerConfig,
+    c: &NnUnknownGConfig,
     chain_start: usize,
-) -> UnknownGConfig<N> {
-    let ControllerConfig::NnUnknownG {
-        lambda: l,
-        k_n,
-        kv_schedule,
-        k_z,
-        theta_fm,
-        s,
-        gamma,
-        mu,
-        g_low,
-        kappa,
-        m_f,
-        n_f,
-        m_g,
-        n_g,
-        sign,
-        sign_width,
-        f_init,
-        g_init,
-        ..
-    } = c
-    else {
-        panic!("not an nn_unknown_g controller: {}", c.kind());
-    };
-    UnknownGConfig {
-        lambda: lambda::<N>(l),
-        k_n: *k_n,
-        gain_schedule: match kv_schedule {
+) -> Result<UnknownGConfig<N>, BuildError> {
+    Ok(UnknownGConfig {
+        lambda: lambda::<N>(&c.lambda)?,
+        k_n: c.k_n,
+        gain_schedule: match c.kv_schedule {
             KvSchedule::Constant => GainSchedule::Constant,
             KvSchedule::WeightNorm => GainSchedule::WeightNorm {
-                k_z: *k_z,
-                theta_fm: *theta_fm,
+                k_z: c.k_z,
+                theta_fm: c.theta_fm,
             },
         },
-        s: *s,
-        gamma: *gamma,
-        mu: *mu,
-        g_low: *g_low,
-        kappa: *kappa,
-        m_f: *m_f,
-        n_f: *n_f,
-        m_g: *m_g,
-        n_g: *n_g,
-        sign: match sign {
-            SignKind::Tanh => SignApprox::Tanh { width: *sign_width },
+        s: c.s,
+        gamma: c.gamma,
+        mu: c.mu,
+        g_low: c.g_low,
+        kappa: c.kappa,
+        m_f: c.m_f,
+        n_f: c.n_f,
+        m_g: c.m_g,
+        n_g: c.n_g,
+        sign: match c.sign {
+            SignKind::Tanh => SignApprox::Tanh {
+                width: c.sign_width,
+            },
             SignKind::Sign => SignApprox::Sign,
         },
         chain_start,
-        f_init: net_init(f_init),
-        g_init: net_init(g_init),
-    }
+        f_init: net_init(&c.f_init),
+        g_init: net_init(&c.g_init),
+    })
 }
 
-/// The Table 6.2.1 design of an `nn_known_g` controller config. Panics on another kind.
-pub fn known_g_config<const N: usize>(c: &ControllerConfig, chain_start: usize) -> KnownGConfig<N> {
-    let ControllerConfig::NnKnownG {
-        lambda: l,
-        k_n,
-        kappa,
-        m_f,
-        n_f,
-        f_init,
-        ..
-    } = c
-    else {
-        panic!("not an nn_known_g controller: {}", c.kind());
-    };
-    KnownGConfig {
-        lambda: lambda::<N>(l),
-        k_n: *k_n,
-        kappa: *kappa,
-        m_f: *m_f,
-        n_f: *n_f,
+/// The Table 6.2.1 design of an `nn_known_g` config.
+pub fn known_g_config<const N: usize>(
+    c: &NnKnownGConfig,
+    chain_start: usize,
+) -> Result<KnownGConfig<N>, BuildError> {
+    Ok(KnownGConfig {
+        lambda: lambda::<N>(&c.lambda)?,
+        k_n: c.k_n,
+        kappa: c.kappa,
+        m_f: c.m_f,
+        n_f: c.n_f,
         chain_start,
-        f_init: net_init(f_init),
-    }
+        f_init: net_init(&c.f_init),
+    })
 }
 
 /// The feedback-linearization outer loop of a `feedback_linearization` config.
-pub fn fl_config(c: &ControllerConfig) -> FlConfig<2> {
-    let ControllerConfig::FeedbackLinearization { kp, kd, ki } = c else {
-        panic!("not a feedback_linearization controller: {}", c.kind());
-    };
-    FlConfig {
-        gains: [*kp, *kd],
-        outer: match ki {
-            None => OuterLoop::Pd,
-            Some(ki) => OuterLoop::Pid { ki: *ki },
-        },
+impl From<&FeedbackLinearizationConfig> for FlConfig<2> {
+    fn from(c: &FeedbackLinearizationConfig) -> Self {
+        FlConfig {
+            gains: [c.kp, c.kd],
+            outer: match c.ki {
+                None => OuterLoop::Pd,
+                Some(ki) => OuterLoop::Pid { ki },
+            },
+        }
     }
 }
 
@@ -393,76 +368,66 @@ where
     ))
 }
 
-fn design<T>(s: &Scenario, e: crate::design_error::DesignError) -> T {
-    panic!("scenario {}: design condition violated: {e}", s.name)
-}
-
 /// The controller of a validated scenario with a ch. 2/6 plant.
-///
-/// # Panics
-/// On an invalid scenario (validation at load time rules these out).
-pub fn build(s: &Scenario) -> Box<dyn LoopController> {
+pub fn build(s: &Scenario) -> Result<Box<dyn LoopController>, BuildError> {
     build_with(s, BoxSink)
 }
 
 /// [`build`], handing the concrete loop to `sink`.
-///
-/// # Panics
-/// On an invalid scenario (validation at load time rules these out).
-pub fn build_with<K: LoopSink>(s: &Scenario, sink: K) -> K::Out {
+pub fn build_with<K: LoopSink>(s: &Scenario, sink: K) -> Result<K::Out, BuildError> {
     let id = OutputMap::Identity;
-    match (&s.plant, &s.controller) {
-        (p, ControllerConfig::OpenLoop { u }) => {
-            let n = s.plant.layout().state_names.len();
+    Ok(match (&s.plant, &s.controller) {
+        (p, ControllerConfig::OpenLoop(c)) => {
+            let n = p.layout().state_names.len();
             let law = OpenLoop {
-                u: u.as_ref().map_or(0.0, |u| u[0]),
+                u: c.u.as_ref().and_then(|u| u.first().copied()).unwrap_or(0.0),
             };
-            let _ = p;
             boxed(sink, law, s, id, 0, 0, n)
         }
-        (PlantConfig::ThreeState(_), c @ ControllerConfig::FeedbackLinearization { .. }) => {
-            let law = FeedbackLinearization::new(ThreeStateModel, fl_config(c))
-                .unwrap_or_else(|e| design(s, e));
+        (PlantConfig::ThreeState(_), ControllerConfig::FeedbackLinearization(c)) => {
+            let law = FeedbackLinearization::new(ThreeStateModel, c.into())?;
             boxed(sink, law, s, id, 2, 0, 3)
         }
-        (PlantConfig::VanDerPol(p), c @ ControllerConfig::FeedbackLinearization { .. }) => {
+        (PlantConfig::VanDerPol(p), ControllerConfig::FeedbackLinearization(c)) => {
             let model = VanDerPolModel { gain: p.input_gain };
-            let law =
-                FeedbackLinearization::new(model, fl_config(c)).unwrap_or_else(|e| design(s, e));
+            let law = FeedbackLinearization::new(model, c.into())?;
             boxed(sink, law, s, id, 2, 0, 2)
         }
-        (PlantConfig::VanDerPol(p), c @ ControllerConfig::NnKnownG { hidden, .. }) => {
+        (PlantConfig::VanDerPol(p), ControllerConfig::NnKnownG(c)) => {
             let model = VanDerPolModel { gain: p.input_gain };
-            let cfg = known_g_config::<2>(c, 0);
-            with_hidden!(*hidden, L => {
-                let law = NnKnownG::<_, 2, 3, L>::new(cfg, move |x: &[f64]| model.g(x))
-                    .unwrap_or_else(|e| design(s, e));
-                boxed(sink, law, s, id, 2, 0, 2)
-            })
+            let cfg = known_g_config::<2>(c, 0)?;
+            return with_hidden!(c.hidden, L => {
+                NnKnownG::<_, 2, 3, L>::new(cfg, move |x: &[f64]| model.g(x))
+                    .map(|law| boxed(sink, law, s, id, 2, 0, 2))
+                    .map_err(BuildError::from)
+            });
         }
-        (PlantConfig::VanDerPol(_), c @ ControllerConfig::NnUnknownG { hidden, .. }) => {
-            let cfg = unknown_g_config::<2>(c, 0);
-            with_hidden!(*hidden, L => {
-                let law = NnUnknownG::<2, 3, L>::new(cfg).unwrap_or_else(|e| design(s, e));
-                boxed(sink, law, s, id, 2, 0, 2)
-            })
+        (PlantConfig::VanDerPol(_), ControllerConfig::NnUnknownG(c)) => {
+            let cfg = unknown_g_config::<2>(c, 0)?;
+            return with_hidden!(c.hidden, L => {
+                NnUnknownG::<2, 3, L>::new(cfg)
+                    .map(|law| boxed(sink, law, s, id, 2, 0, 2))
+                    .map_err(BuildError::from)
+            });
         }
-        (PlantConfig::Cstr(p), c @ ControllerConfig::NnUnknownG { hidden, .. }) => {
+        (PlantConfig::Cstr(p), ControllerConfig::NnUnknownG(c)) => {
             // Relative degree 1 in x2: chain [x2] at index 1 of the controller's x = [x1, x2].
-            let cfg = unknown_g_config::<1>(c, 1);
+            let cfg = unknown_g_config::<1>(c, 1)?;
             let map = OutputMap::CstrTemperature {
                 gamma: p.gamma,
                 t_fd: p.t_fd,
             };
-            with_hidden!(*hidden, L => {
-                let law = NnUnknownG::<1, 3, L>::new(cfg).unwrap_or_else(|e| design(s, e));
-                boxed(sink, law, s, map, 1, 1, 2)
+            return with_hidden!(c.hidden, L => {
+                NnUnknownG::<1, 3, L>::new(cfg)
+                    .map(|law| boxed(sink, law, s, map, 1, 1, 2))
+                    .map_err(BuildError::from)
+            });
+        }
+        (p, c) => {
+            return Err(BuildError::WrongPlant {
+                controller: c.kind(),
+                plant: p.kind(),
             })
         }
-        (p, c) => panic!(
-            "controller {} is not available for plant {} (validated at load)",
-            c.kind(),
-            p.kind()
-        ),
-    }
+    })
 }

@@ -181,3 +181,33 @@ impl ArmControlLaw for FunctionalLinkNn {
         out[0] = self.w_norm();
     }
 }
+
+/// Table 4.2.1 / 4.2.2 from its validated config; the random sigmoid basis needs `hidden` in
+/// 1..=[`MAX_HIDDEN`].
+impl TryFrom<&shared_types::config::FlnnConfig> for FunctionalLinkNn {
+    type Error = crate::BuildError;
+    fn try_from(c: &shared_types::config::FlnnConfig) -> Result<Self, Self::Error> {
+        let hidden = match (c.basis, c.hidden) {
+            (FlnnBasis::RandomSigmoid, Some(h)) if (1..=MAX_HIDDEN).contains(&h) => h,
+            (FlnnBasis::RandomSigmoid, h) => {
+                return Err(crate::BuildError::Hidden {
+                    hidden: h.unwrap_or(0),
+                    supported: format!("1..={MAX_HIDDEN} (basis = \"random_sigmoid\")"),
+                })
+            }
+            (FlnnBasis::Physics, _) => 0,
+        };
+        Ok(FunctionalLinkNn::new(
+            FlnnGains {
+                kv: c.kv,
+                lambda: c.lambda,
+                f: c.f,
+                kappa: c.kappa,
+            },
+            c.tuning,
+            c.basis,
+            hidden,
+            c.seed,
+        ))
+    }
+}

@@ -31,3 +31,9 @@ impl ArmControlLaw for IndependentJointPd {
         self.r_norm
     }
 }
+
+impl From<&shared_types::config::IndependentJointPdConfig> for IndependentJointPd {
+    fn from(c: &shared_types::config::IndependentJointPdConfig) -> Self {
+        IndependentJointPd::new(c.kp, c.kv)
+    }
+}

@@ -11,10 +11,16 @@
 //!
 //! [`ArmController`] is the closed set of controllers a scenario can select, built from a
 //! validated [`ControllerConfig`] by [`ArmController::from_config`].
+//!
+//! The controller process ([`serve`], [`process`]) is the `process` feature (on by default);
+//! without it the crate is the pure core: no I/O crates, no `unsafe`.
+
+#![forbid(unsafe_code)]
 
 pub mod adaptive;
 pub mod brunovsky;
 pub mod brunovsky_loop;
+pub mod build_error;
 pub mod computed_torque;
 pub mod cstr_nn;
 pub mod design_error;
@@ -28,19 +34,23 @@ pub mod nn_unknown_g;
 pub mod no_nn;
 pub mod open_loop;
 pub mod pd_gravity;
+#[cfg(feature = "process")]
+pub mod process;
 pub mod robust_saturation;
+#[cfg(feature = "process")]
 pub mod serve;
 pub mod sigmoid_net;
 pub mod two_layer_nn;
 
+pub use build_error::BuildError;
 pub use loop_controller::{build_loop_controller, LoopController, ReferencedArmController};
 use serde::{Deserialize, Serialize};
-use shared_types::config::{ControllerConfig, MAX_HIDDEN};
+use shared_types::config::ControllerConfig;
 use shared_types::two_link_arm::ArmParams;
 pub use shared_types::Vec2;
 
 /// Most named state values a controller reports (see [`ArmControlLaw::state_names`]).
-pub const MAX_STATE_VALUES: usize = shared_types::messages::MAX_DIAG;
+pub const MAX_STATE_VALUES: usize = shared_types::sample::MAX_STATE_VALUES;
 
 /// One sample at t_k: the measured joint state and the reference.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -134,126 +144,63 @@ impl ArmControlLaw for ArmController {
 }
 
 impl ArmController {
-    /// Builds the controller of a validated scenario. `plant_model` is the plant's own
-    /// parameters, which model-based controllers use unless the scenario gives them a `model`.
-    pub fn from_config(cfg: &ControllerConfig, plant_model: &ArmParams) -> Self {
+    /// Builds the controller of a validated scenario's `[controller]` table. `plant_model` is
+    /// the plant's own parameters, which model-based controllers use unless the table gives
+    /// them a `model`. A chapter 2/6 controller is refused ([`BuildError::WrongPlant`]).
+    pub fn from_config(
+        cfg: &ControllerConfig,
+        plant_model: &ArmParams,
+    ) -> Result<Self, BuildError> {
         let model = |m: &Option<ArmParams>| m.unwrap_or(*plant_model);
-        match cfg {
-            ControllerConfig::PdComputedTorque { kp, kv, model: m } => {
-                ArmController::PdComputedTorque(computed_torque::PdComputedTorque::new(
-                    *kp,
-                    *kv,
-                    model(m),
+        Ok(match cfg {
+            ControllerConfig::PdComputedTorque(c) => ArmController::PdComputedTorque(
+                computed_torque::PdComputedTorque::new(c.kp, c.kv, model(&c.model)),
+            ),
+            ControllerConfig::PidComputedTorque(c) => ArmController::PidComputedTorque(
+                computed_torque::PidComputedTorque::new(c.kp, c.kv, c.ki, model(&c.model)),
+            ),
+            ControllerConfig::PdGravity(c) => {
+                ArmController::PdGravity(pd_gravity::PdGravity::new(c.kp, c.kv, model(&c.model)))
+            }
+            ControllerConfig::IndependentJointPd(c) => {
+                ArmController::IndependentJointPd(independent_joint_pd::IndependentJointPd::from(c))
+            }
+            ControllerConfig::Adaptive(c) => ArmController::Adaptive(adaptive::Adaptive::new(
+                adaptive::AdaptiveGains {
+                    kv: c.kv,
+                    lambda: c.lambda,
+                    gamma: c.gamma,
+                },
+                c.regression,
+                Vec2::from(c.phi0),
+                model(&c.model),
+            )),
+            ControllerConfig::RobustSaturation(c) => {
+                ArmController::RobustSaturation(robust_saturation::RobustSaturation::new(
+                    c.kv,
+                    c.lambda,
+                    c.bound,
+                    c.epsilon,
+                    model(&c.model),
                 ))
             }
-            ControllerConfig::PidComputedTorque {
-                kp,
-                kv,
-                ki,
-                model: m,
-            } => ArmController::PidComputedTorque(computed_torque::PidComputedTorque::new(
-                *kp,
-                *kv,
-                *ki,
-                model(m),
-            )),
-            ControllerConfig::PdGravity { kp, kv, model: m } => {
-                ArmController::PdGravity(pd_gravity::PdGravity::new(*kp, *kv, model(m)))
+            ControllerConfig::Flnn(c) => {
+                ArmController::Flnn(Box::new(functional_link_nn::FunctionalLinkNn::try_from(c)?))
             }
-            ControllerConfig::IndependentJointPd { kp, kv } => ArmController::IndependentJointPd(
-                independent_joint_pd::IndependentJointPd::new(*kp, *kv),
-            ),
-            ControllerConfig::Adaptive {
-                kv,
-                lambda,
-                gamma,
-                regression,
-                phi0,
-                model: m,
-            } => ArmController::Adaptive(adaptive::Adaptive::new(
-                adaptive::AdaptiveGains {
-                    kv: *kv,
-                    lambda: *lambda,
-                    gamma: *gamma,
-                },
-                *regression,
-                Vec2::from(*phi0),
-                model(m),
-            )),
-            ControllerConfig::RobustSaturation {
-                kv,
-                lambda,
-                bound,
-                epsilon,
-                model: m,
-            } => ArmController::RobustSaturation(robust_saturation::RobustSaturation::new(
-                *kv,
-                *lambda,
-                *bound,
-                *epsilon,
-                model(m),
-            )),
-            ControllerConfig::Flnn {
-                kv,
-                lambda,
-                f,
-                kappa,
-                tuning,
-                basis,
-                hidden,
-                seed,
-            } => ArmController::Flnn(Box::new(functional_link_nn::FunctionalLinkNn::new(
-                functional_link_nn::FlnnGains {
-                    kv: *kv,
-                    lambda: *lambda,
-                    f: *f,
-                    kappa: *kappa,
-                },
-                *tuning,
-                *basis,
-                hidden.unwrap_or(0).min(MAX_HIDDEN),
-                *seed,
-            ))),
-            ControllerConfig::TwoLayerNn {
-                kv,
-                lambda,
-                hidden,
-                f,
-                g,
-                kappa,
-                kz,
-                zb,
-                tuning,
-                ideal_w_law,
-                init,
-                seed,
-                init_scale,
-            } => ArmController::TwoLayerNn(Box::new(two_layer_nn::TwoLayerNn::new(
-                two_layer_nn::TwoLayerGains {
-                    kv: *kv,
-                    lambda: *lambda,
-                    f: *f,
-                    g: *g,
-                    kappa: *kappa,
-                    kz: *kz,
-                    zb: *zb,
-                },
-                *hidden,
-                *tuning,
-                *ideal_w_law,
-                two_layer_nn::InitialWeights::from_config(*init, *seed, *init_scale),
-            ))),
-            ControllerConfig::NoNn { kv, lambda } => {
-                ArmController::NoNn(no_nn::NoNn::new(*kv, *lambda))
+            ControllerConfig::TwoLayerNn(c) => {
+                ArmController::TwoLayerNn(Box::new(two_layer_nn::TwoLayerNn::try_from(c)?))
             }
-            ControllerConfig::OpenLoop { .. }
-            | ControllerConfig::FeedbackLinearization { .. }
-            | ControllerConfig::NnKnownG { .. }
-            | ControllerConfig::NnUnknownG { .. } => panic!(
-                "{} is a ch. 2/6 controller, not an arm controller (scenario validation rejects this pairing)",
-                cfg.kind()
-            ),
-        }
+            ControllerConfig::NoNn(c) => ArmController::NoNn(no_nn::NoNn::from(c)),
+            ControllerConfig::OpenLoop(_)
+            | ControllerConfig::FeedbackLinearization(_)
+            | ControllerConfig::NnKnownG(_)
+            | ControllerConfig::NnUnknownG(_) => {
+                return Err(BuildError::WrongPlant {
+                    controller: cfg.kind(),
+                    plant: "two_link_arm",
+                })
+            }
+        })
     }
 
     /// Named current state values, as (name, value) pairs.

@@ -1,7 +1,7 @@
 //! The controller side of the closed loop as every transport sees it: the controller owns the
 //! reference trajectory, receives the plant state x_k at t_k, and answers with u_k.
 
-use crate::{ArmControlLaw, ArmController, ArmSample, MAX_STATE_VALUES};
+use crate::{ArmControlLaw, ArmController, ArmSample, BuildError, MAX_STATE_VALUES};
 use shared_types::config::{PlantConfig, Scenario};
 use shared_types::reference::Reference;
 use shared_types::Vec2;
@@ -39,16 +39,19 @@ impl ReferencedArmController {
         }
     }
 
-    /// The controller of a validated scenario.
-    pub fn from_scenario(s: &Scenario) -> Self {
+    /// The controller of a validated scenario with the two-link arm.
+    pub fn from_scenario(s: &Scenario) -> Result<Self, BuildError> {
         let PlantConfig::TwoLinkArm(arm) = &s.plant else {
-            panic!("{}: the arm controllers need the two-link arm", s.name);
+            return Err(BuildError::WrongPlant {
+                controller: s.controller.kind(),
+                plant: s.plant.kind(),
+            });
         };
-        Self::new(
+        Ok(Self::new(
             Reference::from_config(&s.reference),
-            ArmController::from_config(&s.controller, &arm.params()),
+            ArmController::from_config(&s.controller, &arm.params())?,
             s.controller.kind(),
-        )
+        ))
     }
 }
 
@@ -87,9 +90,9 @@ impl LoopController for ReferencedArmController {
 }
 
 /// The controller (with its reference) of a validated scenario, for any plant kind.
-pub fn build_loop_controller(s: &Scenario) -> Box<dyn LoopController> {
+pub fn build_loop_controller(s: &Scenario) -> Result<Box<dyn LoopController>, BuildError> {
     match &s.plant {
-        PlantConfig::TwoLinkArm(_) => Box::new(ReferencedArmController::from_scenario(s)),
+        PlantConfig::TwoLinkArm(_) => Ok(Box::new(ReferencedArmController::from_scenario(s)?)),
         PlantConfig::VanDerPol(_) | PlantConfig::ThreeState(_) | PlantConfig::Cstr(_) => {
             crate::brunovsky_loop::build(s)
         }

@@ -33,3 +33,9 @@ impl ArmControlLaw for NoNn {
         self.r_norm
     }
 }
+
+impl From<&shared_types::config::NoNnConfig> for NoNn {
+    fn from(c: &shared_types::config::NoNnConfig) -> Self {
+        NoNn::new(c.kv, c.lambda)
+    }
+}

@@ -9,20 +9,20 @@
 
 use crate::{build_loop_controller, MAX_STATE_VALUES};
 use serde_json::{json, Map};
-use shared_types::ipc::{
+use shared_io::ipc::{
     create_node, new_waitset, quiet_iceoryx2_logging, termination_requested, ControllerEndpoint,
     IpcError, WaitOutcome, WaitStrategy,
 };
-use shared_types::messages::{
+use shared_io::messages::{
     monotonic_ns, reason, CommandMsg, StateMsg, ABORT, COMMAND_REJECTED_STATE, MAX_INPUT_DIM,
     STATE_END,
 };
-use shared_types::recorder::{
+use shared_io::recorder::{
     write_outputs, Layout, OutputError, OutputPaths, Recorder, RunInfo, SampleView, Summary,
 };
+use shared_io::rt::{RtReport, RtRequest};
+use shared_io::transport::{IceoryxLink, Link, SocketLink, TransportKind};
 use shared_types::reference::Reference;
-use shared_types::rt::{RtReport, RtRequest};
-use shared_types::transport::{IceoryxLink, Link, SocketLink, TransportKind};
 use shared_types::Scenario;
 use std::time::{Duration, Instant};
 
@@ -70,6 +70,9 @@ impl ControllerEnd {
 
 #[derive(Debug, thiserror::Error)]
 pub enum ControllerError {
+    /// The scenario's controller cannot be built.
+    #[error("cannot build the controller: {0}")]
+    Build(#[from] crate::BuildError),
     #[error(transparent)]
     Ipc(#[from] IpcError),
     #[error(transparent)]
@@ -95,7 +98,7 @@ pub fn run_controller(
     scenario: &Scenario,
     opts: &ControllerOptions,
 ) -> Result<ControllerReport, ControllerError> {
-    let rt = shared_types::rt::apply(&opts.realtime_setup);
+    let rt = shared_io::rt::apply(&opts.realtime_setup);
     match opts.transport {
         TransportKind::Iceoryx2 => {
             quiet_iceoryx2_logging();
@@ -122,7 +125,7 @@ fn control_over(
     opts: &ControllerOptions,
     rt: RtReport,
 ) -> Result<ControllerReport, ControllerError> {
-    let mut ctrl = build_loop_controller(scenario);
+    let mut ctrl = build_loop_controller(scenario)?;
     let layout = scenario.plant.layout();
     let fingerprint = scenario.fingerprint();
     let h = scenario.run.period;

@@ -301,3 +301,32 @@ impl ArmControlLaw for TwoLayerNn {
         out[1] = self.v_norm();
     }
 }
+
+/// Table 4.3.1 / 4.3.2 / 4.3.3 from its validated config; a hidden size outside
+/// 1..=[`MAX_HIDDEN`] is an error (never silently clamped).
+impl TryFrom<&shared_types::config::TwoLayerNnConfig> for TwoLayerNn {
+    type Error = crate::BuildError;
+    fn try_from(c: &shared_types::config::TwoLayerNnConfig) -> Result<Self, Self::Error> {
+        if !(1..=MAX_HIDDEN).contains(&c.hidden) {
+            return Err(crate::BuildError::Hidden {
+                hidden: c.hidden,
+                supported: format!("1..={MAX_HIDDEN}"),
+            });
+        }
+        Ok(TwoLayerNn::new(
+            TwoLayerGains {
+                kv: c.kv,
+                lambda: c.lambda,
+                f: c.f,
+                g: c.g,
+                kappa: c.kappa,
+                kz: c.kz,
+                zb: c.zb,
+            },
+            c.hidden,
+            c.tuning,
+            c.ideal_w_law,
+            InitialWeights::from_config(c.init, c.seed, c.init_scale),
+        ))
+    }
+}

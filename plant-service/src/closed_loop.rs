@@ -8,7 +8,7 @@ use crate::plant::Plant;
 use controller_service::{LoopController, MAX_STATE_VALUES};
 use std::ops::ControlFlow;
 
-pub use shared_types::recorder::{SampleView, MAX_DIM};
+pub use shared_types::sample::{SampleView, MAX_DIM};
 
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq, Eq)]

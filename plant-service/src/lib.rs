@@ -9,15 +9,24 @@
 //!   trajectory.csv, the summary statistics, the trajectory digest, tracking.png.
 //! * [`serve`]: the plant process over iceoryx2.
 //! * [`setup`]: plant and controller from a scenario.
+//!
+//! [`simulate`], [`serve`], [`recorder`] and [`plot`] (the runs with outputs and transports) are
+//! the `process` feature, on by default; without it the crate is pure core: no I/O crates, no
+//! `unsafe`.
+
+#![forbid(unsafe_code)]
 
 pub mod brunovsky;
 pub mod closed_loop;
 pub mod plant;
 pub mod rk4;
+#[cfg(feature = "process")]
 pub mod serve;
 pub mod setup;
+#[cfg(feature = "process")]
 pub mod simulate;
 pub mod two_link_arm;
 
 pub use plant::Plant;
-pub use shared_types::{plot, recorder};
+#[cfg(feature = "process")]
+pub use shared_io::{plot, recorder};

@@ -4,11 +4,11 @@
 use clap::{Args, Parser, Subcommand};
 use plant_service::serve::{serve, ServeOptions};
 use plant_service::simulate::{simulate, with_overrides, OutputPaths};
-use shared_types::cli::{parse_seconds, scenario_path};
+use shared_io::cli::{parse_seconds, scenario_path};
+use shared_io::ipc::WaitStrategy;
+use shared_io::rt::RtRequest;
+use shared_io::transport::TransportKind;
 use shared_types::config::TimingMode;
-use shared_types::ipc::WaitStrategy;
-use shared_types::rt::RtRequest;
-use shared_types::transport::TransportKind;
 use shared_types::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command as Process, ExitCode};
@@ -22,7 +22,7 @@ use std::time::{Duration, Instant};
     long_about = "Runs the plant of a scenario.\n\
                   simulate: the closed loop in this one process (the reference for every transport).\n\
                   serve:    the plant alone; the controller runs as `controller-service` (either start order).\n\
-                  launch:   serve, with controller-service spawned as a child process.\n\
+                  launch:   serve, with the controller spawned as a child process (this binary's own controller side).\n\
                   Outputs: trajectory.csv, summary.json and tracking.png in --out.\n\
                   Exit codes: 0 completed, 1 peer lost or fault, 2 bad input, 130 interrupted.\n\
                   Logging honours RUST_LOG (e.g. RUST_LOG=debug)."
@@ -38,8 +38,12 @@ enum Command {
     Simulate(CommonArgs),
     /// The plant process; talks to `controller-service` with the same run id over iceoryx2.
     Serve(ServeArgs),
-    /// `serve` with `controller-service` spawned beside it as a child process.
+    /// `serve` with the controller spawned beside it as a child process.
     Launch(ServeArgs),
+    /// The controller process, exactly as `controller-service` runs it: `launch` spawns this
+    /// binary with it, so the controller is always built from the same sources as the plant.
+    #[command(hide = true)]
+    Controller(controller_service::process::ControllerCli),
 }
 
 #[derive(Args, Debug)]
@@ -108,13 +112,14 @@ fn parse_mode(s: &str) -> Result<TimingMode, String> {
 }
 
 fn main() -> ExitCode {
-    shared_types::cli::init_logging();
-    shared_types::ipc::quiet_iceoryx2_logging();
+    shared_io::cli::init_logging();
+    shared_io::ipc::quiet_iceoryx2_logging();
     let cli = Cli::parse();
     match cli.command {
         Command::Simulate(args) => run_simulate(args),
         Command::Serve(args) => run_serve(args, false),
         Command::Launch(args) => run_serve(args, true),
+        Command::Controller(args) => controller_service::process::run(args),
     }
 }
 
@@ -198,7 +203,7 @@ fn run_serve(args: ServeArgs, launch: bool) -> ExitCode {
             scenario.name.clone()
         }
     });
-    if let Err(e) = shared_types::ipc::ServiceNames::new(&run_id) {
+    if let Err(e) = shared_io::ipc::ServiceNames::new(&run_id) {
         eprintln!("error: --run-id: {e}");
         return ExitCode::from(2);
     }
@@ -278,43 +283,18 @@ fn run_serve(args: ServeArgs, launch: bool) -> ExitCode {
     }
 }
 
-/// The controller-service binary next to this one; under `cargo run` it is built first if
-/// missing (cargo builds only the package it runs).
-fn controller_binary() -> Result<PathBuf, String> {
-    let exe = std::env::current_exe().map_err(|e| format!("cannot locate this binary: {e}"))?;
-    let dir = exe.parent().ok_or("this binary has no folder")?;
-    let path = dir.join("controller-service");
-    if path.exists() {
-        return Ok(path);
-    }
-    if let Ok(cargo) = std::env::var("CARGO") {
-        let release = dir.ends_with("release");
-        tracing::info!("building controller-service (cargo builds only the package it runs)");
-        let mut cmd = Process::new(cargo);
-        cmd.args(["build", "-p", "controller-service"]);
-        if release {
-            cmd.arg("--release");
-        }
-        let status = cmd.status().map_err(|e| format!("cannot run cargo: {e}"))?;
-        if status.success() && path.exists() {
-            return Ok(path);
-        }
-    }
-    Err(format!(
-        "{} not found: build it with `cargo build --release -p controller-service`",
-        path.display()
-    ))
-}
-
 fn spawn_controller(
     scenario: &Path,
     args: &ServeArgs,
     run_id: &str,
     out: &Path,
 ) -> Result<Child, String> {
-    let bin = controller_binary()?;
+    // This very binary's hidden `controller` subcommand: the same build as the plant, never a
+    // stale controller-service binary and never a nested cargo build.
+    let bin = std::env::current_exe().map_err(|e| format!("cannot locate this binary: {e}"))?;
     let mut cmd = Process::new(&bin);
-    cmd.arg(scenario)
+    cmd.arg("controller")
+        .arg(scenario)
         .args(["--run-id", run_id, "--wait", args.wait.name()])
         .args(["--transport", args.transport.name()])
         .arg("--out")

@@ -16,21 +16,21 @@
 use crate::plant::Plant;
 use crate::recorder::{Layout, Recorder, Summary};
 use crate::setup::{build_controller, build_plant};
-use crate::simulate::{run_info, write_outputs, OutputPaths, SimError};
+use crate::simulate::{run_info, write_outputs, OutputError, OutputPaths};
 use hdrhistogram::Histogram;
 use serde_json::{json, Map, Value};
-use shared_types::config::TimingMode;
-use shared_types::ipc::{
+use shared_io::ipc::{
     create_node, new_waitset, quiet_iceoryx2_logging, termination_requested, IpcError,
     PlantEndpoint, WaitOutcome, WaitStrategy,
 };
-use shared_types::messages::{
+use shared_io::messages::{
     monotonic_ns, reason, CommandMsg, StateMsg, ABORT, COMMAND_REJECTED_STATE, MAX_INPUT_DIM,
     MAX_STATE_DIM, STATE_END,
 };
+use shared_io::rt::{RtReport, RtRequest};
+use shared_io::transport::{IceoryxLink, Link, SocketLink, TransportKind};
+use shared_types::config::TimingMode;
 use shared_types::reference::Reference;
-use shared_types::rt::{RtReport, RtRequest};
-use shared_types::transport::{IceoryxLink, Link, SocketLink, TransportKind};
 use shared_types::Scenario;
 use std::io::Write;
 use std::time::{Duration, Instant};
@@ -90,7 +90,10 @@ pub enum ServeError {
     #[error(transparent)]
     Ipc(#[from] IpcError),
     #[error(transparent)]
-    Output(#[from] SimError),
+    Output(#[from] OutputError),
+    /// The scenario's controller cannot be built.
+    #[error("cannot build the controller: {0}")]
+    Build(#[from] controller_service::BuildError),
 }
 
 /// The outcome of a served run (outputs are written in every case).
@@ -187,7 +190,7 @@ pub fn percentiles(h: &Histogram<u64>) -> Value {
 
 /// Serves `scenario` until it completes or fails; always writes the outputs.
 pub fn serve(scenario: &Scenario, opts: &ServeOptions) -> Result<ServeReport, ServeError> {
-    let rt = shared_types::rt::apply(&opts.realtime_setup);
+    let rt = shared_io::rt::apply(&opts.realtime_setup);
     match opts.transport {
         TransportKind::Iceoryx2 => {
             quiet_iceoryx2_logging();
@@ -219,7 +222,7 @@ fn serve_over(
         state_names: plant.state_names(),
         output_names: plant.output_names(),
         input_names: plant.input_names(),
-        controller_state_names: build_controller(scenario).state_names(),
+        controller_state_names: build_controller(scenario)?.state_names(),
     };
     let steps = scenario.steps();
     opts.out.create()?;
@@ -231,7 +234,7 @@ fn serve_over(
         steps,
         Some(&csv),
     )
-    .map_err(|source| SimError::Io {
+    .map_err(|source| OutputError::Io {
         path: csv.clone(),
         source,
     })?;
@@ -243,7 +246,7 @@ fn serve_over(
 
     let latency_csv = opts.out.dir.join("latency.csv");
     if opts.mode == TimingMode::Realtime {
-        let file = std::fs::File::create(&latency_csv).map_err(|source| SimError::Io {
+        let file = std::fs::File::create(&latency_csv).map_err(|source| OutputError::Io {
             path: latency_csv.clone(),
             source,
         })?;
@@ -302,7 +305,7 @@ fn serve_over(
             &end.describe(),
             stats.summary_fields(opts, rec.samples(), &rt),
         )
-        .map_err(|source| SimError::Io { path: csv, source })?;
+        .map_err(|source| OutputError::Io { path: csv, source })?;
     write_outputs(&opts.out, &summary, &rec)?;
     Ok(ServeReport { end, summary })
 }
@@ -326,7 +329,7 @@ fn run_loop(
     let deadline = |k: u64| t_start + Duration::from_secs_f64(k as f64 * h);
     let mut silent_since: Option<Instant> = None;
     let mut r_norm = f64::NAN;
-    let mut values = [0.0; shared_types::messages::MAX_DIAG];
+    let mut values = [0.0; shared_io::messages::MAX_DIAG];
     let mut sent_ns = 0;
     // Sends x_k; returns its send time, or the fault if the state is no longer finite.
     let publish = |k: u64, x: &[f64]| -> Result<Result<u64, ServeEnd>, ServeError> {

@@ -3,7 +3,7 @@
 use crate::brunovsky::{BrunovskyPlant, ControlledVanDerPol, Cstr, CstrPlant, ThreeStateExample};
 use crate::plant::Plant;
 use crate::two_link_arm::TwoLinkArm;
-use controller_service::LoopController;
+use controller_service::{BuildError, LoopController};
 use shared_types::config::{PlantConfig, Scenario, THREE_STATE_LAYOUT, VAN_DER_POL_LAYOUT};
 
 /// The scenario's plant in its initial state.
@@ -35,6 +35,6 @@ pub fn build_plant(s: &Scenario) -> Box<dyn Plant> {
 }
 
 /// The scenario's controller with its reference.
-pub fn build_controller(s: &Scenario) -> Box<dyn LoopController> {
+pub fn build_controller(s: &Scenario) -> Result<Box<dyn LoopController>, BuildError> {
     controller_service::build_loop_controller(s)
 }

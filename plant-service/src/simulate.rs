@@ -8,9 +8,19 @@ use shared_types::Scenario;
 use std::ops::ControlFlow;
 use std::path::Path;
 
-/// Errors of a run with outputs (the recorder's: a path that cannot be written, or the plot).
-pub use shared_types::recorder::OutputError as SimError;
-pub use shared_types::recorder::{write_outputs, OutputPaths};
+pub use shared_io::recorder::OutputError;
+
+/// Why a run with outputs failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The scenario's controller cannot be built.
+    #[error("cannot build the controller: {0}")]
+    Build(#[from] controller_service::BuildError),
+    /// The recorder's: a path that cannot be written, or the plot.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+pub use shared_io::recorder::{write_outputs, OutputPaths};
 
 /// The run identification of `scenario` over `transport`.
 pub fn run_info(scenario: &Scenario, transport: &str) -> RunInfo {
@@ -32,7 +42,7 @@ pub fn simulate(
     mut on_progress: impl FnMut(u64),
 ) -> Result<Summary, SimError> {
     let mut plant = build_plant(scenario);
-    let mut controller = build_controller(scenario);
+    let mut controller = build_controller(scenario)?;
     let layout = Layout {
         state_names: plant.state_names(),
         output_names: plant.output_names(),
@@ -51,7 +61,7 @@ pub fn simulate(
         steps,
         csv.as_deref(),
     )
-    .map_err(|source| SimError::Io {
+    .map_err(|source| OutputError::Io {
         path: csv.clone().unwrap_or_default(),
         source,
     })?;
@@ -74,7 +84,7 @@ pub fn simulate(
     };
     let summary = rec
         .finish(&ended, serde_json::Map::new())
-        .map_err(|source| SimError::Io {
+        .map_err(|source| OutputError::Io {
             path: csv.clone().unwrap_or_default(),
             source,
         })?;

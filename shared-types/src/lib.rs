@@ -1,23 +1,24 @@
-//! Types shared by the plant, the controller and every transport between them.
+//! The pure core's data: everything the plant, the controller and every runner share, with no
+//! I/O, no clocks and no `unsafe` (the I/O side — messages, transports, recorder, plots — is the
+//! `shared-io` crate in `shared-types/io/`).
 //!
 //! * [`config`]: the scenario file (TOML) with validation and documented defaults.
 //! * [`two_link_arm`]: the rigid-body model of the book's two-link planar elbow arm (ch. 3),
 //!   used by the plant and by the model-based controllers alike.
+//! * [`nonlinear_models`]: f and g of the chapter 2 and 6 systems.
 //! * [`reference`]: desired trajectories q_d(t), q̇_d(t), q̈_d(t).
+//! * [`sample`]: one closed-loop sample and the fixed maxima that size per-step buffers.
+//! * [`rng`]: the seeded PRNG of random initial weights.
 //! * [`error`]: typed errors.
 
-pub mod cli;
+#![forbid(unsafe_code)]
+
 pub mod config;
 pub mod error;
-pub mod ipc;
-pub mod messages;
 pub mod nonlinear_models;
-pub mod plot;
-pub mod recorder;
 pub mod reference;
 pub mod rng;
-pub mod rt;
-pub mod transport;
+pub mod sample;
 pub mod two_link_arm;
 
 pub use config::Scenario;

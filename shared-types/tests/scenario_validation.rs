@@ -68,7 +68,7 @@ fn good_file_parses_with_documented_defaults() {
     assert_eq!(s.run.substeps, 1);
     assert_eq!(s.steps(), 10_000);
     match s.controller {
-        ControllerConfig::TwoLayerNn { tuning, .. } => {
+        ControllerConfig::TwoLayerNn(shared_types::config::TwoLayerNnConfig { tuning, .. }) => {
             assert_eq!(tuning, TwoLayerTuning::AugmentedBackprop)
         }
         other => panic!("{other:?}"),
@@ -160,4 +160,67 @@ fn missing_file_names_the_path() {
     let err = Scenario::load("/nonexistent/scenario.toml").unwrap_err();
     assert!(matches!(err, ConfigError::Io { .. }));
     assert!(err.to_string().contains("/nonexistent/scenario.toml"));
+}
+
+/// The line of the first line of `text` that starts with `prefix` (1-based).
+fn line_of(text: &str, prefix: &str) -> usize {
+    text.lines().position(|l| l.starts_with(prefix)).unwrap() + 1
+}
+
+fn parse_message(text: &str) -> String {
+    match parse(text) {
+        Err(ConfigError::Parse { message, .. }) => message,
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+}
+
+#[test]
+fn misspelt_controller_key_is_reported_at_its_own_line() {
+    let text = format!("{GOOD}kapa = 0.01\n");
+    let msg = parse_message(&text);
+    let line = line_of(&text, "kapa");
+    assert!(msg.contains(&format!("at line {line},")), "{msg}");
+    assert!(msg.contains("unknown field `kapa`"), "{msg}");
+}
+
+#[test]
+fn wrongly_typed_controller_value_names_the_key_and_its_line() {
+    let text = with("hidden", "\"ten\"");
+    let msg = parse_message(&text);
+    let line = line_of(&text, "hidden");
+    assert!(msg.contains(&format!("at line {line},")), "{msg}");
+    assert!(msg.contains("hidden = \"ten\""), "{msg}");
+}
+
+#[test]
+fn unknown_plant_key_and_unknown_kinds_point_at_their_lines() {
+    let text = GOOD.replace(
+        "kind = \"two_link_arm\"",
+        "kind = \"two_link_arm\"\nmass = 3.0",
+    );
+    let msg = parse_message(&text);
+    assert!(
+        msg.contains(&format!("at line {},", line_of(&text, "mass"))),
+        "{msg}"
+    );
+    let text = GOOD.replace("kind = \"two_layer_nn\"", "kind = \"two_layer\"");
+    let msg = parse_message(&text);
+    assert!(
+        msg.contains(&format!(
+            "at line {},",
+            line_of(&text, "kind = \"two_layer\"")
+        )),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("two_layer_nn") && msg.contains("nn_unknown_g"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn missing_controller_kind_is_an_error_naming_kind() {
+    let text = GOOD.replace("kind = \"two_layer_nn\"", "");
+    let msg = parse_message(&text);
+    assert!(msg.contains("missing field `kind`"), "{msg}");
 }

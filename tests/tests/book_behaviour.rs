@@ -118,7 +118,7 @@ fn nn_weights_stay_bounded_over_sixty_seconds() {
     let mut s = load_scenario("ex4_3_1_two_layer_nn");
     s.run.duration = 60.0;
     let mut plant = plant_service::setup::build_plant(&s);
-    let mut ctrl = plant_service::setup::build_controller(&s);
+    let mut ctrl = plant_service::setup::build_controller(&s).unwrap();
     let (mut max_z, mut early_max, mut late_max) = (0.0f64, 0.0f64, 0.0f64);
     let mut max_late_err: f64 = 0.0;
     plant_service::closed_loop::run_in_process(

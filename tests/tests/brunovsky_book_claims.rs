@@ -32,7 +32,7 @@ fn run(s: &Scenario, mut observe: impl FnMut(&SampleView<'_>)) {
 }
 
 fn run_with_plant(s: &Scenario, plant: &mut dyn Plant, observe: &mut dyn FnMut(&SampleView<'_>)) {
-    let mut ctrl = build_controller(s);
+    let mut ctrl = build_controller(s).unwrap();
     run_in_process(plant, ctrl.as_mut(), s.run.period, s.steps(), |v| {
         observe(v);
         ControlFlow::Continue(())
@@ -106,21 +106,31 @@ fn vdp_open_loop_converges_to_limit_cycle_from_inside_and_outside() {
 
 // ---------------------------------------------------------------- Example 6.3.1
 
+fn table_6_3_1(s: &shared_types::Scenario) -> &shared_types::config::NnUnknownGConfig {
+    match &s.controller {
+        ControllerConfig::NnUnknownG(c) => c,
+        other => panic!("{}: not Table 6.3.1: {other:?}", s.name),
+    }
+}
+
 #[test]
 fn scenario_files_encode_the_documented_designs() {
     let s = load_scenario("ex6_3_1_van_der_pol");
     assert_eq!(
-        unknown_g_config::<2>(&s.controller, 0),
+        unknown_g_config::<2>(table_6_3_1(&s), 0).unwrap(),
         UnknownGConfig::ex_6_3_1()
     );
     let s = load_scenario("ex6_3_2_ill_defined");
     assert_eq!(
-        unknown_g_config::<2>(&s.controller, 0),
+        unknown_g_config::<2>(table_6_3_1(&s), 0).unwrap(),
         UnknownGConfig::ex_6_3_2()
     );
     for c in 1..=3 {
         let s = load_scenario(&format!("ex6_3_3_cstr_case{c}"));
-        assert_eq!(unknown_g_config::<1>(&s.controller, 1), cstr_config());
+        assert_eq!(
+            unknown_g_config::<1>(table_6_3_1(&s), 1).unwrap(),
+            cstr_config()
+        );
     }
 }
 
@@ -279,7 +289,7 @@ fn ex_6_3_1_g_net_freeze_is_a_sampling_effect() {
 #[test]
 fn ex_6_3_2_control_bounded_by_g_low_and_s_and_peaks_near_n_pi() {
     let s = load_scenario("ex6_3_2_ill_defined");
-    let cfg = unknown_g_config::<2>(&s.controller, 0);
+    let cfg = unknown_g_config::<2>(table_6_3_1(&s), 0).unwrap();
     let mut lp = vdp_loop(&s, cfg);
     let bound_const = cfg
         .s
@@ -561,7 +571,10 @@ fn ex_2_4_1_pid_removes_steady_state_error_of_pd_under_bias() {
         THREE_STATE_LAYOUT,
     );
     let pd = run_2_4_1(&s, Some(&mut plant));
-    let ControllerConfig::FeedbackLinearization { ki, .. } = &mut s.controller else {
+    let ControllerConfig::FeedbackLinearization(
+        shared_types::config::FeedbackLinearizationConfig { ki, .. },
+    ) = &mut s.controller
+    else {
         unreachable!()
     };
     *ki = Some(200.0);

@@ -39,7 +39,7 @@ fn closed_loop_steps_do_not_allocate() {
     for path in paths {
         let s = shared_types::Scenario::load(&path).unwrap();
         let mut plant = plant_service::setup::build_plant(&s);
-        let mut ctrl = plant_service::setup::build_controller(&s);
+        let mut ctrl = plant_service::setup::build_controller(&s).unwrap();
         let mut sum = 0.0;
         let before = ALLOCATIONS.load(Ordering::SeqCst);
         plant_service::closed_loop::run_in_process(

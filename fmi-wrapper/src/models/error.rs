@@ -40,6 +40,9 @@ pub enum ModelError {
     /// A variable index the model does not handle with this accessor (a table bug).
     #[error("variable {var} cannot be accessed as {kind}")]
     Access { var: usize, kind: &'static str },
+    /// The (overridden) scenario's controller cannot be built.
+    #[error("cannot build the controller: {0}")]
+    Build(#[from] controller_service::BuildError),
     /// A serialized model state that does not decode.
     #[error("{0}")]
     State(String),

@@ -188,7 +188,7 @@ fn build_loop(file: &str, text: &str) -> Result<Box<dyn StatefulLoop>, String> {
         })
     })?;
     accepted(&scenario)?;
-    Ok(build_with(&scenario, FmuSink))
+    build_with(&scenario, FmuSink).map_err(|e| String::from(ModelError::from(e)))
 }
 
 struct Running {

@@ -655,10 +655,8 @@ impl NnController {
             return h;
         }
         match self.running.as_ref().map(|r| &r.config) {
-            Some(ControllerConfig::TwoLayerNn { hidden, .. }) => *hidden as i32,
-            Some(ControllerConfig::Flnn {
-                hidden: Some(h), ..
-            }) => *h as i32,
+            Some(ControllerConfig::TwoLayerNn(c)) => c.hidden as i32,
+            Some(ControllerConfig::Flnn(c)) => c.hidden.map_or(10, |h| h as i32),
             _ => 10,
         }
     }
@@ -920,7 +918,8 @@ impl FmuModel for NnController {
             ));
         };
         let plant_params = arm.params();
-        let law = ArmController::from_config(&scenario.controller, &plant_params);
+        let law = ArmController::from_config(&scenario.controller, &plant_params)
+            .map_err(ModelError::from)?;
         let reference = Reference::from_config(&scenario.reference);
         log.info(&format!(
             "NnController: scenario {}, controller {}, reference {}, overrides: {}",
@@ -1014,7 +1013,7 @@ mod tests {
         let mut c = built(|c| c.set_f64(gain_index("Kv"), 0, 7.5).unwrap()).unwrap();
         assert_eq!(c.get_f64(gain_index("Kv"), 0).unwrap(), 7.5);
         match &c.running.as_ref().unwrap().config {
-            ControllerConfig::TwoLayerNn { kv, .. } => assert_eq!(*kv, 7.5),
+            ControllerConfig::TwoLayerNn(c) => assert_eq!(c.kv, 7.5),
             other => panic!("{other:?}"),
         }
         let e = built(|c| c.set_f64(gain_index("Kv"), 0, -1.0).unwrap()).unwrap_err();
@@ -1037,10 +1036,10 @@ mod tests {
         let c = built(|c| c.set_str(var::CONTROLLER, 0, "no_nn").unwrap()).unwrap();
         assert_eq!(
             c.running.as_ref().unwrap().config,
-            ControllerConfig::NoNn {
+            ControllerConfig::NoNn(shared_types::config::NoNnConfig {
                 kv: 20.0,
                 lambda: 5.0
-            }
+            })
         );
         let e =
             built(|c| c.set_str(var::CONTROLLER, 0, "pd_computed_torque").unwrap()).unwrap_err();
@@ -1053,11 +1052,11 @@ mod tests {
         })
         .unwrap();
         match &c.running.as_ref().unwrap().config {
-            ControllerConfig::PdComputedTorque {
+            ControllerConfig::PdComputedTorque(shared_types::config::PdComputedTorqueConfig {
                 kp,
                 kv,
                 model: Some(m),
-            } => {
+            }) => {
                 assert_eq!((*kp, *kv, m.m1, m.m2), (100.0, 20.0, 0.8, 2.0));
             }
             other => panic!("{other:?}"),

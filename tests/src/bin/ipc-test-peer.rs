@@ -6,10 +6,10 @@
 //!   every 10th step (zero torque otherwise), until the plant ends the run.
 
 use iceoryx2::prelude::*;
-use shared_types::ipc::{
+use shared_io::ipc::{
     create_node, new_waitset, open_pubsub, ControllerEndpoint, WaitOutcome, WaitStrategy,
 };
-use shared_types::messages::{CommandMsg, StateMsg, ABORT, STATE_END};
+use shared_io::messages::{CommandMsg, StateMsg, ABORT, STATE_END};
 use std::time::{Duration, Instant};
 
 /// Same layout as `StateMsg` v1, older schema version.
@@ -30,7 +30,7 @@ struct StateMsgV0 {
 }
 
 fn main() {
-    shared_types::ipc::quiet_iceoryx2_logging();
+    shared_io::ipc::quiet_iceoryx2_logging();
     let args: Vec<String> = std::env::args().collect();
     match args.get(1).map(String::as_str) {
         Some("schema-v0") => schema_v0(&args[2], args[3].parse().expect("seconds")),

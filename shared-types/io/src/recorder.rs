@@ -5,28 +5,15 @@
 //! q_k then q̇_k) and u_k (τ_k), in sample order: two transports that produce the same
 //! trajectory bit for bit produce the same digest.
 
-use crate::messages::MAX_DIAG as MAX_STATE_VALUES;
 use crate::plot::{draw_tracking, PlotError};
-use crate::reference::Reference;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
+use shared_types::reference::Reference;
+use shared_types::sample::MAX_STATE_VALUES;
+pub use shared_types::sample::{SampleView, MAX_DIM};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-
-/// Most plant states / inputs any plant of this project has.
-pub const MAX_DIM: usize = 8;
-
-/// One sample as every runner hands it to the recorder.
-#[derive(Debug, Clone, Copy)]
-pub struct SampleView<'a> {
-    pub k: u64,
-    pub t: f64,
-    pub x: &'a [f64],
-    pub u: &'a [f64],
-    pub r_norm: f64,
-    pub controller_state: &'a [f64],
-}
 
 /// Most points kept for the plot.
 pub const MAX_PLOT_POINTS: usize = 20_000;

@@ -1,7 +1,7 @@
 //! Message schema and scenario fingerprint properties.
 
 use iceoryx2::prelude::ZeroCopySend;
-use shared_types::messages::{CommandMsg, StateMsg, SCHEMA_VERSION};
+use shared_io::messages::{CommandMsg, StateMsg, SCHEMA_VERSION};
 use shared_types::Scenario;
 use std::path::Path;
 
@@ -27,7 +27,7 @@ fn message_type_names_carry_the_schema_version() {
 }
 
 fn load(name: &str) -> Scenario {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../scenarios/{name}.toml"));
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/{name}.toml"));
     Scenario::load(p).unwrap()
 }
 

@@ -6,7 +6,6 @@
 //! once for every transport.
 
 use crate::ipc::{Endpoint, EventWaiter, IpcError, WaitOutcome, WaitStrategy, LIVENESS_CHECK};
-use crate::messages::{CommandMsg, StateMsg};
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 use std::cell::Cell;
@@ -117,27 +116,10 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
     }
 }
 
-/// Plain-old-data messages that may be sent as their bytes.
-///
-/// # Safety
-/// Implement only for `#[repr(C)]` types without padding whose fields accept every bit pattern.
-pub unsafe trait Pod: Copy {}
-// SAFETY: both are #[repr(C)], built from u64/u32/f64 fields laid out without padding (the
-// size assertions in tests/messages_and_fingerprint.rs check it).
-unsafe impl Pod for StateMsg {}
-// SAFETY: as above.
-unsafe impl Pod for CommandMsg {}
-
-fn as_bytes<T: Pod>(v: &T) -> &[u8] {
-    // SAFETY: T is Pod (no padding), so all size_of::<T>() bytes are initialised.
-    unsafe { std::slice::from_raw_parts((v as *const T).cast::<u8>(), std::mem::size_of::<T>()) }
-}
-
-fn from_bytes<T: Pod>(b: &[u8]) -> T {
-    assert_eq!(b.len(), std::mem::size_of::<T>());
-    // SAFETY: the length matches and every bit pattern is a valid T (Pod).
-    unsafe { std::ptr::read_unaligned(b.as_ptr().cast::<T>()) }
-}
+/// Messages sent as their bytes: `bytemuck::Pod`, whose derive on [`StateMsg`] and
+/// [`CommandMsg`] refuses padding and non-POD fields at compile time.
+pub trait Pod: bytemuck::Pod {}
+impl<T: bytemuck::Pod> Pod for T {}
 
 /// Handshake datagrams (shorter than any message, so they never parse as one).
 const HELLO: &[u8] = b"H";
@@ -344,7 +326,7 @@ impl<Tx: Pod, Rx: Pod> Link<Tx, Rx> for SocketLink<Tx, Rx> {
     fn send(&self, msg: Tx) -> Result<(), IpcError> {
         let give_up = Instant::now() + Duration::from_millis(5);
         loop {
-            match self.socket.send(as_bytes(&msg)) {
+            match self.socket.send(bytemuck::bytes_of(&msg)) {
                 Ok(_) => return Ok(()),
                 Err(e)
                     if matches!(e.kind(), ErrorKind::ConnectionRefused | ErrorKind::NotFound) =>
@@ -382,7 +364,7 @@ impl<Tx: Pod, Rx: Pod> Link<Tx, Rx> for SocketLink<Tx, Rx> {
             let left = deadline.saturating_duration_since(now).min(LIVENESS_CHECK);
             match self.recv_once(&mut buf, left) {
                 Ok(Some(n)) if n == size => {
-                    let m: Rx = from_bytes(&buf[..n]);
+                    let m: Rx = bytemuck::pod_read_unaligned(&buf[..n]);
                     if accept(&m) {
                         return Ok(WaitOutcome::Message(m));
                     }

@@ -11,11 +11,11 @@ use iceoryx2::prelude::*;
 /// Version of the message layout; part of every type name.
 pub const SCHEMA_VERSION: u32 = 1;
 /// Most plant state entries a message carries (arm: 4; Brunovsky plants up to 8).
-pub const MAX_STATE_DIM: usize = 8;
+pub const MAX_STATE_DIM: usize = shared_types::sample::MAX_DIM;
 /// Most control inputs a message carries.
-pub const MAX_INPUT_DIM: usize = 4;
+pub const MAX_INPUT_DIM: usize = shared_types::sample::MAX_INPUTS;
 /// Most controller state values (weight norms, estimates) a command carries.
-pub const MAX_DIAG: usize = 4;
+pub const MAX_DIAG: usize = shared_types::sample::MAX_STATE_VALUES;
 
 /// [`StateMsg::flags`]: the run is over; no answer is expected.
 pub const STATE_END: u32 = 1;
@@ -49,7 +49,7 @@ pub mod reason {
 }
 
 /// Plant → controller: the state x_k at t_k.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("nncontrol.StateMsg.v1")]
 #[repr(C)]
 pub struct StateMsg {
@@ -93,7 +93,7 @@ impl Default for StateMsg {
 }
 
 /// Controller → plant: u_k answering state k, with diagnostics.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("nncontrol.CommandMsg.v1")]
 #[repr(C)]
 pub struct CommandMsg {

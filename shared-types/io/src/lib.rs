@@ -1,0 +1,17 @@
+//! The I/O side of the project, kept out of the pure core (`shared-types`, the controllers and
+//! the plants), shared by the plant and the controller processes:
+//!
+//! * [`messages`]: the versioned `#[repr(C)]` messages exchanged every control period.
+//! * [`ipc`]: the iceoryx2 link (publish-subscribe, events, dead-node detection).
+//! * [`transport`]: the [`transport::Link`] trait over iceoryx2 and the socket baselines.
+//! * [`rt`]: real-time settings (CPU pinning, SCHED_FIFO, mlockall).
+//! * [`recorder`] and [`plot`]: trajectory.csv, summary.json, the digest, tracking.png.
+//! * [`cli`]: what both binaries' command lines share.
+
+pub mod cli;
+pub mod ipc;
+pub mod messages;
+pub mod plot;
+pub mod recorder;
+pub mod rt;
+pub mod transport;

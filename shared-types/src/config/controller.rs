@@ -1,0 +1,666 @@
+//! The `[controller]` table: one config type per book table or example, validated once
+//! ([`ControllerConfig::validate`]) and turned into its controller by the controller crate's
+//! `TryFrom` impls. Gains are scalars multiplying the identity.
+
+use super::plant::PlantConfig;
+use super::validate::Validator;
+use crate::error::ConfigError;
+use crate::two_link_arm::ArmParams;
+use serde::{Deserialize, Serialize};
+
+/// The model a model-based controller believes (defaults to the plant's parameters).
+pub type ModelConfig = Option<ArmParams>;
+
+/// Which regression matrix the adaptive controller of Ex 3.4.1 uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RegressionKind {
+    /// The full, correct regression matrix of the equation sheet.
+    #[default]
+    Full,
+    /// The book's deliberately wrong matrix ("unmodelled dynamics", Fig. 3.4.4).
+    Unmodelled,
+}
+
+/// Weight tuning of the one-layer functional-link net.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FlnnTuning {
+    /// Table 4.2.1: Ẇ = F φ rᵀ.
+    #[default]
+    Backprop,
+    /// Table 4.2.2: Ẇ = F φ rᵀ − κ F ‖r‖ W (e-modification).
+    Emod,
+}
+
+/// Basis of the functional-link net.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FlnnBasis {
+    /// The partitioned physics basis of the two-link arm (see controller docs).
+    #[default]
+    Physics,
+    /// A fixed random sigmoid layer σ(V₀ᵀ x) (V₀ drawn from `seed`), plus a bias.
+    RandomSigmoid,
+}
+
+/// Weight tuning of the two-layer net.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TwoLayerTuning {
+    /// Table 4.3.1, ideal case.
+    Ideal,
+    /// Table 4.3.2, augmented backprop.
+    #[default]
+    AugmentedBackprop,
+    /// Table 4.3.3, augmented Hebbian.
+    Hebbian,
+}
+
+/// The W law of Table 4.3.1 (marked [rec] in the equation sheet, hence an option).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IdealWLaw {
+    /// The sheet's reconstruction: Ẇ = F σ̄ rᵀ.
+    #[default]
+    Sheet,
+    /// With the Taylor-series correction of Table 4.3.2 but no e-mod: Ẇ = F(σ̄ − σ̂'Vᵀx) rᵀ.
+    TaylorCorrected,
+}
+
+/// Initial weights of an NN controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WeightInit {
+    /// W(0) = 0, V(0)[i][j] = 0.1·sin(1 + i + n_in·j).
+    #[default]
+    Deterministic,
+    /// W(0) = 0, V(0) uniform in ±init_scale from `seed`.
+    Random,
+}
+
+fn d_seed() -> u64 {
+    1
+}
+fn d_init_scale() -> f64 {
+    0.1
+}
+
+/// First-layer (V) initialisation of a ch. 6 net. The book states "Θ_f(0) = 0, g-net weights
+/// 0.4" without saying whether Θ includes V: an explicit **[rec]** option.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HiddenInitKind {
+    /// V uniform in ±half_width from a SplitMix64 stream seeded by `seed` (default).
+    #[default]
+    Uniform,
+    /// Every V entry equals `value` (literal reading; all neurons stay identical).
+    Constant,
+}
+
+/// Initial weights of one ch. 6 net: output weights all `w0`, first layer per `hidden`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NetInitConfig {
+    /// Every output weight's initial value.
+    pub w0: f64,
+    /// First-layer initialisation (default `"uniform"`).
+    #[serde(default)]
+    pub hidden: HiddenInitKind,
+    /// Half width of the uniform V (default 1).
+    #[serde(default = "d_one_f")]
+    pub half_width: f64,
+    /// Seed of the uniform V (default 1).
+    #[serde(default = "d_seed")]
+    pub seed: u64,
+    /// Value of every V entry with `hidden = "constant"` (default 0).
+    #[serde(default)]
+    pub value: f64,
+}
+
+fn d_one_f() -> f64 {
+    1.0
+}
+
+/// K_v of the ch. 6 controllers, v = −K_v r − Y_d (6.3.16–6.3.17).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KvSchedule {
+    /// K_v = K_N (default; the book's time-varying terms are lost in the OCR).
+    #[default]
+    Constant,
+    /// **[rec]** K_v = K_N + K_Z (‖Θ̂_f‖_F + Θ_fm) (the sheet's formula, truncated after the
+    /// f-net term).
+    WeightNorm,
+}
+
+/// Approximation of sgn(r) in the robustifying term u_r (6.3.15).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SignKind {
+    /// tanh(r / sign_width) (default; Ex 6.3.1: "sgn(r) is approximated by a hyperbolic
+    /// tangent"; the width is **[rec]**).
+    #[default]
+    Tanh,
+    /// The exact signum.
+    Sign,
+}
+
+/// Hidden-layer sizes the ch. 6 controllers are compiled for (weights are statically sized).
+pub const BRUNOVSKY_HIDDEN: &[usize] = &[1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20];
+
+/// What a controller's validation needs to know of the plant it runs on.
+#[derive(Debug, Clone, Copy)]
+pub struct PlantContext<'a> {
+    pub plant: &'a PlantConfig,
+    /// Length n of the Brunovsky chain (ch. 6 controllers): 2 for Van der Pol, 1 for the CSTR.
+    pub chain_length: usize,
+}
+
+/// Ex 3.3.1 PD computed torque: τ = M(q)(q̈_d + Kv ė + Kp e) + Vm q̇ + G.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PdComputedTorqueConfig {
+    pub kp: f64,
+    pub kv: f64,
+    pub model: ModelConfig,
+}
+
+/// PID computed torque: adds Ki ∫e inside the outer loop (§3.3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PidComputedTorqueConfig {
+    pub kp: f64,
+    pub kv: f64,
+    pub ki: f64,
+    pub model: ModelConfig,
+}
+
+/// PD-gravity (§3.3.3): τ = Kv ė + Kp e + G(q).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PdGravityConfig {
+    pub kp: f64,
+    pub kv: f64,
+    pub model: ModelConfig,
+}
+
+/// Classical independent-joint PD (§3.3.3): τ = Kv ė + Kp e.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IndependentJointPdConfig {
+    pub kp: f64,
+    pub kv: f64,
+}
+
+/// Ex 3.4.1 adaptive controller.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptiveConfig {
+    pub kv: f64,
+    pub lambda: f64,
+    pub gamma: f64,
+    #[serde(default)]
+    pub regression: RegressionKind,
+    #[serde(default)]
+    pub phi0: [f64; 2],
+    pub model: ModelConfig,
+}
+
+/// Robust saturation controller (3.4.16) with f̂ = G(q).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobustSaturationConfig {
+    pub kv: f64,
+    pub lambda: f64,
+    /// F(x): a constant bound on ‖f − f̂‖.
+    pub bound: f64,
+    pub epsilon: f64,
+    pub model: ModelConfig,
+}
+
+/// One-layer functional-link NN, Tables 4.2.1 / 4.2.2.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlnnConfig {
+    pub kv: f64,
+    pub lambda: f64,
+    pub f: f64,
+    #[serde(default)]
+    pub kappa: f64,
+    #[serde(default)]
+    pub tuning: FlnnTuning,
+    #[serde(default)]
+    pub basis: FlnnBasis,
+    /// Neurons of the random sigmoid basis.
+    pub hidden: Option<usize>,
+    #[serde(default = "d_seed")]
+    pub seed: u64,
+}
+
+/// Two-layer NN, Tables 4.3.1 / 4.3.2 / 4.3.3.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TwoLayerNnConfig {
+    pub kv: f64,
+    pub lambda: f64,
+    pub hidden: usize,
+    pub f: f64,
+    pub g: f64,
+    #[serde(default)]
+    pub kappa: f64,
+    #[serde(default)]
+    pub kz: f64,
+    #[serde(default)]
+    pub zb: f64,
+    #[serde(default)]
+    pub tuning: TwoLayerTuning,
+    #[serde(default)]
+    pub ideal_w_law: IdealWLaw,
+    #[serde(default)]
+    pub init: WeightInit,
+    #[serde(default = "d_seed")]
+    pub seed: u64,
+    #[serde(default = "d_init_scale")]
+    pub init_scale: f64,
+}
+
+/// τ = Kv r: the "no NN" baseline of chapter 4.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoNnConfig {
+    pub kv: f64,
+    pub lambda: f64,
+}
+
+/// Open loop: u = the nominal input (default 0 per input), e.g. the CSTR's nominal coolant
+/// temperature x2c, the free Van der Pol oscillator (ch. 2 and 6 plants).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OpenLoopConfig {
+    #[serde(default)]
+    pub u: Option<Vec<f64>>,
+}
+
+/// Input–output feedback linearization (§2.4.1): u = (−f + y_d'' + Kd ė + Kp e [+ Ki ∫e])/g,
+/// eqs. 2.4.14 (PD) / 2.4.19 (PID, when `ki` is given) / 2.4.24 (Brunovsky form). The
+/// controller uses the exact plant model (three_state or van_der_pol plants).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeedbackLinearizationConfig {
+    pub kp: f64,
+    pub kd: f64,
+    pub ki: Option<f64>,
+}
+
+/// NN controller with known g, Table 6.2.1 (van_der_pol plants).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NnKnownGConfig {
+    pub lambda: Vec<f64>,
+    pub k_n: f64,
+    pub kappa: f64,
+    pub m_f: f64,
+    pub n_f: f64,
+    pub hidden: usize,
+    pub f_init: NetInitConfig,
+}
+
+/// NN controller with unknown f and g, Table 6.3.1 (van_der_pol and cstr plants).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NnUnknownGConfig {
+    pub lambda: Vec<f64>,
+    pub k_n: f64,
+    #[serde(default)]
+    pub kv_schedule: KvSchedule,
+    #[serde(default)]
+    pub k_z: f64,
+    #[serde(default)]
+    pub theta_fm: f64,
+    pub s: f64,
+    pub gamma: f64,
+    pub mu: f64,
+    pub g_low: f64,
+    pub kappa: f64,
+    pub m_f: f64,
+    pub n_f: f64,
+    pub m_g: f64,
+    pub n_g: f64,
+    #[serde(default)]
+    pub sign: SignKind,
+    #[serde(default = "d_one_f")]
+    pub sign_width: f64,
+    pub hidden: usize,
+    pub f_init: NetInitConfig,
+    pub g_init: NetInitConfig,
+}
+
+/// Declares [`ControllerConfig`] (one newtype variant per config type), its kind strings and
+/// the plants each kind runs on, from one list.
+macro_rules! controller_kinds {
+    ($( $(#[$doc:meta])* $variant:ident($ty:ident) = $kind:literal on $plants:expr; )*) => {
+        /// The controller: one variant per config type, tagged by `kind` in the file.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        #[serde(tag = "kind")]
+        pub enum ControllerConfig {
+            $( $(#[$doc])* #[serde(rename = $kind)] $variant($ty), )*
+        }
+
+        impl ControllerConfig {
+            /// Every `kind` string, in declaration order.
+            pub const KINDS: &'static [&'static str] = &[$($kind),*];
+
+            /// The `kind` string as written in the file.
+            pub fn kind(&self) -> &'static str {
+                match self { $(ControllerConfig::$variant(_) => $kind,)* }
+            }
+
+            /// The plant kinds this controller runs on.
+            pub fn plant_kinds(&self) -> &'static [&'static str] {
+                match self { $(ControllerConfig::$variant(_) => $plants,)* }
+            }
+
+            /// Reads the `[controller]` table of kind `kind` from `text`.
+            pub(crate) fn parse(kind: &str, text: &str) -> Result<Self, toml::de::Error> {
+                use super::parse::{section, Tagged};
+                match kind {
+                    $($kind => section::<Tagged<$ty>>(text, "controller")
+                        .map(|t| ControllerConfig::$variant(t.0)),)*
+                    other => unreachable!("kind {other:?} was checked against KINDS"),
+                }
+            }
+        }
+    };
+}
+
+const ARM: &[&str] = &["two_link_arm"];
+
+controller_kinds! {
+    /// Ex 3.3.1.
+    PdComputedTorque(PdComputedTorqueConfig) = "pd_computed_torque" on ARM;
+    /// PID computed torque.
+    PidComputedTorque(PidComputedTorqueConfig) = "pid_computed_torque" on ARM;
+    /// PD-gravity.
+    PdGravity(PdGravityConfig) = "pd_gravity" on ARM;
+    /// Independent-joint PD.
+    IndependentJointPd(IndependentJointPdConfig) = "independent_joint_pd" on ARM;
+    /// Ex 3.4.1.
+    Adaptive(AdaptiveConfig) = "adaptive" on ARM;
+    /// Eq. 3.4.16.
+    RobustSaturation(RobustSaturationConfig) = "robust_saturation" on ARM;
+    /// Tables 4.2.1 / 4.2.2.
+    Flnn(FlnnConfig) = "flnn" on ARM;
+    /// Tables 4.3.1 / 4.3.2 / 4.3.3.
+    TwoLayerNn(TwoLayerNnConfig) = "two_layer_nn" on ARM;
+    /// The ch. 4 baseline τ = Kv r.
+    NoNn(NoNnConfig) = "no_nn" on ARM;
+    /// Open loop (ch. 2/6 plants).
+    OpenLoop(OpenLoopConfig) = "open_loop" on &["van_der_pol", "three_state", "cstr"];
+    /// §2.4.1.
+    FeedbackLinearization(FeedbackLinearizationConfig) = "feedback_linearization" on &["three_state", "van_der_pol"];
+    /// Table 6.2.1.
+    NnKnownG(NnKnownGConfig) = "nn_known_g" on &["van_der_pol"];
+    /// Table 6.3.1.
+    NnUnknownG(NnUnknownGConfig) = "nn_unknown_g" on &["van_der_pol", "cstr"];
+}
+
+impl ControllerConfig {
+    /// Checks the pairing with the plant and every value range; errors name the key.
+    pub(crate) fn validate(
+        &self,
+        v: &Validator<'_>,
+        ctx: PlantContext<'_>,
+    ) -> Result<(), ConfigError> {
+        let allowed = self.plant_kinds();
+        let plant_kind = ctx.plant.kind();
+        if !allowed.contains(&plant_kind) {
+            let reason = if allowed == ARM {
+                format!(
+                    "is a robot-arm controller (ch. 3-4); plant.kind = {plant_kind:?} takes open_loop, \
+                     feedback_linearization, nn_known_g or nn_unknown_g"
+                )
+            } else {
+                format!("is not available for plant.kind = {plant_kind:?} (it needs one of {allowed:?})")
+            };
+            return Err(v.err("controller.kind", format!("{:?}", self.kind()), &reason));
+        }
+        match self {
+            ControllerConfig::PdComputedTorque(c) => c.validate(v),
+            ControllerConfig::PidComputedTorque(c) => c.validate(v),
+            ControllerConfig::PdGravity(c) => c.validate(v),
+            ControllerConfig::IndependentJointPd(c) => c.validate(v),
+            ControllerConfig::Adaptive(c) => c.validate(v),
+            ControllerConfig::RobustSaturation(c) => c.validate(v),
+            ControllerConfig::Flnn(c) => c.validate(v),
+            ControllerConfig::TwoLayerNn(c) => c.validate(v),
+            ControllerConfig::NoNn(c) => c.validate(v),
+            ControllerConfig::OpenLoop(c) => c.validate(v, ctx),
+            ControllerConfig::FeedbackLinearization(c) => c.validate(v),
+            ControllerConfig::NnKnownG(c) => c.validate(v, ctx),
+            ControllerConfig::NnUnknownG(c) => c.validate(v, ctx),
+        }
+    }
+}
+
+fn model(v: &Validator<'_>, m: &ModelConfig) -> Result<(), ConfigError> {
+    match m {
+        Some(p) => v.arm("controller.model", p),
+        None => Ok(()),
+    }
+}
+
+impl PdComputedTorqueConfig {
+    fn validate(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        v.nonneg("controller.kp", self.kp)?;
+        v.nonneg("controller.kv", self.kv)?;
+        model(v, &self.model)
+    }
+}
+
+impl PidComputedTorqueConfig {
+    fn validate(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        v.nonneg("controller.kp", self.kp)?;
+        v.nonneg("controller.kv", self.kv)?;
+        v.nonneg("controller.ki", self.ki)?;
+        model(v, &self.model)
+    }
+}
+
+impl PdGravityConfig {
+    fn validate(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        v.nonneg("controller.kp", self.kp)?;
+        v.nonneg("controller.kv", self.kv)?;
+        model(v, &self.model)
+    }
+}
+
+impl IndependentJointPdConfig {
+    fn validate(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        v.nonneg("controller.kp", self.kp)?;
+        v.nonneg("controller.kv", self.kv)
+    }
+}
+
+impl AdaptiveConfig {
+    fn validate(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        v.positive("controller.kv", self.kv)?;
+        v.positive("controller.lambda", self.lambda)?;
+        v.positive("controller.gamma", self.gamma)?;
+        v.finite_arr("controller.phi0", &self.phi0)?;
+        model(v, &self.model)
+    }
+}
+
+impl RobustSaturationConfig {
+    fn validate(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        v.positive("controller.kv", self.kv)?;
+        v.positive("controller.lambda", self.lambda)?;
+        v.nonneg("controller.bound", self.bound)?;
+        v.positive("controller.epsilon", self.epsilon)?;
+        model(v, &self.model)
+    }
+}
+
+impl FlnnConfig {
+    fn validate(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        v.positive("controller.kv", self.kv)?;
+        v.positive("controller.lambda", self.lambda)?;
+        v.positive("controller.f", self.f)?;
+        v.nonneg("controller.kappa", self.kappa)?;
+        if self.tuning == FlnnTuning::Emod && self.kappa <= 0.0 {
+            return Err(v.err(
+                "controller.kappa",
+                self.kappa,
+                "must be > 0 with tuning = \"emod\" (Table 4.2.2)",
+            ));
+        }
+        match (self.basis, self.hidden) {
+            (FlnnBasis::RandomSigmoid, None) => Err(v.err(
+                "controller.hidden",
+                "(missing)",
+                "basis = \"random_sigmoid\" needs the number of neurons",
+            )),
+            (FlnnBasis::RandomSigmoid, Some(h)) => v.hidden("controller.hidden", h),
+            (FlnnBasis::Physics, Some(h)) => Err(v.err(
+                "controller.hidden",
+                h,
+                "the physics basis has a fixed size; `hidden` is for basis = \"random_sigmoid\"",
+            )),
+            (FlnnBasis::Physics, None) => Ok(()),
+        }
+    }
+}
+
+impl TwoLayerNnConfig {
+    fn validate(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        v.positive("controller.kv", self.kv)?;
+        v.positive("controller.lambda", self.lambda)?;
+        v.hidden("controller.hidden", self.hidden)?;
+        v.positive("controller.f", self.f)?;
+        v.positive("controller.g", self.g)?;
+        v.nonneg("controller.kappa", self.kappa)?;
+        v.nonneg("controller.kz", self.kz)?;
+        v.nonneg("controller.zb", self.zb)?;
+        v.nonneg("controller.init_scale", self.init_scale)?;
+        if self.tuning != TwoLayerTuning::Ideal && self.kappa <= 0.0 {
+            return Err(v.err(
+                "controller.kappa",
+                self.kappa,
+                "must be > 0 for the augmented tunings (Tables 4.3.2, 4.3.3)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl NoNnConfig {
+    fn validate(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        v.positive("controller.kv", self.kv)?;
+        v.positive("controller.lambda", self.lambda)
+    }
+}
+
+impl OpenLoopConfig {
+    fn validate(&self, v: &Validator<'_>, ctx: PlantContext<'_>) -> Result<(), ConfigError> {
+        if let Some(u) = &self.u {
+            v.channels_named(
+                "controller.u",
+                u,
+                ctx.plant.layout().input_names.len(),
+                "plant input",
+            )?;
+        }
+        Ok(())
+    }
+}
+
+impl FeedbackLinearizationConfig {
+    fn validate(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        v.positive("controller.kp", self.kp)?;
+        v.positive("controller.kd", self.kd)?;
+        if let Some(ki) = self.ki {
+            v.nonneg("controller.ki", ki)?;
+            if ki >= self.kp * self.kd {
+                return Err(v.err(
+                    "controller.ki",
+                    ki,
+                    &format!(
+                        "must be < kp*kd = {} (Hurwitz s^3 + kd s^2 + kp s + ki, eq. 2.4.19)",
+                        self.kp * self.kd
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl NnKnownGConfig {
+    /// The design conditions of Table 6.2.1.
+    fn validate(&self, v: &Validator<'_>, ctx: PlantContext<'_>) -> Result<(), ConfigError> {
+        v.lambda_chain("controller.lambda", &self.lambda, ctx.chain_length)?;
+        v.positive("controller.k_n", self.k_n)?;
+        v.positive("controller.kappa", self.kappa)?;
+        v.positive("controller.m_f", self.m_f)?;
+        v.positive("controller.n_f", self.n_f)?;
+        v.brunovsky_hidden("controller.hidden", self.hidden)?;
+        v.net_init("controller.f_init", &self.f_init)
+    }
+}
+
+impl NnUnknownGConfig {
+    /// The design conditions of Table 6.3.1: s > 0, 0 < γ < ln 2 / s, μ ≥ 2, g_low > 0.
+    fn validate(&self, v: &Validator<'_>, ctx: PlantContext<'_>) -> Result<(), ConfigError> {
+        v.lambda_chain("controller.lambda", &self.lambda, ctx.chain_length)?;
+        v.positive("controller.k_n", self.k_n)?;
+        if self.kv_schedule == KvSchedule::WeightNorm {
+            v.nonneg("controller.k_z", self.k_z)?;
+            v.nonneg("controller.theta_fm", self.theta_fm)?;
+        } else if self.k_z != 0.0 || self.theta_fm != 0.0 {
+            let (key, value) = if self.k_z != 0.0 {
+                ("controller.k_z", self.k_z)
+            } else {
+                ("controller.theta_fm", self.theta_fm)
+            };
+            return Err(v.err(
+                key,
+                value,
+                "is used only with kv_schedule = \"weight_norm\"",
+            ));
+        }
+        v.positive("controller.s", self.s)?;
+        v.positive("controller.gamma", self.gamma)?;
+        let limit = std::f64::consts::LN_2 / self.s;
+        if self.gamma >= limit {
+            return Err(v.err(
+                "controller.gamma",
+                self.gamma,
+                &format!(
+                    "must be < ln 2 / s = {limit:.6} (s = {}; Table 6.3.1 design condition)",
+                    self.s
+                ),
+            ));
+        }
+        v.finite("controller.mu", self.mu)?;
+        if self.mu < 2.0 {
+            return Err(v.err(
+                "controller.mu",
+                self.mu,
+                "must be >= 2 (Table 6.3.1 design condition)",
+            ));
+        }
+        v.positive("controller.g_low", self.g_low)?;
+        v.positive("controller.kappa", self.kappa)?;
+        v.positive("controller.m_f", self.m_f)?;
+        v.positive("controller.n_f", self.n_f)?;
+        v.positive("controller.m_g", self.m_g)?;
+        v.positive("controller.n_g", self.n_g)?;
+        if self.sign == SignKind::Tanh {
+            v.positive("controller.sign_width", self.sign_width)?;
+        }
+        v.brunovsky_hidden("controller.hidden", self.hidden)?;
+        v.net_init("controller.f_init", &self.f_init)?;
+        v.net_init("controller.g_init", &self.g_init)
+    }
+}

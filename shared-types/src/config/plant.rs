@@ -1,0 +1,313 @@
+//! The `[plant]` table: one config type per plant kind, and each plant's signal layout.
+
+use super::validate::Validator;
+use crate::error::ConfigError;
+use crate::two_link_arm::ArmParams;
+use serde::{Deserialize, Serialize};
+
+/// Viscous and Coulomb friction F(q̇) = F_v q̇ + F_c sgn(q̇).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionConfig {
+    #[serde(default)]
+    pub viscous: [f64; 2],
+    #[serde(default)]
+    pub coulomb: [f64; 2],
+}
+
+/// Bounded disturbance τ_d(t) = constant + amplitude · sin(omega · t), per joint.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbanceConfig {
+    #[serde(default)]
+    pub constant: [f64; 2],
+    #[serde(default)]
+    pub amplitude: [f64; 2],
+    #[serde(default)]
+    pub omega: f64,
+}
+
+/// The two-link arm of chapter 3.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmPlantConfig {
+    #[serde(default = "d_m1")]
+    pub m1: f64,
+    #[serde(default = "d_m2")]
+    pub m2: f64,
+    #[serde(default = "d_a")]
+    pub a1: f64,
+    #[serde(default = "d_a")]
+    pub a2: f64,
+    #[serde(default = "d_g")]
+    pub g: f64,
+    #[serde(default)]
+    pub q0: [f64; 2],
+    #[serde(default)]
+    pub dq0: [f64; 2],
+    pub friction: Option<FrictionConfig>,
+    pub disturbance: Option<DisturbanceConfig>,
+}
+
+fn d_m1() -> f64 {
+    ArmParams::default().m1
+}
+fn d_m2() -> f64 {
+    ArmParams::default().m2
+}
+fn d_a() -> f64 {
+    1.0
+}
+fn d_g() -> f64 {
+    9.8
+}
+
+impl ArmPlantConfig {
+    pub fn params(&self) -> ArmParams {
+        ArmParams {
+            m1: self.m1,
+            m2: self.m2,
+            a1: self.a1,
+            a2: self.a2,
+            g: self.g,
+        }
+    }
+}
+
+/// The plant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum PlantConfig {
+    /// Two-link planar elbow arm (ch. 3).
+    TwoLinkArm(ArmPlantConfig),
+    /// Van der Pol oscillator in Brunovsky form, Ex 2.1.2 (open loop) and the controlled forms
+    /// of Ex 6.3.1 / 6.3.2 (ch. 2 and 6).
+    VanDerPol(VanDerPolConfig),
+    /// The three-state feedback-linearization example of §2.4.1 (Ex 2.4.1).
+    ThreeState(ThreeStateConfig),
+    /// The continuous stirred-tank reactor of Ex 6.3.3, dimensionless model (6.3.37).
+    Cstr(CstrConfig),
+}
+
+/// Input gain g(x) of the Van der Pol plant `x1' = x2`, `x2' = (1 − x1²) x2 − x1 + g(x) u`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VdpInputGain {
+    /// g = 1: Ex 2.1.2 (with u = 0 the free oscillator and its limit cycle).
+    #[default]
+    Unit,
+    /// Ex 6.3.1, eq. (6.3.33): g = 1 + x1² + x2² (well-defined relative degree, g ≥ 1).
+    WellDefined,
+    /// Ex 6.3.2, eq. (6.3.34): g = x1² (ill-defined relative degree: g = 0 at x1 = 0).
+    IllDefined,
+}
+
+/// The Van der Pol plant (state [x1, x2], output x1, input u).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VanDerPolConfig {
+    /// Input gain g(x) (default `"unit"`).
+    #[serde(default)]
+    pub input_gain: VdpInputGain,
+    /// Initial state [x1, x2] (default [0, 0]).
+    #[serde(default)]
+    pub x0: [f64; 2],
+}
+
+/// The three-state example of §2.4.1 (state [x1, x2, x3], output y = x1, input u).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThreeStateConfig {
+    /// Initial state (default [0, 0, 0]; the book's is not in the extract).
+    #[serde(default)]
+    pub x0: [f64; 3],
+}
+
+/// How the physical inlet-temperature step ΔT_f (K) enters the dimensionless CSTR model as d.
+/// The book only says "a 5 K increase"; the mapping is a reconstruction **[rec]**.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InletDisturbanceScaling {
+    /// Default: d = γ ΔT_f / T_fd (x2 = γ (T − T_fd)/T_fd); 5 K ⇒ d = 1/3. Reproduces the
+    /// book's open-loop figures.
+    #[default]
+    Dimensionless,
+    /// d = ΔT_f numerically (5 K ⇒ d = 5); kept to document that it does not reproduce the
+    /// book (rise ≈ 100 K in case 1).
+    Raw,
+}
+
+/// The CSTR of Ex 6.3.3 in the dimensionless form (6.3.37):
+/// `x1' = −x1 + Da(1 − x1)e^{x2/(1+x2/γ)}`,
+/// `x2' = −x2 + B Da(1 − x1)e^{x2/(1+x2/γ)} − β(x2 − x2c) + d(t) + β u`.
+/// The plant's state vector as every transport sees it is `[T_K, x1, x2]` with the reactor
+/// temperature `T_K = T_fd (1 + x2/γ)` in kelvin first (the tracked output; see
+/// [`CSTR_LAYOUT`]). Time is dimensionless.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CstrConfig {
+    /// Heat of reaction B (case 1/2/3: 7, 8, 11).
+    pub b: f64,
+    /// Heat-transfer coefficient β (0.5, 0.3, 1.5).
+    pub beta: f64,
+    /// Damköhler number Da (0.110, 0.072, 0.135).
+    pub da: f64,
+    /// Activation energy γ (default 20, the book's).
+    #[serde(default = "d_cstr_gamma")]
+    pub gamma: f64,
+    /// Nominal coolant temperature x2c, dimensionless (default 0 **[rec]**).
+    #[serde(default)]
+    pub x2c: f64,
+    /// Nominal feed temperature T_fd in K (default 300).
+    #[serde(default = "d_cstr_t_fd")]
+    pub t_fd: f64,
+    /// Time of the inlet-temperature step (default 40).
+    #[serde(default = "d_cstr_step_time")]
+    pub step_time: f64,
+    /// Size of the inlet-temperature step in K (default +5; 0 disables it).
+    #[serde(default = "d_cstr_step_kelvin")]
+    pub step_kelvin: f64,
+    /// How the step enters the model (default `"dimensionless"`).
+    #[serde(default)]
+    pub disturbance_scaling: InletDisturbanceScaling,
+    /// Initial [x1, x2] (default [0, 0] **[rec]**: x2 = 0 is T = T_fd).
+    #[serde(default)]
+    pub x0: [f64; 2],
+}
+
+fn d_cstr_gamma() -> f64 {
+    20.0
+}
+fn d_cstr_t_fd() -> f64 {
+    300.0
+}
+fn d_cstr_step_time() -> f64 {
+    40.0
+}
+fn d_cstr_step_kelvin() -> f64 {
+    5.0
+}
+
+/// Names of a plant's signals: CSV columns, and the dimensions every transport uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PlantLayout {
+    /// The state vector x (the first `output_names.len()` entries are the tracked outputs).
+    pub state_names: &'static [&'static str],
+    /// The tracked outputs y (one reference channel each).
+    pub output_names: &'static [&'static str],
+    /// The control inputs u.
+    pub input_names: &'static [&'static str],
+}
+
+/// The two-link arm's signals.
+pub const TWO_LINK_ARM_LAYOUT: PlantLayout = PlantLayout {
+    state_names: &["q1", "q2", "dq1", "dq2"],
+    output_names: &["q1", "q2"],
+    input_names: &["tau1", "tau2"],
+};
+
+/// The Van der Pol plant's signals.
+pub const VAN_DER_POL_LAYOUT: PlantLayout = PlantLayout {
+    state_names: &["x1", "x2"],
+    output_names: &["x1"],
+    input_names: &["u"],
+};
+
+/// The three-state example's signals (y = x1; x2 is the internal dynamics).
+pub const THREE_STATE_LAYOUT: PlantLayout = PlantLayout {
+    state_names: &["x1", "x2", "x3"],
+    output_names: &["x1"],
+    input_names: &["u"],
+};
+
+/// The CSTR's signals. The output is the reactor temperature, which is a function of x2; so
+/// that the recorder's rule "the first `output_names.len()` states are the outputs" holds, the
+/// state vector starts with `T_K = T_fd (1 + x2/γ)` in kelvin, followed by the model states x1
+/// (conversion) and x2 (dimensionless temperature). The reference, e, the plot and summary.json
+/// are therefore in kelvin.
+pub const CSTR_LAYOUT: PlantLayout = PlantLayout {
+    state_names: &["T_K", "x1", "x2"],
+    output_names: &["T_K"],
+    input_names: &["u"],
+};
+
+impl PlantConfig {
+    pub fn kind(&self) -> &'static str {
+        match self {
+            PlantConfig::TwoLinkArm(_) => "two_link_arm",
+            PlantConfig::VanDerPol(_) => "van_der_pol",
+            PlantConfig::ThreeState(_) => "three_state",
+            PlantConfig::Cstr(_) => "cstr",
+        }
+    }
+
+    /// The plant's signal names (the one place they are defined).
+    pub fn layout(&self) -> PlantLayout {
+        match self {
+            PlantConfig::TwoLinkArm(_) => TWO_LINK_ARM_LAYOUT,
+            PlantConfig::VanDerPol(_) => VAN_DER_POL_LAYOUT,
+            PlantConfig::ThreeState(_) => THREE_STATE_LAYOUT,
+            PlantConfig::Cstr(_) => CSTR_LAYOUT,
+        }
+    }
+}
+
+impl PlantConfig {
+    /// Every `kind` string.
+    pub const KINDS: &'static [&'static str] =
+        &["two_link_arm", "van_der_pol", "three_state", "cstr"];
+
+    /// Reads the `[plant]` table of kind `kind` from `text`.
+    pub(crate) fn parse(kind: &str, text: &str) -> Result<Self, toml::de::Error> {
+        use super::parse::{section, Tagged};
+        Ok(match kind {
+            "two_link_arm" => PlantConfig::TwoLinkArm(section::<Tagged<_>>(text, "plant")?.0),
+            "van_der_pol" => PlantConfig::VanDerPol(section::<Tagged<_>>(text, "plant")?.0),
+            "three_state" => PlantConfig::ThreeState(section::<Tagged<_>>(text, "plant")?.0),
+            "cstr" => PlantConfig::Cstr(section::<Tagged<_>>(text, "plant")?.0),
+            other => unreachable!("kind {other:?} was checked against KINDS"),
+        })
+    }
+
+    /// Checks every value range; errors name the key.
+    pub(crate) fn validate(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        match self {
+            PlantConfig::TwoLinkArm(p) => {
+                v.arm("plant", &p.params())?;
+                v.finite_arr("plant.q0", &p.q0)?;
+                v.finite_arr("plant.dq0", &p.dq0)?;
+                if let Some(fr) = &p.friction {
+                    v.nonneg_arr("plant.friction.viscous", &fr.viscous)?;
+                    v.nonneg_arr("plant.friction.coulomb", &fr.coulomb)?;
+                }
+                if let Some(d) = &p.disturbance {
+                    v.finite_arr("plant.disturbance.constant", &d.constant)?;
+                    v.finite_arr("plant.disturbance.amplitude", &d.amplitude)?;
+                    v.nonneg("plant.disturbance.omega", d.omega)?;
+                }
+                Ok(())
+            }
+            PlantConfig::VanDerPol(p) => v.finite_arr("plant.x0", &p.x0),
+            PlantConfig::ThreeState(p) => v.finite_arr("plant.x0", &p.x0),
+            PlantConfig::Cstr(p) => {
+                v.positive("plant.b", p.b)?;
+                v.positive("plant.beta", p.beta)?;
+                v.positive("plant.da", p.da)?;
+                v.positive("plant.gamma", p.gamma)?;
+                v.positive("plant.t_fd", p.t_fd)?;
+                v.finite("plant.x2c", p.x2c)?;
+                v.nonneg("plant.step_time", p.step_time)?;
+                v.finite("plant.step_kelvin", p.step_kelvin)?;
+                v.finite_arr("plant.x0", &p.x0)?;
+                if p.x0[1] <= -p.gamma {
+                    return Err(v.err(
+                        "plant.x0[1]",
+                        p.x0[1],
+                        "must be > -gamma (T = T_fd (1 + x2/gamma) > 0 K)",
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+}

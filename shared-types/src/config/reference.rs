@@ -1,0 +1,48 @@
+//! The `[reference]` table: the desired trajectory.
+
+use super::validate::Validator;
+use crate::error::ConfigError;
+use serde::{Deserialize, Serialize};
+
+/// The desired trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ReferenceConfig {
+    /// Per channel `offset + amplitude · sin(omega · t + phase)`; omega in rad/s.
+    Sinusoid {
+        amplitude: Vec<f64>,
+        omega: Vec<f64>,
+        phase: Option<Vec<f64>>,
+        offset: Option<Vec<f64>>,
+    },
+    /// Constant set point.
+    Constant { value: Vec<f64> },
+}
+
+impl ReferenceConfig {
+    /// Checks every value range against the plant's `channels` outputs.
+    pub(crate) fn validate(&self, v: &Validator<'_>, channels: usize) -> Result<(), ConfigError> {
+        match self {
+            ReferenceConfig::Sinusoid {
+                amplitude,
+                omega,
+                phase,
+                offset,
+            } => {
+                v.channels("reference.amplitude", amplitude, channels)?;
+                v.channels("reference.omega", omega, channels)?;
+                for (i, w) in omega.iter().enumerate() {
+                    v.nonneg(&format!("reference.omega[{i}]"), *w)?;
+                }
+                if let Some(p) = phase {
+                    v.channels("reference.phase", p, channels)?;
+                }
+                if let Some(o) = offset {
+                    v.channels("reference.offset", o, channels)?;
+                }
+                Ok(())
+            }
+            ReferenceConfig::Constant { value } => v.channels("reference.value", value, channels),
+        }
+    }
+}
