@@ -138,6 +138,12 @@ impl FunctionalLinkNn {
             }
         }
     }
+
+    /// The fixed first layer V₀ of the `random_sigmoid` basis (first `basis_len − 1` columns
+    /// used; all zero for `physics`).
+    pub fn basis_first_layer(&self) -> &VMatrix {
+        &self.v0
+    }
 }
 
 impl ArmControlLaw for FunctionalLinkNn {
