@@ -44,7 +44,6 @@
 //!   [`xml`] — modelDescription.xml from the table; [`state_blob`]; [`zip`], [`manifest`],
 //!   [`package`] — the packager; [`models`] — the project's FMUs.
 
-pub mod crc32;
 mod exports;
 pub mod ffi;
 pub mod fmi2;
@@ -53,12 +52,12 @@ pub mod instance;
 pub mod manifest;
 pub mod model;
 pub mod models;
+#[cfg(feature = "packager")]
 pub mod package;
 pub mod registry;
 pub mod state_blob;
 pub mod units;
 pub mod xml;
-pub mod zip;
 
 pub use model::*;
 pub use registry::{validate_model, Layout, ModelEntry, LOG_CATEGORIES};

@@ -1,27 +1,148 @@
-//! Library part of `fmu-package`: locate/build the cdylib, read its manifest
-//! through `fmiw_manifest`, and write one `.fmu` per model and FMI version.
+//! Library part of `fmu-package` (cargo feature `packager`): locate/build the cdylib, read its
+//! manifest through `fmiw_manifest`, and write one `.fmu` per model and FMI version.
+//!
+//! FMUs are ZIP archives written with the `zip` crate, every entry *stored* (method 0, no
+//! compression, as before: any FMI importer can read it and the archive is byte-reproducible),
+//! dated 1980-01-01 00:00, mode `-rw-r--r--`, forward-slash paths, no ZIP64.
 
 use crate::manifest::{decode, PackagedModel};
-use crate::zip::ZipWriter;
-use std::ffi::{c_void, CString};
+use serde::Deserialize;
+use std::io::{Cursor, Write as _};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, ExitStatus, Stdio};
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, DateTime, ZipWriter};
+
+/// Everything that can go wrong while packaging.
+#[derive(Debug, thiserror::Error)]
+pub enum PackageError {
+    #[error("FMI 2.0 defines no platform folder for {arch}-{os}")]
+    NoFmi2Platform {
+        arch: &'static str,
+        os: &'static str,
+    },
+    #[error("only Linux is supported by this packager, not {0}")]
+    UnsupportedOs(&'static str),
+    #[error("cannot run cargo")]
+    CargoSpawn(#[source] std::io::Error),
+    #[error("cargo build failed ({0})")]
+    CargoFailed(ExitStatus),
+    #[error("cannot parse cargo's JSON message {line:?}")]
+    CargoJson {
+        line: String,
+        #[source]
+        source: serde_json::Error,
+    },
+    #[error(
+        "cargo did not report a cdylib for crate {0} (is crate-type = [\"cdylib\", ...] set?)"
+    )]
+    NoCdylib(String),
+    #[error("cannot load {}", path.display())]
+    Load {
+        path: PathBuf,
+        #[source]
+        source: libloading::Error,
+    },
+    #[error("{} does not export {missing:?}", path.display())]
+    MissingSymbols {
+        path: PathBuf,
+        missing: Vec<&'static str>,
+    },
+    #[error("{} has no fmiw_manifest symbol (did it use fmi_wrapper::export_fmus!?)", .0.display())]
+    NoManifestSymbol(PathBuf),
+    #[error("fmiw_manifest of {} failed", .0.display())]
+    ManifestFailed(PathBuf),
+    #[error("fmiw_manifest of {} changed its size between two calls", .0.display())]
+    ManifestSizeChanged(PathBuf),
+    #[error("invalid manifest in {}: {reason}", path.display())]
+    BadManifest { path: PathBuf, reason: String },
+    #[error("cannot locate the running executable")]
+    CurrentExe(#[source] std::io::Error),
+    #[error("{} does not exist; build it with `cargo build --release -p fmi-wrapper` (or run `cargo run --release -p fmi-wrapper --bin fmu-package`)", .0.display())]
+    LibraryMissing(PathBuf),
+    #[error("model {name} has an invalid variable table:\n  {}", problems.join("\n  "))]
+    InvalidModel { name: String, problems: Vec<String> },
+    #[error("unknown FMI version {0}")]
+    UnknownFmiVersion(u8),
+    #[error("invalid path in archive: {0:?}")]
+    InvalidArchivePath(String),
+    #[error("duplicate path in archive: {0:?}")]
+    DuplicateArchivePath(String),
+    #[error("cannot write {0:?} into the archive")]
+    Zip(String, #[source] zip::result::ZipError),
+    #[error("{op} {}", path.display())]
+    Io {
+        op: &'static str,
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("none of the models {0:?} is in the library")]
+    NoSuchModel(Vec<String>),
+}
+
+fn io_err(op: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> PackageError {
+    let path = path.to_path_buf();
+    move |source| PackageError::Io { op, path, source }
+}
 
 /// FMI 2.0 platform folder of the running host.
-pub fn fmi2_platform() -> Result<&'static str, String> {
+pub fn fmi2_platform() -> Result<&'static str, PackageError> {
     match (std::env::consts::ARCH, std::env::consts::OS) {
         ("x86_64", "linux") => Ok("linux64"),
         ("x86", "linux") => Ok("linux32"),
-        (a, o) => Err(format!("FMI 2.0 defines no platform folder for {a}-{o}")),
+        (arch, os) => Err(PackageError::NoFmi2Platform { arch, os }),
     }
 }
 
 /// FMI 3.0 platform tuple of the running host.
-pub fn fmi3_platform() -> Result<String, String> {
+pub fn fmi3_platform() -> Result<String, PackageError> {
     match std::env::consts::OS {
         "linux" => Ok(format!("{}-linux", std::env::consts::ARCH)),
-        o => Err(format!("only Linux is supported by this packager, not {o}")),
+        o => Err(PackageError::UnsupportedOs(o)),
     }
+}
+
+/// The parts of a cargo `--message-format=json` line that locate a built cdylib.
+#[derive(Deserialize)]
+struct CargoMessage {
+    reason: String,
+    target: Option<CargoTarget>,
+    #[serde(default)]
+    filenames: Vec<PathBuf>,
+}
+
+#[derive(Deserialize)]
+struct CargoTarget {
+    name: String,
+    kind: Vec<String>,
+}
+
+/// The cdylib of `crate_name` among cargo's JSON messages (one per line), if cargo built one.
+fn cdylib_in_messages(stdout: &str, crate_name: &str) -> Result<Option<PathBuf>, PackageError> {
+    let lib_name = crate_name.replace('-', "_");
+    let mut found = None;
+    for line in stdout.lines().filter(|l| !l.trim().is_empty()) {
+        let msg: CargoMessage =
+            serde_json::from_str(line).map_err(|source| PackageError::CargoJson {
+                line: line.to_string(),
+                source,
+            })?;
+        let Some(target) = msg.target else { continue };
+        if msg.reason != "compiler-artifact"
+            || target.name != lib_name
+            || !target.kind.iter().any(|k| k == "cdylib")
+        {
+            continue;
+        }
+        if let Some(so) = msg.filenames.into_iter().rev().find(|f| {
+            f.to_str()
+                .is_some_and(|s| s.ends_with(std::env::consts::DLL_SUFFIX))
+        }) {
+            found = Some(so);
+        }
+    }
+    Ok(found)
 }
 
 /// Build `crate_name` as a library with cargo and return the cdylib path.
@@ -29,7 +150,7 @@ pub fn build_cdylib(
     crate_name: &str,
     release: bool,
     manifest_path: Option<&Path>,
-) -> Result<PathBuf, String> {
+) -> Result<PathBuf, PackageError> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut cmd = Command::new(cargo);
     cmd.args([
@@ -46,75 +167,57 @@ pub fn build_cdylib(
         cmd.arg("--manifest-path").arg(m);
     }
     let out = cmd
-        .stderr(std::process::Stdio::inherit())
+        .stderr(Stdio::inherit())
         .output()
-        .map_err(|e| format!("cannot run cargo: {e}"))?;
+        .map_err(PackageError::CargoSpawn)?;
     if !out.status.success() {
-        return Err(format!("cargo build failed ({})", out.status));
+        return Err(PackageError::CargoFailed(out.status));
     }
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let mut found = None;
-    for line in stdout.lines() {
-        if !line.contains("\"reason\":\"compiler-artifact\"") || !line.contains("\"cdylib\"") {
-            continue;
-        }
-        if let Some(start) = line.find("\"filenames\":[") {
-            let rest = &line[start + 13..];
-            let list = &rest[..rest.find(']').unwrap_or(rest.len())];
-            for item in list.split(',') {
-                let p = item.trim().trim_matches('"');
-                if p.ends_with(".so") {
-                    found = Some(PathBuf::from(p));
-                }
-            }
-        }
-    }
-    found.ok_or_else(|| format!("cargo did not report a cdylib for crate {crate_name} (is crate-type = [\"cdylib\", ...] set?)"))
+    cdylib_in_messages(&String::from_utf8_lossy(&out.stdout), crate_name)?
+        .ok_or_else(|| PackageError::NoCdylib(crate_name.to_string()))
 }
 
+/// Signature of the `fmiw_manifest` export (see [`crate::manifest::write_manifest`]).
+type ManifestFn = unsafe extern "C" fn(*mut u8, usize) -> usize;
+
 /// Load the library, check every FMI symbol and read its manifest.
-pub fn read_library(lib: &Path) -> Result<Vec<PackagedModel>, String> {
-    let path = CString::new(lib.to_string_lossy().as_bytes()).map_err(|_| "bad path")?;
-    unsafe {
-        let h = libc::dlopen(path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL);
-        if h.is_null() {
-            let e = std::ffi::CStr::from_ptr(libc::dlerror())
-                .to_string_lossy()
-                .into_owned();
-            return Err(format!("dlopen {}: {e}", lib.display()));
+pub fn read_library(lib: &Path) -> Result<Vec<PackagedModel>, PackageError> {
+    use libloading::os::unix::{Library, RTLD_LOCAL, RTLD_NOW};
+    let path = lib.to_path_buf();
+    // SAFETY: loading runs the library's initialisers; the FMU libraries this tool packs are
+    // Rust cdylibs of this workspace (export_fmus!) without load-time side effects. RTLD_NOW
+    // reports unresolved symbols here rather than at the first call.
+    let library = unsafe { Library::open(Some(lib), RTLD_NOW | RTLD_LOCAL) }.map_err(|source| {
+        PackageError::Load {
+            path: path.clone(),
+            source,
         }
-        let result = (|| {
-            let missing: Vec<&str> = crate::fmi2::FMI2_FUNCTIONS
-                .iter()
-                .chain(crate::fmi3::FMI3_FUNCTIONS.iter())
-                .copied()
-                .filter(|n| libc::dlsym(h, CString::new(*n).unwrap().as_ptr()).is_null())
-                .collect();
-            if !missing.is_empty() {
-                return Err(format!("{} does not export {missing:?}", lib.display()));
-            }
-            let sym = libc::dlsym(h, c"fmiw_manifest".as_ptr());
-            if sym.is_null() {
-                return Err(format!(
-                    "{} has no fmiw_manifest symbol (did it use fmi_wrapper::export_fmus!?)",
-                    lib.display()
-                ));
-            }
-            let f: unsafe extern "C" fn(*mut u8, usize) -> usize =
-                std::mem::transmute::<*mut c_void, _>(sym);
-            let n = f(std::ptr::null_mut(), 0);
-            if n == 0 {
-                return Err("fmiw_manifest failed".into());
-            }
-            let mut buf = vec![0u8; n];
-            if f(buf.as_mut_ptr(), n) != n {
-                return Err("fmiw_manifest size changed".into());
-            }
-            decode(&buf)
-        })();
-        libc::dlclose(h);
-        result
+    })?;
+    let missing: Vec<&'static str> = crate::fmi2::FMI2_FUNCTIONS
+        .iter()
+        .chain(crate::fmi3::FMI3_FUNCTIONS.iter())
+        .copied()
+        // SAFETY: only the presence of the symbol is checked; it is never called or read.
+        .filter(|n| unsafe { library.get::<*const u8>(n.as_bytes()) }.is_err())
+        .collect();
+    if !missing.is_empty() {
+        return Err(PackageError::MissingSymbols { path, missing });
     }
+    // SAFETY: export_fmus! defines fmiw_manifest with exactly this signature.
+    let manifest = unsafe { library.get::<ManifestFn>(b"fmiw_manifest") }
+        .map_err(|_| PackageError::NoManifestSymbol(path.clone()))?;
+    // SAFETY: fmiw_manifest(NULL, 0) returns the size without writing; with a buffer of that
+    // size it writes at most `cap` bytes into it.
+    let n = unsafe { manifest(std::ptr::null_mut(), 0) };
+    if n == 0 {
+        return Err(PackageError::ManifestFailed(path));
+    }
+    let mut buf = vec![0u8; n];
+    // SAFETY: see above; `buf` has room for `n` bytes.
+    if unsafe { manifest(buf.as_mut_ptr(), n) } != n {
+        return Err(PackageError::ManifestSizeChanged(path));
+    }
+    decode(&buf).map_err(|reason| PackageError::BadManifest { path, reason })
 }
 
 /// File name of the FMU of `model` for FMI `version`: `<Model>.fmu` (FMI 2.0) and
@@ -129,13 +232,9 @@ pub fn fmu_file_name(model: &str, version: u8) -> String {
 
 /// The FMU library built with the running executable: `libfmi_wrapper.so` in the same
 /// directory (`<target>/release/` for `cargo run --release`), so that packaging never rebuilds.
-pub fn library_next_to_executable() -> Result<PathBuf, String> {
-    let exe = std::env::current_exe()
-        .map_err(|e| format!("cannot locate the running executable: {e}"))?;
-    let dir = exe
-        .parent()
-        .ok_or("the executable has no parent directory")?;
-    let lib = dir.join(format!(
+pub fn library_next_to_executable() -> Result<PathBuf, PackageError> {
+    let exe = std::env::current_exe().map_err(PackageError::CurrentExe)?;
+    let lib = exe.with_file_name(format!(
         "{}fmi_wrapper{}",
         std::env::consts::DLL_PREFIX,
         std::env::consts::DLL_SUFFIX
@@ -143,10 +242,7 @@ pub fn library_next_to_executable() -> Result<PathBuf, String> {
     if lib.is_file() {
         Ok(lib)
     } else {
-        Err(format!(
-            "{} does not exist; build it with `cargo build --release -p fmi-wrapper` (or run `cargo run --release -p fmi-wrapper --bin fmu-package`)",
-            lib.display()
-        ))
+        Err(PackageError::LibraryMissing(lib))
     }
 }
 
@@ -163,6 +259,61 @@ pub fn default_out_dir() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("target/fmu"))
 }
 
+/// An FMU archive being written in memory: stored entries with checked, unique relative paths.
+pub struct FmuArchive {
+    zip: ZipWriter<Cursor<Vec<u8>>>,
+    names: Vec<String>,
+}
+
+impl Default for FmuArchive {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl FmuArchive {
+    pub fn new() -> FmuArchive {
+        FmuArchive {
+            zip: ZipWriter::new(Cursor::new(Vec::new())),
+            names: Vec::new(),
+        }
+    }
+
+    /// Adds the file `name` (a relative, forward-slash path without `..`) with `data`.
+    pub fn add(&mut self, name: &str, data: &[u8]) -> Result<(), PackageError> {
+        if name.is_empty()
+            || name.starts_with('/')
+            || name.contains('\\')
+            || name.split('/').any(|c| c == "..")
+        {
+            return Err(PackageError::InvalidArchivePath(name.to_string()));
+        }
+        if self.names.iter().any(|n| n == name) {
+            return Err(PackageError::DuplicateArchivePath(name.to_string()));
+        }
+        let options = SimpleFileOptions::default()
+            .compression_method(CompressionMethod::Stored)
+            .last_modified_time(DateTime::default())
+            .unix_permissions(0o644)
+            .large_file(false);
+        let zip_err = |e| PackageError::Zip(name.to_string(), e);
+        self.zip.start_file(name, options).map_err(zip_err)?;
+        self.zip
+            .write_all(data)
+            .map_err(|e| zip_err(zip::result::ZipError::Io(e)))?;
+        self.names.push(name.to_string());
+        Ok(())
+    }
+
+    /// The finished archive.
+    pub fn finish(self) -> Result<Vec<u8>, PackageError> {
+        self.zip
+            .finish()
+            .map(Cursor::into_inner)
+            .map_err(|e| PackageError::Zip("central directory".into(), e))
+    }
+}
+
 /// Write `<out>/<Model>.fmu` (FMI 2.0) and/or `<out>/<Model>_fmi3.fmu` (FMI 3.0).
 pub fn write_fmus(
     models: &[PackagedModel],
@@ -170,42 +321,134 @@ pub fn write_fmus(
     out: &Path,
     versions: &[u8],
     only: &[String],
-) -> Result<Vec<PathBuf>, String> {
-    let so = std::fs::read(lib).map_err(|e| format!("read {}: {e}", lib.display()))?;
+) -> Result<Vec<PathBuf>, PackageError> {
+    let so = std::fs::read(lib).map_err(io_err("read", lib))?;
     let mut written = Vec::new();
     for m in models {
         if !only.is_empty() && !only.iter().any(|o| o == &m.name) {
             continue;
         }
         if !m.problems.is_empty() {
-            return Err(format!(
-                "model {} has an invalid variable table:\n  {}",
-                m.name,
-                m.problems.join("\n  ")
-            ));
+            return Err(PackageError::InvalidModel {
+                name: m.name.clone(),
+                problems: m.problems.clone(),
+            });
         }
         for &v in versions {
             let (xml, platform) = match v {
                 2 => (&m.fmi2_xml, fmi2_platform()?.to_string()),
                 3 => (&m.fmi3_xml, fmi3_platform()?),
-                _ => return Err(format!("unknown FMI version {v}")),
+                _ => return Err(PackageError::UnknownFmiVersion(v)),
             };
-            let mut z = ZipWriter::new();
+            let mut z = FmuArchive::new();
             z.add("modelDescription.xml", xml.as_bytes())?;
             z.add(&format!("binaries/{platform}/{}.so", m.name), &so)?;
             for (name, data) in &m.resources {
                 let name = name.trim_start_matches('/');
                 z.add(&format!("resources/{name}"), data)?;
             }
-            std::fs::create_dir_all(out).map_err(|e| format!("mkdir {}: {e}", out.display()))?;
+            std::fs::create_dir_all(out).map_err(io_err("mkdir", out))?;
             let path = out.join(fmu_file_name(&m.name, v));
-            std::fs::write(&path, z.finish())
-                .map_err(|e| format!("write {}: {e}", path.display()))?;
+            std::fs::write(&path, z.finish()?).map_err(io_err("write", &path))?;
             written.push(path);
         }
     }
     if !only.is_empty() && written.is_empty() {
-        return Err(format!("none of the models {only:?} is in the library"));
+        return Err(PackageError::NoSuchModel(only.to_vec()));
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Read as _;
+
+    #[test]
+    fn archive_rejects_bad_and_duplicate_names() {
+        let mut z = FmuArchive::new();
+        for bad in ["", "../x", "a/../../x", "a\\b", "/abs"] {
+            assert!(
+                matches!(z.add(bad, b""), Err(PackageError::InvalidArchivePath(n)) if n == bad),
+                "{bad:?} accepted"
+            );
+        }
+        z.add("a/b.txt", b"hi").unwrap();
+        assert!(matches!(
+            z.add("a/b.txt", b"hi"),
+            Err(PackageError::DuplicateArchivePath(_))
+        ));
+        let bytes = z.finish().unwrap();
+        assert_eq!(&bytes[..4], b"PK\x03\x04");
+    }
+
+    #[test]
+    fn archive_entries_are_stored_dated_1980_and_read_back() {
+        let mut z = FmuArchive::new();
+        z.add("modelDescription.xml", b"<fmiModelDescription/>")
+            .unwrap();
+        z.add("binaries/linux64/M.so", &[0u8, 1, 2, 255]).unwrap();
+        z.add("resources/empty.toml", b"").unwrap();
+        let bytes = z.finish().unwrap();
+        let mut a = zip::ZipArchive::new(Cursor::new(bytes)).unwrap();
+        assert_eq!(a.len(), 3);
+        let expect: [(&str, &[u8]); 3] = [
+            ("modelDescription.xml", b"<fmiModelDescription/>"),
+            ("binaries/linux64/M.so", &[0, 1, 2, 255]),
+            ("resources/empty.toml", b""),
+        ];
+        for (i, (name, data)) in expect.into_iter().enumerate() {
+            let mut f = a.by_index(i).unwrap();
+            assert_eq!(f.name(), name);
+            assert_eq!(f.compression(), CompressionMethod::Stored);
+            assert_eq!(f.compressed_size(), data.len() as u64);
+            assert_eq!(f.crc32(), crc32fast::hash(data));
+            assert_eq!(f.last_modified(), Some(DateTime::default()));
+            assert_eq!(f.unix_mode().map(|m| m & 0o777), Some(0o644));
+            let mut back = Vec::new();
+            f.read_to_end(&mut back).unwrap();
+            assert_eq!(back, data);
+        }
+    }
+
+    #[test]
+    fn archives_are_reproducible() {
+        let build = || {
+            let mut z = FmuArchive::new();
+            z.add("a.txt", b"same").unwrap();
+            z.finish().unwrap()
+        };
+        assert_eq!(build(), build());
+    }
+
+    #[test]
+    fn finds_the_cdylib_of_the_crate_in_cargo_messages() {
+        let stdout = concat!(
+            r#"{"reason":"compiler-artifact","package_id":"x","target":{"name":"other","kind":["cdylib"],"crate_types":["cdylib"]},"filenames":["/t/release/libother.so"]}"#,
+            "\n",
+            r#"{"reason":"build-script-executed","package_id":"y","out_dir":"/t/o"}"#,
+            "\n",
+            r#"{"reason":"compiler-artifact","package_id":"z","target":{"name":"fmi_wrapper","kind":["cdylib","rlib"]},"filenames":["/t/release/libfmi_wrapper.so","/t/release/libfmi_wrapper.rlib"],"fresh":true}"#,
+            "\n",
+            r#"{"reason":"build-finished","success":true}"#,
+            "\n"
+        );
+        assert_eq!(
+            cdylib_in_messages(stdout, "fmi-wrapper").unwrap(),
+            Some(PathBuf::from("/t/release/libfmi_wrapper.so"))
+        );
+        assert_eq!(cdylib_in_messages(stdout, "absent").unwrap(), None);
+        let rlib_only = r#"{"reason":"compiler-artifact","target":{"name":"fmi_wrapper","kind":["rlib"]},"filenames":["/t/libfmi_wrapper.rlib"]}"#;
+        assert_eq!(cdylib_in_messages(rlib_only, "fmi-wrapper").unwrap(), None);
+        assert!(matches!(
+            cdylib_in_messages("not json", "fmi-wrapper"),
+            Err(PackageError::CargoJson { .. })
+        ));
+    }
+
+    #[test]
+    fn fmu_file_names() {
+        assert_eq!(fmu_file_name("TwoLinkArm", 2), "TwoLinkArm.fmu");
+        assert_eq!(fmu_file_name("TwoLinkArm", 3), "TwoLinkArm_fmi3.fmu");
+    }
 }

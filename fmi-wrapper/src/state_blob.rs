@@ -22,7 +22,6 @@
 //! bytes before anything is interpreted; the model payload is then handed to
 //! `FmuModel::load_state` (which must itself validate it).
 
-use crate::crc32::crc32;
 use crate::instance::{SavedState, St};
 
 pub const MAGIC: &[u8; 8] = b"FMIWSTAT";
@@ -43,7 +42,7 @@ pub fn encode(s: &SavedState) -> Vec<u8> {
     o.extend_from_slice(&s.stop_time.unwrap_or(0.0).to_bits().to_le_bytes());
     o.extend_from_slice(&(s.model.len() as u64).to_le_bytes());
     o.extend_from_slice(&s.model);
-    let c = crc32(&o);
+    let c = crc32fast::hash(&o);
     o.extend_from_slice(&c.to_le_bytes());
     o
 }
@@ -89,7 +88,7 @@ pub fn decode(bytes: &[u8]) -> Result<SavedState, String> {
     }
     let (body, tail) = bytes.split_at(bytes.len() - 4);
     let want = u32::from_le_bytes(tail.try_into().unwrap());
-    let got = crc32(body);
+    let got = crc32fast::hash(body);
     if want != got {
         return Err(format!(
             "checksum mismatch (stored {want:08x}, computed {got:08x})"
@@ -155,6 +154,19 @@ mod tests {
     fn roundtrip() {
         let s = sample();
         assert_eq!(decode(&encode(&s)).unwrap(), s);
+    }
+
+    /// The checksum is ZIP's CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320), as since
+    /// format version 1 was defined: pinned by the standard check value and by a whole blob
+    /// whose CRC was computed independently (Python's `zlib.crc32`).
+    #[test]
+    fn checksum_is_the_zip_crc32_and_the_layout_is_unchanged() {
+        assert_eq!(crc32fast::hash(b"123456789"), 0xCBF4_3926);
+        assert_eq!(crc32fast::hash(b""), 0);
+        let b = encode(&sample());
+        assert_eq!(b.len(), 64);
+        assert_eq!(&b[..8], MAGIC);
+        assert_eq!(&b[60..], &0x7B78_3189u32.to_le_bytes());
     }
 
     #[test]

@@ -11,67 +11,96 @@
 //!
 //! modelDescription.xml, the resources and the symbol check all come from the library itself
 //! (its `fmiw_manifest` export), so the FMU describes exactly the binary it contains.
+//! Exit status: 0 on success, 1 when packaging fails, 2 on a command-line error.
 
+use clap::{Parser, ValueEnum};
 use fmi_wrapper::package::*;
+use std::error::Error as _;
 use std::path::PathBuf;
+use std::process::ExitCode;
 
-const USAGE: &str = "usage: fmu-package [--lib PATH.so | --crate NAME [--release] [--manifest-path Cargo.toml]] \
-[--out DIR] [--fmi 2|3|both] [--model NAME]... [--list]
+/// Writes DIR/<Model>.fmu (FMI 2.0) and DIR/<Model>_fmi3.fmu (FMI 3.0) for every model of an FMU
+/// library.
+#[derive(Debug, Parser)]
+#[command(name = "fmu-package", version)]
+struct Cli {
+    /// The FMU library to pack [default: libfmi_wrapper.so next to this executable, no rebuild].
+    #[arg(long, value_name = "PATH.so", conflicts_with = "krate")]
+    lib: Option<PathBuf>,
+    /// Build this crate's cdylib with cargo and pack it.
+    #[arg(long = "crate", value_name = "NAME")]
+    krate: Option<String>,
+    /// With --crate: build in the release profile.
+    #[arg(long, requires = "krate")]
+    release: bool,
+    /// With --crate: the workspace's Cargo.toml.
+    #[arg(long, value_name = "Cargo.toml", requires = "krate")]
+    manifest_path: Option<PathBuf>,
+    /// Output folder [default: <target dir>/fmu].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Which FMI versions to write.
+    #[arg(long, value_enum, default_value_t = Fmi::Both)]
+    fmi: Fmi,
+    /// Pack only this model (repeatable).
+    #[arg(long = "model", value_name = "NAME")]
+    models: Vec<String>,
+    /// Print the library's models and instantiation tokens instead of packing.
+    #[arg(long)]
+    list: bool,
+}
 
-Default library: libfmi_wrapper.so next to this executable (no rebuild).
-Writes DIR/<Model>.fmu (FMI 2.0) and DIR/<Model>_fmi3.fmu (FMI 3.0); default DIR: <target dir>/fmu.";
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Fmi {
+    #[value(name = "2")]
+    Fmi2,
+    #[value(name = "3")]
+    Fmi3,
+    Both,
+}
 
-fn main() {
-    if let Err(e) = run() {
-        eprintln!("fmu-package: {e}");
-        std::process::exit(1);
+impl Fmi {
+    fn versions(self) -> &'static [u8] {
+        match self {
+            Fmi::Fmi2 => &[2],
+            Fmi::Fmi3 => &[3],
+            Fmi::Both => &[2, 3],
+        }
     }
 }
 
-fn run() -> Result<(), String> {
-    let mut args = std::env::args().skip(1);
-    let (mut lib, mut krate, mut release, mut manifest) =
-        (None::<PathBuf>, None::<String>, false, None::<PathBuf>);
-    let (mut out, mut versions, mut only, mut list) =
-        (default_out_dir(), vec![2u8, 3], Vec::new(), false);
-    while let Some(a) = args.next() {
-        let mut val = |n: &str| args.next().ok_or(format!("{n} needs a value\n{USAGE}"));
-        match a.as_str() {
-            "--lib" => lib = Some(val("--lib")?.into()),
-            "--crate" => krate = Some(val("--crate")?),
-            "--release" => release = true,
-            "--manifest-path" => manifest = Some(val("--manifest-path")?.into()),
-            "--out" => out = val("--out")?.into(),
-            "--fmi" => {
-                versions = match val("--fmi")?.as_str() {
-                    "2" => vec![2],
-                    "3" => vec![3],
-                    "both" => vec![2, 3],
-                    v => return Err(format!("--fmi {v}: expected 2, 3 or both")),
-                }
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let mut msg = format!("fmu-package: {e}");
+            let mut source = e.source();
+            while let Some(s) = source {
+                msg.push_str(&format!(": {s}"));
+                source = s.source();
             }
-            "--model" => only.push(val("--model")?),
-            "--list" => list = true,
-            "-h" | "--help" => {
-                println!("{USAGE}");
-                return Ok(());
-            }
-            x => return Err(format!("unknown argument {x}\n{USAGE}")),
+            eprintln!("{msg}");
+            ExitCode::FAILURE
         }
     }
-    let lib = match (lib, krate) {
+}
+
+fn run(cli: Cli) -> Result<(), PackageError> {
+    let lib = match (cli.lib, cli.krate) {
         (Some(l), _) => l,
-        (None, Some(k)) => build_cdylib(&k, release, manifest.as_deref())?,
+        (None, Some(k)) => build_cdylib(&k, cli.release, cli.manifest_path.as_deref())?,
         (None, None) => library_next_to_executable()?,
     };
     let models = read_library(&lib)?;
-    if list {
+    if cli.list {
         for m in &models {
             println!("{}\t{}", m.name, m.token);
         }
         return Ok(());
     }
-    for p in write_fmus(&models, &lib, &out, &versions, &only)? {
+    let out = cli.out.unwrap_or_else(default_out_dir);
+    for p in write_fmus(&models, &lib, &out, cli.fmi.versions(), &cli.models)? {
         println!("{}", p.display());
     }
     Ok(())
