@@ -1,8 +1,17 @@
 #!/usr/bin/env bash
-# The project's full test run: installs what it needs, builds once (release profile), runs every
-# Rust test, and prints one total line. Usage: bash tests/run-all.sh
+# The project's full test run: checks formatting, installs what it needs, compiles the workspace
+# ONCE (one cargo invocation: every target of every package, release profile), lints it, packs
+# the FMUs, runs every Rust test executable, the doc-tests and the FMU tests, and prints the
+# totals. Exits non-zero if anything fails. Usage: bash tests/run-all.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
+root=$(pwd)
+
+cargo fmt --version >/dev/null 2>&1 || { echo "run-all: cargo fmt is missing (rustup component add rustfmt)" >&2; exit 1; }
+cargo clippy --version >/dev/null 2>&1 || { echo "run-all: cargo clippy is missing (rustup component add clippy)" >&2; exit 1; }
+
+echo "== cargo fmt --all --check"
+cargo fmt --all --check || { echo "run-all: code is not formatted (run cargo fmt --all)" >&2; exit 1; }
 
 need_apt=()
 command -v pkg-config >/dev/null 2>&1 || need_apt+=(pkg-config)
@@ -17,28 +26,123 @@ if [ ${#need_apt[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need_apt[@]}"
 fi
 
-# One build of everything (binaries, tests, benches compile-checked) in the release profile.
-cargo build --release --workspace
-cargo test --release --workspace --no-run
-cargo run --release -p fmi-wrapper --bin fmu-package
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
 
-log=$(mktemp)
-trap 'rm -f "$log"' EXIT
-cargo test --release --workspace 2>&1 | tee "$log"
+# The one build: libraries (with the FMU cdylib), binaries, unit and integration test
+# executables, and the criterion benches (compile-checked here, never run). Everything below
+# runs what this produced: no other cargo build/test/run (clippy only checks, and the doc-tests
+# must find the libraries fresh).
+echo "== cargo build --release --workspace --all-targets"
+cargo build --release --workspace --all-targets --message-format=json-render-diagnostics >"$work/build.json"
 
-read -r passed failed < <(awk '/^test result:/ {
-  for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i }
-} END { print p + 0, f + 0 }' "$log")
+echo "== cargo clippy --release --workspace --all-targets -- -D warnings"
+cargo clippy --release --workspace --all-targets -- -D warnings ||
+  { echo "run-all: clippy found problems" >&2; exit 1; }
+
+# From cargo's JSON: the test executables (unit tests of libs and bins, integration tests; not
+# benches) in cargo test's order, with their package, and the workspace binaries.
+cargo metadata --format-version 1 --no-deps >"$work/metadata.json"
+python3 - "$work/build.json" "$work/metadata.json" >"$work/plan.tsv" <<'PY'
+import json, os, sys
+build, metadata = sys.argv[1], sys.argv[2]
+packages = {p["manifest_path"]: p for p in json.load(open(metadata))["packages"]}
+tests, bins = {}, {}
+for line in open(build):
+    m = json.loads(line)
+    if m.get("reason") != "compiler-artifact" or not m.get("executable"):
+        continue
+    kinds, exe = m["target"]["kind"], m["executable"]
+    if "bench" in kinds:
+        continue
+    pkg = packages[m["manifest_path"]]
+    if m["profile"]["test"]:
+        order = 0 if "lib" in kinds or "cdylib" in kinds or "rlib" in kinds else 1 if "bin" in kinds else 2
+        label = ("unittests " if order < 2 else "") + os.path.relpath(m["target"]["src_path"], os.path.dirname(pkg["manifest_path"]))
+        tests[exe] = (pkg["name"], order, m["target"]["name"], pkg["version"], pkg["manifest_path"], label)
+    elif "bin" in kinds:
+        bins[m["target"]["name"]] = exe
+for exe, (name, order, target, version, manifest, label) in sorted(tests.items(), key=lambda t: t[1][:3]):
+    print("\t".join(["test", exe, name, version, manifest, label]))
+for name, exe in sorted(bins.items()):
+    print("\t".join(["bin", name, exe]))
+PY
+
+fmu_package=$(awk -F'\t' '$1 == "bin" && $2 == "fmu-package" { print $3 }' "$work/plan.tsv")
+[ -n "$fmu_package" ] || { echo "run-all: the build produced no fmu-package" >&2; exit 1; }
+for b in plant-service controller-service ipc-test-peer; do
+  grep -q "^bin	$b	" "$work/plan.tsv" || { echo "run-all: the build produced no $b" >&2; exit 1; }
+done
+
+echo "== $fmu_package"
+"$fmu_package"
+
+# Each test executable runs as `cargo test` would run it: no arguments (so the tests' own
+# settings hold: ignored tests skipped, serial ones serialised by their own locks), working
+# directory = its package's folder, CARGO_MANIFEST_DIR / CARGO_PKG_* set, the target's deps on
+# LD_LIBRARY_PATH. CARGO is deliberately not set, so that nothing can fall back to building.
+passed=0 failed=0
+# tally LOG STATUS WHAT: adds LOG's "test result:" counts; a non-zero STATUS with no failed test
+# (a crash, a panic outside a test) counts as one failure.
+tally() {
+  local p f
+  read -r p f < <(awk '/^test result:/ {
+    for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i }
+  } END { print p + 0, f + 0 }' "$1")
+  if [ "$2" -ne 0 ] && [ "$f" -eq 0 ]; then
+    echo "run-all: $3 exited with status $2 without a failed test: counted as 1 failed" >&2
+    f=1
+  fi
+  passed=$((passed + p)) failed=$((failed + f))
+}
+while IFS=$'\t' read -r kind exe pkg version manifest label; do
+  [ "$kind" = test ] || continue
+  dir=$(dirname "$manifest")
+  echo
+  echo "     Running $label (${exe#"$root"/})"
+  set +e
+  (cd "$dir" && exec env CARGO_MANIFEST_DIR="$dir" CARGO_MANIFEST_PATH="$manifest" \
+    CARGO_PKG_NAME="$pkg" CARGO_PKG_VERSION="$version" \
+    LD_LIBRARY_PATH="$(dirname "$exe"):$(dirname "$(dirname "$exe")")${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" \
+    "$exe") 2>&1 | tee "$work/one.log"
+  rc=${PIPESTATUS[0]}
+  set -e
+  tally "$work/one.log" "$rc" "${exe#"$root"/}"
+done <"$work/plan.tsv"
+
+# Doc-tests: rustdoc compiles each snippet against the libraries built above (same profile and
+# features, so cargo only checks that they are fresh). Should cargo ever rebuild here, the run
+# fails: the one build above must stay the only one.
+echo
+echo "== cargo test --release --workspace --doc"
+set +e
+cargo test --release --workspace --doc 2>&1 | tee "$work/doc.log"
+rc=${PIPESTATUS[0]}
+set -e
+tally "$work/doc.log" "$rc" "cargo test --doc"
+if grep -Eq '^ +Compiling ' "$work/doc.log"; then
+  echo "run-all: cargo test --doc rebuilt part of the workspace (see above): counted as 1 failed" >&2
+  failed=$((failed + 1))
+fi
 
 # FMU tests with fmpy (uses the FMUs and plant-service built above).
 [ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/pip install -q --disable-pip-version-check -r requirements-test.txt
-pylog=$(mktemp)
-trap 'rm -f "$log" "$pylog"' EXIT
-.venv/bin/python -m pytest -q tests/fmu 2>&1 | tee "$pylog"
-py_passed=$(grep -Eo '[0-9]+ passed' "$pylog" | tail -1 | grep -Eo '[0-9]+' || echo 0)
-py_failed=$(grep -Eo '[0-9]+ failed' "$pylog" | tail -1 | grep -Eo '[0-9]+' || echo 0)
+set +e
+.venv/bin/python -m pytest -q tests/fmu 2>&1 | tee "$work/pytest.log"
+py_rc=${PIPESTATUS[0]}
+set -e
+# pytest's summary line, e.g. "2 failed, 61 passed, 1 error in 50.1s"
+summary=$(grep -E '^=* ?[0-9]+ (passed|failed|errors?|skipped|deselected)' "$work/pytest.log" | tail -1 || true)
+count() { grep -Eo "[0-9]+ $1" <<<"$summary" | grep -Eo '[0-9]+' || echo 0; }
+py_passed=$(count passed)
+py_failed=$(( $(count failed) + $(count 'errors?') )) # a test erroring in its fixture did not pass either
+if [ "$py_rc" -ne 0 ] && [ "$py_failed" -eq 0 ]; then
+  echo "run-all: pytest exited with status $py_rc without a failed test: counted as 1 failed" >&2
+  py_failed=1
+fi
 
 echo
 echo "rust: ${passed} passed, ${failed} failed; python: ${py_passed} passed, ${py_failed} failed"
 echo "total: $((passed + py_passed)) passed, $((failed + py_failed)) failed"
+[ $((failed + py_failed)) -eq 0 ]

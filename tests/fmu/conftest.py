@@ -1,7 +1,7 @@
 """Shared fixtures of the FMU tests.
 
 The FMUs are NOT built here: tests/run-all.sh builds once (`cargo build --release --workspace
---bins` and `cargo run --release -p fmi-wrapper --bin fmu-package`) and the tests read
+--all-targets`) and runs `<target>/release/fmu-package`, and the tests read
 `<target>/fmu/*.fmu`, where <target> is $CARGO_TARGET_DIR or the workspace's `target/`.
 The reference trajectory comes from the already built `<target>/release/plant-service simulate`.
 """
