@@ -85,3 +85,15 @@ impl ArmControlLaw for Adaptive {
         out[1] = self.phi[1];
     }
 }
+
+impl Adaptive {
+    /// The mutable state (see [`crate::saved_state`]): φ̂, its last rate and ‖r‖.
+    pub(crate) fn learned(&self) -> (Vec2, Vec2, f64) {
+        (self.phi, self.dphi, self.r_norm)
+    }
+    pub(crate) fn set_learned(&mut self, (phi, dphi, r_norm): (Vec2, Vec2, f64)) {
+        self.phi = phi;
+        self.dphi = dphi;
+        self.r_norm = r_norm;
+    }
+}

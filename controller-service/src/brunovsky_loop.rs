@@ -18,6 +18,7 @@ use crate::feedback_linearization::{
 use crate::nn_known_g::{KnownGConfig, NnKnownG};
 use crate::nn_unknown_g::{GainSchedule, NetInit, NnUnknownG, UnknownGConfig};
 use crate::open_loop::OpenLoop;
+use crate::saved_state::{self, SavedState, StateError};
 use crate::sigmoid_net::HiddenInit;
 use crate::BuildError;
 use crate::{LoopController, MAX_STATE_VALUES};
@@ -120,36 +121,10 @@ where
     }
 }
 
-/// Receives the concrete [`BrunovskyLoop`] that [`build_with`] builds (a generic callback:
-/// [`build`] boxes it; an FMU keeps it with its serializable state).
-pub trait LoopSink {
-    /// What the sink returns.
-    type Out;
-    /// Takes the built loop.
-    fn accept<C>(self, l: BrunovskyLoop<C>) -> Self::Out
-    where
-        C: ControllerState + Send + 'static,
-        C::Diagnostics: DiagnosticValues + serde::Serialize + serde::de::DeserializeOwned;
-}
-
-/// The [`LoopSink`] of [`build`]: `Box<dyn LoopController>`.
-struct BoxSink;
-
-impl LoopSink for BoxSink {
-    type Out = Box<dyn LoopController>;
-    fn accept<C>(self, l: BrunovskyLoop<C>) -> Self::Out
-    where
-        C: ControllerState + Send + 'static,
-        C::Diagnostics: DiagnosticValues + serde::Serialize + serde::de::DeserializeOwned,
-    {
-        Box::new(l)
-    }
-}
-
 impl<C> LoopController for BrunovskyLoop<C>
 where
-    C: Controller + Send,
-    C::Diagnostics: DiagnosticValues,
+    C: ControllerState + Send,
+    C::Diagnostics: DiagnosticValues + serde::Serialize + serde::de::DeserializeOwned,
 {
     #[inline]
     fn control(&mut self, t: f64, x: &[f64], u: &mut [f64]) {
@@ -188,6 +163,13 @@ where
     }
     fn kind(&self) -> &'static str {
         self.kind
+    }
+    fn save_state(&self) -> Result<SavedState, StateError> {
+        saved_state::encode(self.kind, &self.loop_state())
+    }
+    fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError> {
+        self.set_loop_state(saved_state::decode(self.kind, s)?);
+        Ok(())
     }
 }
 
@@ -344,20 +326,19 @@ impl From<&FeedbackLinearizationConfig> for FlConfig<2> {
     }
 }
 
-fn boxed<C, K: LoopSink>(
-    sink: K,
+fn boxed<C>(
     law: C,
     s: &Scenario,
     map: OutputMap,
     order: usize,
     offset: usize,
     len: usize,
-) -> K::Out
+) -> Box<dyn LoopController>
 where
     C: ControllerState + Send + 'static,
     C::Diagnostics: DiagnosticValues + serde::Serialize + serde::de::DeserializeOwned,
 {
-    sink.accept(BrunovskyLoop::new(
+    Box::new(BrunovskyLoop::new(
         law,
         Reference::from_config(&s.reference),
         map,
@@ -370,11 +351,6 @@ where
 
 /// The controller of a validated scenario with a ch. 2/6 plant.
 pub fn build(s: &Scenario) -> Result<Box<dyn LoopController>, BuildError> {
-    build_with(s, BoxSink)
-}
-
-/// [`build`], handing the concrete loop to `sink`.
-pub fn build_with<K: LoopSink>(s: &Scenario, sink: K) -> Result<K::Out, BuildError> {
     let id = OutputMap::Identity;
     Ok(match (&s.plant, &s.controller) {
         (p, ControllerConfig::OpenLoop(c)) => {
@@ -382,23 +358,23 @@ pub fn build_with<K: LoopSink>(s: &Scenario, sink: K) -> Result<K::Out, BuildErr
             let law = OpenLoop {
                 u: c.u.as_ref().and_then(|u| u.first().copied()).unwrap_or(0.0),
             };
-            boxed(sink, law, s, id, 0, 0, n)
+            boxed(law, s, id, 0, 0, n)
         }
         (PlantConfig::ThreeState(_), ControllerConfig::FeedbackLinearization(c)) => {
             let law = FeedbackLinearization::new(ThreeStateModel, c.into())?;
-            boxed(sink, law, s, id, 2, 0, 3)
+            boxed(law, s, id, 2, 0, 3)
         }
         (PlantConfig::VanDerPol(p), ControllerConfig::FeedbackLinearization(c)) => {
             let model = VanDerPolModel { gain: p.input_gain };
             let law = FeedbackLinearization::new(model, c.into())?;
-            boxed(sink, law, s, id, 2, 0, 2)
+            boxed(law, s, id, 2, 0, 2)
         }
         (PlantConfig::VanDerPol(p), ControllerConfig::NnKnownG(c)) => {
             let model = VanDerPolModel { gain: p.input_gain };
             let cfg = known_g_config::<2>(c, 0)?;
             return with_hidden!(c.hidden, L => {
                 NnKnownG::<_, 2, 3, L>::new(cfg, move |x: &[f64]| model.g(x))
-                    .map(|law| boxed(sink, law, s, id, 2, 0, 2))
+                    .map(|law| boxed(law, s, id, 2, 0, 2))
                     .map_err(BuildError::from)
             });
         }
@@ -406,7 +382,7 @@ pub fn build_with<K: LoopSink>(s: &Scenario, sink: K) -> Result<K::Out, BuildErr
             let cfg = unknown_g_config::<2>(c, 0)?;
             return with_hidden!(c.hidden, L => {
                 NnUnknownG::<2, 3, L>::new(cfg)
-                    .map(|law| boxed(sink, law, s, id, 2, 0, 2))
+                    .map(|law| boxed(law, s, id, 2, 0, 2))
                     .map_err(BuildError::from)
             });
         }
@@ -419,7 +395,7 @@ pub fn build_with<K: LoopSink>(s: &Scenario, sink: K) -> Result<K::Out, BuildErr
             };
             return with_hidden!(c.hidden, L => {
                 NnUnknownG::<1, 3, L>::new(cfg)
-                    .map(|law| boxed(sink, law, s, map, 1, 1, 2))
+                    .map(|law| boxed(law, s, map, 1, 1, 2))
                     .map_err(BuildError::from)
             });
         }

@@ -110,3 +110,25 @@ impl ArmControlLaw for PidComputedTorque {
         out[1] = self.integral[1];
     }
 }
+
+impl PdComputedTorque {
+    /// The mutable state (see [`crate::saved_state`]): ‖r‖ of the last sample.
+    pub(crate) fn learned(&self) -> f64 {
+        self.r_norm
+    }
+    pub(crate) fn set_learned(&mut self, r_norm: f64) {
+        self.r_norm = r_norm;
+    }
+}
+
+impl PidComputedTorque {
+    /// The mutable state (see [`crate::saved_state`]): ∫e, the last e and ‖r‖.
+    pub(crate) fn learned(&self) -> (Vec2, Vec2, f64) {
+        (self.integral, self.last_e, self.r_norm)
+    }
+    pub(crate) fn set_learned(&mut self, (integral, last_e, r_norm): (Vec2, Vec2, f64)) {
+        self.integral = integral;
+        self.last_e = last_e;
+        self.r_norm = r_norm;
+    }
+}

@@ -217,3 +217,29 @@ impl TryFrom<&shared_types::config::FlnnConfig> for FunctionalLinkNn {
         ))
     }
 }
+
+/// The mutable state of [`FunctionalLinkNn`] (see [`crate::saved_state`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FlnnLearned {
+    w: FlnnWeights,
+    phi: BasisVec,
+    r: Vec2,
+    r_norm: f64,
+}
+
+impl FunctionalLinkNn {
+    pub(crate) fn learned(&self) -> FlnnLearned {
+        FlnnLearned {
+            w: self.w,
+            phi: self.phi,
+            r: self.r,
+            r_norm: self.r_norm,
+        }
+    }
+    pub(crate) fn set_learned(&mut self, s: FlnnLearned) {
+        self.w = s.w;
+        self.phi = s.phi;
+        self.r = s.r;
+        self.r_norm = s.r_norm;
+    }
+}

@@ -37,6 +37,7 @@ pub mod pd_gravity;
 #[cfg(feature = "process")]
 pub mod process;
 pub mod robust_saturation;
+pub mod saved_state;
 #[cfg(feature = "process")]
 pub mod serve;
 pub mod sigmoid_net;
@@ -44,6 +45,7 @@ pub mod two_layer_nn;
 
 pub use build_error::BuildError;
 pub use loop_controller::{build_loop_controller, LoopController, ReferencedArmController};
+pub use saved_state::{SavedState, StateError};
 use serde::{Deserialize, Serialize};
 use shared_types::config::ControllerConfig;
 use shared_types::two_link_arm::ArmParams;
@@ -209,5 +211,114 @@ impl ArmController {
         let mut vals = [0.0; MAX_STATE_VALUES];
         self.state_values(&mut vals);
         names.iter().copied().zip(vals)
+    }
+}
+
+/// The mutable state of an [`ArmController`], one variant per law (see [`saved_state`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ArmLearned {
+    PdComputedTorque(f64),
+    PidComputedTorque((Vec2, Vec2, f64)),
+    PdGravity(f64),
+    IndependentJointPd(f64),
+    Adaptive((Vec2, Vec2, f64)),
+    RobustSaturation(f64),
+    Flnn(Box<functional_link_nn::FlnnLearned>),
+    TwoLayerNn(Box<two_layer_nn::TwoLayerLearned>),
+    NoNn(f64),
+}
+
+macro_rules! learned_dispatch {
+    ($($v:ident),*) => {
+        impl ArmController {
+            /// The law's mutable state.
+            pub fn learned(&self) -> ArmLearned {
+                match self {
+                    $(ArmController::$v(c) => ArmLearned::$v(c.learned().into()),)*
+                }
+            }
+
+            /// Restores a state taken from a controller built from the same configuration;
+            /// a state of another law is refused.
+            pub fn set_learned(&mut self, s: ArmLearned) -> Result<(), StateError> {
+                match (self, s) {
+                    $((ArmController::$v(c), ArmLearned::$v(s)) => {
+                        c.set_learned(unbox(s));
+                        Ok(())
+                    })*
+                    (c, s) => Err(StateError::KindMismatch {
+                        saved: format!("{s:?}").split('(').next().unwrap_or("?").to_owned(),
+                        ours: c.kind_name(),
+                    }),
+                }
+            }
+        }
+    };
+}
+
+/// `Box<T>` or `T` → `T` (the two large states are boxed in [`ArmLearned`]).
+trait Unbox<T> {
+    fn unbox(self) -> T;
+}
+impl<T> Unbox<T> for Box<T> {
+    fn unbox(self) -> T {
+        *self
+    }
+}
+impl Unbox<f64> for f64 {
+    fn unbox(self) -> f64 {
+        self
+    }
+}
+impl Unbox<(Vec2, Vec2, f64)> for (Vec2, Vec2, f64) {
+    fn unbox(self) -> (Vec2, Vec2, f64) {
+        self
+    }
+}
+fn unbox<T, U: Unbox<T>>(u: U) -> T {
+    u.unbox()
+}
+
+learned_dispatch!(
+    PdComputedTorque,
+    PidComputedTorque,
+    PdGravity,
+    IndependentJointPd,
+    Adaptive,
+    RobustSaturation,
+    Flnn,
+    TwoLayerNn,
+    NoNn
+);
+
+impl ArmController {
+    /// The law's mutable state as a [`SavedState`] (the one state-save mechanism).
+    pub fn save_state(&self) -> Result<SavedState, StateError> {
+        saved_state::encode(self.kind_name(), &self.learned())
+    }
+
+    /// Restores a state saved by a law built from the same configuration; on any error the
+    /// law is unchanged.
+    pub fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError> {
+        let learned = saved_state::decode(self.kind_name(), s)?;
+        let mut law = self.clone();
+        law.set_learned(learned)?;
+        *self = law;
+        Ok(())
+    }
+
+    /// The scenario `kind` of the law.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            ArmController::PdComputedTorque(_) => "pd_computed_torque",
+            ArmController::PidComputedTorque(_) => "pid_computed_torque",
+            ArmController::PdGravity(_) => "pd_gravity",
+            ArmController::IndependentJointPd(_) => "independent_joint_pd",
+            ArmController::Adaptive(_) => "adaptive",
+            ArmController::RobustSaturation(_) => "robust_saturation",
+            ArmController::Flnn(_) => "flnn",
+            ArmController::TwoLayerNn(_) => "two_layer_nn",
+            ArmController::NoNn(_) => "no_nn",
+        }
     }
 }

@@ -1,6 +1,11 @@
-//! The controller side of the closed loop as every transport sees it: the controller owns the
-//! reference trajectory, receives the plant state x_k at t_k, and answers with u_k.
+//! The one controller trait every runner, transport and FMU drives ([`LoopController`]): the
+//! controller owns the reference trajectory, receives the plant state x_k at t_k, answers with
+//! u_k, advances its learned state, and saves/restores that state ([`crate::saved_state`]).
+//! Families supply their laws beneath it: the arm laws ([`crate::ArmControlLaw`], closed in
+//! [`ArmController`]) through [`ReferencedArmController`], the chapter 2/6 laws
+//! ([`crate::brunovsky::Controller`]) through [`crate::brunovsky_loop::BrunovskyLoop`].
 
+use crate::saved_state::{SavedState, StateError};
 use crate::{ArmControlLaw, ArmController, ArmSample, BuildError, MAX_STATE_VALUES};
 use shared_types::config::{PlantConfig, Scenario};
 use shared_types::reference::Reference;
@@ -20,6 +25,13 @@ pub trait LoopController: Send {
     fn state_values(&self, out: &mut [f64]);
     /// The scenario `kind` of the controller.
     fn kind(&self) -> &'static str;
+    /// The mutable state (weights, estimates, integrals, the last sample's diagnostics) — the
+    /// one state-save mechanism of every controller: FMU state, checkpoints ([`crate::saved_state`]).
+    fn save_state(&self) -> Result<SavedState, StateError>;
+    /// Restores a state saved by a controller built from the same configuration; a state of
+    /// another kind, a corrupted one or one with a non-finite number is refused and leaves the
+    /// controller unchanged.
+    fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError>;
 }
 
 /// An arm controller that evaluates its own reference q_d(t), q̇_d(t), q̈_d(t).
@@ -86,6 +98,12 @@ impl LoopController for ReferencedArmController {
     }
     fn kind(&self) -> &'static str {
         self.kind
+    }
+    fn save_state(&self) -> Result<SavedState, StateError> {
+        self.law.save_state()
+    }
+    fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError> {
+        self.law.restore_state(s)
     }
 }
 

@@ -39,3 +39,13 @@ impl From<&shared_types::config::NoNnConfig> for NoNn {
         NoNn::new(c.kv, c.lambda)
     }
 }
+
+impl NoNn {
+    /// The mutable state (see [`crate::saved_state`]): ‖r‖ of the last sample.
+    pub(crate) fn learned(&self) -> f64 {
+        self.r_norm
+    }
+    pub(crate) fn set_learned(&mut self, r_norm: f64) {
+        self.r_norm = r_norm;
+    }
+}

@@ -52,3 +52,13 @@ impl ArmControlLaw for RobustSaturation {
         self.r_norm
     }
 }
+
+impl RobustSaturation {
+    /// The mutable state (see [`crate::saved_state`]): ‖r‖ of the last sample.
+    pub(crate) fn learned(&self) -> f64 {
+        self.r_norm
+    }
+    pub(crate) fn set_learned(&mut self, r_norm: f64) {
+        self.r_norm = r_norm;
+    }
+}

@@ -7,7 +7,7 @@
 //! `transport` "iceoryx2"), so that if the plant dies, the survivor still leaves every sample
 //! computed so far.
 
-use crate::{build_loop_controller, MAX_STATE_VALUES};
+use crate::{build_loop_controller, LoopController, MAX_STATE_VALUES};
 use serde_json::{json, Map};
 use shared_io::ipc::{
     create_node, new_waitset, quiet_iceoryx2_logging, termination_requested, ControllerEndpoint,
@@ -311,6 +311,7 @@ fn control_over(
                         source,
                     })?;
             write_outputs(&opts.out, &summary, &r.rec)?;
+            write_checkpoint(&opts.out, ctrl.as_ref())?;
             Some(summary)
         }
         None => None,
@@ -366,4 +367,20 @@ fn new_recorder(
         )
         .expect("a recorder without a file cannot fail")
     })
+}
+
+/// Writes the controller's learned state at the end of the run (`controller_state.bin`: a
+/// bincode [`crate::SavedState`], the state-save mechanism the FMU state uses too), so that
+/// weights learned over a run are kept even when the run ended early.
+fn write_checkpoint(out: &OutputPaths, ctrl: &dyn LoopController) -> Result<(), OutputError> {
+    let path = out.dir.join("controller_state.bin");
+    let io = |source| OutputError::Io {
+        path: path.clone(),
+        source,
+    };
+    let saved = ctrl
+        .save_state()
+        .map_err(|e| io(std::io::Error::other(e.to_string())))?;
+    let bytes = bincode::serialize(&saved).map_err(|e| io(std::io::Error::other(e.to_string())))?;
+    std::fs::write(&path, bytes).map_err(io)
 }

@@ -330,3 +330,27 @@ impl TryFrom<&shared_types::config::TwoLayerNnConfig> for TwoLayerNn {
         ))
     }
 }
+
+/// The mutable state of [`TwoLayerNn`] (see [`crate::saved_state`]): the weights and the sample
+/// stored for `advance`. The sizes are the design's: unused rows and columns stay as they are.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TwoLayerLearned {
+    v: VMatrix,
+    w: WMatrix,
+    cache: Cache,
+}
+
+impl TwoLayerNn {
+    pub(crate) fn learned(&self) -> TwoLayerLearned {
+        TwoLayerLearned {
+            v: self.v,
+            w: self.w,
+            cache: self.cache.clone(),
+        }
+    }
+    pub(crate) fn set_learned(&mut self, s: TwoLayerLearned) {
+        self.v = s.v;
+        self.w = s.w;
+        self.cache = s.cache;
+    }
+}

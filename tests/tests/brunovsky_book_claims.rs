@@ -3,7 +3,7 @@
 //! (t_k = k·h; control at t_k, then Euler advance; plant RK4 with u held). Adapted from the
 //! brunovsky draft's tests; the assertions are the draft's.
 
-use controller_service::brunovsky::{Controller, DiagnosticValues};
+use controller_service::brunovsky::{ControllerState, DiagnosticValues};
 use controller_service::brunovsky_loop::{unknown_g_config, BrunovskyLoop, OutputMap};
 use controller_service::cstr_nn::cstr_config;
 use controller_service::feedback_linearization::{ThreeStateModel, VanDerPolModel};
@@ -16,6 +16,7 @@ use plant_service::brunovsky::{
 use plant_service::closed_loop::{run_in_process, SampleView};
 use plant_service::setup::{build_controller, build_plant};
 use plant_service::Plant;
+use serde::{de::DeserializeOwned, Serialize};
 use shared_types::config::{
     ControllerConfig, InletDisturbanceScaling, PlantConfig, VdpInputGain, THREE_STATE_LAYOUT,
 };
@@ -46,8 +47,8 @@ fn run_typed<C>(
     lp: &mut BrunovskyLoop<C>,
     mut observe: impl FnMut(u64, f64, &[f64], f64, &C::Diagnostics),
 ) where
-    C: Controller + Send,
-    C::Diagnostics: DiagnosticValues,
+    C: ControllerState + Send,
+    C::Diagnostics: DiagnosticValues + Serialize + DeserializeOwned,
 {
     let mut plant = build_plant(s);
     let (h, n) = (s.run.period, s.steps());

@@ -7,7 +7,7 @@
 //!   `ex6_3_1_van_der_pol`, Table 6.3.1); its plant must be `van_der_pol` and its controller one
 //!   of `nn_unknown_g` (Table 6.3.1), `nn_known_g` (Table 6.2.1) or `feedback_linearization`
 //!   (2.4.24). The controller and its reference are built by
-//!   [`controller_service::brunovsky_loop::build_with`] — the code `plant-service simulate` runs.
+//!   [`controller_service::brunovsky_loop::build`] — the code `plant-service simulate` runs.
 //! * After the master sets `x` at `t_k`, reading `u` (or a diagnostic) returns u_k computed from
 //!   x_k, the reference y_d at `t_k` (computed as in [`super::SampleClock`]) and the controller
 //!   state at `t_k`, once per step; `u` depends directly on `x` (ModelStructure).
@@ -24,16 +24,16 @@
 //! # State
 //!
 //! The FMU state holds the scenario text, the inputs, the clock, the cached outputs and the
-//! loop's [`controller_service::brunovsky_loop::LoopState`] (NN weights, integrator, the pending
-//! sample): restoring it rebuilds the loop from the scenario and then overwrites its mutable state.
+//! loop's [`controller_service::SavedState`] (NN weights, integrator, the pending sample: the
+//! state-save mechanism every controller shares): restoring it rebuilds the loop from the scenario and then overwrites its mutable state.
 
 use super::{scenarios, ModelError, SampleClock};
 use crate::model::{
     codec, Causality as C, DefaultExperiment, FmuModel, InstanceContext, Log, Start, VarKind as K,
     Variability as V, VariableDesc,
 };
-use controller_service::brunovsky::{ControllerState, DiagnosticValues};
-use controller_service::brunovsky_loop::{build_with, BrunovskyLoop, LoopSink};
+use controller_service::brunovsky_loop::build;
+use controller_service::SavedState;
 use controller_service::{LoopController, MAX_STATE_VALUES};
 use serde::{Deserialize, Serialize};
 use shared_types::config::PlantConfig;
@@ -114,39 +114,6 @@ pub static VARIABLES: [VariableDesc; 13] = [
     },
 ];
 
-/// A [`BrunovskyLoop`] whose mutable state serializes.
-trait StatefulLoop: LoopController {
-    fn save(&self) -> Result<Vec<u8>, String>;
-    fn load(&mut self, bytes: &[u8]) -> Result<(), String>;
-}
-
-impl<C> StatefulLoop for BrunovskyLoop<C>
-where
-    C: ControllerState + Send + 'static,
-    C::Diagnostics: DiagnosticValues + Serialize + serde::de::DeserializeOwned,
-{
-    fn save(&self) -> Result<Vec<u8>, String> {
-        codec::encode(&self.loop_state())
-    }
-    fn load(&mut self, bytes: &[u8]) -> Result<(), String> {
-        self.set_loop_state(codec::decode(bytes)?);
-        Ok(())
-    }
-}
-
-struct FmuSink;
-
-impl LoopSink for FmuSink {
-    type Out = Box<dyn StatefulLoop>;
-    fn accept<C>(self, l: BrunovskyLoop<C>) -> Self::Out
-    where
-        C: ControllerState + Send + 'static,
-        C::Diagnostics: DiagnosticValues + Serialize + serde::de::DeserializeOwned,
-    {
-        Box::new(l)
-    }
-}
-
 /// `(resources/ path, bytes)` of every scenario NnBrunovsky runs.
 pub fn resource_files() -> Vec<(String, Vec<u8>)> {
     scenarios::SCENARIO_FILES
@@ -178,7 +145,7 @@ fn accepted(s: &Scenario) -> Result<(), String> {
 }
 
 /// Parses and checks a scenario text and builds its loop.
-fn build_loop(file: &str, text: &str) -> Result<Box<dyn StatefulLoop>, String> {
+fn build_loop(file: &str, text: &str) -> Result<Box<dyn LoopController>, String> {
     let shown = PathBuf::from("resources").join(file);
     let stem = file.trim_end_matches(".toml");
     let scenario = Scenario::from_toml_str(text, &shown, stem).map_err(|source| {
@@ -188,13 +155,13 @@ fn build_loop(file: &str, text: &str) -> Result<Box<dyn StatefulLoop>, String> {
         })
     })?;
     accepted(&scenario)?;
-    build_with(&scenario, FmuSink).map_err(|e| String::from(ModelError::from(e)))
+    build(&scenario).map_err(|e| String::from(ModelError::from(e)))
 }
 
 struct Running {
     file: String,
     text: String,
-    lp: Box<dyn StatefulLoop>,
+    lp: Box<dyn LoopController>,
 }
 
 /// What [`FmuModel::save_state`] writes (bincode).
@@ -202,8 +169,8 @@ struct Running {
 struct Snapshot {
     x: [f64; 2],
     scenario: Option<String>,
-    /// (file, scenario text, loop state) once initialized.
-    running: Option<(String, String, Vec<u8>)>,
+    /// (file, scenario text, the loop's saved state) once initialized.
+    running: Option<(String, String, SavedState)>,
     clock: SampleClock,
     u: f64,
     r_norm: f64,
@@ -401,7 +368,11 @@ impl FmuModel for NnBrunovsky {
     fn save_state(&self) -> Result<Vec<u8>, String> {
         let running = match &self.running {
             None => None,
-            Some(r) => Some((r.file.clone(), r.text.clone(), r.lp.save()?)),
+            Some(r) => Some((
+                r.file.clone(),
+                r.text.clone(),
+                r.lp.save_state().map_err(|e| e.to_string())?,
+            )),
         };
         codec::encode(&Snapshot {
             x: self.x,
@@ -428,7 +399,7 @@ impl FmuModel for NnBrunovsky {
             None => None,
             Some((file, text, state)) => {
                 let mut lp = build_loop(&file, &text)?;
-                lp.load(&state)?;
+                lp.restore_state(&state).map_err(|e| e.to_string())?;
                 Some(Running { file, text, lp })
             }
         };

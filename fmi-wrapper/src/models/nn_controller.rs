@@ -52,10 +52,10 @@ use crate::model::{
     codec, Causality as C, DefaultExperiment, FmuModel, InstanceContext, Log, Start, VarKind as K,
     Variability as V, VariableDesc,
 };
-use controller_service::{ArmControlLaw, ArmController, ArmSample, Vec2};
+use controller_service::{ArmControlLaw, ArmController, ArmSample, SavedState, Vec2};
 use serde::{Deserialize, Serialize};
 use shared_types::config::{ControllerConfig, PlantConfig};
-use shared_types::reference::{Reference, SineChannel, MAX_CHANNELS};
+use shared_types::reference::Reference;
 use shared_types::two_link_arm::ArmParams;
 use shared_types::{ConfigError, Scenario};
 use std::path::PathBuf;
@@ -293,73 +293,6 @@ struct ParameterOverrides {
     hidden: Option<i32>,
 }
 
-/// Serializable image of a [`Reference`] (exact f64 values).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-enum ReferenceImage {
-    Sinusoid { channels: Vec<[f64; 4]> },
-    Constant { value: Vec<f64> },
-}
-
-impl ReferenceImage {
-    fn of(r: &Reference) -> Self {
-        match r {
-            Reference::Sinusoid { channels, len } => ReferenceImage::Sinusoid {
-                channels: channels[..*len]
-                    .iter()
-                    .map(|c| [c.amplitude, c.omega, c.phase, c.offset])
-                    .collect(),
-            },
-            Reference::Constant { value, len } => ReferenceImage::Constant {
-                value: value[..*len].to_vec(),
-            },
-        }
-    }
-
-    fn build(&self) -> Result<Reference, ModelError> {
-        let too_many = |n: usize| {
-            ModelError::State(format!(
-                "reference with {n} channels (at most {MAX_CHANNELS})"
-            ))
-        };
-        Ok(match self {
-            ReferenceImage::Sinusoid { channels } => {
-                if channels.len() > MAX_CHANNELS {
-                    return Err(too_many(channels.len()));
-                }
-                let mut out = [SineChannel {
-                    amplitude: 0.0,
-                    omega: 0.0,
-                    phase: 0.0,
-                    offset: 0.0,
-                }; MAX_CHANNELS];
-                for (o, c) in out.iter_mut().zip(channels) {
-                    *o = SineChannel {
-                        amplitude: c[0],
-                        omega: c[1],
-                        phase: c[2],
-                        offset: c[3],
-                    };
-                }
-                Reference::Sinusoid {
-                    channels: out,
-                    len: channels.len(),
-                }
-            }
-            ReferenceImage::Constant { value } => {
-                if value.len() > MAX_CHANNELS {
-                    return Err(too_many(value.len()));
-                }
-                let mut v = [0.0; MAX_CHANNELS];
-                v[..value.len()].copy_from_slice(value);
-                Reference::Constant {
-                    value: v,
-                    len: value.len(),
-                }
-            }
-        })
-    }
-}
-
 /// The built controller (after ExitInitializationMode).
 #[derive(Debug, Clone)]
 struct Running {
@@ -384,12 +317,10 @@ struct Snapshot {
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct RunningImage {
-    law: ArmController,
-    reference: ReferenceImage,
-    /// The effective controller table as TOML (the config enum is internally tagged, which
-    /// bincode cannot decode).
-    config_toml: String,
-    plant_params: ArmParams,
+    /// The law's learned state only ([`controller_service::SavedState`]): on restore the law,
+    /// its reference and its design are rebuilt from the scenario and the overrides exactly as
+    /// at ExitInitializationMode, so a state can never change a gain or a hidden size.
+    learned: SavedState,
 }
 
 /// The controller FMU. See the [module docs](self).
@@ -492,6 +423,24 @@ impl NnController {
             ModelError::Config { source, hint }
         })?;
         Ok(scenario)
+    }
+
+    /// The controller of the effective scenario, as ExitInitializationMode builds it.
+    fn build_running(&self) -> Result<Running, ModelError> {
+        let scenario = self.effective_scenario()?;
+        let PlantConfig::TwoLinkArm(arm) = &scenario.plant else {
+            return Err(ModelError::State(format!(
+                "scenario plant `{}` is not the two-link arm NnController drives",
+                scenario.plant.kind()
+            )));
+        };
+        let plant_params = arm.params();
+        Ok(Running {
+            law: ArmController::from_config(&scenario.controller, &plant_params)?,
+            reference: Reference::from_config(&scenario.reference),
+            config: scenario.controller,
+            plant_params,
+        })
     }
 
     fn overridden_controller(&self, scenario: &Scenario) -> Result<ControllerConfig, ModelError> {
@@ -665,11 +614,10 @@ impl NnController {
         let running = match &self.running {
             None => None,
             Some(r) => Some(RunningImage {
-                law: r.law.clone(),
-                reference: ReferenceImage::of(&r.reference),
-                config_toml: toml::to_string(&r.config)
-                    .map_err(|e| ModelError::State(format!("controller table: {e}")))?,
-                plant_params: r.plant_params,
+                learned: r
+                    .law
+                    .save_state()
+                    .map_err(|e| ModelError::State(e.to_string()))?,
             }),
         };
         Ok(Snapshot {
@@ -684,18 +632,18 @@ impl NnController {
     }
 
     fn restore(&mut self, s: Snapshot) -> Result<(), ModelError> {
-        let running = match s.running {
+        let running = match &s.running {
             None => None,
             Some(r) => {
-                let config: ControllerConfig = toml::from_str(&r.config_toml).map_err(|e| {
-                    ModelError::State(format!("controller table in the state: {e}"))
-                })?;
-                Some(Running {
-                    law: r.law,
-                    reference: r.reference.build()?,
-                    config,
-                    plant_params: r.plant_params,
-                })
+                // The design comes from the scenario and the saved overrides, never from the blob.
+                let mut with_overrides = self.clone();
+                with_overrides.overrides = s.overrides.clone();
+                let mut running = with_overrides.build_running()?;
+                running
+                    .law
+                    .restore_state(&r.learned)
+                    .map_err(|e| ModelError::State(e.to_string()))?;
+                Some(running)
             }
         };
         // assign only once everything decoded (atomic)
@@ -910,21 +858,11 @@ impl FmuModel for NnController {
     }
 
     fn exit_initialization(&mut self, log: &Log) -> Result<(), String> {
-        let scenario = self.effective_scenario()?;
-        let PlantConfig::TwoLinkArm(arm) = &scenario.plant else {
-            return Err(format!(
-                "scenario plant `{}` is not the two-link arm NnController drives",
-                scenario.plant.kind()
-            ));
-        };
-        let plant_params = arm.params();
-        let law = ArmController::from_config(&scenario.controller, &plant_params)
-            .map_err(ModelError::from)?;
-        let reference = Reference::from_config(&scenario.reference);
+        let running = self.build_running()?;
         log.info(&format!(
             "NnController: scenario {}, controller {}, reference {}, overrides: {}",
-            scenario.name,
-            scenario.controller.kind(),
+            self.scenario_name(),
+            running.config.kind(),
             if self.overrides.use_external_reference {
                 "from the inputs qd/dqd/ddqd"
             } else {
@@ -944,12 +882,7 @@ impl FmuModel for NnController {
                 }
             }
         ));
-        self.running = Some(Running {
-            law,
-            reference,
-            config: scenario.controller,
-            plant_params,
-        });
+        self.running = Some(running);
         self.torque_is_current = false;
         Ok(())
     }
@@ -986,6 +919,32 @@ mod tests {
         c.enter_initialization(0.0, None, &Log::discard())?;
         c.exit_initialization(&Log::discard())?;
         Ok(c)
+    }
+
+    #[test]
+    fn crafted_state_cannot_change_the_design_or_poison_the_weights() {
+        let mut c = built(|_| {}).unwrap();
+        for k in 0..20 {
+            c.do_step(k as f64 * 1e-3, 1e-3, &Log::discard()).unwrap();
+        }
+        let good = c.save_state().unwrap();
+        // A valid blob whose overrides ask for 100 hidden neurons: the rebuild validates it
+        // like a scenario file and refuses it (it used to panic in the next DoStep).
+        let mut snap: Snapshot = codec::decode(&good).unwrap();
+        snap.overrides.hidden = Some(100);
+        let e = c.load_state(&codec::encode(&snap).unwrap()).unwrap_err();
+        assert!(e.contains("hidden"), "{e}");
+        // A NaN in the learned weights is refused.
+        let mut snap: Snapshot = codec::decode(&good).unwrap();
+        let learned = &mut snap.running.as_mut().unwrap().learned;
+        let at = learned.data.len() - 8;
+        learned.data[at..].copy_from_slice(&f64::NAN.to_le_bytes());
+        let e = c.load_state(&codec::encode(&snap).unwrap()).unwrap_err();
+        assert!(e.contains("non-finite"), "{e}");
+        // Both refusals left the instance as it was.
+        assert_eq!(c.save_state().unwrap(), good);
+        c.load_state(&good).unwrap();
+        c.do_step(20e-3, 1e-3, &Log::discard()).unwrap();
     }
 
     fn gain_index(name: &str) -> usize {
