@@ -5,6 +5,11 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 fn main() {
+    // the C header check (tests/c_bindings.rs) asks `cc` for the compiler of this target
+    for v in ["TARGET", "HOST"] {
+        let val = std::env::var(v).unwrap_or_default();
+        println!("cargo:rustc-env=FMIW_{v}={val}");
+    }
     let manifest_dir =
         PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
     let scenarios = manifest_dir.join("..").join("scenarios");

@@ -118,7 +118,40 @@ impl Fmi2 {
     }
 }
 
+/// The bare controller step of the default scenario (what `controller-service`'s
+/// `controller_step` bench measures), so that the C-ABI figure has its reference in the same run.
+fn bench_bare(c: &mut Criterion) {
+    use controller_service::{ArmControlLaw, ArmController, ArmSample, Vec2};
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!(
+        "../scenarios/{}.toml",
+        nn_controller::DEFAULT_SCENARIO
+    ));
+    let s = shared_types::Scenario::load(p).expect("scenario loads");
+    let shared_types::config::PlantConfig::TwoLinkArm(arm) = &s.plant else {
+        panic!("the default scenario is not an arm scenario");
+    };
+    let mut ctrl = ArmController::from_config(&s.controller, &arm.params());
+    let mut k = 0u64;
+    c.bench_function("bare controller step (torque + advance, L = 10)", |b| {
+        b.iter(|| {
+            let t = k as f64 * 1e-3;
+            k += 1;
+            let sample = ArmSample {
+                q: Vec2::new(0.9 * t.sin(), 0.9 * t.cos()),
+                dq: Vec2::new(0.9 * t.cos(), -0.9 * t.sin()),
+                qd: Vec2::new(t.sin(), t.cos()),
+                dqd: Vec2::new(t.cos(), -t.sin()),
+                ddqd: Vec2::new(-t.sin(), -t.cos()),
+            };
+            let tau = ctrl.torque(black_box(&sample));
+            ctrl.advance(1e-3);
+            black_box(tau)
+        })
+    });
+}
+
 fn bench(c: &mut Criterion) {
+    bench_bare(c);
     let f = Fmi2::load();
     let cl = Layout::new(NnController::variables());
     let pl = Layout::new(TwoLinkArmFmu::variables());

@@ -1,8 +1,23 @@
-//! Small helpers shared by the C adapters.
+//! Small helpers shared by the C adapters: argument borrowing, the guarded
+//! entry into an instance, and the machine-readable binding records that the
+//! C header check (`tests/c_bindings.rs`) compiles against the official headers.
 
-use crate::instance::{Core, Fail, St, Status, INSTANCE_MAGIC, R};
+use crate::instance::{Core, Fail, Mask, St, Status, INSTANCE_MAGIC, R};
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+
+/// A C argument that cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ArgError {
+    #[error("{0} is NULL")]
+    Null(&'static str),
+    #[error("{0} is not valid UTF-8")]
+    NotUtf8(&'static str),
+    #[error("{what} is NULL but its length is {len}")]
+    NullWithLength { what: &'static str, len: usize },
+    #[error("{what}: length {len} is too large")]
+    TooLong { what: &'static str, len: usize },
+}
 
 pub fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = p.downcast_ref::<&str>() {
@@ -23,58 +38,74 @@ pub fn c_string(s: &str) -> CString {
 ///
 /// # Safety
 /// `p` is NULL or points to a NUL-terminated string that outlives `'a`.
-pub unsafe fn str_arg<'a>(p: *const c_char, what: &str) -> Result<&'a str, String> {
+pub unsafe fn str_arg<'a>(p: *const c_char, what: &'static str) -> Result<&'a str, ArgError> {
     if p.is_null() {
-        return Err(format!("{what} is NULL"));
+        return Err(ArgError::Null(what));
     }
-    CStr::from_ptr(p)
+    // SAFETY: non-NULL and NUL-terminated, alive for 'a (caller's contract).
+    unsafe { CStr::from_ptr(p) }
         .to_str()
-        .map_err(|_| format!("{what} is not valid UTF-8"))
+        .map_err(|_| ArgError::NotUtf8(what))
+}
+
+fn check_len<T>(p: *const T, n: usize, what: &'static str) -> Result<(), ArgError> {
+    if p.is_null() {
+        return Err(ArgError::NullWithLength { what, len: n });
+    }
+    if n > (isize::MAX as usize) / std::mem::size_of::<T>().max(1) {
+        return Err(ArgError::TooLong { what, len: n });
+    }
+    Ok(())
 }
 
 /// Borrow `n` elements; `Err` if the pointer is NULL while `n > 0` or `n` is absurd.
 ///
 /// # Safety
 /// `p` is NULL or points to `n` initialized elements that outlive `'a`.
-pub unsafe fn slice_arg<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
+#[inline]
+pub unsafe fn slice_arg<'a, T>(
+    p: *const T,
+    n: usize,
+    what: &'static str,
+) -> Result<&'a [T], ArgError> {
     if n == 0 {
         return Ok(&[]);
     }
-    if p.is_null() {
-        return Err(format!("{what} is NULL but its length is {n}"));
-    }
-    if n > (isize::MAX as usize) / std::mem::size_of::<T>().max(1) {
-        return Err(format!("{what}: length {n} is too large"));
-    }
-    Ok(std::slice::from_raw_parts(p, n))
+    check_len(p, n, what)?;
+    // SAFETY: non-NULL, n elements, size checked above; validity is the caller's contract.
+    Ok(unsafe { std::slice::from_raw_parts(p, n) })
 }
 
 /// Mutable variant of [`slice_arg`].
 ///
 /// # Safety
 /// `p` is NULL or points to `n` writable elements, not aliased, that outlive `'a`.
-pub unsafe fn slice_mut_arg<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
+#[inline]
+pub unsafe fn slice_mut_arg<'a, T>(
+    p: *mut T,
+    n: usize,
+    what: &'static str,
+) -> Result<&'a mut [T], ArgError> {
     if n == 0 {
         return Ok(&mut []);
     }
-    if p.is_null() {
-        return Err(format!("{what} is NULL but its length is {n}"));
-    }
-    if n > (isize::MAX as usize) / std::mem::size_of::<T>().max(1) {
-        return Err(format!("{what}: length {n} is too large"));
-    }
-    Ok(std::slice::from_raw_parts_mut(p, n))
+    check_len(p, n, what)?;
+    // SAFETY: non-NULL, n writable unaliased elements (caller's contract), size checked above.
+    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
 
 /// Run `f` on the instance behind `c`: NULL/foreign pointer → Error,
-/// Fatal state → Error, panic → Fatal (instance moves to Fatal state).
+/// Fatal state → Error, a state outside `allowed` → Error (the call-sequence
+/// table of the FMI version), panic → Fatal (instance moves to Fatal state).
 ///
 /// # Safety
 /// `c` is NULL or a pointer returned by this library's Instantiate and not yet freed
 /// (the magic number catches most other pointers, but cannot make them safe).
+#[inline]
 pub unsafe fn with_core(
     c: *mut c_void,
     fname: &'static str,
+    allowed: Mask,
     f: impl FnOnce(&mut Core) -> R,
 ) -> Status {
     if c.is_null() {
@@ -82,7 +113,9 @@ pub unsafe fn with_core(
     }
     let p = c as *mut Core;
     let r = catch_unwind(AssertUnwindSafe(|| {
-        let core = &mut *p;
+        // SAFETY: a live instance from Instantiate (caller's contract); the importer does not
+        // call into one instance from two threads at once (FMI rule), so the borrow is unique.
+        let core = unsafe { &mut *p };
         if core.magic != INSTANCE_MAGIC {
             return Err(Fail(Status::Error));
         }
@@ -92,7 +125,8 @@ pub unsafe fn with_core(
                 "the instance is in the Fatal state; only FreeInstance is allowed",
             ));
         }
-        core.trace(|| fname.to_string());
+        core.trace(fname);
+        core.require(fname, allowed)?;
         f(core)
     }));
     match r {
@@ -101,22 +135,48 @@ pub unsafe fn with_core(
         Err(payload) => {
             let msg = format!("panic: {}", panic_message(&*payload));
             let _ = catch_unwind(AssertUnwindSafe(|| {
-                let core = &mut *p;
+                // SAFETY: as above; the panicking borrow has ended with the unwind.
+                let core = unsafe { &mut *p };
                 core.fatal(fname, &msg);
             }));
             // make sure the state is Fatal even if logging panicked
-            let _ = catch_unwind(AssertUnwindSafe(|| (*p).st = St::Fatal));
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                // SAFETY: as above.
+                unsafe { (*p).st = St::Fatal }
+            }));
             Status::Fatal
         }
     }
 }
 
-/// Helper: map an argument error to a logged failure.
-pub fn arg<T>(core: &Core, fname: &str, r: Result<T, String>) -> R<T> {
-    r.map_err(|e| core.fail(fname, e))
+/// FreeInstance of both versions: ignores NULL and foreign pointers.
+///
+/// # Safety
+/// As [`with_core`]; `c` must not be used afterwards.
+pub unsafe fn free_instance(c: *mut c_void, fname: &'static str) {
+    if c.is_null() {
+        return;
+    }
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        let p = c as *mut Core;
+        // SAFETY: a live instance from Instantiate (caller's contract).
+        let core = unsafe { &mut *p };
+        if core.magic != INSTANCE_MAGIC {
+            return;
+        }
+        core.trace(fname);
+        core.magic = 0;
+        // SAFETY: the pointer came from Box::into_raw in Instantiate and is freed once.
+        drop(unsafe { Box::from_raw(p) });
+    }));
 }
 
-/// Percent-decode and strip `file://` from an FMI 2.0 resource URI.
+/// Map an argument error to a logged failure.
+pub fn arg<T>(core: &Core, fname: &str, r: Result<T, ArgError>) -> R<T> {
+    r.map_err(|e| core.fail(fname, e.to_string()))
+}
+
+/// Strip `file:` / `file://` / `file://localhost` and percent-decode an FMI 2.0 resource URI.
 pub fn file_uri_to_path(uri: &str) -> Option<std::path::PathBuf> {
     let rest = if let Some(r) = uri.strip_prefix("file://") {
         // file:///abs or file://localhost/abs
@@ -124,25 +184,83 @@ pub fn file_uri_to_path(uri: &str) -> Option<std::path::PathBuf> {
     } else {
         uri.strip_prefix("file:")?
     };
-    let bytes = rest.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] == b'%' && i + 2 < bytes.len() {
-            let h = std::str::from_utf8(&bytes[i + 1..i + 3])
-                .ok()
-                .and_then(|h| u8::from_str_radix(h, 16).ok());
-            if let Some(b) = h {
-                out.push(b);
-                i += 3;
-                continue;
+    let s = percent_encoding::percent_decode_str(rest)
+        .decode_utf8()
+        .ok()?;
+    Some(std::path::PathBuf::from(s.into_owned()))
+}
+
+/// One exported C function as written in the Rust bindings (type text as
+/// `stringify!` renders it), for the header check.
+#[derive(Debug, Clone, Copy)]
+pub struct FnSig {
+    pub name: &'static str,
+    pub args: &'static [(&'static str, &'static str)],
+    pub ret: &'static str,
+}
+
+/// One `pub type` alias of the bindings: (name, Rust definition text, C
+/// enum?). C enums are checked by size and enumerator values, as their
+/// compatible integer type is implementation-defined.
+#[derive(Debug, Clone, Copy)]
+pub struct TypeDef {
+    pub name: &'static str,
+    pub rust: &'static str,
+    pub c_enum: bool,
+}
+
+/// A `#[repr(C)]` struct of the bindings: name and (field, Rust type text, offset).
+#[derive(Debug, Clone, Copy)]
+pub struct StructDef {
+    pub name: &'static str,
+    pub size: usize,
+    pub fields: &'static [(&'static str, &'static str, usize)],
+}
+
+/// Define the C type aliases and constants of a binding and record them as
+/// [`TypeDef`]s / `(name, value)` pairs for the header check.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! __c_types {
+    (
+        types $types:ident { $($(#[$m:meta])* $name:ident = $t:ty $(, $enum:ident)?;)* }
+        consts $consts:ident { $($(#[$cm:meta])* $c:ident : $ct:ty = $v:expr;)* }
+    ) => {
+        $($(#[$m])* pub type $name = $t;)*
+        $($(#[$cm])* pub const $c: $ct = $v;)*
+        /// The type aliases above, for the header check.
+        pub const $types: &[$crate::ffi::TypeDef] = &[$($crate::ffi::TypeDef {
+            name: stringify!($name),
+            rust: stringify!($t),
+            c_enum: $crate::__c_types!(@enum $($enum)?),
+        }),*];
+        /// The constants above as (name, value), for the header check.
+        pub const $consts: &[(&str, i64)] = &[$((stringify!($c), $c as i64)),*];
+    };
+    (@enum c_enum) => { true };
+    (@enum) => { false };
+}
+
+/// Record `#[repr(C)]` structs as [`StructDef`]s (offsets from the compiler).
+#[macro_export]
+#[doc(hidden)]
+macro_rules! __c_structs {
+    ($list:ident { $($s:ident { $($f:ident : $t:ty),* $(,)? })* }) => {
+        /// The structs of the bindings, for the header check.
+        pub const $list: &[$crate::ffi::StructDef] = &[$($crate::ffi::StructDef {
+            name: stringify!($s),
+            size: std::mem::size_of::<$s>(),
+            fields: &[$((stringify!($f), stringify!($t), std::mem::offset_of!($s, $f))),*],
+        }),*];
+        // a field list that drifts from the struct definition fails to compile
+        $(const _: () = {
+            #[allow(dead_code)]
+            fn same_fields(s: $s) -> $s {
+                $(let _: $t = s.$f;)*
+                $s { $($f: s.$f),* }
             }
-        }
-        out.push(bytes[i]);
-        i += 1;
-    }
-    let s = String::from_utf8(out).ok()?;
-    Some(std::path::PathBuf::from(s))
+        };)*
+    };
 }
 
 #[cfg(test)]
@@ -159,6 +277,8 @@ mod tests {
             f("file://localhost/tmp/x").unwrap().to_str().unwrap(),
             "/tmp/x"
         );
+        assert_eq!(f("file:///tmp/%C3%A4").unwrap().to_str().unwrap(), "/tmp/ä");
+        assert!(f("file:///tmp/%FF").is_none(), "not UTF-8");
         assert!(f("http://x").is_none());
     }
 }

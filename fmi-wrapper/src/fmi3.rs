@@ -2,148 +2,209 @@
 //!
 //! Type definitions follow the official headers `fmi3PlatformTypes.h` and
 //! `fmi3FunctionTypes.h` of FMI 3.0 (`fmi3Version "3.0"`, as shipped with the
-//! Modelica Reference-FMUs). The `#[no_mangle]` symbols are generated in the
-//! model crate by [`crate::export_fmus!`]; they forward to [`imp`].
+//! Modelica Reference-FMUs); `tests/c_bindings.rs` compiles them and every
+//! exported signature against those headers. The function list
+//! ([`__fmi3_functions!`](crate::__fmi3_functions)) generates the
+//! `#[no_mangle]` symbols (by [`crate::export_fmus!`]), the unsupported stubs
+//! and [`FMI3_FUNCTIONS`]; the implemented functions are in [`imp`], with the
+//! allowed states of each in [`allowed`].
+//!
+//! # Safety (every `unsafe fn` of this module)
+//! The caller keeps the contract of `fmi3Functions.h`: `instance` is NULL or
+//! an instance returned by `fmi3InstantiateCoSimulation` and not yet freed,
+//! used by one thread at a time; every pointer argument is NULL or valid for
+//! the number of elements the header specifies; strings are NUL-terminated.
+// the names and arities are those of the C headers
 #![allow(
     non_camel_case_types,
     non_snake_case,
     non_upper_case_globals,
-    clippy::missing_safety_doc,
     clippy::too_many_arguments
 )]
 
+use crate::ffi::FnSig;
 use std::ffi::{c_char, c_int, c_void};
 
-pub type fmi3Instance = *mut c_void;
-pub type fmi3InstanceEnvironment = *mut c_void;
-pub type fmi3FMUState = *mut c_void;
-pub type fmi3ValueReference = u32;
-pub type fmi3Float32 = f32;
-pub type fmi3Float64 = f64;
-pub type fmi3Int8 = i8;
-pub type fmi3UInt8 = u8;
-pub type fmi3Int16 = i16;
-pub type fmi3UInt16 = u16;
-pub type fmi3Int32 = i32;
-pub type fmi3UInt32 = u32;
-pub type fmi3Int64 = i64;
-pub type fmi3UInt64 = u64;
-/// C `bool` (1 byte).
-pub type fmi3Boolean = bool;
-pub type fmi3Char = c_char;
-pub type fmi3String = *const fmi3Char;
-pub type fmi3Byte = u8;
-pub type fmi3Binary = *const fmi3Byte;
-pub type fmi3Clock = bool;
-/// C enums are `int`-sized on the supported platforms.
-pub type fmi3Status = c_int;
-pub type fmi3DependencyKind = c_int;
-pub type fmi3IntervalQualifier = c_int;
+crate::__c_types! {
+    types FMI3_TYPES {
+        fmi3Instance = *mut c_void;
+        fmi3InstanceEnvironment = *mut c_void;
+        fmi3FMUState = *mut c_void;
+        fmi3ValueReference = u32;
+        fmi3Float32 = f32;
+        fmi3Float64 = f64;
+        fmi3Int8 = i8;
+        fmi3UInt8 = u8;
+        fmi3Int16 = i16;
+        fmi3UInt16 = u16;
+        fmi3Int32 = i32;
+        fmi3UInt32 = u32;
+        fmi3Int64 = i64;
+        fmi3UInt64 = u64;
+        /// C `bool` (1 byte).
+        fmi3Boolean = bool;
+        fmi3Char = c_char;
+        fmi3String = *const fmi3Char;
+        fmi3Byte = u8;
+        fmi3Binary = *const fmi3Byte;
+        fmi3Clock = bool;
+        /// C enums are `int`-sized on the supported platforms.
+        fmi3Status = c_int, c_enum;
+        fmi3DependencyKind = c_int, c_enum;
+        fmi3IntervalQualifier = c_int, c_enum;
+        fmi3LogMessageCallback =
+            Option<unsafe extern "C" fn(fmi3InstanceEnvironment, fmi3Status, fmi3String, fmi3String)>;
+        fmi3ClockUpdateCallback = Option<unsafe extern "C" fn(fmi3InstanceEnvironment)>;
+        fmi3IntermediateUpdateCallback = Option<
+            unsafe extern "C" fn(
+                fmi3InstanceEnvironment,
+                fmi3Float64,
+                fmi3Boolean,
+                fmi3Boolean,
+                fmi3Boolean,
+                fmi3Boolean,
+                *mut fmi3Boolean,
+                *mut fmi3Float64,
+            ),
+        >;
+        fmi3LockPreemptionCallback = Option<unsafe extern "C" fn()>;
+        fmi3UnlockPreemptionCallback = Option<unsafe extern "C" fn()>;
+    }
+    consts FMI3_CONSTS {
+        fmi3OK: fmi3Status = 0;
+        fmi3Warning: fmi3Status = 1;
+        fmi3Discard: fmi3Status = 2;
+        fmi3Error: fmi3Status = 3;
+        fmi3Fatal: fmi3Status = 4;
+        fmi3Dependent: fmi3DependencyKind = 5;
+    }
+}
 
-pub const fmi3OK: fmi3Status = 0;
-pub const fmi3Warning: fmi3Status = 1;
-pub const fmi3Discard: fmi3Status = 2;
-pub const fmi3Error: fmi3Status = 3;
-pub const fmi3Fatal: fmi3Status = 4;
-pub const fmi3Dependent: fmi3DependencyKind = 5;
+/// Every function of `fmi3Functions.h` (75); see [`crate::__fmi2_functions!`]
+/// for the entry kinds. Calls `$cb! { fmi3 [ entries ] }`.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! __fmi3_functions {
+    ($($cb:tt)+) => { $($cb)+ ! { fmi3 [
+        fwd fmi3GetVersion() -> *const c_char;
+        fwd fmi3SetDebugLogging(instance: fmi3Instance, loggingOn: fmi3Boolean, nCategories: usize, categories: *const fmi3String) -> fmi3Status;
+        fwd fmi3InstantiateModelExchange(instanceName: fmi3String, instantiationToken: fmi3String, resourcePath: fmi3String, visible: fmi3Boolean, loggingOn: fmi3Boolean, instanceEnvironment: fmi3InstanceEnvironment, logMessage: fmi3LogMessageCallback) -> fmi3Instance;
+        models fmi3InstantiateCoSimulation(instanceName: fmi3String, instantiationToken: fmi3String, resourcePath: fmi3String, visible: fmi3Boolean, loggingOn: fmi3Boolean, eventModeUsed: fmi3Boolean, earlyReturnAllowed: fmi3Boolean, requiredIntermediateVariables: *const fmi3ValueReference, nRequiredIntermediateVariables: usize, instanceEnvironment: fmi3InstanceEnvironment, logMessage: fmi3LogMessageCallback, intermediateUpdate: fmi3IntermediateUpdateCallback) -> fmi3Instance;
+        fwd fmi3InstantiateScheduledExecution(instanceName: fmi3String, instantiationToken: fmi3String, resourcePath: fmi3String, visible: fmi3Boolean, loggingOn: fmi3Boolean, instanceEnvironment: fmi3InstanceEnvironment, logMessage: fmi3LogMessageCallback, clockUpdate: fmi3ClockUpdateCallback, lockPreemption: fmi3LockPreemptionCallback, unlockPreemption: fmi3UnlockPreemptionCallback) -> fmi3Instance;
+        fwd fmi3FreeInstance(instance: fmi3Instance) -> ();
+        fwd fmi3EnterInitializationMode(instance: fmi3Instance, toleranceDefined: fmi3Boolean, tolerance: fmi3Float64, startTime: fmi3Float64, stopTimeDefined: fmi3Boolean, stopTime: fmi3Float64) -> fmi3Status;
+        fwd fmi3ExitInitializationMode(instance: fmi3Instance) -> fmi3Status;
+        unsupported($crate::fmi3::EV) fmi3EnterEventMode(instance: fmi3Instance) -> fmi3Status;
+        fwd fmi3Terminate(instance: fmi3Instance) -> fmi3Status;
+        fwd fmi3Reset(instance: fmi3Instance) -> fmi3Status;
+        fwd fmi3GetFloat32(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *mut fmi3Float32, nValues: usize) -> fmi3Status;
+        fwd fmi3GetFloat64(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *mut fmi3Float64, nValues: usize) -> fmi3Status;
+        fwd fmi3GetInt8(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *mut fmi3Int8, nValues: usize) -> fmi3Status;
+        fwd fmi3GetUInt8(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *mut fmi3UInt8, nValues: usize) -> fmi3Status;
+        fwd fmi3GetInt16(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *mut fmi3Int16, nValues: usize) -> fmi3Status;
+        fwd fmi3GetUInt16(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *mut fmi3UInt16, nValues: usize) -> fmi3Status;
+        fwd fmi3GetInt32(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *mut fmi3Int32, nValues: usize) -> fmi3Status;
+        fwd fmi3GetUInt32(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *mut fmi3UInt32, nValues: usize) -> fmi3Status;
+        fwd fmi3GetInt64(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *mut fmi3Int64, nValues: usize) -> fmi3Status;
+        fwd fmi3GetUInt64(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *mut fmi3UInt64, nValues: usize) -> fmi3Status;
+        fwd fmi3GetBoolean(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *mut fmi3Boolean, nValues: usize) -> fmi3Status;
+        fwd fmi3GetString(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *mut fmi3String, nValues: usize) -> fmi3Status;
+        fwd fmi3GetBinary(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, valueSizes: *mut usize, values: *mut fmi3Binary, nValues: usize) -> fmi3Status;
+        fwd fmi3GetClock(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *mut fmi3Clock) -> fmi3Status;
+        fwd fmi3SetFloat32(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *const fmi3Float32, nValues: usize) -> fmi3Status;
+        fwd fmi3SetFloat64(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *const fmi3Float64, nValues: usize) -> fmi3Status;
+        fwd fmi3SetInt8(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *const fmi3Int8, nValues: usize) -> fmi3Status;
+        fwd fmi3SetUInt8(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *const fmi3UInt8, nValues: usize) -> fmi3Status;
+        fwd fmi3SetInt16(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *const fmi3Int16, nValues: usize) -> fmi3Status;
+        fwd fmi3SetUInt16(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *const fmi3UInt16, nValues: usize) -> fmi3Status;
+        fwd fmi3SetInt32(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *const fmi3Int32, nValues: usize) -> fmi3Status;
+        fwd fmi3SetUInt32(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *const fmi3UInt32, nValues: usize) -> fmi3Status;
+        fwd fmi3SetInt64(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *const fmi3Int64, nValues: usize) -> fmi3Status;
+        fwd fmi3SetUInt64(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *const fmi3UInt64, nValues: usize) -> fmi3Status;
+        fwd fmi3SetBoolean(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *const fmi3Boolean, nValues: usize) -> fmi3Status;
+        fwd fmi3SetString(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *const fmi3String, nValues: usize) -> fmi3Status;
+        fwd fmi3SetBinary(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, valueSizes: *const usize, values: *const fmi3Binary, nValues: usize) -> fmi3Status;
+        fwd fmi3SetClock(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, values: *const fmi3Clock) -> fmi3Status;
+        fwd fmi3GetNumberOfVariableDependencies(instance: fmi3Instance, valueReference: fmi3ValueReference, nDependencies: *mut usize) -> fmi3Status;
+        fwd fmi3GetVariableDependencies(instance: fmi3Instance, dependent: fmi3ValueReference, elementIndicesOfDependent: *mut usize, independents: *mut fmi3ValueReference, elementIndicesOfIndependents: *mut usize, dependencyKinds: *mut fmi3DependencyKind, nDependencies: usize) -> fmi3Status;
+        fwd fmi3GetFMUState(instance: fmi3Instance, FMUState: *mut fmi3FMUState) -> fmi3Status;
+        fwd fmi3SetFMUState(instance: fmi3Instance, FMUState: fmi3FMUState) -> fmi3Status;
+        fwd fmi3FreeFMUState(instance: fmi3Instance, FMUState: *mut fmi3FMUState) -> fmi3Status;
+        fwd fmi3SerializedFMUStateSize(instance: fmi3Instance, FMUState: fmi3FMUState, size: *mut usize) -> fmi3Status;
+        fwd fmi3SerializeFMUState(instance: fmi3Instance, FMUState: fmi3FMUState, serializedState: *mut fmi3Byte, size: usize) -> fmi3Status;
+        fwd fmi3DeserializeFMUState(instance: fmi3Instance, serializedState: *const fmi3Byte, size: usize, FMUState: *mut fmi3FMUState) -> fmi3Status;
+        unsupported("providesDirectionalDerivatives=false") fmi3GetDirectionalDerivative(instance: fmi3Instance, unknowns: *const fmi3ValueReference, nUnknowns: usize, knowns: *const fmi3ValueReference, nKnowns: usize, seed: *const fmi3Float64, nSeed: usize, sensitivity: *mut fmi3Float64, nSensitivity: usize) -> fmi3Status;
+        unsupported("providesAdjointDerivatives=false") fmi3GetAdjointDerivative(instance: fmi3Instance, unknowns: *const fmi3ValueReference, nUnknowns: usize, knowns: *const fmi3ValueReference, nKnowns: usize, seed: *const fmi3Float64, nSeed: usize, sensitivity: *mut fmi3Float64, nSensitivity: usize) -> fmi3Status;
+        fwd fmi3EnterConfigurationMode(instance: fmi3Instance) -> fmi3Status;
+        fwd fmi3ExitConfigurationMode(instance: fmi3Instance) -> fmi3Status;
+        fwd fmi3GetIntervalDecimal(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, intervals: *mut fmi3Float64, qualifiers: *mut fmi3IntervalQualifier) -> fmi3Status;
+        fwd fmi3GetIntervalFraction(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, counters: *mut fmi3UInt64, resolutions: *mut fmi3UInt64, qualifiers: *mut fmi3IntervalQualifier) -> fmi3Status;
+        fwd fmi3GetShiftDecimal(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, shifts: *mut fmi3Float64) -> fmi3Status;
+        fwd fmi3GetShiftFraction(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, counters: *mut fmi3UInt64, resolutions: *mut fmi3UInt64) -> fmi3Status;
+        fwd fmi3SetIntervalDecimal(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, intervals: *const fmi3Float64) -> fmi3Status;
+        fwd fmi3SetIntervalFraction(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, counters: *const fmi3UInt64, resolutions: *const fmi3UInt64) -> fmi3Status;
+        fwd fmi3SetShiftDecimal(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, shifts: *const fmi3Float64) -> fmi3Status;
+        fwd fmi3SetShiftFraction(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, counters: *const fmi3UInt64, resolutions: *const fmi3UInt64) -> fmi3Status;
+        unsupported("providesEvaluateDiscreteStates=false") fmi3EvaluateDiscreteStates(instance: fmi3Instance) -> fmi3Status;
+        unsupported($crate::fmi3::EV) fmi3UpdateDiscreteStates(instance: fmi3Instance, discreteStatesNeedUpdate: *mut fmi3Boolean, terminateSimulation: *mut fmi3Boolean, nominalsOfContinuousStatesChanged: *mut fmi3Boolean, valuesOfContinuousStatesChanged: *mut fmi3Boolean, nextEventTimeDefined: *mut fmi3Boolean, nextEventTime: *mut fmi3Float64) -> fmi3Status;
+        unsupported($crate::fmi3::ME) fmi3EnterContinuousTimeMode(instance: fmi3Instance) -> fmi3Status;
+        unsupported($crate::fmi3::ME) fmi3CompletedIntegratorStep(instance: fmi3Instance, noSetFMUStatePriorToCurrentPoint: fmi3Boolean, enterEventMode: *mut fmi3Boolean, terminateSimulation: *mut fmi3Boolean) -> fmi3Status;
+        unsupported($crate::fmi3::ME) fmi3SetTime(instance: fmi3Instance, time: fmi3Float64) -> fmi3Status;
+        unsupported($crate::fmi3::ME) fmi3SetContinuousStates(instance: fmi3Instance, continuousStates: *const fmi3Float64, nContinuousStates: usize) -> fmi3Status;
+        unsupported($crate::fmi3::ME) fmi3GetContinuousStateDerivatives(instance: fmi3Instance, derivatives: *mut fmi3Float64, nContinuousStates: usize) -> fmi3Status;
+        unsupported($crate::fmi3::ME) fmi3GetEventIndicators(instance: fmi3Instance, eventIndicators: *mut fmi3Float64, nEventIndicators: usize) -> fmi3Status;
+        unsupported($crate::fmi3::ME) fmi3GetContinuousStates(instance: fmi3Instance, continuousStates: *mut fmi3Float64, nContinuousStates: usize) -> fmi3Status;
+        unsupported($crate::fmi3::ME) fmi3GetNominalsOfContinuousStates(instance: fmi3Instance, nominals: *mut fmi3Float64, nContinuousStates: usize) -> fmi3Status;
+        unsupported($crate::fmi3::ME) fmi3GetNumberOfEventIndicators(instance: fmi3Instance, nEventIndicators: *mut usize) -> fmi3Status;
+        unsupported($crate::fmi3::ME) fmi3GetNumberOfContinuousStates(instance: fmi3Instance, nContinuousStates: *mut usize) -> fmi3Status;
+        unsupported("only used with event mode; ExitInitializationMode enters Step Mode directly") fmi3EnterStepMode(instance: fmi3Instance) -> fmi3Status;
+        unsupported("maxOutputDerivativeOrder=0") fmi3GetOutputDerivatives(instance: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, orders: *const fmi3Int32, values: *mut fmi3Float64, nValues: usize) -> fmi3Status;
+        fwd fmi3DoStep(instance: fmi3Instance, currentCommunicationPoint: fmi3Float64, communicationStepSize: fmi3Float64, noSetFMUStatePriorToCurrentPoint: fmi3Boolean, eventHandlingNeeded: *mut fmi3Boolean, terminateSimulation: *mut fmi3Boolean, earlyReturn: *mut fmi3Boolean, lastSuccessfulTime: *mut fmi3Float64) -> fmi3Status;
+        unsupported("Scheduled Execution is not supported") fmi3ActivateModelPartition(instance: fmi3Instance, clockReference: fmi3ValueReference, activationTime: fmi3Float64) -> fmi3Status;
+    ] } };
+}
 
-pub type fmi3LogMessageCallback =
-    Option<unsafe extern "C" fn(fmi3InstanceEnvironment, fmi3Status, fmi3String, fmi3String)>;
-pub type fmi3ClockUpdateCallback = Option<unsafe extern "C" fn(fmi3InstanceEnvironment)>;
-pub type fmi3IntermediateUpdateCallback = Option<
-    unsafe extern "C" fn(
-        fmi3InstanceEnvironment,
-        fmi3Float64,
-        fmi3Boolean,
-        fmi3Boolean,
-        fmi3Boolean,
-        fmi3Boolean,
-        *mut fmi3Boolean,
-        *mut fmi3Float64,
-    ),
->;
-pub type fmi3LockPreemptionCallback = Option<unsafe extern "C" fn()>;
-pub type fmi3UnlockPreemptionCallback = Option<unsafe extern "C" fn()>;
+/// Why the Model Exchange functions are refused.
+pub const ME: &str = "Model Exchange function; this FMU implements Co-Simulation only";
+/// Why the event-mode functions are refused.
+pub const EV: &str = "this FMU has no event mode (hasEventMode=false) and no clocks";
 
 /// Names of every function declared in `fmi3Functions.h` (75).
-pub const FMI3_FUNCTIONS: &[&str] = &[
-    "fmi3GetVersion",
-    "fmi3SetDebugLogging",
-    "fmi3InstantiateModelExchange",
-    "fmi3InstantiateCoSimulation",
-    "fmi3InstantiateScheduledExecution",
-    "fmi3FreeInstance",
-    "fmi3EnterInitializationMode",
-    "fmi3ExitInitializationMode",
-    "fmi3EnterEventMode",
-    "fmi3Terminate",
-    "fmi3Reset",
-    "fmi3GetFloat32",
-    "fmi3GetFloat64",
-    "fmi3GetInt8",
-    "fmi3GetUInt8",
-    "fmi3GetInt16",
-    "fmi3GetUInt16",
-    "fmi3GetInt32",
-    "fmi3GetUInt32",
-    "fmi3GetInt64",
-    "fmi3GetUInt64",
-    "fmi3GetBoolean",
-    "fmi3GetString",
-    "fmi3GetBinary",
-    "fmi3GetClock",
-    "fmi3SetFloat32",
-    "fmi3SetFloat64",
-    "fmi3SetInt8",
-    "fmi3SetUInt8",
-    "fmi3SetInt16",
-    "fmi3SetUInt16",
-    "fmi3SetInt32",
-    "fmi3SetUInt32",
-    "fmi3SetInt64",
-    "fmi3SetUInt64",
-    "fmi3SetBoolean",
-    "fmi3SetString",
-    "fmi3SetBinary",
-    "fmi3SetClock",
-    "fmi3GetNumberOfVariableDependencies",
-    "fmi3GetVariableDependencies",
-    "fmi3GetFMUState",
-    "fmi3SetFMUState",
-    "fmi3FreeFMUState",
-    "fmi3SerializedFMUStateSize",
-    "fmi3SerializeFMUState",
-    "fmi3DeserializeFMUState",
-    "fmi3GetDirectionalDerivative",
-    "fmi3GetAdjointDerivative",
-    "fmi3EnterConfigurationMode",
-    "fmi3ExitConfigurationMode",
-    "fmi3GetIntervalDecimal",
-    "fmi3GetIntervalFraction",
-    "fmi3GetShiftDecimal",
-    "fmi3GetShiftFraction",
-    "fmi3SetIntervalDecimal",
-    "fmi3SetIntervalFraction",
-    "fmi3SetShiftDecimal",
-    "fmi3SetShiftFraction",
-    "fmi3EvaluateDiscreteStates",
-    "fmi3UpdateDiscreteStates",
-    "fmi3EnterContinuousTimeMode",
-    "fmi3CompletedIntegratorStep",
-    "fmi3SetTime",
-    "fmi3SetContinuousStates",
-    "fmi3GetContinuousStateDerivatives",
-    "fmi3GetEventIndicators",
-    "fmi3GetContinuousStates",
-    "fmi3GetNominalsOfContinuousStates",
-    "fmi3GetNumberOfEventIndicators",
-    "fmi3GetNumberOfContinuousStates",
-    "fmi3EnterStepMode",
-    "fmi3GetOutputDerivatives",
-    "fmi3DoStep",
-    "fmi3ActivateModelPartition",
-];
+pub const FMI3_FUNCTIONS: &[&str] = crate::__fmi3_functions!(crate::__fmi_names);
+/// Every exported FMI 3.0 signature as written here, for the header check.
+pub const FMI3_SIGNATURES: &[FnSig] = crate::__fmi3_functions!(crate::__fmi_signatures);
+/// The structs of the bindings (FMI 3.0 has none), for the header check.
+pub const FMI3_STRUCTS: &[crate::ffi::StructDef] = &[];
 
+/// The allowed states of each implemented function (FMI 3.0 §4.2 state
+/// machine, the Reference-FMUs' `MASK_fmi3*`); stubs accept every state and
+/// refuse the call.
+pub mod allowed {
+    use crate::instance::{mask::*, Mask};
+    pub const fmi3SetDebugLogging: Mask = ANY;
+    pub const fmi3EnterInitializationMode: Mask = INSTANTIATED;
+    pub const fmi3ExitInitializationMode: Mask = INITIALIZATION_MODE;
+    pub const fmi3Terminate: Mask = STEP_MODE;
+    pub const fmi3Reset: Mask = ANY;
+    pub const fmi3EnterConfigurationMode: Mask = INSTANTIATED | STEP_MODE;
+    pub const fmi3ExitConfigurationMode: Mask = CONFIGURATION_MODE | RECONFIGURATION_MODE;
+    /// Getters: every state but Fatal (FMI 3.0 allows them from Instantiated on).
+    pub const GET: Mask = ANY;
+    /// Setters: which variable in which state is [`crate::instance::Core::check_settable`].
+    pub const SET: Mask = ANY;
+    pub const CLOCKS: Mask = ANY;
+    pub const fmi3GetNumberOfVariableDependencies: Mask = ANY;
+    pub const fmi3GetVariableDependencies: Mask = ANY;
+    pub const fmi3GetFMUState: Mask = ANY;
+    pub const fmi3SetFMUState: Mask = ANY;
+    pub const fmi3FreeFMUState: Mask = ANY;
+    pub const fmi3SerializedFMUStateSize: Mask = ANY;
+    pub const fmi3SerializeFMUState: Mask = ANY;
+    pub const fmi3DeserializeFMUState: Mask = ANY;
+    pub const fmi3DoStep: Mask = STEP_MODE;
+}
+
+/// The implemented FMI 3.0 functions. See the [module's safety contract](self).
 pub mod imp {
     use super::*;
     use crate::ffi::*;
@@ -152,10 +213,21 @@ pub mod imp {
     use crate::registry::{find_model, ModelEntry, VR_TIME};
     use std::panic::{catch_unwind, AssertUnwindSafe};
 
-    const VERSION: &[u8] = b"3.0\0";
+    const VERSION: &std::ffi::CStr = c"3.0";
 
+    /// Run `$body` on the instance under the allowed-state mask `$mask`.
+    macro_rules! call {
+        ($f:expr, $mask:expr, $c:expr, |$core:ident| $body:expr) => {{
+            let body = |$core: &mut Core| $body;
+            // SAFETY: `$c` is NULL or a live instance (module contract).
+            unsafe { with_core($c, $f, $mask, body) as fmi3Status }
+        }};
+    }
+
+    /// # Safety
+    /// None (no arguments); unsafe only for the uniform export signature.
     pub unsafe fn fmi3GetVersion() -> *const c_char {
-        VERSION.as_ptr() as *const c_char
+        VERSION.as_ptr()
     }
 
     fn make_sink(cb: fmi3LogMessageCallback, env: fmi3InstanceEnvironment) -> Sink {
@@ -163,6 +235,8 @@ pub mod imp {
             if let Some(f) = cb {
                 let c = c_string(cat);
                 let m = c_string(msg);
+                // SAFETY: the importer's callback, called as fmi3LogMessageCallback
+                // with NUL-terminated strings.
                 unsafe { f(env, status as fmi3Status, c.as_ptr(), m.as_ptr()) };
             }
         })
@@ -180,6 +254,8 @@ pub mod imp {
         std::ptr::null_mut()
     }
 
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3InstantiateModelExchange(
         _instanceName: fmi3String,
         _instantiationToken: fmi3String,
@@ -197,6 +273,8 @@ pub mod imp {
         )
     }
 
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3InstantiateScheduledExecution(
         _instanceName: fmi3String,
         _instantiationToken: fmi3String,
@@ -217,6 +295,8 @@ pub mod imp {
         )
     }
 
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3InstantiateCoSimulation(
         models: &'static [ModelEntry],
         instanceName: fmi3String,
@@ -234,9 +314,10 @@ pub mod imp {
     ) -> fmi3Instance {
         let f = "fmi3InstantiateCoSimulation";
         let r = catch_unwind(AssertUnwindSafe(|| {
-            let name = match str_arg(instanceName, "instanceName") {
+            // SAFETY: NULL or NUL-terminated (contract), as for the other strings below.
+            let name = match unsafe { str_arg(instanceName, "instanceName") } {
                 Ok(n) => n.to_string(),
-                Err(e) => return refuse(logMessage, instanceEnvironment, f, &e),
+                Err(e) => return refuse(logMessage, instanceEnvironment, f, &e.to_string()),
             };
             if eventModeUsed {
                 return refuse(
@@ -246,9 +327,10 @@ pub mod imp {
                     "eventModeUsed=true is not supported (hasEventMode=false)",
                 );
             }
-            let token = match str_arg(instantiationToken, "instantiationToken") {
+            // SAFETY: as above.
+            let token = match unsafe { str_arg(instantiationToken, "instantiationToken") } {
                 Ok(t) => t,
-                Err(e) => return refuse(logMessage, instanceEnvironment, f, &e),
+                Err(e) => return refuse(logMessage, instanceEnvironment, f, &e.to_string()),
             };
             let Some(entry) = find_model(models, token) else {
                 let known: Vec<&str> = models.iter().map(|m| m.token).collect();
@@ -264,9 +346,10 @@ pub mod imp {
             let resource_dir = if resourcePath.is_null() {
                 None
             } else {
-                match str_arg(resourcePath, "resourcePath") {
+                // SAFETY: as above.
+                match unsafe { str_arg(resourcePath, "resourcePath") } {
                     Ok(p) => Some(std::path::PathBuf::from(p)).filter(|p| p.is_dir()),
-                    Err(e) => return refuse(logMessage, instanceEnvironment, f, &e),
+                    Err(e) => return refuse(logMessage, instanceEnvironment, f, &e.to_string()),
                 }
             };
             let ctx = InstanceContext {
@@ -289,21 +372,15 @@ pub mod imp {
         r.unwrap_or(std::ptr::null_mut())
     }
 
+    /// # Safety
+    /// See the [module contract](self); `instance` must not be used afterwards.
     pub unsafe fn fmi3FreeInstance(instance: fmi3Instance) {
-        if instance.is_null() {
-            return;
-        }
-        let _ = catch_unwind(AssertUnwindSafe(|| {
-            let p = instance as *mut Core;
-            if (*p).magic != INSTANCE_MAGIC {
-                return;
-            }
-            (*p).trace(|| "fmi3FreeInstance".into());
-            (*p).magic = 0;
-            drop(Box::from_raw(p));
-        }));
+        // SAFETY: module contract.
+        unsafe { free_instance(instance, "fmi3FreeInstance") }
     }
 
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3SetDebugLogging(
         instance: fmi3Instance,
         loggingOn: fmi3Boolean,
@@ -311,16 +388,22 @@ pub mod imp {
         categories: *const fmi3String,
     ) -> fmi3Status {
         let f = "fmi3SetDebugLogging";
-        with_core(instance, f, |core| {
-            let cats = arg(core, f, slice_arg(categories, nCategories, "categories"))?;
+        call!(f, allowed::fmi3SetDebugLogging, instance, |core| {
+            // SAFETY: `categories` holds nCategories strings (contract).
+            let cats = arg(core, f, unsafe {
+                slice_arg(categories, nCategories, "categories")
+            })?;
             let mut names = Vec::with_capacity(cats.len());
             for &p in cats {
-                names.push(arg(core, f, str_arg(p, "category"))?.to_string());
+                // SAFETY: as above.
+                names.push(arg(core, f, unsafe { str_arg(p, "category") })?);
             }
             core.set_debug_logging(f, loggingOn, &names)
-        }) as fmi3Status
+        })
     }
 
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3EnterInitializationMode(
         instance: fmi3Instance,
         _toleranceDefined: fmi3Boolean,
@@ -330,320 +413,198 @@ pub mod imp {
         stopTime: fmi3Float64,
     ) -> fmi3Status {
         let f = "fmi3EnterInitializationMode";
-        with_core(instance, f, |core| {
-            core.enter_initialization(
-                f,
-                startTime,
-                if stopTimeDefined {
-                    Some(stopTime)
-                } else {
-                    None
-                },
-            )
-        }) as fmi3Status
+        call!(f, allowed::fmi3EnterInitializationMode, instance, |core| {
+            core.enter_initialization(f, startTime, stopTimeDefined.then_some(stopTime))
+        })
     }
-    pub unsafe fn fmi3ExitInitializationMode(instance: fmi3Instance) -> fmi3Status {
-        with_core(instance, "fmi3ExitInitializationMode", |core| {
-            core.exit_initialization("fmi3ExitInitializationMode")
-        }) as fmi3Status
+
+    /// The life-cycle functions without arguments: one `Core` method each.
+    macro_rules! lifecycle {
+        ($($f:ident => $method:ident;)*) => {$(
+            /// # Safety
+            /// See the [module contract](self).
+            pub unsafe fn $f(instance: fmi3Instance) -> fmi3Status {
+                call!(stringify!($f), allowed::$f, instance, |core| core.$method(stringify!($f)))
+            }
+        )*};
     }
-    pub unsafe fn fmi3Terminate(instance: fmi3Instance) -> fmi3Status {
-        with_core(instance, "fmi3Terminate", |core| {
-            core.terminate("fmi3Terminate")
-        }) as fmi3Status
-    }
-    pub unsafe fn fmi3Reset(instance: fmi3Instance) -> fmi3Status {
-        with_core(instance, "fmi3Reset", |core| core.reset("fmi3Reset")) as fmi3Status
-    }
-    pub unsafe fn fmi3EnterConfigurationMode(instance: fmi3Instance) -> fmi3Status {
-        with_core(instance, "fmi3EnterConfigurationMode", |core| {
-            core.enter_configuration("fmi3EnterConfigurationMode")
-        }) as fmi3Status
-    }
-    pub unsafe fn fmi3ExitConfigurationMode(instance: fmi3Instance) -> fmi3Status {
-        with_core(instance, "fmi3ExitConfigurationMode", |core| {
-            core.exit_configuration("fmi3ExitConfigurationMode")
-        }) as fmi3Status
+    lifecycle! {
+        fmi3ExitInitializationMode => exit_initialization;
+        fmi3Terminate => terminate;
+        fmi3Reset => reset;
+        fmi3EnterConfigurationMode => enter_configuration;
+        fmi3ExitConfigurationMode => exit_configuration;
     }
 
     // ---- get / set ----------------------------------------------------------
 
-    /// Resolve VRs to variables (None = time) for the requested type; returns
-    /// the targets and their total element count.
-    fn resolve(
-        core: &Core,
-        f: &str,
-        vrs: &[fmi3ValueReference],
-        kind: Option<VarKind>,
-        type_name: &str,
-    ) -> R<(Vec<Option<usize>>, usize)> {
-        let mut out = Vec::with_capacity(vrs.len());
-        let mut n = 0usize;
-        for &vr in vrs {
-            if vr == VR_TIME {
-                if kind != Some(VarKind::Float64) {
-                    return Err(core.fail(
-                        f,
-                        format!("value reference {vr} (time) is a Float64, not {type_name}"),
-                    ));
-                }
-                out.push(None);
-                n += 1;
-                continue;
-            }
-            match core.layout.fmi3_lookup(vr) {
-                None => return Err(core.fail(f, format!("unknown value reference {vr}"))),
-                Some(var) => {
-                    let v = &core.layout.vars[var];
-                    if Some(v.kind) != kind {
-                        return Err(core.fail(
-                            f,
-                            format!(
-                                "value reference {vr} ({}) is of type {}, not {type_name}",
-                                v.name,
-                                Core::kind_name(v.kind)
-                            ),
-                        ));
-                    }
-                    out.push(Some(var));
-                    n += v.len;
-                }
-            }
-        }
-        Ok((out, n))
-    }
-
-    unsafe fn get_values<T>(
-        instance: fmi3Instance,
-        f: &'static str,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        values: *mut T,
-        nValues: usize,
-        kind: Option<VarKind>,
-        type_name: &'static str,
-        conv: impl Fn(Val) -> T,
-    ) -> fmi3Status {
-        with_core(instance, f, |core| {
-            core.check_get(f)?;
-            let vrs = arg(core, f, slice_arg(vr, nvr, "valueReferences"))?;
-            let (targets, n) = resolve(core, f, vrs, kind, type_name)?;
-            if n != nValues {
-                return Err(core.fail(
-                    f,
-                    format!("nValues is {nValues}, but the value references have {n} elements"),
-                ));
-            }
-            let out = arg(core, f, slice_mut_arg(values, nValues, "values"))?;
-            let mut k = 0;
-            for t in targets {
-                match t {
-                    None => {
-                        out[k] = conv(Val::F64(core.time));
-                        k += 1;
-                    }
-                    Some(var) => {
-                        for e in 0..core.layout.vars[var].len {
-                            out[k] = conv(core.get_elem(f, var, e)?);
-                            k += 1;
-                        }
-                    }
-                }
-            }
-            Ok(())
-        }) as fmi3Status
-    }
-
-    unsafe fn set_values<T: Copy>(
-        instance: fmi3Instance,
-        f: &'static str,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        values: *const T,
-        nValues: usize,
-        kind: Option<VarKind>,
-        type_name: &'static str,
-        conv: impl Fn(&Core, T) -> R<Val>,
-    ) -> fmi3Status {
-        with_core(instance, f, |core| {
-            let vrs = arg(core, f, slice_arg(vr, nvr, "valueReferences"))?;
-            let (targets, n) = resolve(core, f, vrs, kind, type_name)?;
-            if n != nValues {
-                return Err(core.fail(
-                    f,
-                    format!("nValues is {nValues}, but the value references have {n} elements"),
-                ));
-            }
-            let vals = arg(core, f, slice_arg(values, nValues, "values"))?;
-            let mut staged = Vec::with_capacity(nValues);
-            let mut k = 0;
-            for t in targets {
-                let Some(var) = t else {
-                    return Err(core.fail(
-                        f,
-                        "time (value reference 0) is the independent variable and cannot be set",
-                    ));
-                };
-                core.check_settable(f, var)?;
-                for e in 0..core.layout.vars[var].len {
-                    staged.push((var, e, conv(core, vals[k])?));
-                    k += 1;
-                }
-            }
-            for (var, e, v) in staged {
-                core.set_elem(f, var, e, v)?;
-            }
-            Ok(())
-        }) as fmi3Status
-    }
-
-    macro_rules! absent_type {
-        ($get:ident, $set:ident, $t:ty, $name:literal) => {
+    /// Get*/Set* of a type the model has variables of: C element `$c_t`, model type `$t`.
+    macro_rules! typed {
+        ($get:ident, $set:ident, $c_t:ty as $raw:ty, $t:ty, $kind:ident, |$g:ident| $to_c:expr, |$s:ident| $from_c:expr) => {
+            /// # Safety
+            /// See the [module contract](self).
             pub unsafe fn $get(
                 instance: fmi3Instance,
                 vr: *const fmi3ValueReference,
                 nvr: usize,
-                values: *mut $t,
+                values: *mut $c_t,
                 nValues: usize,
             ) -> fmi3Status {
-                get_values(
-                    instance,
-                    stringify!($get),
-                    vr,
-                    nvr,
-                    values,
-                    nValues,
-                    None,
-                    $name,
-                    |_| <$t>::default(),
-                )
+                let f = stringify!($get);
+                call!(f, allowed::GET, instance, |core| {
+                    // SAFETY: `vr` has nvr readable elements (contract).
+                    let vrs = arg(core, f, unsafe { slice_arg(vr, nvr, "valueReferences") })?;
+                    let k = Some(VarKind::$kind);
+                    core.fmi3_count(f, vrs, k, stringify!($kind), nValues)?;
+                    // SAFETY: `values` has nValues writable elements (contract).
+                    let out = unsafe { slice_mut_arg(values as *mut $raw, nValues, "values") };
+                    let out = arg(core, f, out)?;
+                    core.fmi3_get(f, vrs, |i, $g: $t| out[i] = $to_c)
+                })
             }
+            /// # Safety
+            /// See the [module contract](self).
             pub unsafe fn $set(
                 instance: fmi3Instance,
                 vr: *const fmi3ValueReference,
                 nvr: usize,
-                values: *const $t,
+                values: *const $c_t,
                 nValues: usize,
             ) -> fmi3Status {
-                set_values(
-                    instance,
-                    stringify!($set),
-                    vr,
-                    nvr,
-                    values,
-                    nValues,
-                    None,
-                    $name,
-                    |core, _| {
-                        Err(core.fail(
-                            stringify!($set),
-                            concat!("this FMU has no ", $name, " variables"),
-                        ))
-                    },
-                )
+                let f = stringify!($set);
+                call!(f, allowed::SET, instance, |core| {
+                    // SAFETY: `vr` has nvr readable elements (contract).
+                    let vrs = arg(core, f, unsafe { slice_arg(vr, nvr, "valueReferences") })?;
+                    let k = Some(VarKind::$kind);
+                    core.fmi3_count(f, vrs, k, stringify!($kind), nValues)?;
+                    // SAFETY: `values` has nValues readable elements (contract).
+                    let vals = unsafe { slice_arg(values as *const $raw, nValues, "values") };
+                    let vals = arg(core, f, vals)?;
+                    core.fmi3_set(f, vrs, |_core, i| {
+                        let $s = vals[i];
+                        Ok($from_c)
+                    })
+                })
             }
         };
     }
-    absent_type!(fmi3GetFloat32, fmi3SetFloat32, fmi3Float32, "Float32");
-    absent_type!(fmi3GetInt8, fmi3SetInt8, fmi3Int8, "Int8");
-    absent_type!(fmi3GetUInt8, fmi3SetUInt8, fmi3UInt8, "UInt8");
-    absent_type!(fmi3GetInt16, fmi3SetInt16, fmi3Int16, "Int16");
-    absent_type!(fmi3GetUInt16, fmi3SetUInt16, fmi3UInt16, "UInt16");
-    absent_type!(fmi3GetUInt32, fmi3SetUInt32, fmi3UInt32, "UInt32");
-    absent_type!(fmi3GetInt64, fmi3SetInt64, fmi3Int64, "Int64");
-    absent_type!(fmi3GetUInt64, fmi3SetUInt64, fmi3UInt64, "UInt64");
+    typed!(
+        fmi3GetFloat64,
+        fmi3SetFloat64,
+        fmi3Float64 as f64,
+        f64,
+        Float64,
+        |x| x,
+        |x| x
+    );
+    typed!(
+        fmi3GetInt32,
+        fmi3SetInt32,
+        fmi3Int32 as i32,
+        i32,
+        Int32,
+        |x| x,
+        |x| x
+    );
+    // Booleans are accessed as bytes: a C caller may pass values other than 0/1,
+    // which would be UB as Rust bool.
+    typed!(
+        fmi3GetBoolean,
+        fmi3SetBoolean,
+        fmi3Boolean as u8,
+        bool,
+        Boolean,
+        |x| x as u8,
+        |x| x != 0
+    );
 
-    pub unsafe fn fmi3GetFloat64(
+    /// Get* of a type this FMU has no variables of: only the empty request succeeds.
+    ///
+    /// # Safety
+    /// See the [module contract](self).
+    unsafe fn absent_get<T>(
         instance: fmi3Instance,
+        f: &'static str,
+        name: &'static str,
         vr: *const fmi3ValueReference,
         nvr: usize,
-        values: *mut fmi3Float64,
+        values: *mut T,
         nValues: usize,
     ) -> fmi3Status {
-        get_values(
-            instance,
-            "fmi3GetFloat64",
-            vr,
-            nvr,
-            values,
-            nValues,
-            Some(VarKind::Float64),
-            "Float64",
-            |v| if let Val::F64(x) = v { x } else { f64::NAN },
-        )
-    }
-    pub unsafe fn fmi3GetInt32(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        values: *mut fmi3Int32,
-        nValues: usize,
-    ) -> fmi3Status {
-        get_values(
-            instance,
-            "fmi3GetInt32",
-            vr,
-            nvr,
-            values,
-            nValues,
-            Some(VarKind::Int32),
-            "Int32",
-            |v| if let Val::I32(x) = v { x } else { 0 },
-        )
-    }
-    pub unsafe fn fmi3GetBoolean(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        values: *mut fmi3Boolean,
-        nValues: usize,
-    ) -> fmi3Status {
-        get_values(
-            instance,
-            "fmi3GetBoolean",
-            vr,
-            nvr,
-            values,
-            nValues,
-            Some(VarKind::Boolean),
-            "Boolean",
-            |v| matches!(v, Val::Bool(true)),
-        )
-    }
-    pub unsafe fn fmi3GetString(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        values: *mut fmi3String,
-        nValues: usize,
-    ) -> fmi3Status {
-        let f = "fmi3GetString";
-        with_core(instance, f, |core| {
-            core.check_get(f)?;
-            let vrs = arg(core, f, slice_arg(vr, nvr, "valueReferences"))?;
-            let (targets, n) = resolve(core, f, vrs, Some(VarKind::String), "String")?;
-            if n != nValues {
-                return Err(core.fail(
-                    f,
-                    format!("nValues is {nValues}, but the value references have {n} elements"),
-                ));
-            }
-            let out = arg(core, f, slice_mut_arg(values, nValues, "values"))?;
-            let mut buf = Vec::with_capacity(n);
-            for var in targets.into_iter().flatten() {
-                for e in 0..core.layout.vars[var].len {
-                    if let Val::Str(s) = core.get_elem(f, var, e)? {
-                        buf.push(c_string(&s));
-                    }
-                }
-            }
-            core.string_buf = buf;
-            for (i, s) in core.string_buf.iter().enumerate() {
-                out[i] = s.as_ptr();
-            }
+        call!(f, allowed::GET, instance, |core| {
+            // SAFETY: `vr` has nvr readable elements (contract).
+            let vrs = arg(core, f, unsafe { slice_arg(vr, nvr, "valueReferences") })?;
+            core.fmi3_count(f, vrs, None, name, nValues)?;
+            // SAFETY: `values` has nValues writable elements (contract).
+            arg(core, f, unsafe { slice_mut_arg(values, nValues, "values") })?;
             Ok(())
-        }) as fmi3Status
+        })
     }
+
+    /// Set* of a type this FMU has no variables of: only the empty request succeeds.
+    ///
+    /// # Safety
+    /// See the [module contract](self).
+    unsafe fn absent_set<T>(
+        instance: fmi3Instance,
+        f: &'static str,
+        name: &'static str,
+        vr: *const fmi3ValueReference,
+        nvr: usize,
+        values: *const T,
+        nValues: usize,
+    ) -> fmi3Status {
+        call!(f, allowed::SET, instance, |core| {
+            // SAFETY: `vr` has nvr readable elements (contract).
+            let vrs = arg(core, f, unsafe { slice_arg(vr, nvr, "valueReferences") })?;
+            core.fmi3_count(f, vrs, None, name, nValues)?;
+            // SAFETY: `values` has nValues readable elements (contract).
+            arg(core, f, unsafe { slice_arg(values, nValues, "values") })?;
+            Ok(())
+        })
+    }
+
+    macro_rules! absent {
+        ($($get:ident, $set:ident, $c_t:ty, $name:literal;)*) => {$(
+            /// # Safety
+            /// See the [module contract](self).
+            pub unsafe fn $get(
+                instance: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                nvr: usize,
+                values: *mut $c_t,
+                nValues: usize,
+            ) -> fmi3Status {
+                // SAFETY: module contract.
+                unsafe { absent_get(instance, stringify!($get), $name, vr, nvr, values, nValues) }
+            }
+            /// # Safety
+            /// See the [module contract](self).
+            pub unsafe fn $set(
+                instance: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                nvr: usize,
+                values: *const $c_t,
+                nValues: usize,
+            ) -> fmi3Status {
+                // SAFETY: module contract.
+                unsafe { absent_set(instance, stringify!($set), $name, vr, nvr, values, nValues) }
+            }
+        )*};
+    }
+    absent! {
+        fmi3GetFloat32, fmi3SetFloat32, fmi3Float32, "Float32";
+        fmi3GetInt8, fmi3SetInt8, fmi3Int8, "Int8";
+        fmi3GetUInt8, fmi3SetUInt8, fmi3UInt8, "UInt8";
+        fmi3GetInt16, fmi3SetInt16, fmi3Int16, "Int16";
+        fmi3GetUInt16, fmi3SetUInt16, fmi3UInt16, "UInt16";
+        fmi3GetUInt32, fmi3SetUInt32, fmi3UInt32, "UInt32";
+        fmi3GetInt64, fmi3SetInt64, fmi3Int64, "Int64";
+        fmi3GetUInt64, fmi3SetUInt64, fmi3UInt64, "UInt64";
+    }
+
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3GetBinary(
         instance: fmi3Instance,
         vr: *const fmi3ValueReference,
@@ -652,100 +613,12 @@ pub mod imp {
         values: *mut fmi3Binary,
         nValues: usize,
     ) -> fmi3Status {
-        get_values(
-            instance,
-            "fmi3GetBinary",
-            vr,
-            nvr,
-            values,
-            nValues,
-            None,
-            "Binary",
-            |_| std::ptr::null(),
-        )
+        let f = "fmi3GetBinary";
+        // SAFETY: module contract (the sizes are never written: no Binary variables).
+        unsafe { absent_get(instance, f, "Binary", vr, nvr, values, nValues) }
     }
-
-    pub unsafe fn fmi3SetFloat64(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        values: *const fmi3Float64,
-        nValues: usize,
-    ) -> fmi3Status {
-        set_values(
-            instance,
-            "fmi3SetFloat64",
-            vr,
-            nvr,
-            values,
-            nValues,
-            Some(VarKind::Float64),
-            "Float64",
-            |_, x| Ok(Val::F64(x)),
-        )
-    }
-    pub unsafe fn fmi3SetInt32(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        values: *const fmi3Int32,
-        nValues: usize,
-    ) -> fmi3Status {
-        set_values(
-            instance,
-            "fmi3SetInt32",
-            vr,
-            nvr,
-            values,
-            nValues,
-            Some(VarKind::Int32),
-            "Int32",
-            |_, x| Ok(Val::I32(x)),
-        )
-    }
-    pub unsafe fn fmi3SetBoolean(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        values: *const fmi3Boolean,
-        nValues: usize,
-    ) -> fmi3Status {
-        // read as bytes: a C caller may pass values other than 0/1, which would be UB as Rust bool
-        set_values(
-            instance,
-            "fmi3SetBoolean",
-            vr,
-            nvr,
-            values as *const u8,
-            nValues,
-            Some(VarKind::Boolean),
-            "Boolean",
-            |_, x| Ok(Val::Bool(x != 0)),
-        )
-    }
-    pub unsafe fn fmi3SetString(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        values: *const fmi3String,
-        nValues: usize,
-    ) -> fmi3Status {
-        set_values(
-            instance,
-            "fmi3SetString",
-            vr,
-            nvr,
-            values,
-            nValues,
-            Some(VarKind::String),
-            "String",
-            |core, p| {
-                Ok(Val::Str(
-                    arg(core, "fmi3SetString", str_arg(p, "value"))?.to_string(),
-                ))
-            },
-        )
-    }
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3SetBinary(
         instance: fmi3Instance,
         vr: *const fmi3ValueReference,
@@ -754,131 +627,110 @@ pub mod imp {
         values: *const fmi3Binary,
         nValues: usize,
     ) -> fmi3Status {
-        set_values(
-            instance,
-            "fmi3SetBinary",
-            vr,
-            nvr,
-            values,
-            nValues,
-            None,
-            "Binary",
-            |core, _| Err(core.fail("fmi3SetBinary", "this FMU has no Binary variables")),
-        )
+        let f = "fmi3SetBinary";
+        // SAFETY: module contract (the sizes are never read: no Binary variables).
+        unsafe { absent_set(instance, f, "Binary", vr, nvr, values, nValues) }
+    }
+
+    /// # Safety
+    /// See the [module contract](self).
+    pub unsafe fn fmi3GetString(
+        instance: fmi3Instance,
+        vr: *const fmi3ValueReference,
+        nvr: usize,
+        values: *mut fmi3String,
+        nValues: usize,
+    ) -> fmi3Status {
+        let f = "fmi3GetString";
+        call!(f, allowed::GET, instance, |core| {
+            // SAFETY: `vr` has nvr readable elements (contract).
+            let vrs = arg(core, f, unsafe { slice_arg(vr, nvr, "valueReferences") })?;
+            core.fmi3_count(f, vrs, Some(VarKind::String), "String", nValues)?;
+            // SAFETY: `values` has nValues writable elements (contract).
+            let out = arg(core, f, unsafe { slice_mut_arg(values, nValues, "values") })?;
+            let mut targets = Vec::with_capacity(nValues);
+            for &v in vrs {
+                if let Some(var) = core.layout.fmi3_lookup(v) {
+                    targets.extend((0..core.layout.vars[var].len).map(|e| (var, e)));
+                }
+            }
+            let strings = core.get_strings(f, targets.into_iter())?;
+            for (o, s) in out.iter_mut().zip(strings) {
+                *o = s.as_ptr();
+            }
+            Ok(())
+        })
+    }
+
+    /// # Safety
+    /// See the [module contract](self).
+    pub unsafe fn fmi3SetString(
+        instance: fmi3Instance,
+        vr: *const fmi3ValueReference,
+        nvr: usize,
+        values: *const fmi3String,
+        nValues: usize,
+    ) -> fmi3Status {
+        let f = "fmi3SetString";
+        call!(f, allowed::SET, instance, |core| {
+            // SAFETY: `vr` has nvr readable elements (contract).
+            let vrs = arg(core, f, unsafe { slice_arg(vr, nvr, "valueReferences") })?;
+            core.fmi3_count(f, vrs, Some(VarKind::String), "String", nValues)?;
+            // SAFETY: `values` has nValues readable elements (contract).
+            let vals = arg(core, f, unsafe { slice_arg(values, nValues, "values") })?;
+            core.fmi3_set(f, vrs, |core, i| {
+                // SAFETY: each value is NULL or NUL-terminated (contract).
+                arg(core, f, unsafe { str_arg(vals[i], "value") })
+            })
+        })
     }
 
     // ---- clocks (none) -------------------------------------------------------------
 
     /// Clock functions: OK for an empty list, otherwise every VR is unknown
     /// or not a clock (this FMU declares no clocks).
-    unsafe fn no_clocks(
-        instance: fmi3Instance,
-        f: &'static str,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-    ) -> fmi3Status {
-        with_core(instance, f, |core| {
-            let vrs = arg(core, f, slice_arg(vr, nvr, "valueReferences"))?;
-            if let Some(&v) = vrs.first() {
-                let what = if v == VR_TIME || core.layout.fmi3_lookup(v).is_some() {
-                    "is not a clock"
-                } else {
-                    "is unknown"
-                };
-                return Err(core.fail(
-                    f,
-                    format!("value reference {v} {what}; this FMU declares no clocks"),
-                ));
+    macro_rules! no_clocks {
+        ($($f:ident($($a:ident: $t:ty),*);)*) => {$(
+            /// # Safety
+            /// See the [module contract](self).
+            pub unsafe fn $f(
+                instance: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                nvr: usize,
+                $($a: $t),*
+            ) -> fmi3Status {
+                let f = stringify!($f);
+                $(let _ = $a;)*
+                call!(f, allowed::CLOCKS, instance, |core| {
+                    // SAFETY: `vr` has nvr readable elements (contract).
+                    let vrs = arg(core, f, unsafe { slice_arg(vr, nvr, "valueReferences") })?;
+                    if let Some(&v) = vrs.first() {
+                        let what = if v == VR_TIME || core.layout.fmi3_lookup(v).is_some() {
+                            "is not a clock"
+                        } else {
+                            "is unknown"
+                        };
+                        return Err(core.fail(
+                            f,
+                            format!("value reference {v} {what}; this FMU declares no clocks"),
+                        ));
+                    }
+                    Ok(())
+                })
             }
-            Ok(())
-        }) as fmi3Status
+        )*};
     }
-
-    pub unsafe fn fmi3GetClock(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        _values: *mut fmi3Clock,
-    ) -> fmi3Status {
-        no_clocks(instance, "fmi3GetClock", vr, nvr)
-    }
-    pub unsafe fn fmi3SetClock(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        _values: *const fmi3Clock,
-    ) -> fmi3Status {
-        no_clocks(instance, "fmi3SetClock", vr, nvr)
-    }
-    pub unsafe fn fmi3GetIntervalDecimal(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        _intervals: *mut fmi3Float64,
-        _qualifiers: *mut fmi3IntervalQualifier,
-    ) -> fmi3Status {
-        no_clocks(instance, "fmi3GetIntervalDecimal", vr, nvr)
-    }
-    pub unsafe fn fmi3GetIntervalFraction(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        _counters: *mut fmi3UInt64,
-        _resolutions: *mut fmi3UInt64,
-        _qualifiers: *mut fmi3IntervalQualifier,
-    ) -> fmi3Status {
-        no_clocks(instance, "fmi3GetIntervalFraction", vr, nvr)
-    }
-    pub unsafe fn fmi3GetShiftDecimal(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        _shifts: *mut fmi3Float64,
-    ) -> fmi3Status {
-        no_clocks(instance, "fmi3GetShiftDecimal", vr, nvr)
-    }
-    pub unsafe fn fmi3GetShiftFraction(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        _counters: *mut fmi3UInt64,
-        _resolutions: *mut fmi3UInt64,
-    ) -> fmi3Status {
-        no_clocks(instance, "fmi3GetShiftFraction", vr, nvr)
-    }
-    pub unsafe fn fmi3SetIntervalDecimal(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        _intervals: *const fmi3Float64,
-    ) -> fmi3Status {
-        no_clocks(instance, "fmi3SetIntervalDecimal", vr, nvr)
-    }
-    pub unsafe fn fmi3SetIntervalFraction(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        _counters: *const fmi3UInt64,
-        _resolutions: *const fmi3UInt64,
-    ) -> fmi3Status {
-        no_clocks(instance, "fmi3SetIntervalFraction", vr, nvr)
-    }
-    pub unsafe fn fmi3SetShiftDecimal(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        _shifts: *const fmi3Float64,
-    ) -> fmi3Status {
-        no_clocks(instance, "fmi3SetShiftDecimal", vr, nvr)
-    }
-    pub unsafe fn fmi3SetShiftFraction(
-        instance: fmi3Instance,
-        vr: *const fmi3ValueReference,
-        nvr: usize,
-        _counters: *const fmi3UInt64,
-        _resolutions: *const fmi3UInt64,
-    ) -> fmi3Status {
-        no_clocks(instance, "fmi3SetShiftFraction", vr, nvr)
+    no_clocks! {
+        fmi3GetClock(values: *mut fmi3Clock);
+        fmi3SetClock(values: *const fmi3Clock);
+        fmi3GetIntervalDecimal(intervals: *mut fmi3Float64, qualifiers: *mut fmi3IntervalQualifier);
+        fmi3GetIntervalFraction(counters: *mut fmi3UInt64, resolutions: *mut fmi3UInt64, qualifiers: *mut fmi3IntervalQualifier);
+        fmi3GetShiftDecimal(shifts: *mut fmi3Float64);
+        fmi3GetShiftFraction(counters: *mut fmi3UInt64, resolutions: *mut fmi3UInt64);
+        fmi3SetIntervalDecimal(intervals: *const fmi3Float64);
+        fmi3SetIntervalFraction(counters: *const fmi3UInt64, resolutions: *const fmi3UInt64);
+        fmi3SetShiftDecimal(shifts: *const fmi3Float64);
+        fmi3SetShiftFraction(counters: *const fmi3UInt64, resolutions: *const fmi3UInt64);
     }
 
     // ---- dependencies ------------------------------------------------------------------
@@ -906,21 +758,31 @@ pub mod imp {
         Ok(d)
     }
 
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3GetNumberOfVariableDependencies(
         instance: fmi3Instance,
         valueReference: fmi3ValueReference,
         nDependencies: *mut usize,
     ) -> fmi3Status {
         let f = "fmi3GetNumberOfVariableDependencies";
-        with_core(instance, f, |core| {
-            if nDependencies.is_null() {
-                return Err(core.fail(f, "nDependencies is NULL"));
+        call!(
+            f,
+            allowed::fmi3GetNumberOfVariableDependencies,
+            instance,
+            |core| {
+                // SAFETY: NULL or valid (contract).
+                let Some(n) = (unsafe { nDependencies.as_mut() }) else {
+                    return Err(core.fail(f, "nDependencies is NULL"));
+                };
+                *n = deps_of(core, f, valueReference)?.len();
+                Ok(())
             }
-            *nDependencies = deps_of(core, f, valueReference)?.len();
-            Ok(())
-        }) as fmi3Status
+        )
     }
 
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3GetVariableDependencies(
         instance: fmi3Instance,
         dependent: fmi3ValueReference,
@@ -931,7 +793,7 @@ pub mod imp {
         nDependencies: usize,
     ) -> fmi3Status {
         let f = "fmi3GetVariableDependencies";
-        with_core(instance, f, |core| {
+        call!(f, allowed::fmi3GetVariableDependencies, instance, |core| {
             let d = deps_of(core, f, dependent)?;
             if d.len() != nDependencies {
                 return Err(core.fail(
@@ -939,34 +801,28 @@ pub mod imp {
                     format!("nDependencies is {nDependencies}, expected {}", d.len()),
                 ));
             }
-            let a = arg(
-                core,
-                f,
-                slice_mut_arg(
-                    elementIndicesOfDependent,
-                    nDependencies,
-                    "elementIndicesOfDependent",
-                ),
-            )?;
-            let b = arg(
-                core,
-                f,
-                slice_mut_arg(independents, nDependencies, "independents"),
-            )?;
-            let c = arg(
-                core,
-                f,
+            let n = nDependencies;
+            // SAFETY: each array has nDependencies writable elements (contract).
+            let a =
+                unsafe { slice_mut_arg(elementIndicesOfDependent, n, "elementIndicesOfDependent") };
+            let a = arg(core, f, a)?;
+            // SAFETY: as above.
+            let b = arg(core, f, unsafe {
+                slice_mut_arg(independents, n, "independents")
+            })?;
+            // SAFETY: as above.
+            let c = unsafe {
                 slice_mut_arg(
                     elementIndicesOfIndependents,
-                    nDependencies,
+                    n,
                     "elementIndicesOfIndependents",
-                ),
-            )?;
-            let k = arg(
-                core,
-                f,
-                slice_mut_arg(dependencyKinds, nDependencies, "dependencyKinds"),
-            )?;
+                )
+            };
+            let c = arg(core, f, c)?;
+            // SAFETY: as above.
+            let k = arg(core, f, unsafe {
+                slice_mut_arg(dependencyKinds, n, "dependencyKinds")
+            })?;
             for (i, vr) in d.into_iter().enumerate() {
                 a[i] = 0;
                 b[i] = vr;
@@ -974,96 +830,61 @@ pub mod imp {
                 k[i] = fmi3Dependent;
             }
             Ok(())
-        }) as fmi3Status
+        })
     }
 
     // ---- FMU state ----------------------------------------------------------------------
 
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3GetFMUState(
         instance: fmi3Instance,
         FMUState: *mut fmi3FMUState,
     ) -> fmi3Status {
         let f = "fmi3GetFMUState";
-        with_core(instance, f, |core| {
-            if FMUState.is_null() {
-                return Err(core.fail(f, "FMUState is NULL"));
-            }
-            let existing = *FMUState;
-            let idx = if existing.is_null() {
-                None
-            } else {
-                match core.find_state(existing) {
-                    Some(i) => Some(i),
-                    None => {
-                        return Err(
-                            core.fail(f, "*FMUState is neither NULL nor a state of this instance")
-                        )
-                    }
-                }
-            };
-            let snap = core.snapshot(f)?;
-            match idx {
-                Some(i) => *core.states[i] = snap,
-                None => {
-                    let b = Box::new(snap);
-                    *FMUState = &*b as *const SavedState as fmi3FMUState;
-                    core.states.push(b);
-                }
-            }
-            Ok(())
-        }) as fmi3Status
+        call!(f, allowed::fmi3GetFMUState, instance, |core| {
+            // SAFETY: NULL or a valid slot (contract).
+            core.get_fmu_state(f, "FMUState", unsafe { FMUState.as_mut() })
+        })
     }
 
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3SetFMUState(instance: fmi3Instance, FMUState: fmi3FMUState) -> fmi3Status {
         let f = "fmi3SetFMUState";
-        with_core(instance, f, |core| {
-            let Some(i) = core.find_state(FMUState) else {
-                return Err(core.fail(f, "FMUState is not a state of this instance"));
-            };
-            let s = (*core.states[i]).clone();
-            core.restore(f, &s)
-        }) as fmi3Status
+        call!(f, allowed::fmi3SetFMUState, instance, |core| core
+            .set_fmu_state(f, "FMUState", FMUState))
     }
 
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3FreeFMUState(
         instance: fmi3Instance,
         FMUState: *mut fmi3FMUState,
     ) -> fmi3Status {
         let f = "fmi3FreeFMUState";
-        with_core(instance, f, |core| {
-            if FMUState.is_null() {
-                return Err(core.fail(f, "FMUState is NULL"));
-            }
-            if (*FMUState).is_null() {
-                return Ok(());
-            }
-            let Some(i) = core.find_state(*FMUState) else {
-                return Err(core.fail(f, "*FMUState is not a state of this instance"));
-            };
-            core.states.remove(i);
-            *FMUState = std::ptr::null_mut();
-            Ok(())
-        }) as fmi3Status
+        call!(f, allowed::fmi3FreeFMUState, instance, |core| {
+            // SAFETY: NULL or a valid slot (contract).
+            core.free_fmu_state(f, "FMUState", unsafe { FMUState.as_mut() })
+        })
     }
 
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3SerializedFMUStateSize(
         instance: fmi3Instance,
         FMUState: fmi3FMUState,
         size: *mut usize,
     ) -> fmi3Status {
         let f = "fmi3SerializedFMUStateSize";
-        with_core(instance, f, |core| {
-            if size.is_null() {
-                return Err(core.fail(f, "size is NULL"));
-            }
-            let Some(i) = core.find_state(FMUState) else {
-                return Err(core.fail(f, "FMUState is not a state of this instance"));
-            };
-            *size = core.serialize_state(&core.states[i]).len();
-            Ok(())
-        }) as fmi3Status
+        call!(f, allowed::fmi3SerializedFMUStateSize, instance, |core| {
+            // SAFETY: NULL or valid (contract).
+            core.serialized_size(f, "FMUState", FMUState, unsafe { size.as_mut() })
+        })
     }
 
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3SerializeFMUState(
         instance: fmi3Instance,
         FMUState: fmi3FMUState,
@@ -1071,24 +892,16 @@ pub mod imp {
         size: usize,
     ) -> fmi3Status {
         let f = "fmi3SerializeFMUState";
-        with_core(instance, f, |core| {
-            let Some(i) = core.find_state(FMUState) else {
-                return Err(core.fail(f, "FMUState is not a state of this instance"));
-            };
-            let bytes = core.serialize_state(&core.states[i]);
-            if size != bytes.len() {
-                return Err(core.fail(f, format!("size is {size}, but the serialized state has {} bytes (see SerializedFMUStateSize)", bytes.len())));
-            }
-            let out = arg(
-                core,
-                f,
-                slice_mut_arg(serializedState, size, "serializedState"),
-            )?;
-            out.copy_from_slice(&bytes);
-            Ok(())
-        }) as fmi3Status
+        call!(f, allowed::fmi3SerializeFMUState, instance, |core| {
+            core.serialize_fmu_state(f, "FMUState", FMUState, size, || {
+                // SAFETY: `serializedState` has `size` writable bytes (contract).
+                unsafe { slice_mut_arg(serializedState, size, "serializedState") }
+            })
+        })
     }
 
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3DeserializeFMUState(
         instance: fmi3Instance,
         serializedState: *const fmi3Byte,
@@ -1096,28 +909,19 @@ pub mod imp {
         FMUState: *mut fmi3FMUState,
     ) -> fmi3Status {
         let f = "fmi3DeserializeFMUState";
-        with_core(instance, f, |core| {
-            if FMUState.is_null() {
-                return Err(core.fail(f, "FMUState is NULL"));
-            }
-            let bytes = arg(core, f, slice_arg(serializedState, size, "serializedState"))?;
-            let s = core.deserialize_state(f, bytes)?;
-            let existing = *FMUState;
-            if !existing.is_null() {
-                if let Some(i) = core.find_state(existing) {
-                    *core.states[i] = s;
-                    return Ok(());
-                }
-            }
-            let b = Box::new(s);
-            *FMUState = &*b as *const SavedState as fmi3FMUState;
-            core.states.push(b);
-            Ok(())
-        }) as fmi3Status
+        call!(f, allowed::fmi3DeserializeFMUState, instance, |core| {
+            // SAFETY: `serializedState` has `size` readable bytes (contract).
+            let bytes = unsafe { slice_arg(serializedState, size, "serializedState") };
+            // SAFETY: NULL or a valid slot (contract).
+            let slot = unsafe { FMUState.as_mut() };
+            core.deserialize_fmu_state(f, "FMUState", bytes, slot)
+        })
     }
 
     // ---- co-simulation ---------------------------------------------------------------------
 
+    /// # Safety
+    /// See the [module contract](self).
     pub unsafe fn fmi3DoStep(
         instance: fmi3Instance,
         currentCommunicationPoint: fmi3Float64,
@@ -1129,183 +933,39 @@ pub mod imp {
         lastSuccessfulTime: *mut fmi3Float64,
     ) -> fmi3Status {
         let f = "fmi3DoStep";
-        with_core(instance, f, |core| {
-            if eventHandlingNeeded.is_null()
-                || terminateSimulation.is_null()
-                || earlyReturn.is_null()
-                || lastSuccessfulTime.is_null()
-            {
+        call!(f, allowed::fmi3DoStep, instance, |core| {
+            // SAFETY: NULL or valid outputs (contract).
+            let outs = unsafe {
+                (
+                    eventHandlingNeeded.as_mut(),
+                    terminateSimulation.as_mut(),
+                    earlyReturn.as_mut(),
+                    lastSuccessfulTime.as_mut(),
+                )
+            };
+            let (Some(ev), Some(term), Some(early), Some(last)) = outs else {
                 return Err(core.fail(f, "an output argument is NULL"));
-            }
+            };
             let r = core.do_step(f, currentCommunicationPoint, communicationStepSize);
-            *eventHandlingNeeded = false;
-            *terminateSimulation = false;
-            *earlyReturn = false;
-            *lastSuccessfulTime = core.time;
+            *ev = false;
+            *term = false;
+            *early = false;
+            *last = core.time;
             r
-        }) as fmi3Status
+        })
     }
 
-    // ---- unsupported -----------------------------------------------------------------------
-
-    unsafe fn unsupported(
+    /// The generated stubs of the list: log `why`, return Error.
+    ///
+    /// # Safety
+    /// See the [module contract](self).
+    pub unsafe fn unsupported(
         instance: fmi3Instance,
         f: &'static str,
         why: &'static str,
     ) -> fmi3Status {
-        with_core(instance, f, |core| {
-            Err(core.fail(f, format!("not supported: {why}")))
-        }) as fmi3Status
-    }
-    const ME: &str = "Model Exchange function; this FMU implements Co-Simulation only";
-    const EV: &str = "this FMU has no event mode (hasEventMode=false) and no clocks";
-
-    pub unsafe fn fmi3EnterEventMode(instance: fmi3Instance) -> fmi3Status {
-        unsupported(instance, "fmi3EnterEventMode", EV)
-    }
-    pub unsafe fn fmi3EvaluateDiscreteStates(instance: fmi3Instance) -> fmi3Status {
-        unsupported(
-            instance,
-            "fmi3EvaluateDiscreteStates",
-            "providesEvaluateDiscreteStates=false",
-        )
-    }
-    pub unsafe fn fmi3UpdateDiscreteStates(
-        instance: fmi3Instance,
-        _discreteStatesNeedUpdate: *mut fmi3Boolean,
-        _terminateSimulation: *mut fmi3Boolean,
-        _nominalsOfContinuousStatesChanged: *mut fmi3Boolean,
-        _valuesOfContinuousStatesChanged: *mut fmi3Boolean,
-        _nextEventTimeDefined: *mut fmi3Boolean,
-        _nextEventTime: *mut fmi3Float64,
-    ) -> fmi3Status {
-        unsupported(instance, "fmi3UpdateDiscreteStates", EV)
-    }
-    pub unsafe fn fmi3EnterStepMode(instance: fmi3Instance) -> fmi3Status {
-        unsupported(
-            instance,
-            "fmi3EnterStepMode",
-            "only used with event mode; ExitInitializationMode enters Step Mode directly",
-        )
-    }
-    pub unsafe fn fmi3GetDirectionalDerivative(
-        instance: fmi3Instance,
-        _unknowns: *const fmi3ValueReference,
-        _nUnknowns: usize,
-        _knowns: *const fmi3ValueReference,
-        _nKnowns: usize,
-        _seed: *const fmi3Float64,
-        _nSeed: usize,
-        _sensitivity: *mut fmi3Float64,
-        _nSensitivity: usize,
-    ) -> fmi3Status {
-        unsupported(
-            instance,
-            "fmi3GetDirectionalDerivative",
-            "providesDirectionalDerivatives=false",
-        )
-    }
-    pub unsafe fn fmi3GetAdjointDerivative(
-        instance: fmi3Instance,
-        _unknowns: *const fmi3ValueReference,
-        _nUnknowns: usize,
-        _knowns: *const fmi3ValueReference,
-        _nKnowns: usize,
-        _seed: *const fmi3Float64,
-        _nSeed: usize,
-        _sensitivity: *mut fmi3Float64,
-        _nSensitivity: usize,
-    ) -> fmi3Status {
-        unsupported(
-            instance,
-            "fmi3GetAdjointDerivative",
-            "providesAdjointDerivatives=false",
-        )
-    }
-    pub unsafe fn fmi3GetOutputDerivatives(
-        instance: fmi3Instance,
-        _vr: *const fmi3ValueReference,
-        _nvr: usize,
-        _orders: *const fmi3Int32,
-        _values: *mut fmi3Float64,
-        _nValues: usize,
-    ) -> fmi3Status {
-        unsupported(
-            instance,
-            "fmi3GetOutputDerivatives",
-            "maxOutputDerivativeOrder=0",
-        )
-    }
-    pub unsafe fn fmi3ActivateModelPartition(
-        instance: fmi3Instance,
-        _clockReference: fmi3ValueReference,
-        _activationTime: fmi3Float64,
-    ) -> fmi3Status {
-        unsupported(
-            instance,
-            "fmi3ActivateModelPartition",
-            "Scheduled Execution is not supported",
-        )
-    }
-    pub unsafe fn fmi3EnterContinuousTimeMode(instance: fmi3Instance) -> fmi3Status {
-        unsupported(instance, "fmi3EnterContinuousTimeMode", ME)
-    }
-    pub unsafe fn fmi3CompletedIntegratorStep(
-        instance: fmi3Instance,
-        _noSetFMUStatePriorToCurrentPoint: fmi3Boolean,
-        _enterEventMode: *mut fmi3Boolean,
-        _terminateSimulation: *mut fmi3Boolean,
-    ) -> fmi3Status {
-        unsupported(instance, "fmi3CompletedIntegratorStep", ME)
-    }
-    pub unsafe fn fmi3SetTime(instance: fmi3Instance, _time: fmi3Float64) -> fmi3Status {
-        unsupported(instance, "fmi3SetTime", ME)
-    }
-    pub unsafe fn fmi3SetContinuousStates(
-        instance: fmi3Instance,
-        _continuousStates: *const fmi3Float64,
-        _nContinuousStates: usize,
-    ) -> fmi3Status {
-        unsupported(instance, "fmi3SetContinuousStates", ME)
-    }
-    pub unsafe fn fmi3GetContinuousStateDerivatives(
-        instance: fmi3Instance,
-        _derivatives: *mut fmi3Float64,
-        _nContinuousStates: usize,
-    ) -> fmi3Status {
-        unsupported(instance, "fmi3GetContinuousStateDerivatives", ME)
-    }
-    pub unsafe fn fmi3GetEventIndicators(
-        instance: fmi3Instance,
-        _eventIndicators: *mut fmi3Float64,
-        _nEventIndicators: usize,
-    ) -> fmi3Status {
-        unsupported(instance, "fmi3GetEventIndicators", ME)
-    }
-    pub unsafe fn fmi3GetContinuousStates(
-        instance: fmi3Instance,
-        _continuousStates: *mut fmi3Float64,
-        _nContinuousStates: usize,
-    ) -> fmi3Status {
-        unsupported(instance, "fmi3GetContinuousStates", ME)
-    }
-    pub unsafe fn fmi3GetNominalsOfContinuousStates(
-        instance: fmi3Instance,
-        _nominals: *mut fmi3Float64,
-        _nContinuousStates: usize,
-    ) -> fmi3Status {
-        unsupported(instance, "fmi3GetNominalsOfContinuousStates", ME)
-    }
-    pub unsafe fn fmi3GetNumberOfEventIndicators(
-        instance: fmi3Instance,
-        _nEventIndicators: *mut usize,
-    ) -> fmi3Status {
-        unsupported(instance, "fmi3GetNumberOfEventIndicators", ME)
-    }
-    pub unsafe fn fmi3GetNumberOfContinuousStates(
-        instance: fmi3Instance,
-        _nContinuousStates: *mut usize,
-    ) -> fmi3Status {
-        unsupported(instance, "fmi3GetNumberOfContinuousStates", ME)
+        call!(f, mask::ANY, instance, |core| Err(
+            core.fail(f, format!("not supported: {why}"))
+        ))
     }
 }

@@ -1,10 +1,14 @@
 //! Interface-independent instance core: state machine, logging, checked
-//! variable access, stepping and FMU state handling. The `fmi2` and `fmi3`
-//! modules are thin C-ABI adapters on top of this.
+//! variable access, stepping and the FMU-state bookkeeping. The `fmi2` and
+//! `fmi3` modules are thin C-ABI adapters on top of this: they borrow the C
+//! arguments, pick the allowed-state mask of the function from their table
+//! and call one method here.
 
+use crate::ffi::ArgError;
 use crate::model::*;
 use crate::registry::*;
 use crate::state_blob;
+use std::ffi::c_void;
 
 /// FMI status (numbering identical in FMI 2.0 and FMI 3.0; FMI 2.0's
 /// `fmi2Pending` is never returned).
@@ -36,25 +40,46 @@ pub enum St {
     Fatal,
 }
 
+const ALL_STATES: [St; 8] = [
+    St::Instantiated,
+    St::ConfigurationMode,
+    St::InitializationMode,
+    St::StepMode,
+    St::ReconfigurationMode,
+    St::Terminated,
+    St::Error,
+    St::Fatal,
+];
+
 impl St {
     pub fn code(self) -> u8 {
         self as u8
     }
     pub fn from_code(c: u8) -> Option<St> {
-        use St::*;
-        [
-            Instantiated,
-            ConfigurationMode,
-            InitializationMode,
-            StepMode,
-            ReconfigurationMode,
-            Terminated,
-            Error,
-            Fatal,
-        ]
-        .get(c as usize)
-        .copied()
+        ALL_STATES.get(c as usize).copied()
     }
+    /// This state's bit in a [`Mask`].
+    pub const fn bit(self) -> Mask {
+        1 << self as u8
+    }
+}
+
+/// A set of states in which a function may be called (as the Reference-FMUs'
+/// `MASK_*`); each adapter has one table of these, one entry per function.
+pub type Mask = u8;
+
+/// The bits of [`Mask`].
+pub mod mask {
+    use super::{Mask, St};
+    pub const INSTANTIATED: Mask = St::Instantiated.bit();
+    pub const CONFIGURATION_MODE: Mask = St::ConfigurationMode.bit();
+    pub const INITIALIZATION_MODE: Mask = St::InitializationMode.bit();
+    pub const STEP_MODE: Mask = St::StepMode.bit();
+    pub const RECONFIGURATION_MODE: Mask = St::ReconfigurationMode.bit();
+    pub const TERMINATED: Mask = St::Terminated.bit();
+    pub const ERROR: Mask = St::Error.bit();
+    /// Every state but Fatal (which the entry guard refuses before any mask).
+    pub const ANY: Mask = !St::Fatal.bit();
 }
 
 /// Where log messages go: (status, category, message). Built by the C adapters.
@@ -67,6 +92,7 @@ pub struct Logger {
 }
 
 impl Logger {
+    #[inline]
     pub fn enabled(&self, cat: usize) -> bool {
         // Errors and fatal errors are always reported so failures are never silent.
         cat == CAT_ERROR || cat == CAT_FATAL || (self.logging_on && self.cats[cat])
@@ -76,15 +102,6 @@ impl Logger {
             (self.sink)(status, LOG_CATEGORIES[cat].0, msg);
         }
     }
-}
-
-/// A value passed to/from the typed accessors.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Val {
-    F64(f64),
-    I32(i32),
-    Bool(bool),
-    Str(String),
 }
 
 /// Snapshot created by Get/DeSerialize FMUstate; owned by the instance.
@@ -98,6 +115,52 @@ pub struct SavedState {
     pub stop_time: Option<f64>,
     pub model: Vec<u8>,
 }
+
+/// A scalar type the typed accessors read (FMI 2.0 Real/Integer/Boolean/String,
+/// FMI 3.0 Float64/Int32/Boolean/String).
+pub trait GetValue: Sized {
+    const KIND: VarKind;
+    fn get(m: &mut dyn DynModel, var: usize, elem: usize) -> Result<Self, String>;
+    /// The value of `time` (VR 0) in this type: only Float64 has one.
+    fn from_time(_t: f64) -> Option<Self> {
+        None
+    }
+}
+/// A scalar type the typed accessors write.
+pub trait SetValue {
+    const KIND: VarKind;
+    fn set(self, m: &mut dyn DynModel, var: usize, elem: usize) -> Result<(), String>;
+}
+
+macro_rules! value_type {
+    ($t:ty, $set_t:ty, $kind:ident, $get:ident, $set:ident $(, $time:ident)?) => {
+        impl GetValue for $t {
+            const KIND: VarKind = VarKind::$kind;
+            #[inline]
+            fn get(m: &mut dyn DynModel, var: usize, elem: usize) -> Result<Self, String> {
+                m.$get(var, elem)
+            }
+            $(
+            #[inline]
+            fn from_time(t: f64) -> Option<Self> {
+                let $time = t;
+                Some($time)
+            }
+            )?
+        }
+        impl SetValue for $set_t {
+            const KIND: VarKind = VarKind::$kind;
+            #[inline]
+            fn set(self, m: &mut dyn DynModel, var: usize, elem: usize) -> Result<(), String> {
+                m.$set(var, elem, self)
+            }
+        }
+    };
+}
+value_type!(f64, f64, Float64, get_f64, set_f64, time);
+value_type!(i32, i32, Int32, get_i32, set_i32);
+value_type!(bool, bool, Boolean, get_bool, set_bool);
+value_type!(String, &str, String, get_str, set_str);
 
 pub const INSTANCE_MAGIC: u64 = 0x464d_4957_494e_5354; // "FMIWINST"
 
@@ -182,13 +245,16 @@ impl Core {
 
     // ---- logging -------------------------------------------------------
 
-    pub fn trace(&self, f: impl FnOnce() -> String) {
+    /// Log the call (category logCalls); free when the category is off.
+    #[inline]
+    pub fn trace(&self, fname: &str) {
         if self.logger.enabled(CAT_CALLS) {
-            self.logger.log(Status::Ok, CAT_CALLS, &f());
+            self.logger.log(Status::Ok, CAT_CALLS, fname);
         }
     }
 
     /// Log an error (state unchanged) and return the failure.
+    #[cold]
     pub fn fail(&self, fname: &str, msg: impl AsRef<str>) -> Fail {
         self.logger.log(
             Status::Error,
@@ -199,11 +265,13 @@ impl Core {
     }
 
     /// A model method failed: log and move to the Error state.
+    #[cold]
     fn model_fail(&mut self, fname: &str, msg: String) -> Fail {
         self.st = St::Error;
         self.fail(fname, format!("model error: {msg}"))
     }
 
+    #[cold]
     pub fn fatal(&mut self, fname: &str, msg: &str) -> Fail {
         self.st = St::Fatal;
         self.logger
@@ -211,21 +279,32 @@ impl Core {
         Fail(Status::Fatal)
     }
 
-    pub fn require(&self, fname: &str, allowed: &[St]) -> R {
-        if allowed.contains(&self.st) {
+    /// The call-sequence check: is the current state in `allowed`?
+    #[inline]
+    pub fn require(&self, fname: &str, allowed: Mask) -> R {
+        if allowed & self.st.bit() != 0 {
             Ok(())
         } else {
-            Err(self.fail(
-                fname,
-                format!(
-                    "illegal call in state {:?} (allowed in {:?})",
-                    self.st, allowed
-                ),
-            ))
+            Err(self.illegal_call(fname, allowed))
         }
     }
 
-    pub fn set_debug_logging(&mut self, fname: &str, on: bool, cats: &[String]) -> R {
+    #[cold]
+    fn illegal_call(&self, fname: &str, allowed: Mask) -> Fail {
+        let list: Vec<St> = ALL_STATES
+            .into_iter()
+            .filter(|s| allowed & s.bit() != 0)
+            .collect();
+        self.fail(
+            fname,
+            format!(
+                "illegal call in state {:?} (allowed in {:?})",
+                self.st, list
+            ),
+        )
+    }
+
+    pub fn set_debug_logging(&mut self, fname: &str, on: bool, cats: &[&str]) -> R {
         let mut mask = [cats.is_empty(); LOG_CATEGORIES.len()];
         for c in cats {
             match LOG_CATEGORIES.iter().position(|(n, _)| n == c) {
@@ -250,8 +329,7 @@ impl Core {
 
     // ---- life cycle ----------------------------------------------------
 
-    pub fn enter_initialization(&mut self, fname: &str, start: f64, stop: Option<f64>) -> R {
-        self.require(fname, &[St::Instantiated])?;
+    fn check_experiment(&self, fname: &str, start: f64, stop: Option<f64>) -> R {
         if !start.is_finite() {
             return Err(self.fail(fname, "startTime is not finite"));
         }
@@ -260,6 +338,20 @@ impl Core {
                 return Err(self.fail(fname, format!("stopTime {s} < startTime {start}")));
             }
         }
+        Ok(())
+    }
+
+    /// FMI 2.0 SetupExperiment: remember the experiment for EnterInitializationMode.
+    pub fn setup_experiment(&mut self, fname: &str, start: f64, stop: Option<f64>) -> R {
+        self.check_experiment(fname, start, stop)?;
+        self.start_time = start;
+        self.time = start;
+        self.stop_time = stop;
+        Ok(())
+    }
+
+    pub fn enter_initialization(&mut self, fname: &str, start: f64, stop: Option<f64>) -> R {
+        self.check_experiment(fname, start, stop)?;
         self.start_time = start;
         self.stop_time = stop;
         self.time = start;
@@ -276,7 +368,6 @@ impl Core {
     }
 
     pub fn exit_initialization(&mut self, fname: &str) -> R {
-        self.require(fname, &[St::InitializationMode])?;
         let lg = &self.logger;
         let sink = |l: LogLevel, m: &str| model_log(lg, l, m);
         let log = Log { sink: &sink };
@@ -290,7 +381,6 @@ impl Core {
     }
 
     pub fn terminate(&mut self, fname: &str) -> R {
-        self.require(fname, &[St::StepMode])?;
         let lg = &self.logger;
         let sink = |l: LogLevel, m: &str| model_log(lg, l, m);
         let log = Log { sink: &sink };
@@ -305,18 +395,6 @@ impl Core {
 
     /// Back to Instantiated with a freshly created model (all start values).
     pub fn reset(&mut self, fname: &str) -> R {
-        self.require(
-            fname,
-            &[
-                St::Instantiated,
-                St::ConfigurationMode,
-                St::InitializationMode,
-                St::StepMode,
-                St::ReconfigurationMode,
-                St::Terminated,
-                St::Error,
-            ],
-        )?;
         match (self.entry.create)(&self.ctx) {
             Ok(m) => {
                 self.model = m;
@@ -339,7 +417,6 @@ impl Core {
     }
 
     pub fn enter_configuration(&mut self, fname: &str) -> R {
-        self.require(fname, &[St::Instantiated, St::StepMode])?;
         let from_step = self.st == St::StepMode;
         if !self.has_structural(from_step) {
             return Err(self.fail(
@@ -359,8 +436,7 @@ impl Core {
         Ok(())
     }
 
-    pub fn exit_configuration(&mut self, fname: &str) -> R {
-        self.require(fname, &[St::ConfigurationMode, St::ReconfigurationMode])?;
+    pub fn exit_configuration(&mut self, _fname: &str) -> R {
         self.st = if self.st == St::ConfigurationMode {
             St::Instantiated
         } else {
@@ -370,8 +446,8 @@ impl Core {
     }
 
     /// Advance from `t` to `t + h`.
+    #[inline]
     pub fn do_step(&mut self, fname: &str, t: f64, h: f64) -> R {
-        self.require(fname, &[St::StepMode])?;
         if !h.is_finite() || h <= 0.0 {
             return Err(self.fail(
                 fname,
@@ -414,36 +490,15 @@ impl Core {
 
     // ---- variable access -------------------------------------------------
 
-    fn states_for_get(&self) -> &'static [St] {
-        if self.fmi == 2 {
-            &[
-                St::InitializationMode,
-                St::StepMode,
-                St::Terminated,
-                St::Error,
-            ]
-        } else {
-            &[
-                St::Instantiated,
-                St::ConfigurationMode,
-                St::InitializationMode,
-                St::StepMode,
-                St::ReconfigurationMode,
-                St::Terminated,
-                St::Error,
-            ]
-        }
-    }
-
-    pub fn check_get(&self, fname: &str) -> R {
-        let allowed = self.states_for_get();
-        self.require(fname, allowed)
-    }
-
     /// Is variable `var` settable in the current state? (Causality /
     /// variability / initial rules of FMI 2.0 §4.2.4 and FMI 3.0 §2.3.)
+    #[inline]
     pub fn check_settable(&self, fname: &str, var: usize) -> R {
         let v = &self.layout.vars[var];
+        // fast path of every step: an input in Step Mode
+        if v.causality == Causality::Input && self.st == St::StepMode {
+            return Ok(());
+        }
         let why = |s: &str| {
             Err(self.fail(
                 fname,
@@ -493,36 +548,268 @@ impl Core {
         }
     }
 
-    /// Read one element. Kind must have been checked by the caller.
-    pub fn get_elem(&mut self, fname: &str, var: usize, elem: usize) -> R<Val> {
-        let kind = self.layout.vars[var].kind;
-        let r = match kind {
-            VarKind::Float64 => self.model.get_f64(var, elem).map(Val::F64),
-            VarKind::Int32 => self.model.get_i32(var, elem).map(Val::I32),
-            VarKind::Boolean => self.model.get_bool(var, elem).map(Val::Bool),
-            VarKind::String => self.model.get_str(var, elem).map(Val::Str),
-        };
-        r.map_err(|e| self.model_fail(fname, e))
+    #[inline]
+    fn get_one<T: GetValue>(&mut self, fname: &str, var: usize, elem: usize) -> R<T> {
+        match T::get(&mut *self.model, var, elem) {
+            Ok(v) => Ok(v),
+            Err(e) => Err(self.model_fail(fname, e)),
+        }
     }
 
-    /// Write one element. Kind and settability must have been checked.
-    pub fn set_elem(&mut self, fname: &str, var: usize, elem: usize, v: Val) -> R {
-        let r = match v {
-            Val::F64(x) => self.model.set_f64(var, elem, x),
-            Val::I32(x) => self.model.set_i32(var, elem, x),
-            Val::Bool(x) => self.model.set_bool(var, elem, x),
-            Val::Str(x) => self.model.set_str(var, elem, &x),
-        };
-        r.map_err(|e| self.model_fail(fname, e))
+    #[inline]
+    fn set_one<T: SetValue>(&mut self, fname: &str, var: usize, elem: usize, v: T) -> R {
+        match v.set(&mut *self.model, var, elem) {
+            Ok(()) => Ok(()),
+            Err(e) => Err(self.model_fail(fname, e)),
+        }
+    }
+
+    /// FMI 2.0: resolve one VR for `kind`; `None` = time.
+    #[inline]
+    pub fn fmi2_target(&self, fname: &str, vr: u32, kind: VarKind) -> R<Option<(usize, usize)>> {
+        if vr == VR_TIME {
+            if kind != VarKind::Float64 {
+                return Err(self.fail(
+                    fname,
+                    format!(
+                        "value reference {vr} (time) is a Real, not {}",
+                        Core::kind_name(kind)
+                    ),
+                ));
+            }
+            return Ok(None);
+        }
+        match self.layout.fmi2_lookup(vr) {
+            None => Err(self.fail(fname, format!("unknown value reference {vr}"))),
+            Some((var, e)) => {
+                let k = self.layout.vars[var].kind;
+                if k != kind {
+                    return Err(self.fail(
+                        fname,
+                        format!(
+                            "value reference {vr} ({}) is of type {}, not {}",
+                            self.layout.fmi2_name(var, e),
+                            Core::kind_name(k),
+                            Core::kind_name(kind)
+                        ),
+                    ));
+                }
+                Ok(Some((var, e)))
+            }
+        }
+    }
+
+    /// FMI 2.0 Get*: one scalar per VR. All VRs are checked before any is read.
+    #[inline]
+    pub fn fmi2_get<T: GetValue>(
+        &mut self,
+        fname: &str,
+        vrs: &[u32],
+        mut put: impl FnMut(usize, T),
+    ) -> R {
+        for &vr in vrs {
+            self.fmi2_target(fname, vr, T::KIND)?;
+        }
+        for (i, &vr) in vrs.iter().enumerate() {
+            match self.fmi2_target(fname, vr, T::KIND)? {
+                None => put(i, self.time_value()?),
+                Some((var, e)) => {
+                    let v = self.get_one::<T>(fname, var, e)?;
+                    put(i, v)
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `time` as a `T`: the target checks let it through for Float64 only.
+    #[inline]
+    fn time_value<T: GetValue>(&self) -> R<T> {
+        T::from_time(self.time).ok_or(Fail(Status::Error))
+    }
+
+    /// FMI 2.0 Set*: one scalar per VR; every VR is resolved, and every value
+    /// checked and converted, before the first is written.
+    #[inline]
+    pub fn fmi2_set<'v, T: SetValue + 'v>(
+        &mut self,
+        fname: &str,
+        vrs: &[u32],
+        value: impl Fn(&Core, usize) -> R<T>,
+    ) -> R {
+        for &vr in vrs {
+            self.fmi2_target(fname, vr, T::KIND)?;
+        }
+        for (i, &vr) in vrs.iter().enumerate() {
+            let Some((var, _)) = self.fmi2_target(fname, vr, T::KIND)? else {
+                return Err(self.fail(
+                    fname,
+                    "time (value reference 0) is the independent variable and cannot be set",
+                ));
+            };
+            self.check_settable(fname, var)?;
+            value(self, i)?;
+        }
+        for (i, &vr) in vrs.iter().enumerate() {
+            if let Some((var, e)) = self.layout.fmi2_lookup(vr) {
+                let v = value(self, i)?;
+                self.set_one(fname, var, e, v)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// FMI 3.0: resolve one VR for `kind` (`None` = a type this FMU has no
+    /// variables of); `None` = time.
+    #[inline]
+    pub fn fmi3_target(
+        &self,
+        fname: &str,
+        vr: u32,
+        kind: Option<VarKind>,
+        type_name: &str,
+    ) -> R<Option<usize>> {
+        if vr == VR_TIME {
+            if kind != Some(VarKind::Float64) {
+                return Err(self.fail(
+                    fname,
+                    format!("value reference {vr} (time) is a Float64, not {type_name}"),
+                ));
+            }
+            return Ok(None);
+        }
+        match self.layout.fmi3_lookup(vr) {
+            None => Err(self.fail(fname, format!("unknown value reference {vr}"))),
+            Some(var) => {
+                let v = &self.layout.vars[var];
+                if Some(v.kind) != kind {
+                    return Err(self.fail(
+                        fname,
+                        format!(
+                            "value reference {vr} ({}) is of type {}, not {type_name}",
+                            v.name,
+                            Core::kind_name(v.kind)
+                        ),
+                    ));
+                }
+                Ok(Some(var))
+            }
+        }
+    }
+
+    /// FMI 3.0: resolve all VRs and check that they have `n_values` elements.
+    #[inline]
+    pub fn fmi3_count(
+        &self,
+        fname: &str,
+        vrs: &[u32],
+        kind: Option<VarKind>,
+        type_name: &str,
+        n_values: usize,
+    ) -> R {
+        let mut n = 0usize;
+        for &vr in vrs {
+            n += match self.fmi3_target(fname, vr, kind, type_name)? {
+                None => 1,
+                Some(var) => self.layout.vars[var].len,
+            };
+        }
+        if n != n_values {
+            return Err(self.fail(
+                fname,
+                format!("nValues is {n_values}, but the value references have {n} elements"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// FMI 3.0 Get* after [`Core::fmi3_count`]: arrays are serialized element by element.
+    #[inline]
+    pub fn fmi3_get<T: GetValue>(
+        &mut self,
+        fname: &str,
+        vrs: &[u32],
+        mut put: impl FnMut(usize, T),
+    ) -> R {
+        let mut k = 0;
+        for &vr in vrs {
+            match self.layout.fmi3_lookup(vr) {
+                None => {
+                    // time (the only VR fmi3_count let through without a variable)
+                    put(k, self.time_value()?);
+                    k += 1;
+                }
+                Some(var) => {
+                    for e in 0..self.layout.vars[var].len {
+                        let v = self.get_one::<T>(fname, var, e)?;
+                        put(k, v);
+                        k += 1;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// FMI 3.0 Set* after [`Core::fmi3_count`]: every value is checked and
+    /// converted before the first is written.
+    #[inline]
+    pub fn fmi3_set<'v, T: SetValue + 'v>(
+        &mut self,
+        fname: &str,
+        vrs: &[u32],
+        value: impl Fn(&Core, usize) -> R<T>,
+    ) -> R {
+        let mut k = 0;
+        for &vr in vrs {
+            let Some(var) = self.layout.fmi3_lookup(vr) else {
+                return Err(self.fail(
+                    fname,
+                    "time (value reference 0) is the independent variable and cannot be set",
+                ));
+            };
+            self.check_settable(fname, var)?;
+            for _ in 0..self.layout.vars[var].len {
+                value(self, k)?;
+                k += 1;
+            }
+        }
+        let mut k = 0;
+        for &vr in vrs {
+            if let Some(var) = self.layout.fmi3_lookup(vr) {
+                for e in 0..self.layout.vars[var].len {
+                    let v = value(self, k)?;
+                    self.set_one(fname, var, e, v)?;
+                    k += 1;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// GetString of both versions: keeps the strings until the next call.
+    pub fn get_strings(
+        &mut self,
+        fname: &str,
+        targets: impl Iterator<Item = (usize, usize)>,
+    ) -> R<&[std::ffi::CString]> {
+        let mut buf = Vec::new();
+        for (var, e) in targets {
+            let s: String = self.get_one(fname, var, e)?;
+            buf.push(crate::ffi::c_string(&s));
+        }
+        // strings stay valid until the next GetString call on this instance
+        self.string_buf = buf;
+        Ok(&self.string_buf)
     }
 
     // ---- FMU state -------------------------------------------------------
 
-    pub fn snapshot(&mut self, fname: &str) -> R<SavedState> {
-        let bytes = self
-            .model
-            .save_state()
-            .map_err(|e| self.model_fail(fname, e))?;
+    fn snapshot(&mut self, fname: &str) -> R<SavedState> {
+        let bytes = match self.model.save_state() {
+            Ok(b) => b,
+            Err(e) => return Err(self.model_fail(fname, e)),
+        };
         Ok(SavedState {
             fmi: self.fmi,
             token: self.entry.token.to_string(),
@@ -534,7 +821,7 @@ impl Core {
         })
     }
 
-    pub fn restore(&mut self, fname: &str, s: &SavedState) -> R {
+    fn restore(&mut self, fname: &str, s: &SavedState) -> R {
         if s.token != self.entry.token || s.fmi != self.fmi {
             return Err(self.fail(
                 fname,
@@ -552,17 +839,133 @@ impl Core {
         Ok(())
     }
 
-    pub fn find_state(&self, p: *const std::ffi::c_void) -> Option<usize> {
+    fn find_state(&self, p: *const c_void) -> Option<usize> {
         self.states
             .iter()
-            .position(|b| std::ptr::eq(&**b as *const SavedState as *const std::ffi::c_void, p))
+            .position(|b| std::ptr::eq(&**b as *const SavedState as *const c_void, p))
     }
 
-    pub fn serialize_state(&self, s: &SavedState) -> Vec<u8> {
-        state_blob::encode(s)
+    fn state_of(&self, fname: &str, what: &str, p: *const c_void) -> R<usize> {
+        self.find_state(p)
+            .ok_or_else(|| self.fail(fname, format!("{what} is not a state of this instance")))
     }
 
-    pub fn deserialize_state(&self, fname: &str, bytes: &[u8]) -> R<SavedState> {
+    /// Store `s` in the slot: overwrite the state it names, or hand out a new one.
+    fn store_state(&mut self, slot: &mut *mut c_void, s: SavedState, i: Option<usize>) {
+        match i {
+            Some(i) => *self.states[i] = s,
+            None => {
+                let b = Box::new(s);
+                *slot = &*b as *const SavedState as *mut c_void;
+                self.states.push(b);
+            }
+        }
+    }
+
+    /// GetFMUstate: `what` is the argument's name in the version's header.
+    pub fn get_fmu_state(&mut self, fname: &str, what: &str, slot: Option<&mut *mut c_void>) -> R {
+        let Some(slot) = slot else {
+            return Err(self.fail(fname, format!("{what} is NULL")));
+        };
+        let idx = if slot.is_null() {
+            None
+        } else {
+            match self.find_state(*slot) {
+                Some(i) => Some(i),
+                None => {
+                    return Err(self.fail(
+                        fname,
+                        format!("*{what} is neither NULL nor a state of this instance"),
+                    ))
+                }
+            }
+        };
+        let snap = self.snapshot(fname)?;
+        self.store_state(slot, snap, idx);
+        Ok(())
+    }
+
+    pub fn set_fmu_state(&mut self, fname: &str, what: &str, p: *const c_void) -> R {
+        let i = self.state_of(fname, what, p)?;
+        let s = (*self.states[i]).clone();
+        self.restore(fname, &s)
+    }
+
+    pub fn free_fmu_state(&mut self, fname: &str, what: &str, slot: Option<&mut *mut c_void>) -> R {
+        let Some(slot) = slot else {
+            return Err(self.fail(fname, format!("{what} is NULL")));
+        };
+        if slot.is_null() {
+            return Ok(());
+        }
+        let i = self.state_of(fname, &format!("*{what}"), *slot)?;
+        self.states.remove(i);
+        *slot = std::ptr::null_mut();
+        Ok(())
+    }
+
+    pub fn serialized_size(
+        &self,
+        fname: &str,
+        what: &str,
+        p: *const c_void,
+        size: Option<&mut usize>,
+    ) -> R {
+        let Some(size) = size else {
+            return Err(self.fail(fname, "size is NULL"));
+        };
+        let i = self.state_of(fname, what, p)?;
+        *size = state_blob::encode(&self.states[i]).len();
+        Ok(())
+    }
+
+    /// SerializeFMUstate into the importer's buffer of `size` bytes.
+    pub fn serialize_fmu_state<'b>(
+        &self,
+        fname: &str,
+        what: &str,
+        p: *const c_void,
+        size: usize,
+        buffer: impl FnOnce() -> Result<&'b mut [u8], ArgError>,
+    ) -> R {
+        let i = self.state_of(fname, what, p)?;
+        let bytes = state_blob::encode(&self.states[i]);
+        if size != bytes.len() {
+            return Err(self.fail(
+                fname,
+                format!(
+                    "size is {size}, but the serialized state has {} bytes (see Serialized{what}Size)",
+                    bytes.len()
+                ),
+            ));
+        }
+        let out = buffer().map_err(|e| self.fail(fname, e.to_string()))?;
+        out.copy_from_slice(&bytes);
+        Ok(())
+    }
+
+    pub fn deserialize_fmu_state(
+        &mut self,
+        fname: &str,
+        what: &str,
+        bytes: Result<&[u8], ArgError>,
+        slot: Option<&mut *mut c_void>,
+    ) -> R {
+        let Some(slot) = slot else {
+            return Err(self.fail(fname, format!("{what} is NULL")));
+        };
+        let bytes = bytes.map_err(|e| self.fail(fname, e.to_string()))?;
+        let s = self.decode_state(fname, bytes)?;
+        let idx = if slot.is_null() {
+            None
+        } else {
+            self.find_state(*slot)
+        };
+        self.store_state(slot, s, idx);
+        Ok(())
+    }
+
+    fn decode_state(&self, fname: &str, bytes: &[u8]) -> R<SavedState> {
         let s = state_blob::decode(bytes)
             .map_err(|e| self.fail(fname, format!("invalid serialized FMU state: {e}")))?;
         if s.token != self.entry.token {

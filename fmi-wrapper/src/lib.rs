@@ -44,6 +44,13 @@
 //!   [`xml`] — modelDescription.xml from the table; [`state_blob`]; [`zip`], [`manifest`],
 //!   [`package`] — the packager; [`models`] — the project's FMUs.
 
+// Every unsafe operation is in an explicit block with the reason it is sound.
+#![deny(
+    unsafe_op_in_unsafe_fn,
+    clippy::undocumented_unsafe_blocks,
+    clippy::missing_safety_doc
+)]
+
 pub mod crc32;
 mod exports;
 pub mod ffi;
@@ -53,6 +60,9 @@ pub mod instance;
 pub mod manifest;
 pub mod model;
 pub mod models;
+// package.rs is being replaced by crates on another branch; its dlopen block keeps its
+// comment-less form until then.
+#[allow(clippy::undocumented_unsafe_blocks)]
 pub mod package;
 pub mod registry;
 pub mod state_blob;

@@ -128,7 +128,9 @@ pub unsafe fn write_manifest(models: &[ModelEntry], buf: *mut u8, cap: usize) ->
     catch_unwind(AssertUnwindSafe(|| {
         let bytes = encode(&describe(models));
         if !buf.is_null() && cap >= bytes.len() {
-            std::ptr::copy_nonoverlapping(bytes.as_ptr(), buf, bytes.len());
+            // SAFETY: `buf` has `cap >= bytes.len()` writable bytes (caller's contract) and
+            // cannot overlap the freshly allocated `bytes`.
+            unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), buf, bytes.len()) };
         }
         bytes.len()
     }))

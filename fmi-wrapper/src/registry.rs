@@ -150,50 +150,41 @@ pub struct Layout {
     /// Cumulative element offsets, `offsets[i]` = first FMI 2.0 scalar of var i (without the +1).
     pub offsets: Vec<usize>,
     pub n_scalars: usize,
+    /// FMI 2.0 scalar `k` (VR `k + 1`) -> (var, elem): one lookup per VR on every Get/Set.
+    scalars: Vec<(usize, usize)>,
 }
 
 impl Layout {
     pub fn new(vars: &'static [VariableDesc]) -> Layout {
         let mut offsets = Vec::with_capacity(vars.len());
+        let mut scalars = Vec::new();
         let mut n = 0;
-        for v in vars {
+        for (i, v) in vars.iter().enumerate() {
             offsets.push(n);
+            scalars.extend((0..v.len).map(|e| (i, e)));
             n += v.len;
         }
         Layout {
             vars,
             offsets,
             n_scalars: n,
+            scalars,
         }
     }
     pub fn fmi2_vr(&self, var: usize, elem: usize) -> u32 {
         (1 + self.offsets[var] + elem) as u32
     }
     /// FMI 2.0: VR -> (var, elem). `None` for time or unknown VRs.
+    #[inline]
     pub fn fmi2_lookup(&self, vr: u32) -> Option<(usize, usize)> {
-        if vr == 0 {
-            return None;
-        }
-        let k = (vr - 1) as usize;
-        if k >= self.n_scalars {
-            return None;
-        }
-        let var = match self.offsets.binary_search(&k) {
-            Ok(mut i) => {
-                // skip zero-length entries (not allowed by validation, but be safe)
-                while i + 1 < self.offsets.len() && self.offsets[i + 1] == k {
-                    i += 1;
-                }
-                i
-            }
-            Err(i) => i - 1,
-        };
-        Some((var, k - self.offsets[var]))
+        let k = (vr as usize).checked_sub(1)?;
+        self.scalars.get(k).copied()
     }
     pub fn fmi3_vr(&self, var: usize) -> u32 {
         (var + 1) as u32
     }
     /// FMI 3.0: VR -> var. `None` for time or unknown VRs.
+    #[inline]
     pub fn fmi3_lookup(&self, vr: u32) -> Option<usize> {
         if vr == 0 || vr as usize > self.vars.len() {
             None
