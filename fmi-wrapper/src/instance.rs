@@ -492,13 +492,18 @@ impl Core {
 
     /// Is variable `var` settable in the current state? (Causality /
     /// variability / initial rules of FMI 2.0 §4.2.4 and FMI 3.0 §2.3.)
-    #[inline]
+    #[inline(always)]
     pub fn check_settable(&self, fname: &str, var: usize) -> R {
-        let v = &self.layout.vars[var];
         // fast path of every step: an input in Step Mode
-        if v.causality == Causality::Input && self.st == St::StepMode {
+        if self.layout.vars[var].causality == Causality::Input && self.st == St::StepMode {
             return Ok(());
         }
+        self.check_settable_slow(fname, var)
+    }
+
+    #[inline(never)]
+    fn check_settable_slow(&self, fname: &str, var: usize) -> R {
+        let v = &self.layout.vars[var];
         let why = |s: &str| {
             Err(self.fail(
                 fname,
@@ -565,37 +570,39 @@ impl Core {
     }
 
     /// FMI 2.0: resolve one VR for `kind`; `None` = time.
-    #[inline]
+    #[inline(always)]
     pub fn fmi2_target(&self, fname: &str, vr: u32, kind: VarKind) -> R<Option<(usize, usize)>> {
+        match self.layout.fmi2_lookup(vr) {
+            Some((var, e)) if self.layout.vars[var].kind == kind => Ok(Some((var, e))),
+            None if vr == VR_TIME && kind == VarKind::Float64 => Ok(None),
+            _ => Err(self.fmi2_target_error(fname, vr, kind)),
+        }
+    }
+
+    /// Why [`Core::fmi2_target`] refused `vr` (kept out of the per-call path).
+    #[cold]
+    #[inline(never)]
+    fn fmi2_target_error(&self, fname: &str, vr: u32, kind: VarKind) -> Fail {
         if vr == VR_TIME {
-            if kind != VarKind::Float64 {
-                return Err(self.fail(
-                    fname,
-                    format!(
-                        "value reference {vr} (time) is a Real, not {}",
-                        Core::kind_name(kind)
-                    ),
-                ));
-            }
-            return Ok(None);
+            return self.fail(
+                fname,
+                format!(
+                    "value reference {vr} (time) is a Real, not {}",
+                    Core::kind_name(kind)
+                ),
+            );
         }
         match self.layout.fmi2_lookup(vr) {
-            None => Err(self.fail(fname, format!("unknown value reference {vr}"))),
-            Some((var, e)) => {
-                let k = self.layout.vars[var].kind;
-                if k != kind {
-                    return Err(self.fail(
-                        fname,
-                        format!(
-                            "value reference {vr} ({}) is of type {}, not {}",
-                            self.layout.fmi2_name(var, e),
-                            Core::kind_name(k),
-                            Core::kind_name(kind)
-                        ),
-                    ));
-                }
-                Ok(Some((var, e)))
-            }
+            None => self.fail(fname, format!("unknown value reference {vr}")),
+            Some((var, e)) => self.fail(
+                fname,
+                format!(
+                    "value reference {vr} ({}) is of type {}, not {}",
+                    self.layout.fmi2_name(var, e),
+                    Core::kind_name(self.layout.vars[var].kind),
+                    Core::kind_name(kind)
+                ),
+            ),
         }
     }
 
@@ -661,7 +668,7 @@ impl Core {
 
     /// FMI 3.0: resolve one VR for `kind` (`None` = a type this FMU has no
     /// variables of); `None` = time.
-    #[inline]
+    #[inline(always)]
     pub fn fmi3_target(
         &self,
         fname: &str,
@@ -669,30 +676,35 @@ impl Core {
         kind: Option<VarKind>,
         type_name: &str,
     ) -> R<Option<usize>> {
+        match self.layout.fmi3_lookup(vr) {
+            Some(var) if Some(self.layout.vars[var].kind) == kind => Ok(Some(var)),
+            None if vr == VR_TIME && kind == Some(VarKind::Float64) => Ok(None),
+            _ => Err(self.fmi3_target_error(fname, vr, type_name)),
+        }
+    }
+
+    /// Why [`Core::fmi3_target`] refused `vr` (kept out of the per-call path).
+    #[cold]
+    #[inline(never)]
+    fn fmi3_target_error(&self, fname: &str, vr: u32, type_name: &str) -> Fail {
         if vr == VR_TIME {
-            if kind != Some(VarKind::Float64) {
-                return Err(self.fail(
-                    fname,
-                    format!("value reference {vr} (time) is a Float64, not {type_name}"),
-                ));
-            }
-            return Ok(None);
+            return self.fail(
+                fname,
+                format!("value reference {vr} (time) is a Float64, not {type_name}"),
+            );
         }
         match self.layout.fmi3_lookup(vr) {
-            None => Err(self.fail(fname, format!("unknown value reference {vr}"))),
+            None => self.fail(fname, format!("unknown value reference {vr}")),
             Some(var) => {
                 let v = &self.layout.vars[var];
-                if Some(v.kind) != kind {
-                    return Err(self.fail(
-                        fname,
-                        format!(
-                            "value reference {vr} ({}) is of type {}, not {type_name}",
-                            v.name,
-                            Core::kind_name(v.kind)
-                        ),
-                    ));
-                }
-                Ok(Some(var))
+                self.fail(
+                    fname,
+                    format!(
+                        "value reference {vr} ({}) is of type {}, not {type_name}",
+                        v.name,
+                        Core::kind_name(v.kind)
+                    ),
+                )
             }
         }
     }

@@ -301,9 +301,82 @@ pub trait FmuModel: Send + 'static {
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String>;
 }
 
+/// Why a generated accessor refused a variable (see [`crate::fmu_fields!`]);
+/// the generic layer only calls accessors that match the table, so these
+/// mean a table bug.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum AccessError {
+    #[error("variable {var} cannot be accessed as {kind}")]
+    Unknown { var: usize, kind: &'static str },
+    #[error("variable {var} is computed by the model and cannot be set")]
+    ReadOnly { var: usize },
+}
+
+impl From<AccessError> for String {
+    fn from(e: AccessError) -> String {
+        e.to_string()
+    }
+}
+
+/// Generate a model's typed accessors (`get_f64`/`set_f64`, `get_i32`/
+/// `set_i32`, `get_bool`/`set_bool`, `get_str`/`set_str`) inside its
+/// `impl FmuModel` from one field table: `rw` rows are read and written in
+/// place, `ro` rows are computed on read (outputs). Kinds without rows keep
+/// the trait's defaults.
+///
+/// ```ignore
+/// fmi_wrapper::fmu_fields! { self, elem;
+///     Float64 {
+///         rw var::TAU => self.tau[elem],
+///         ro var::Q => self.arm.as_ref().map_or(self.q0[elem], |a| a.q()[elem]),
+///     }
+///     Int32 { rw var::SUBSTEPS => self.substeps }
+/// }
+/// ```
+/// `self` and the element index name are passed in so that the row
+/// expressions can use them.
+#[macro_export]
+macro_rules! fmu_fields {
+    ($s:ident, $elem:ident; $($kind:ident { $($mode:ident $var:path => $e:expr),* $(,)? })*) => {
+        $($crate::fmu_fields!(@kind $kind $s $elem { $($mode $var => $e),* });)*
+    };
+    (@kind Float64 $($rest:tt)*) => { $crate::fmu_fields!(@fns get_f64 set_f64 f64, f64, "Float64" $($rest)*); };
+    (@kind Int32 $($rest:tt)*) => { $crate::fmu_fields!(@fns get_i32 set_i32 i32, i32, "Int32" $($rest)*); };
+    (@kind Boolean $($rest:tt)*) => { $crate::fmu_fields!(@fns get_bool set_bool bool, bool, "Boolean" $($rest)*); };
+    (@kind String $($rest:tt)*) => { $crate::fmu_fields!(@fns get_str set_str String, &str, "String" $($rest)*); };
+    (@fns $get:ident $set:ident $t:ty, $set_t:ty, $name:literal $s:ident $elem:ident { $($mode:ident $var:path => $e:expr),* }) => {
+        #[inline]
+        fn $get(&mut $s, index: usize, $elem: usize) -> Result<$t, String> {
+            let _ = $elem;
+            Ok(match index {
+                $($var => ::core::clone::Clone::clone(&$e),)*
+                _ => return Err($crate::model::AccessError::Unknown { var: index, kind: $name }.into()),
+            })
+        }
+        #[inline]
+        fn $set(&mut $s, index: usize, $elem: usize, v: $set_t) -> Result<(), String> {
+            let _ = $elem;
+            match index {
+                $($var => $crate::fmu_fields!(@set $mode index, $e, v),)*
+                _ => Err($crate::model::AccessError::Unknown { var: index, kind: $name }.into()),
+            }
+        }
+    };
+    (@set rw $index:ident, $e:expr, $v:expr) => {{
+        $e = ::core::convert::From::from($v);
+        Ok(())
+    }};
+    (@set ro $index:ident, $e:expr, $v:expr) => {{
+        let _ = $v;
+        Err($crate::model::AccessError::ReadOnly { var: $index }.into())
+    }};
+}
+
 /// Helpers for models that serialize with serde + bincode 1.3 (fixed-int
 /// little-endian encoding, `bincode::options()` defaults are *not* used, so the
 /// format is bincode 1.x's stable default `serialize`/`deserialize`).
+///
+/// They return `String` errors like the [`FmuModel`] methods they serve.
 pub mod codec {
     pub fn encode<T: serde::Serialize>(v: &T) -> Result<Vec<u8>, String> {
         bincode::serialize(v).map_err(|e| format!("state encoding failed: {e}"))

@@ -215,65 +215,21 @@ impl FmuModel for TwoLinkArmFmu {
         Ok(TwoLinkArmFmu::default())
     }
 
-    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), String> {
-        let s = &mut self.setup;
-        match var {
-            var::TAU => self.tau[elem] = v,
-            var::M1 => s.params.m1 = v,
-            var::M2 => s.params.m2 = v,
-            var::A1 => s.params.a1 = v,
-            var::A2 => s.params.a2 = v,
-            var::G => s.params.g = v,
-            var::Q0 => s.q0[elem] = v,
-            var::DQ0 => s.dq0[elem] = v,
-            _ => {
-                return Err(ModelError::Access {
-                    var,
-                    kind: "Float64",
-                }
-                .into())
-            }
+    crate::fmu_fields! { self, elem;
+        Float64 {
+            rw var::TAU => self.tau[elem],
+            ro var::Q => self.arm.as_ref().map_or(self.setup.q0[elem], |a| a.q()[elem]),
+            ro var::DQ => self.arm.as_ref().map_or(self.setup.dq0[elem], |a| a.dq()[elem]),
+            rw var::M1 => self.setup.params.m1,
+            rw var::M2 => self.setup.params.m2,
+            rw var::A1 => self.setup.params.a1,
+            rw var::A2 => self.setup.params.a2,
+            rw var::G => self.setup.params.g,
+            rw var::Q0 => self.setup.q0[elem],
+            rw var::DQ0 => self.setup.dq0[elem],
         }
-        Ok(())
-    }
-
-    #[inline]
-    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, String> {
-        let s = &self.setup;
-        Ok(match var {
-            var::TAU => self.tau[elem],
-            var::Q => self.arm.as_ref().map_or(s.q0[elem], |a| a.q()[elem]),
-            var::DQ => self.arm.as_ref().map_or(s.dq0[elem], |a| a.dq()[elem]),
-            var::M1 => s.params.m1,
-            var::M2 => s.params.m2,
-            var::A1 => s.params.a1,
-            var::A2 => s.params.a2,
-            var::G => s.params.g,
-            var::Q0 => s.q0[elem],
-            var::DQ0 => s.dq0[elem],
-            _ => {
-                return Err(ModelError::Access {
-                    var,
-                    kind: "Float64",
-                }
-                .into())
-            }
-        })
-    }
-
-    fn set_i32(&mut self, var: usize, _elem: usize, v: i32) -> Result<(), String> {
-        match var {
-            var::SUBSTEPS => {
-                self.setup.substeps = v;
-                Ok(())
-            }
-            _ => Err(ModelError::Access { var, kind: "Int32" }.into()),
-        }
-    }
-    fn get_i32(&mut self, var: usize, _elem: usize) -> Result<i32, String> {
-        match var {
-            var::SUBSTEPS => Ok(self.setup.substeps),
-            _ => Err(ModelError::Access { var, kind: "Int32" }.into()),
+        Int32 {
+            rw var::SUBSTEPS => self.setup.substeps,
         }
     }
 

@@ -172,76 +172,17 @@ impl FmuModel for VanDerPolFmu {
         Ok(VanDerPolFmu::default())
     }
 
-    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), String> {
-        match var {
-            var::U => self.u = v,
-            var::X0 => self.setup.x0[elem] = v,
-            _ => {
-                return Err(ModelError::Access {
-                    var,
-                    kind: "Float64",
-                }
-                .into())
-            }
+    crate::fmu_fields! { self, elem;
+        Float64 {
+            rw var::U => self.u,
+            ro var::X => self.plant.as_ref().map_or(self.setup.x0[elem], |p| p.x()[elem]),
+            rw var::X0 => self.setup.x0[elem],
         }
-        Ok(())
-    }
-
-    #[inline]
-    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, String> {
-        Ok(match var {
-            var::U => self.u,
-            var::X => self
-                .plant
-                .as_ref()
-                .map_or(self.setup.x0[elem], |p| p.x()[elem]),
-            var::X0 => self.setup.x0[elem],
-            _ => {
-                return Err(ModelError::Access {
-                    var,
-                    kind: "Float64",
-                }
-                .into())
-            }
-        })
-    }
-
-    fn set_i32(&mut self, var: usize, _elem: usize, v: i32) -> Result<(), String> {
-        match var {
-            var::SUBSTEPS => {
-                self.setup.substeps = v;
-                Ok(())
-            }
-            _ => Err(ModelError::Access { var, kind: "Int32" }.into()),
+        Int32 {
+            rw var::SUBSTEPS => self.setup.substeps,
         }
-    }
-    fn get_i32(&mut self, var: usize, _elem: usize) -> Result<i32, String> {
-        match var {
-            var::SUBSTEPS => Ok(self.setup.substeps),
-            _ => Err(ModelError::Access { var, kind: "Int32" }.into()),
-        }
-    }
-    fn set_str(&mut self, var: usize, _elem: usize, v: &str) -> Result<(), String> {
-        match var {
-            var::INPUT_GAIN => {
-                self.setup.input_gain = v.to_owned();
-                Ok(())
-            }
-            _ => Err(ModelError::Access {
-                var,
-                kind: "String",
-            }
-            .into()),
-        }
-    }
-    fn get_str(&mut self, var: usize, _elem: usize) -> Result<String, String> {
-        match var {
-            var::INPUT_GAIN => Ok(self.setup.input_gain.clone()),
-            _ => Err(ModelError::Access {
-                var,
-                kind: "String",
-            }
-            .into()),
+        String {
+            rw var::INPUT_GAIN => self.setup.input_gain,
         }
     }
 
