@@ -1,6 +1,8 @@
 //! Native-master benchmark of the FMU library through its C ABI (dlopen, as an importer does):
-//! one controller period = fmi2SetReal(q, dq) + fmi2GetReal(tau) + fmi2DoStep, target ≤ 1 µs;
-//! and the same plus the plant FMU (the whole closed loop of Ex 4.3.1 per period).
+//! one controller period = fmi2SetReal(q, dq) + fmi2GetReal(tau) + fmi2DoStep, against the bare
+//! controller step (goal: ≤ 1.2×, also printed as an interleaved ratio that survives a loaded
+//! machine) and the same period through the model's Rust trait; and the closed loop with the
+//! plant FMU (Ex 4.3.1 per period).
 //!
 //! The library is `$FMI_WRAPPER_LIB`, else `libfmi_wrapper.so` of the target directory this
 //! bench was built into (`target/release/`, the same file fmu-package packs).
@@ -119,8 +121,11 @@ impl Fmi2 {
 }
 
 /// The bare controller step of the default scenario (what `controller-service`'s
-/// `controller_step` bench measures), so that the C-ABI figure has its reference in the same run.
-fn bench_bare(c: &mut Criterion) {
+/// `controller_step` bench measures): the reference for the C-ABI figure.
+///
+/// With `reference`, qd, dqd, ddqd come from the scenario's reference at t_k, as the FMU
+/// (and the controller service) evaluate them; without, from the measurement's sin/cos.
+fn bare_step(reference: bool) -> impl FnMut() {
     use controller_service::{ArmControlLaw, ArmController, ArmSample, Vec2};
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!(
         "../scenarios/{}.toml",
@@ -131,28 +136,154 @@ fn bench_bare(c: &mut Criterion) {
         panic!("the default scenario is not an arm scenario");
     };
     let mut ctrl = ArmController::from_config(&s.controller, &arm.params());
+    let r = shared_types::reference::Reference::from_config(&s.reference);
     let mut k = 0u64;
-    c.bench_function("bare controller step (torque + advance, L = 10)", |b| {
-        b.iter(|| {
-            let t = k as f64 * 1e-3;
-            k += 1;
-            let sample = ArmSample {
-                q: Vec2::new(0.9 * t.sin(), 0.9 * t.cos()),
-                dq: Vec2::new(0.9 * t.cos(), -0.9 * t.sin()),
-                qd: Vec2::new(t.sin(), t.cos()),
-                dqd: Vec2::new(t.cos(), -t.sin()),
-                ddqd: Vec2::new(-t.sin(), -t.cos()),
-            };
-            let tau = ctrl.torque(black_box(&sample));
-            ctrl.advance(1e-3);
-            black_box(tau)
-        })
-    });
+    move || {
+        let t = k as f64 * 1e-3;
+        k += 1;
+        let (qd, dqd, ddqd) = if reference {
+            r.joint2(black_box(t))
+        } else {
+            (
+                Vec2::new(t.sin(), t.cos()),
+                Vec2::new(t.cos(), -t.sin()),
+                Vec2::new(-t.sin(), -t.cos()),
+            )
+        };
+        let sample = ArmSample {
+            q: Vec2::new(0.9 * t.sin(), 0.9 * t.cos()),
+            dq: Vec2::new(0.9 * t.cos(), -0.9 * t.sin()),
+            qd,
+            dqd,
+            ddqd,
+        };
+        let tau = ctrl.torque(black_box(&sample));
+        ctrl.advance(1e-3);
+        black_box(tau);
+    }
+}
+
+/// The same period through the model's Rust trait (no C ABI): separates the model's own work
+/// (reference evaluation, lazy torque) from the adapter's.
+fn trait_step() -> impl FnMut() {
+    use fmi_wrapper::{InstanceContext, Log};
+    use nn_controller::var as cv;
+    let ctx = InstanceContext {
+        instance_name: "bench".into(),
+        resource_dir: None,
+        fmi_version: 2,
+    };
+    let log = Log::discard();
+    let mut m = NnController::new(&ctx).expect("model");
+    m.enter_initialization(0.0, None, &log).unwrap();
+    m.exit_initialization(&log).unwrap();
+    let h = 0.001;
+    let mut k: u64 = 0;
+    move || {
+        let log = Log::discard();
+        let t = k as f64 * h;
+        let x = [t.sin() * 0.9, t.cos() * 0.9, t.cos() * 0.9, -t.sin() * 0.9];
+        for (i, (var, e)) in [(cv::Q, 0), (cv::Q, 1), (cv::DQ, 0), (cv::DQ, 1)]
+            .into_iter()
+            .enumerate()
+        {
+            m.set_f64(var, e, x[i]).unwrap();
+        }
+        let tau = [
+            m.get_f64(cv::TAU, 0).unwrap(),
+            m.get_f64(cv::TAU, 1).unwrap(),
+        ];
+        black_box(tau);
+        m.do_step(t, h, &log).unwrap();
+        k += 1;
+    }
+}
+
+/// One controller period through the C ABI: set q, dq + get tau + doStep.
+fn c_abi_step(f: &'static Fmi2) -> impl FnMut() {
+    let cl = Layout::new(NnController::variables());
+    use nn_controller::var as cv;
+    let c_in: [u32; 4] = [
+        cl.fmi2_vr(cv::Q, 0),
+        cl.fmi2_vr(cv::Q, 1),
+        cl.fmi2_vr(cv::DQ, 0),
+        cl.fmi2_vr(cv::DQ, 1),
+    ];
+    let c_tau: [u32; 2] = [cl.fmi2_vr(cv::TAU, 0), cl.fmi2_vr(cv::TAU, 1)];
+    let h = 0.001;
+    let ctrl = f.start("bench-controller", NnController::INSTANTIATION_TOKEN);
+    let mut k: u64 = 0;
+    // the instance lives as long as the process (the library is never unloaded either)
+    move || unsafe {
+        let t = k as f64 * h;
+        let x = [t.sin() * 0.9, t.cos() * 0.9, t.cos() * 0.9, -t.sin() * 0.9];
+        let mut tau = [0.0; 2];
+        (f.set_real)(ctrl, c_in.as_ptr(), 4, x.as_ptr());
+        (f.get_real)(ctrl, c_tau.as_ptr(), 2, tau.as_mut_ptr());
+        black_box(tau);
+        let s = (f.do_step)(ctrl, t, h, 1);
+        debug_assert_eq!(s, 0);
+        k += 1;
+    }
+}
+
+/// The steps against the bare one on a loaded machine: alternating short batches see the same
+/// load, so the median of the per-round ratios is stable where sequential criterion figures are
+/// not.
+fn interleaved_ratios(f: &'static Fmi2) {
+    type Step = Box<dyn FnMut()>;
+    let mut steps: [(&str, Step); 4] = [
+        ("bare step", Box::new(bare_step(false))),
+        ("bare step + reference", Box::new(bare_step(true))),
+        ("FmuModel trait", Box::new(trait_step())),
+        ("C ABI", Box::new(c_abi_step(f))),
+    ];
+    let (rounds, n) = (101, 2000);
+    let mut times = vec![Vec::with_capacity(rounds); steps.len()];
+    for r in 0..rounds {
+        for j in 0..steps.len() {
+            // rotate the order so that no step always runs right after another
+            let i = (j + r) % steps.len();
+            let t0 = std::time::Instant::now();
+            for _ in 0..n {
+                (steps[i].1)();
+            }
+            times[i].push(t0.elapsed().as_secs_f64() / f64::from(n));
+        }
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    for (i, (name, _)) in steps.iter().enumerate().skip(1) {
+        let ratios: Vec<f64> = times[i].iter().zip(&times[0]).map(|(a, b)| a / b).collect();
+        let best = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+        println!(
+            "interleaved ({rounds} rounds of {n} steps): {name} / bare step = {:.3} (median of rounds); fastest batches {:.0} ns / {:.0} ns",
+            median(ratios),
+            best(&times[i]) * 1e9,
+            best(&times[0]) * 1e9,
+        );
+    }
 }
 
 fn bench(c: &mut Criterion) {
-    bench_bare(c);
-    let f = Fmi2::load();
+    let f: &'static Fmi2 = Box::leak(Box::new(Fmi2::load()));
+    interleaved_ratios(f);
+    let mut step = bare_step(false);
+    c.bench_function("bare controller step (torque + advance, L = 10)", |b| {
+        b.iter(&mut step)
+    });
+    let mut step = trait_step();
+    c.bench_function("NnController step via FmuModel trait (no C ABI)", |b| {
+        b.iter(&mut step)
+    });
+    let mut step = c_abi_step(f);
+    c.bench_function(
+        "NnController FMU step via C ABI (set q,dq + get tau + doStep, L = 10)",
+        |b| b.iter(&mut step),
+    );
+
     let cl = Layout::new(NnController::variables());
     let pl = Layout::new(TwoLinkArmFmu::variables());
     use nn_controller::var as cv;
@@ -172,26 +303,6 @@ fn bench(c: &mut Criterion) {
     ];
     let p_tau: [u32; 2] = [pl.fmi2_vr(pv::TAU, 0), pl.fmi2_vr(pv::TAU, 1)];
     let h = 0.001;
-
-    let ctrl = f.start("bench-controller", NnController::INSTANTIATION_TOKEN);
-    let mut k: u64 = 0;
-    c.bench_function(
-        "NnController FMU step via C ABI (set q,dq + get tau + doStep, L = 10)",
-        |b| {
-            b.iter(|| unsafe {
-                let t = k as f64 * h;
-                let x = [t.sin() * 0.9, t.cos() * 0.9, t.cos() * 0.9, -t.sin() * 0.9];
-                let mut tau = [0.0; 2];
-                (f.set_real)(ctrl, c_in.as_ptr(), 4, x.as_ptr());
-                (f.get_real)(ctrl, c_tau.as_ptr(), 2, tau.as_mut_ptr());
-                black_box(tau);
-                let s = (f.do_step)(ctrl, t, h, 1);
-                debug_assert_eq!(s, 0);
-                k += 1;
-            })
-        },
-    );
-    unsafe { (f.free)(ctrl) };
 
     let ctrl = f.start("bench-controller", NnController::INSTANTIATION_TOKEN);
     let plant = f.start("bench-plant", TwoLinkArmFmu::INSTANTIATION_TOKEN);

@@ -494,30 +494,31 @@ impl Core {
     /// variability / initial rules of FMI 2.0 §4.2.4 and FMI 3.0 §2.3.)
     #[inline(always)]
     pub fn check_settable(&self, fname: &str, var: usize) -> R {
-        // fast path of every step: an input in Step Mode
-        if self.layout.vars[var].causality == Causality::Input && self.st == St::StepMode {
-            return Ok(());
+        if self.settable(var) {
+            Ok(())
+        } else {
+            Err(self.refuse_set(fname, var))
         }
-        self.check_settable_slow(fname, var)
     }
 
+    /// [`Core::check_settable`] without the message.
+    #[inline(always)]
+    fn settable(&self, var: usize) -> bool {
+        // fast path of every step: an input in Step Mode
+        (self.layout.vars[var].causality == Causality::Input && self.st == St::StepMode)
+            || self.set_refusal(var).is_none()
+    }
+
+    /// Why `var` cannot be set now: "(constant)", "(it is calculated by the
+    /// model)" or "in state …"; `None` if it can.
     #[inline(never)]
-    fn check_settable_slow(&self, fname: &str, var: usize) -> R {
+    fn set_refusal(&self, var: usize) -> Option<std::borrow::Cow<'static, str>> {
         let v = &self.layout.vars[var];
-        let why = |s: &str| {
-            Err(self.fail(
-                fname,
-                format!(
-                    "variable {:?} ({:?}, {:?}) cannot be set {s}",
-                    v.name, v.causality, v.variability
-                ),
-            ))
-        };
         if v.variability == Variability::Constant {
-            return why("(constant)");
+            return Some("(constant)".into());
         }
         if matches!(v.causality, Causality::Output | Causality::Local) && v.start == Start::None {
-            return why("(it is calculated by the model)");
+            return Some("(it is calculated by the model)".into());
         }
         let structural = v.causality == Causality::StructuralParameter && self.fmi == 3;
         let param = matches!(
@@ -537,11 +538,21 @@ impl Core {
             }
             _ => false,
         };
-        if ok {
-            Ok(())
-        } else {
-            why(&format!("in state {:?}", self.st))
-        }
+        (!ok).then(|| format!("in state {:?}", self.st).into())
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_set(&self, fname: &str, var: usize) -> Fail {
+        let v = &self.layout.vars[var];
+        let why = self.set_refusal(var).unwrap_or_default();
+        self.fail(
+            fname,
+            format!(
+                "variable {:?} ({:?}, {:?}) cannot be set {why}",
+                v.name, v.causality, v.variability
+            ),
+        )
     }
 
     pub fn kind_name(k: VarKind) -> &'static str {
@@ -614,11 +625,16 @@ impl Core {
         vrs: &[u32],
         mut put: impl FnMut(usize, T),
     ) -> R {
-        for &vr in vrs {
-            self.fmi2_target(fname, vr, T::KIND)?;
+        // one silent check on the per-step path; the messages come from the slow path
+        let ok = |vr: u32| match self.layout.fmi2_lookup(vr) {
+            Some((var, _)) => self.layout.vars[var].kind == T::KIND,
+            None => vr == VR_TIME && T::KIND == VarKind::Float64,
+        };
+        if !vrs.iter().all(|&vr| ok(vr)) {
+            return Err(self.fmi2_refused(fname, vrs, T::KIND));
         }
         for (i, &vr) in vrs.iter().enumerate() {
-            match self.fmi2_target(fname, vr, T::KIND)? {
+            match self.layout.fmi2_lookup(vr) {
                 None => put(i, self.time_value()?),
                 Some((var, e)) => {
                     let v = self.get_one::<T>(fname, var, e)?;
@@ -627,6 +643,18 @@ impl Core {
             }
         }
         Ok(())
+    }
+
+    /// The first VR [`Core::fmi2_target`] refuses, logged.
+    #[cold]
+    #[inline(never)]
+    fn fmi2_refused(&self, fname: &str, vrs: &[u32], kind: VarKind) -> Fail {
+        for &vr in vrs {
+            if let Err(f) = self.fmi2_target(fname, vr, kind) {
+                return f;
+            }
+        }
+        Fail(Status::Error)
     }
 
     /// `time` as a `T`: the target checks let it through for Float64 only.
@@ -644,17 +672,15 @@ impl Core {
         vrs: &[u32],
         value: impl Fn(&Core, usize) -> R<T>,
     ) -> R {
-        for &vr in vrs {
-            self.fmi2_target(fname, vr, T::KIND)?;
+        // one silent check on the per-step path; the messages come from the slow path
+        let ok = |vr: u32| match self.layout.fmi2_lookup(vr) {
+            Some((var, _)) => self.layout.vars[var].kind == T::KIND && self.settable(var),
+            None => false,
+        };
+        if !vrs.iter().all(|&vr| ok(vr)) {
+            return Err(self.fmi2_set_refused(fname, vrs, &value));
         }
-        for (i, &vr) in vrs.iter().enumerate() {
-            let Some((var, _)) = self.fmi2_target(fname, vr, T::KIND)? else {
-                return Err(self.fail(
-                    fname,
-                    "time (value reference 0) is the independent variable and cannot be set",
-                ));
-            };
-            self.check_settable(fname, var)?;
+        for i in 0..vrs.len() {
             value(self, i)?;
         }
         for (i, &vr) in vrs.iter().enumerate() {
@@ -664,6 +690,35 @@ impl Core {
             }
         }
         Ok(())
+    }
+
+    /// Why a Set is refused, logged in the order of the checks: every VR is
+    /// resolved first, then per value time, settability and conversion.
+    #[cold]
+    #[inline(never)]
+    fn fmi2_set_refused<'v, T: SetValue + 'v>(
+        &self,
+        fname: &str,
+        vrs: &[u32],
+        value: &impl Fn(&Core, usize) -> R<T>,
+    ) -> Fail {
+        let first = || -> R {
+            for &vr in vrs {
+                self.fmi2_target(fname, vr, T::KIND)?;
+            }
+            for (i, &vr) in vrs.iter().enumerate() {
+                let Some((var, _)) = self.fmi2_target(fname, vr, T::KIND)? else {
+                    return Err(self.fail(
+                        fname,
+                        "time (value reference 0) is the independent variable and cannot be set",
+                    ));
+                };
+                self.check_settable(fname, var)?;
+                value(self, i)?;
+            }
+            Ok(())
+        };
+        first().err().unwrap_or(Fail(Status::Error))
     }
 
     /// FMI 3.0: resolve one VR for `kind` (`None` = a type this FMU has no
