@@ -16,7 +16,20 @@
 //! `fmi2TypesPlatform.h` ("default" platform) / `fmi2FunctionTypes.h` / `fmi2Functions.h`
 //! (44 functions, [`fmi2::FMI2_FUNCTIONS`]) and FMI **3.0** `fmi3PlatformTypes.h` /
 //! `fmi3FunctionTypes.h` / `fmi3Functions.h` (`fmi3Version "3.0"`, 75 functions,
-//! [`fmi3::FMI3_FUNCTIONS`]), as shipped with the Modelica Reference-FMUs.
+//! [`fmi3::FMI3_FUNCTIONS`]), as shipped with the Modelica Reference-FMUs. Those headers are
+//! vendored unchanged (BSD-2-Clause) in `tests/c/include/`, and `tests/c_bindings.rs` compiles
+//! every export, type alias, constant and struct of the bindings against them with `-Werror`.
+//!
+//! ## Thin adapters
+//!
+//! * One function list per version ([`__fmi2_functions!`], [`__fmi3_functions!`]) generates
+//!   the `#[no_mangle]` exports ([`export_fmus!`]), the unsupported stubs, the name lists and
+//!   the signature records of the header check.
+//! * One allowed-state table per version ([`fmi2::allowed`], [`fmi3::allowed`], bit masks of
+//!   [`instance::St`] as the Reference-FMUs' `MASK_*`), checked once at the entry.
+//! * The interface-independent work — life cycle, checked typed get/set, stepping, FMU-state
+//!   bookkeeping — is [`instance::Core`]; an adapter function only borrows its C arguments.
+//! * A model's typed accessors can be generated from one field table ([`fmu_fields!`]).
 //!
 //! ## Guarantees of the generic layer
 //!
@@ -25,8 +38,10 @@
 //! * Every entry point runs under `catch_unwind` (a panic becomes Fatal, the host survives);
 //!   instance pointers carry a magic number; no global mutable state (the model list is an
 //!   immutable `static`), so any number of instances can coexist.
-//! * A call-sequence state machine per FMI version ([`instance::St`]), checked settable /
-//!   gettable rules per causality and variability.
+//! * A call-sequence state machine per FMI version ([`instance::St`], one mask table per
+//!   version), checked settable / gettable rules per causality and variability.
+//! * No allocation on the per-step path (Set/Get of numbers and DoStep); the FMI 2.0
+//!   value-reference lookup is one table index.
 //! * Logging through the importer's callback, filtered by the LogCategories of
 //!   modelDescription.xml as chosen by `SetDebugLogging` (errors are always reported); FMI 2.0
 //!   messages are passed with the format `"%s"`, never as a format string.
