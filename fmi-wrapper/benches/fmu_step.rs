@@ -267,8 +267,58 @@ fn interleaved_ratios(f: &'static Fmi2) {
     }
 }
 
+/// Per-call costs of the C ABI on one instance (fastest of 30 batches): the fixed cost of an
+/// entry (0 VRs) and the cost per element, where the adapter's overhead over the trait is.
+fn per_call_costs(f: &'static Fmi2) {
+    use nn_controller::var as cv;
+    let cl = Layout::new(NnController::variables());
+    let c_in: [u32; 4] = [
+        cl.fmi2_vr(cv::Q, 0),
+        cl.fmi2_vr(cv::Q, 1),
+        cl.fmi2_vr(cv::DQ, 0),
+        cl.fmi2_vr(cv::DQ, 1),
+    ];
+    let c_tau: [u32; 2] = [cl.fmi2_vr(cv::TAU, 0), cl.fmi2_vr(cv::TAU, 1)];
+    let ctrl = f.start("per-call", NnController::INSTANTIATION_TOKEN);
+    let x = [0.1, 0.2, 0.3, 0.4];
+    let mut tau = [0.0; 2];
+    let best = |g: &mut dyn FnMut()| {
+        let mut m = f64::INFINITY;
+        for _ in 0..30 {
+            let t0 = std::time::Instant::now();
+            for _ in 0..20_000 {
+                g();
+            }
+            m = m.min(t0.elapsed().as_secs_f64() / 20_000.0 * 1e9);
+        }
+        m
+    };
+    // SAFETY (bench): a live instance and arrays of the lengths passed
+    unsafe {
+        let set4 = best(&mut || {
+            (f.set_real)(ctrl, c_in.as_ptr(), 4, x.as_ptr());
+        });
+        let set0 = best(&mut || {
+            (f.set_real)(ctrl, c_in.as_ptr(), 0, x.as_ptr());
+        });
+        (f.get_real)(ctrl, c_tau.as_ptr(), 2, tau.as_mut_ptr());
+        let get2 = best(&mut || {
+            (f.get_real)(ctrl, c_tau.as_ptr(), 2, tau.as_mut_ptr());
+        });
+        let get0 = best(&mut || {
+            (f.get_real)(ctrl, c_tau.as_ptr(), 0, tau.as_mut_ptr());
+        });
+        println!(
+            "per call (fastest batches): SetReal 4 VRs {set4:.1} ns, 0 VRs {set0:.1} ns; \
+             GetReal tau (cached) 2 VRs {get2:.1} ns, 0 VRs {get0:.1} ns"
+        );
+        (f.free)(ctrl);
+    }
+}
+
 fn bench(c: &mut Criterion) {
     let f: &'static Fmi2 = Box::leak(Box::new(Fmi2::load()));
+    per_call_costs(f);
     interleaved_ratios(f);
     let mut step = bare_step(false);
     c.bench_function("bare controller step (torque + advance, L = 10)", |b| {
