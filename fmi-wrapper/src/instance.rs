@@ -200,7 +200,10 @@ impl Core {
             logging_on,
             cats: [true; LOG_CATEGORIES.len()],
         };
-        let problems = validate_model(entry);
+        let problems: Vec<String> = validate_model(entry)
+            .iter()
+            .map(ToString::to_string)
+            .collect();
         if !problems.is_empty() {
             logger.log(
                 Status::Error,

@@ -86,7 +86,7 @@ pub mod xml;
 pub mod zip;
 
 pub use model::*;
-pub use registry::{validate_model, Layout, ModelEntry, LOG_CATEGORIES};
+pub use registry::{validate_model, Layout, ModelEntry, TableProblem, LOG_CATEGORIES};
 
 crate::export_fmus!(
     models::NnController,

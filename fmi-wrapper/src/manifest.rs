@@ -31,7 +31,7 @@ pub fn describe(models: &[ModelEntry]) -> Vec<PackagedModel> {
             token: m.token.to_string(),
             fmi2_xml: fmi2_model_description(m),
             fmi3_xml: fmi3_model_description(m),
-            problems: validate_model(m),
+            problems: validate_model(m).iter().map(ToString::to_string).collect(),
             resources: (m.resource_files)(),
         })
         .collect()

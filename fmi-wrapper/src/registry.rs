@@ -212,37 +212,88 @@ fn valid_identifier(s: &str) -> bool {
     chars.all(|c| c == '_' || c.is_ascii_alphanumeric())
 }
 
+/// Where a [`TableProblem`] is: `variable <index> (<name>)`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct VarAt {
+    pub index: usize,
+    pub name: &'static str,
+}
+
+impl std::fmt::Display for VarAt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "variable {} ({})", self.index, self.name)
+    }
+}
+
+/// A problem [`validate_model`] finds in a model's table.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TableProblem {
+    #[error("MODEL_NAME {0:?} is not a C identifier (it is the modelIdentifier)")]
+    ModelName(&'static str),
+    #[error("INSTANTIATION_TOKEN is empty")]
+    EmptyToken,
+    #[error("{0}: name is not an identifier")]
+    Name(VarAt),
+    #[error("{0}: the name 'time' is reserved for the independent variable")]
+    ReservedTime(VarAt),
+    #[error("{0}: duplicate name")]
+    DuplicateName(VarAt),
+    #[error("{0}: len must be >= 1")]
+    ZeroLength(VarAt),
+    #[error("{0}: start value kind does not match {1:?}")]
+    StartKind(VarAt, VarKind),
+    #[error("{0}: a start value is required for {1:?}/{2:?}")]
+    StartRequired(VarAt, Causality, Variability),
+    #[error("{0}: only Float64 variables can be continuous")]
+    ContinuousNotFloat(VarAt),
+    #[error("{0}: causality {1:?} with variability {2:?} is not allowed")]
+    Combination(VarAt, Causality, Variability),
+    #[error("{0}: units are only allowed on Float64 variables")]
+    UnitNotFloat(VarAt),
+    #[error("{0}: unit {1:?} is not defined (add it to FmuModel::units)")]
+    UnknownUnit(VarAt, &'static str),
+    #[error("{0}: depends_on index {1} is out of range")]
+    DependencyOutOfRange(VarAt, usize),
+    #[error("{0}: depends_on {1} ({2}) is not an input")]
+    DependencyNotInput(VarAt, usize, &'static str),
+    #[error("{0}: depends_on is only meaningful for outputs")]
+    DependencyOfNonOutput(VarAt),
+    #[error("too many variables")]
+    TooManyVariables,
+    #[error("default experiment needs step_size > 0 and stop_time > start_time")]
+    DefaultExperiment,
+}
+
 /// Check a model's table for everything the FMI standards require (and what
 /// fmpy's validator checks). Returns a list of problems; empty = OK.
 /// Instantiation refuses models whose table has problems.
-pub fn validate_model(m: &ModelEntry) -> Vec<String> {
+pub fn validate_model(m: &ModelEntry) -> Vec<TableProblem> {
+    use TableProblem as P;
     let mut p = Vec::new();
     if !valid_identifier(m.name) {
-        p.push(format!(
-            "MODEL_NAME {:?} is not a C identifier (it is the modelIdentifier)",
-            m.name
-        ));
+        p.push(P::ModelName(m.name));
     }
     if m.token.is_empty() {
-        p.push("INSTANTIATION_TOKEN is empty".into());
+        p.push(P::EmptyToken);
     }
     let vars = (m.variables)();
     let units = (m.units)();
     for (i, v) in vars.iter().enumerate() {
-        let at = format!("variable {i} ({})", v.name);
+        let at = || VarAt {
+            index: i,
+            name: v.name,
+        };
         if !valid_identifier(v.name) {
-            p.push(format!("{at}: name is not an identifier"));
+            p.push(P::Name(at()));
         }
         if v.name == "time" {
-            p.push(format!(
-                "{at}: the name 'time' is reserved for the independent variable"
-            ));
+            p.push(P::ReservedTime(at()));
         }
         if vars[..i].iter().any(|w| w.name == v.name) {
-            p.push(format!("{at}: duplicate name"));
+            p.push(P::DuplicateName(at()));
         }
         if v.len == 0 {
-            p.push(format!("{at}: len must be >= 1"));
+            p.push(P::ZeroLength(at()));
         }
         let start_ok = matches!(
             (v.kind, v.start),
@@ -253,23 +304,17 @@ pub fn validate_model(m: &ModelEntry) -> Vec<String> {
                 | (VarKind::String, Start::String(_))
         );
         if !start_ok {
-            p.push(format!(
-                "{at}: start value kind does not match {:?}",
-                v.kind
-            ));
+            p.push(P::StartKind(at(), v.kind));
         }
         let needs_start = matches!(
             v.causality,
             Causality::Parameter | Causality::StructuralParameter | Causality::Input
         ) || v.variability == Variability::Constant;
         if needs_start && v.start == Start::None {
-            p.push(format!(
-                "{at}: a start value is required for {:?}/{:?}",
-                v.causality, v.variability
-            ));
+            p.push(P::StartRequired(at(), v.causality, v.variability));
         }
         if v.variability == Variability::Continuous && v.kind != VarKind::Float64 {
-            p.push(format!("{at}: only Float64 variables can be continuous"));
+            p.push(P::ContinuousNotFloat(at()));
         }
         use Causality as C;
         use Variability as V;
@@ -289,36 +334,31 @@ pub fn validate_model(m: &ModelEntry) -> Vec<String> {
             },
         };
         if !combo_ok {
-            p.push(format!(
-                "{at}: causality {:?} with variability {:?} is not allowed",
-                v.causality, v.variability
-            ));
+            p.push(P::Combination(at(), v.causality, v.variability));
         }
         if let Some(u) = v.unit {
             if v.kind != VarKind::Float64 {
-                p.push(format!("{at}: units are only allowed on Float64 variables"));
+                p.push(P::UnitNotFloat(at()));
             } else if find_unit(u, units).is_none() {
-                p.push(format!(
-                    "{at}: unit {u:?} is not defined (add it to FmuModel::units)"
-                ));
+                p.push(P::UnknownUnit(at(), u));
             }
         }
         if v.causality == C::Output {
             for &d in v.depends_on {
                 match vars.get(d) {
-                    None => p.push(format!("{at}: depends_on index {d} is out of range")),
+                    None => p.push(P::DependencyOutOfRange(at(), d)),
                     Some(w) if w.causality != C::Input => {
-                        p.push(format!("{at}: depends_on {d} ({}) is not an input", w.name))
+                        p.push(P::DependencyNotInput(at(), d, w.name))
                     }
                     _ => {}
                 }
             }
         } else if !v.depends_on.is_empty() {
-            p.push(format!("{at}: depends_on is only meaningful for outputs"));
+            p.push(P::DependencyOfNonOutput(at()));
         }
     }
     if vars.len() + 1 > u32::MAX as usize / 2 {
-        p.push("too many variables".into());
+        p.push(P::TooManyVariables);
     }
     let de = (m.default_experiment)();
     if de.step_size.is_nan()
@@ -326,7 +366,7 @@ pub fn validate_model(m: &ModelEntry) -> Vec<String> {
         || de.stop_time.is_nan()
         || de.stop_time <= de.start_time
     {
-        p.push("default experiment needs step_size > 0 and stop_time > start_time".into());
+        p.push(P::DefaultExperiment);
     }
     p
 }
@@ -404,7 +444,11 @@ mod tests {
 
     #[test]
     fn validation_finds_problems() {
-        let p = validate_model(&ModelEntry::of::<Bad>()).join("\n");
+        let p: Vec<String> = validate_model(&ModelEntry::of::<Bad>())
+            .iter()
+            .map(ToString::to_string)
+            .collect();
+        let p = p.join("\n");
         for needle in [
             "not a C identifier",
             "reserved",
