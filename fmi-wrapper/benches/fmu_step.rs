@@ -4,8 +4,9 @@
 //! machine) and the same period through the model's Rust trait; and the closed loop with the
 //! plant FMU (Ex 4.3.1 per period).
 //!
-//! The library is `$FMI_WRAPPER_LIB`, else `libfmi_wrapper.so` of the target directory this
-//! bench was built into (`target/release/`, the same file fmu-package packs).
+//! The library is `$FMI_WRAPPER_LIB`, else the `libfmi_wrapper.so` built with this bench
+//! (`target/release/deps/`; `target/release/` holds the copy `cargo build` makes, which
+//! fmu-package packs).
 //!
 //! `cargo bench -p fmi-wrapper --bench fmu_step`
 
@@ -51,11 +52,14 @@ fn library_path() -> PathBuf {
         return PathBuf::from(p);
     }
     let exe = std::env::current_exe().expect("current_exe");
-    // <target>/release/deps/fmu_step-… -> <target>/release/libfmi_wrapper.so
-    exe.parent()
-        .and_then(|d| d.parent())
-        .expect("target dir")
-        .join("libfmi_wrapper.so")
+    // <target>/release/deps/fmu_step-…: the library built by the same cargo invocation sits
+    // beside it; <target>/release/libfmi_wrapper.so is only refreshed by `cargo build`
+    let deps = exe.parent().expect("deps dir");
+    let lib = deps.join("libfmi_wrapper.so");
+    if lib.is_file() {
+        return lib;
+    }
+    deps.parent().expect("target dir").join("libfmi_wrapper.so")
 }
 
 struct Fmi2 {

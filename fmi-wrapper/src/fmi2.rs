@@ -433,7 +433,23 @@ pub mod imp {
             }
         };
     }
-    get_fn!(fmi2GetReal, fmi2Real, f64, |x| x);
+    /// # Safety
+    /// See the [module contract](self).
+    pub unsafe fn fmi2GetReal(
+        c: fmi2Component,
+        vr: *const fmi2ValueReference,
+        nvr: usize,
+        value: *mut fmi2Real,
+    ) -> fmi2Status {
+        call!(fmi2GetReal, c, |core| {
+            let f = "fmi2GetReal";
+            // SAFETY: `vr` has nvr readable and `value` nvr writable elements (contract).
+            let vrs = arg(core, f, unsafe { slice_arg(vr, nvr, "vr") })?;
+            // SAFETY: as above.
+            let out = arg(core, f, unsafe { slice_mut_arg(value, nvr, "value") })?;
+            core.fmi2_get_f64(f, vrs, out)
+        })
+    }
     get_fn!(fmi2GetInteger, fmi2Integer, i32, |x| x);
     get_fn!(fmi2GetBoolean, fmi2Boolean, bool, |x| if x {
         fmi2True
@@ -466,7 +482,24 @@ pub mod imp {
             }
         };
     }
-    set_fn!(fmi2SetReal, fmi2Real, |x| x);
+    /// # Safety
+    /// See the [module contract](self).
+    pub unsafe fn fmi2SetReal(
+        c: fmi2Component,
+        vr: *const fmi2ValueReference,
+        nvr: usize,
+        value: *const fmi2Real,
+    ) -> fmi2Status {
+        call!(fmi2SetReal, c, |core| {
+            let f = "fmi2SetReal";
+            // SAFETY: `vr` and `value` have nvr readable elements (contract).
+            let vals = unsafe { slice_arg(value, nvr, "value") };
+            // SAFETY: as above.
+            let vrs = arg(core, f, unsafe { slice_arg(vr, nvr, "vr") })?;
+            let vals = arg(core, f, vals)?;
+            core.fmi2_set_f64(f, vrs, vals)
+        })
+    }
     set_fn!(fmi2SetInteger, fmi2Integer, |x| x);
     set_fn!(fmi2SetBoolean, fmi2Boolean, |x| x != fmi2False);
 

@@ -648,6 +648,38 @@ impl Core {
         Ok(())
     }
 
+    /// [`Core::fmi2_get`] for Real, with one virtual model call for all VRs.
+    #[inline]
+    pub fn fmi2_get_f64(&mut self, fname: &str, vrs: &[u32], out: &mut [f64]) -> R {
+        let ok = |vr: u32| match self.layout.fmi2_lookup(vr) {
+            Some((var, _)) => self.layout.vars[var].kind == VarKind::Float64,
+            None => vr == VR_TIME,
+        };
+        if !vrs.iter().all(|&vr| ok(vr)) {
+            return Err(self.fmi2_refused(fname, vrs, VarKind::Float64));
+        }
+        let r = self
+            .model
+            .get_f64_vrs(self.layout.fmi2_scalars(), vrs, self.time, out);
+        r.map_err(|e| self.model_fail(fname, e))
+    }
+
+    /// [`Core::fmi2_set`] for Real, with one virtual model call for all VRs.
+    #[inline]
+    pub fn fmi2_set_f64(&mut self, fname: &str, vrs: &[u32], vals: &[f64]) -> R {
+        let ok = |vr: u32| match self.layout.fmi2_lookup(vr) {
+            Some((var, _)) => self.layout.vars[var].kind == VarKind::Float64 && self.settable(var),
+            None => false,
+        };
+        if !vrs.iter().all(|&vr| ok(vr)) {
+            return Err(self.fmi2_set_refused(fname, vrs, &|_: &Core, i| Ok(vals[i])));
+        }
+        let r = self
+            .model
+            .set_f64_vrs(self.layout.fmi2_scalars(), vrs, vals);
+        r.map_err(|e| self.model_fail(fname, e))
+    }
+
     /// The first VR [`Core::fmi2_target`] refuses, logged.
     #[cold]
     #[inline(never)]

@@ -26,6 +26,23 @@ pub trait DynModel: Send {
     fn terminate(&mut self, log: &Log) -> Result<(), String>;
     fn save_state(&self) -> Result<Vec<u8>, String>;
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String>;
+
+    /// FMI 2.0 GetReal in one virtual call (the per-step path): `out[i]` is the
+    /// scalar `scalars[vrs[i] - 1]`, or `time` for VR 0. The VRs have been checked.
+    fn get_f64_vrs(
+        &mut self,
+        scalars: &[(usize, usize)],
+        vrs: &[u32],
+        time: f64,
+        out: &mut [f64],
+    ) -> Result<(), String>;
+    /// FMI 2.0 SetReal in one virtual call; the VRs and their settability have been checked.
+    fn set_f64_vrs(
+        &mut self,
+        scalars: &[(usize, usize)],
+        vrs: &[u32],
+        vals: &[f64],
+    ) -> Result<(), String>;
 }
 
 impl<M: FmuModel> DynModel for M {
@@ -75,6 +92,36 @@ impl<M: FmuModel> DynModel for M {
     }
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
         FmuModel::load_state(self, bytes)
+    }
+    #[inline]
+    fn get_f64_vrs(
+        &mut self,
+        scalars: &[(usize, usize)],
+        vrs: &[u32],
+        time: f64,
+        out: &mut [f64],
+    ) -> Result<(), String> {
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            *o = match (vr as usize).checked_sub(1).and_then(|k| scalars.get(k)) {
+                None => time,
+                Some(&(var, e)) => FmuModel::get_f64(self, var, e)?,
+            };
+        }
+        Ok(())
+    }
+    #[inline]
+    fn set_f64_vrs(
+        &mut self,
+        scalars: &[(usize, usize)],
+        vrs: &[u32],
+        vals: &[f64],
+    ) -> Result<(), String> {
+        for (&v, &vr) in vals.iter().zip(vrs) {
+            if let Some(&(var, e)) = (vr as usize).checked_sub(1).and_then(|k| scalars.get(k)) {
+                FmuModel::set_f64(self, var, e, v)?;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -173,6 +220,11 @@ impl Layout {
     }
     pub fn fmi2_vr(&self, var: usize, elem: usize) -> u32 {
         (1 + self.offsets[var] + elem) as u32
+    }
+    /// FMI 2.0 scalar `k` (VR `k + 1`) -> (var, elem).
+    #[inline]
+    pub fn fmi2_scalars(&self) -> &[(usize, usize)] {
+        &self.scalars
     }
     /// FMI 2.0: VR -> (var, elem). `None` for time or unknown VRs.
     #[inline]
