@@ -224,3 +224,51 @@ fn missing_controller_kind_is_an_error_naming_kind() {
     let msg = parse_message(&text);
     assert!(msg.contains("missing field `kind`"), "{msg}");
 }
+
+#[test]
+fn every_listed_numeric_key_reads_and_writes_its_field() {
+    use shared_types::config::{ARM_NUMERIC_KEYS, MODEL_KEYS};
+    use shared_types::two_link_arm::ArmParams;
+    let plant = ArmParams::default();
+    for (kind, keys) in ARM_NUMERIC_KEYS {
+        // A config of the kind with every key given distinct values.
+        let value = |k: &str| Some(1.0 + k.len() as f64);
+        let mut c = ControllerConfig::arm_from_values(kind, value, None).unwrap();
+        assert_eq!(c.kind(), *kind);
+        for key in *keys {
+            let key = if *key == "model" {
+                "model.m2".to_owned()
+            } else {
+                (*key).to_owned()
+            };
+            c.set_numeric(&key, 7.0, &plant).unwrap();
+            assert_eq!(c.numeric(&key, &plant), Some(7.0), "{kind}.{key}");
+            assert!(ControllerConfig::kind_has(kind, &key));
+        }
+        if keys.contains(&"model") {
+            // The other model values come from the plant.
+            for m in MODEL_KEYS.iter().filter(|m| **m != "m2") {
+                let k = format!("model.{m}");
+                let mut p = plant;
+                let expected = match *m {
+                    "m1" => p.m1,
+                    "a1" => p.a1,
+                    "a2" => p.a2,
+                    _ => {
+                        p.g += 0.0;
+                        p.g
+                    }
+                };
+                assert_eq!(c.numeric(&k, &plant), Some(expected), "{kind}.{k}");
+            }
+        }
+        assert!(c.set_numeric("no_such_key", 1.0, &plant).is_err());
+        assert_eq!(c.numeric("no_such_key", &plant), None);
+    }
+    let e = ControllerConfig::arm_from_values("pd_computed_torque", |_| None, None).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "controller kind `pd_computed_torque` needs `kp`"
+    );
+    assert!(ControllerConfig::arm_from_values("nn_unknown_g", |_| Some(1.0), None).is_err());
+}

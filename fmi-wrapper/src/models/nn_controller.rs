@@ -54,7 +54,7 @@ use crate::model::{
 };
 use controller_service::{ArmControlLaw, ArmController, ArmSample, SavedState, Vec2};
 use serde::{Deserialize, Serialize};
-use shared_types::config::{ControllerConfig, PlantConfig};
+use shared_types::config::{ControllerConfig, ParamError, PlantConfig, ARM_NUMERIC_KEYS};
 use shared_types::reference::Reference;
 use shared_types::two_link_arm::ArmParams;
 use shared_types::{ConfigError, Scenario};
@@ -83,74 +83,68 @@ pub mod var {
 
 const INPUTS: &[usize] = &[var::Q, var::DQ, var::QD, var::DQD, var::DDQD];
 
-const FILTERED_ERROR_KINDS: &[&str] = &[
-    "two_layer_nn",
-    "flnn",
-    "no_nn",
-    "adaptive",
-    "robust_saturation",
-];
-const PD_KINDS: &[&str] = &[
-    "pd_computed_torque",
-    "pid_computed_torque",
-    "pd_gravity",
-    "independent_joint_pd",
-];
-const MODEL_BASED_KINDS: &[&str] = &[
-    "pd_computed_torque",
-    "pid_computed_torque",
-    "pd_gravity",
-    "adaptive",
-    "robust_saturation",
-];
-const NN_KINDS: &[&str] = &["two_layer_nn", "flnn"];
-const HIDDEN_KINDS: &[&str] = &["two_layer_nn", "flnn"];
-
-/// Every controller kind (the `kind` strings of the scenario files).
-pub const CONTROLLER_KINDS: &[&str] = &[
-    "pd_computed_torque",
-    "pid_computed_torque",
-    "pd_gravity",
-    "independent_joint_pd",
-    "adaptive",
-    "robust_saturation",
-    "flnn",
-    "two_layer_nn",
-    "no_nn",
-];
-
-/// Where a Float64 parameter goes in the `[controller]` table.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Target {
-    /// `controller.<key>`.
-    Key(&'static str),
-    /// `controller.model.<key>`.
-    Model(&'static str),
+/// The arm controller kinds NnController runs (the scenario model's list).
+pub fn controller_kinds() -> impl Iterator<Item = &'static str> {
+    ARM_NUMERIC_KEYS.iter().map(|(kind, _)| *kind)
 }
 
-/// One Float64 parameter of the controller: FMU name, scenario key, the kinds that use it.
+/// Which kinds with the scenario key of a parameter it applies to: `kv` is `Kv` for the laws
+/// on the filtered error r = ė + Λe (they have a `lambda`) and `Kd` for the PD laws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Applies {
+    /// Every kind that has the key.
+    Any,
+    /// Kinds with a filtered error (a `lambda` key).
+    FilteredError,
+    /// Kinds without one (the PD / PID laws).
+    Pd,
+}
+
+/// One Float64 parameter of the controller: FMU name and the scenario key it sets (`kv`,
+/// `model.m1`); which kinds use it comes from the scenario model
+/// ([`ControllerConfig::kind_has`]), not from a list here.
 #[derive(Debug, Clone, Copy)]
 pub struct GainParameter {
     pub name: &'static str,
-    pub target: Target,
-    pub used_by: &'static [&'static str],
+    pub key: &'static str,
+    pub applies: Applies,
     pub start: f64,
     pub unit: Option<&'static str>,
     pub description: &'static str,
 }
 
+impl GainParameter {
+    /// Does controller kind `kind` use this parameter?
+    pub fn used_by(&self, kind: &str) -> bool {
+        ControllerConfig::kind_has(kind, self.key)
+            && match self.applies {
+                Applies::Any => true,
+                Applies::FilteredError => ControllerConfig::kind_has(kind, "lambda"),
+                Applies::Pd => !ControllerConfig::kind_has(kind, "lambda"),
+            }
+    }
+
+    /// The kinds that use it, for error messages.
+    fn users(&self) -> String {
+        controller_kinds()
+            .filter(|k| self.used_by(k))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
 const fn gain(
     name: &'static str,
-    target: Target,
-    used_by: &'static [&'static str],
+    key: &'static str,
+    applies: Applies,
     start: f64,
     unit: Option<&'static str>,
     description: &'static str,
 ) -> GainParameter {
     GainParameter {
         name,
-        target,
-        used_by,
+        key,
+        applies,
         start,
         unit,
         description,
@@ -159,22 +153,22 @@ const fn gain(
 
 /// The Float64 parameters, in table order (variables `FIRST_GAIN..`).
 pub const GAINS: [GainParameter; 16] = [
-    gain("Kv", Target::Key("kv"), FILTERED_ERROR_KINDS, 20.0, None, "Kv: gain on the filtered error r = de + lambda e (NN, no_nn, adaptive, robust kinds); unset = the scenario's kv"),
-    gain("lambda", Target::Key("lambda"), FILTERED_ERROR_KINDS, 5.0, Some("1/s"), "Lambda of r = de + Lambda e; unset = the scenario's lambda"),
-    gain("F", Target::Key("f"), NN_KINDS, 10.0, None, "F: output-layer (W) tuning gain, Table 4.3.2; unset = the scenario's f"),
-    gain("G", Target::Key("g"), &["two_layer_nn"], 10.0, None, "G: hidden-layer (V) tuning gain, Table 4.3.2; unset = the scenario's g"),
-    gain("kappa", Target::Key("kappa"), NN_KINDS, 0.01, None, "kappa: e-modification gain; unset = the scenario's kappa"),
-    gain("Kz", Target::Key("kz"), &["two_layer_nn"], 0.1, None, "Kz: robustifying-term gain, Table 4.3.2; unset = the scenario's kz"),
-    gain("Zb", Target::Key("zb"), &["two_layer_nn"], 10.0, None, "Z_B: bound on the ideal weights, Table 4.3.2; unset = the scenario's zb"),
-    gain("Gamma", Target::Key("gamma"), &["adaptive"], 10.0, None, "Gamma: adaptation gain (Ex 3.4.1); unset = the scenario's gamma"),
-    gain("Kp", Target::Key("kp"), PD_KINDS, 100.0, None, "Kp: proportional gain of the PD/PID kinds; unset = the scenario's kp"),
-    gain("Kd", Target::Key("kv"), PD_KINDS, 20.0, None, "Kd: derivative gain of the PD/PID kinds (the scenario's kv of those kinds); unset = the scenario's value"),
-    gain("Ki", Target::Key("ki"), &["pid_computed_torque"], 500.0, None, "Ki: integral gain of pid_computed_torque; unset = the scenario's ki"),
-    gain("m1", Target::Model("m1"), MODEL_BASED_KINDS, 0.8, Some("kg"), "Link-1 mass the model-based controller believes; unset = the scenario's model/plant"),
-    gain("m2", Target::Model("m2"), MODEL_BASED_KINDS, 2.3, Some("kg"), "Link-2 mass the model-based controller believes"),
-    gain("a1", Target::Model("a1"), MODEL_BASED_KINDS, 1.0, Some("m"), "Link-1 length the model-based controller believes"),
-    gain("a2", Target::Model("a2"), MODEL_BASED_KINDS, 1.0, Some("m"), "Link-2 length the model-based controller believes"),
-    gain("g", Target::Model("g"), MODEL_BASED_KINDS, 9.8, Some("m/s2"), "Gravity the model-based controller believes"),
+    gain("Kv", "kv", Applies::FilteredError, 20.0, None, "Kv: gain on the filtered error r = de + lambda e (NN, no_nn, adaptive, robust kinds); unset = the scenario's kv"),
+    gain("lambda", "lambda", Applies::Any, 5.0, Some("1/s"), "Lambda of r = de + Lambda e; unset = the scenario's lambda"),
+    gain("F", "f", Applies::Any, 10.0, None, "F: output-layer (W) tuning gain, Table 4.3.2; unset = the scenario's f"),
+    gain("G", "g", Applies::Any, 10.0, None, "G: hidden-layer (V) tuning gain, Table 4.3.2; unset = the scenario's g"),
+    gain("kappa", "kappa", Applies::Any, 0.01, None, "kappa: e-modification gain; unset = the scenario's kappa"),
+    gain("Kz", "kz", Applies::Any, 0.1, None, "Kz: robustifying-term gain, Table 4.3.2; unset = the scenario's kz"),
+    gain("Zb", "zb", Applies::Any, 10.0, None, "Z_B: bound on the ideal weights, Table 4.3.2; unset = the scenario's zb"),
+    gain("Gamma", "gamma", Applies::Any, 10.0, None, "Gamma: adaptation gain (Ex 3.4.1); unset = the scenario's gamma"),
+    gain("Kp", "kp", Applies::Any, 100.0, None, "Kp: proportional gain of the PD/PID kinds; unset = the scenario's kp"),
+    gain("Kd", "kv", Applies::Pd, 20.0, None, "Kd: derivative gain of the PD/PID kinds (the scenario's kv of those kinds); unset = the scenario's value"),
+    gain("Ki", "ki", Applies::Any, 500.0, None, "Ki: integral gain of pid_computed_torque; unset = the scenario's ki"),
+    gain("m1", "model.m1", Applies::Any, 0.8, Some("kg"), "Link-1 mass the model-based controller believes; unset = the scenario's model/plant"),
+    gain("m2", "model.m2", Applies::Any, 2.3, Some("kg"), "Link-2 mass the model-based controller believes"),
+    gain("a1", "model.a1", Applies::Any, 1.0, Some("m"), "Link-1 length the model-based controller believes"),
+    gain("a2", "model.a2", Applies::Any, 1.0, Some("m"), "Link-2 length the model-based controller believes"),
+    gain("g", "model.g", Applies::Any, 9.8, Some("m/s2"), "Gravity the model-based controller believes"),
 ];
 
 /// Default scenario (Ex 4.3.1, Table 4.3.2).
@@ -446,15 +440,14 @@ impl NnController {
     fn overridden_controller(&self, scenario: &Scenario) -> Result<ControllerConfig, ModelError> {
         let o = &self.overrides;
         let scenario_kind = scenario.controller.kind();
-        let kind = match o.controller.as_deref() {
-            None | Some("") => scenario_kind.to_owned(),
-            Some(k) if CONTROLLER_KINDS.contains(&k) => k.to_owned(),
-            Some(k) => {
-                return Err(ModelError::ControllerOverride(format!(
+        let kind: &'static str = match o.controller.as_deref() {
+            None | Some("") => scenario_kind,
+            Some(k) => controller_kinds().find(|c| *c == k).ok_or_else(|| {
+                ModelError::ControllerOverride(format!(
                     "unknown controller kind {k:?}; expected one of {}",
-                    CONTROLLER_KINDS.join(", ")
-                )))
-            }
+                    controller_kinds().collect::<Vec<_>>().join(", ")
+                ))
+            })?,
         };
         let nothing_set =
             kind == scenario_kind && o.gains.iter().all(Option::is_none) && o.hidden.is_none();
@@ -463,77 +456,68 @@ impl NnController {
         }
         // Reject set parameters the chosen kind does not use.
         for (g, v) in GAINS.iter().zip(&o.gains) {
-            if v.is_some() && !g.used_by.contains(&kind.as_str()) {
+            if v.is_some() && !g.used_by(kind) {
                 return Err(ModelError::UnusedParameter {
                     parameter: g.name,
-                    kind,
-                    users: g.used_by.join(", "),
+                    kind: kind.to_owned(),
+                    users: g.users(),
                 });
             }
         }
-        if o.hidden.is_some() && !HIDDEN_KINDS.contains(&kind.as_str()) {
+        if o.hidden.is_some() && !ControllerConfig::kind_has(kind, "hidden") {
             return Err(ModelError::UnusedParameter {
                 parameter: "hidden",
-                kind,
-                users: HIDDEN_KINDS.join(", "),
+                kind: kind.to_owned(),
+                users: controller_kinds()
+                    .filter(|k| ControllerConfig::kind_has(k, "hidden"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
             });
         }
-        let scenario_table = match toml::Value::try_from(&scenario.controller) {
-            Ok(toml::Value::Table(t)) => t,
-            Ok(_) | Err(_) => {
-                return Err(ModelError::ControllerOverride(
-                    "the scenario's controller table does not serialize".into(),
-                ))
-            }
-        };
-        let mut table = if kind == scenario_kind {
-            scenario_table
-        } else {
-            const CARRIED: &[&str] = &[
-                "kv", "lambda", "kp", "ki", "f", "g", "kappa", "kz", "zb", "gamma", "model",
-            ];
-            let mut t = toml::map::Map::new();
-            for key in CARRIED {
-                if accepts(&kind, key) {
-                    if let Some(v) = scenario_table.get(*key) {
-                        t.insert((*key).to_owned(), v.clone());
-                    }
-                }
-            }
-            t.insert("kind".into(), toml::Value::String(kind.clone()));
-            t
-        };
         let PlantConfig::TwoLinkArm(arm) = &scenario.plant else {
             return Err(ModelError::ControllerOverride(format!(
                 "scenario plant `{}` is not the two-link arm NnController drives",
                 scenario.plant.kind()
             )));
         };
+        let plant = arm.params();
+        let set = |key: &str| {
+            GAINS
+                .iter()
+                .zip(&o.gains)
+                .find(|(g, v)| v.is_some() && g.key == key && g.used_by(kind))
+                .and_then(|(_, v)| *v)
+                .or_else(|| {
+                    (key == "hidden")
+                        .then_some(o.hidden.map(f64::from))
+                        .flatten()
+                })
+        };
+        let mut config = if kind == scenario_kind {
+            scenario.controller.clone()
+        } else {
+            // A new kind starts from the scenario's numeric values it also has, plus what the
+            // master set.
+            ControllerConfig::arm_from_values(
+                kind,
+                |key| set(key).or_else(|| scenario.controller.numeric(key, &plant)),
+                None,
+            )
+            .map_err(|e| {
+                let hint = match &e {
+                    ParamError::Missing { key, .. } => fmu_parameter_of(kind, key)
+                        .map(|p| format!(" (set the FMU parameter `{p}`)"))
+                        .unwrap_or_default(),
+                    _ => String::new(),
+                };
+                ModelError::ControllerOverride(format!("{e}{hint}"))
+            })?
+        };
         for (g, v) in GAINS.iter().zip(&o.gains) {
-            let Some(v) = *v else { continue };
-            match g.target {
-                Target::Key(key) => {
-                    table.insert(key.to_owned(), toml::Value::Float(v));
-                }
-                Target::Model(key) => {
-                    let model = table.entry("model").or_insert_with(|| {
-                        let p = arm.params();
-                        let mut m = toml::map::Map::new();
-                        for (k, x) in [
-                            ("m1", p.m1),
-                            ("m2", p.m2),
-                            ("a1", p.a1),
-                            ("a2", p.a2),
-                            ("g", p.g),
-                        ] {
-                            m.insert(k.to_owned(), toml::Value::Float(x));
-                        }
-                        toml::Value::Table(m)
-                    });
-                    if let toml::Value::Table(m) = model {
-                        m.insert(key.to_owned(), toml::Value::Float(v));
-                    }
-                }
+            if let Some(v) = *v {
+                config
+                    .set_numeric(g.key, v, &plant)
+                    .map_err(|e| ModelError::ControllerOverride(e.to_string()))?;
             }
         }
         if let Some(h) = o.hidden {
@@ -544,21 +528,11 @@ impl NnController {
                     reason: "must be in 1..=64",
                 });
             }
-            table.insert("hidden".into(), toml::Value::Integer(i64::from(h)));
+            config
+                .set_numeric("hidden", f64::from(h), &plant)
+                .map_err(|e| ModelError::ControllerOverride(e.to_string()))?;
         }
-        toml::Value::Table(table)
-            .try_into::<ControllerConfig>()
-            .map_err(|e| {
-                let msg = e.to_string();
-                let hint = missing_field(&msg)
-                    .and_then(|key| fmu_parameter_of(&kind, &format!("controller.{key}")))
-                    .map(|p| format!(" (set the FMU parameter `{p}`)"))
-                    .unwrap_or_default();
-                ModelError::ControllerOverride(format!(
-                    "controller kind `{kind}`: {}{hint}",
-                    msg.trim_end()
-                ))
-            })
+        Ok(config)
     }
 
     /// The effective value of Float64 parameter `i`: what the master set, else (after
@@ -568,34 +542,12 @@ impl NnController {
             return v;
         }
         let g = &GAINS[i];
-        let Some(run) = &self.running else {
-            return g.start;
-        };
-        if !g.used_by.contains(&run.config.kind()) {
-            return g.start;
-        }
-        let table = match toml::Value::try_from(&run.config) {
-            Ok(toml::Value::Table(t)) => t,
-            _ => return g.start,
-        };
-        let as_f64 = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
-        match g.target {
-            Target::Key(k) => table.get(k).and_then(as_f64).unwrap_or(g.start),
-            Target::Model(k) => {
-                let p = run.plant_params;
-                let fallback = match k {
-                    "m1" => p.m1,
-                    "m2" => p.m2,
-                    "a1" => p.a1,
-                    "a2" => p.a2,
-                    _ => p.g,
-                };
-                table
-                    .get("model")
-                    .and_then(|m| m.get(k))
-                    .and_then(as_f64)
-                    .unwrap_or(fallback)
-            }
+        match &self.running {
+            Some(run) if g.used_by(run.config.kind()) => run
+                .config
+                .numeric(g.key, &run.plant_params)
+                .unwrap_or(g.start),
+            _ => g.start,
         }
     }
 
@@ -658,45 +610,17 @@ impl NnController {
     }
 }
 
-/// Does controller kind `kind` accept scenario key `key`?
-fn accepts(kind: &str, key: &str) -> bool {
-    let keys: &[&str] = match kind {
-        "pd_computed_torque" | "pd_gravity" => &["kp", "kv", "model"],
-        "pid_computed_torque" => &["kp", "kv", "ki", "model"],
-        "independent_joint_pd" => &["kp", "kv"],
-        "adaptive" => &["kv", "lambda", "gamma", "model"],
-        "robust_saturation" => &["kv", "lambda", "model"],
-        "flnn" => &["kv", "lambda", "f", "kappa"],
-        "two_layer_nn" => &["kv", "lambda", "f", "g", "kappa", "kz", "zb"],
-        "no_nn" => &["kv", "lambda"],
-        _ => &[],
-    };
-    keys.contains(&key)
-}
-
-/// The FMU parameter that writes scenario key `key` (`controller.kv`, `controller.model.m1`)
-/// for controller kind `kind`.
+/// The FMU parameter that sets scenario key `key` (`kv`, `controller.kv`, `model.m1`) of
+/// controller kind `kind`.
 fn fmu_parameter_of(kind: &str, key: &str) -> Option<&'static str> {
-    let key = key.strip_prefix("controller.")?;
+    let key = key.strip_prefix("controller.").unwrap_or(key);
     if key == "hidden" {
         return Some("hidden");
     }
     GAINS
         .iter()
-        .find(|g| {
-            g.used_by.contains(&kind)
-                && match g.target {
-                    Target::Key(k) => k == key,
-                    Target::Model(k) => key.strip_prefix("model.") == Some(k),
-                }
-        })
+        .find(|g| g.key == key && g.used_by(kind))
         .map(|g| g.name)
-}
-
-/// The key of a serde "missing field `kp`" message.
-fn missing_field(msg: &str) -> Option<&str> {
-    let rest = &msg[msg.find("missing field `")? + "missing field `".len()..];
-    Some(&rest[..rest.find('`')?])
 }
 
 impl FmuModel for NnController {
@@ -1086,7 +1010,6 @@ mod tests {
 
     #[test]
     fn unused_path_helpers() {
-        assert_eq!(missing_field("missing field `kp` in ..."), Some("kp"));
         assert_eq!(fmu_parameter_of("pd_gravity", "controller.kv"), Some("Kd"));
         assert_eq!(fmu_parameter_of("no_nn", "controller.kv"), Some("Kv"));
         assert_eq!(

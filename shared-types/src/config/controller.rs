@@ -664,3 +664,285 @@ impl NnUnknownGConfig {
         v.net_init("controller.g_init", &self.g_init)
     }
 }
+
+/// The numeric parameters of the arm controllers by scenario key (`kv`, `model.m1`, …): what
+/// an FMU master or a parameter sweep may read and set, without going through TOML text.
+/// `hidden` is the two-layer NN's (and the random-basis FLNN's) neuron count.
+pub const ARM_NUMERIC_KEYS: &[(&str, &[&str])] = &[
+    ("pd_computed_torque", &["kp", "kv", "model"]),
+    ("pid_computed_torque", &["kp", "kv", "ki", "model"]),
+    ("pd_gravity", &["kp", "kv", "model"]),
+    ("independent_joint_pd", &["kp", "kv"]),
+    ("adaptive", &["kv", "lambda", "gamma", "model"]),
+    (
+        "robust_saturation",
+        &["kv", "lambda", "bound", "epsilon", "model"],
+    ),
+    ("flnn", &["kv", "lambda", "f", "kappa", "hidden"]),
+    (
+        "two_layer_nn",
+        &[
+            "kv",
+            "lambda",
+            "f",
+            "g",
+            "kappa",
+            "kz",
+            "zb",
+            "hidden",
+            "init_scale",
+        ],
+    ),
+    ("no_nn", &["kv", "lambda"]),
+];
+
+/// The model keys under `model`.
+pub const MODEL_KEYS: &[&str] = &["m1", "m2", "a1", "a2", "g"];
+
+/// A parameter that a controller kind does not have, or that a new kind needs and nobody gave.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ParamError {
+    #[error("controller kind `{kind}` has no parameter `{key}`")]
+    Unused { kind: &'static str, key: String },
+    #[error("controller kind `{kind}` needs `{key}`")]
+    Missing {
+        kind: &'static str,
+        key: &'static str,
+    },
+    #[error("`{kind}` is not a robot-arm controller kind")]
+    NotArm { kind: String },
+}
+
+fn model_field<'a>(m: &'a mut ArmParams, key: &str) -> Option<&'a mut f64> {
+    match key {
+        "m1" => Some(&mut m.m1),
+        "m2" => Some(&mut m.m2),
+        "a1" => Some(&mut m.a1),
+        "a2" => Some(&mut m.a2),
+        "g" => Some(&mut m.g),
+        _ => None,
+    }
+}
+
+impl ControllerConfig {
+    /// The numeric keys of an arm controller kind (None: not an arm kind).
+    pub fn arm_numeric_keys(kind: &str) -> Option<&'static [&'static str]> {
+        ARM_NUMERIC_KEYS
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .map(|(_, keys)| *keys)
+    }
+
+    /// Does `kind` have the numeric parameter `key` (`model.m1` counts as `model`)?
+    pub fn kind_has(kind: &str, key: &str) -> bool {
+        let root = key.split('.').next().unwrap_or(key);
+        Self::arm_numeric_keys(kind).is_some_and(|keys| keys.contains(&root))
+    }
+
+    fn model_mut(&mut self) -> Option<&mut ModelConfig> {
+        match self {
+            ControllerConfig::PdComputedTorque(c) => Some(&mut c.model),
+            ControllerConfig::PidComputedTorque(c) => Some(&mut c.model),
+            ControllerConfig::PdGravity(c) => Some(&mut c.model),
+            ControllerConfig::Adaptive(c) => Some(&mut c.model),
+            ControllerConfig::RobustSaturation(c) => Some(&mut c.model),
+            _ => None,
+        }
+    }
+
+    fn field_mut(&mut self, key: &str) -> Option<&mut f64> {
+        use ControllerConfig as C;
+        Some(match (self, key) {
+            (C::PdComputedTorque(c), "kp") => &mut c.kp,
+            (C::PdComputedTorque(c), "kv") => &mut c.kv,
+            (C::PidComputedTorque(c), "kp") => &mut c.kp,
+            (C::PidComputedTorque(c), "kv") => &mut c.kv,
+            (C::PidComputedTorque(c), "ki") => &mut c.ki,
+            (C::PdGravity(c), "kp") => &mut c.kp,
+            (C::PdGravity(c), "kv") => &mut c.kv,
+            (C::IndependentJointPd(c), "kp") => &mut c.kp,
+            (C::IndependentJointPd(c), "kv") => &mut c.kv,
+            (C::Adaptive(c), "kv") => &mut c.kv,
+            (C::Adaptive(c), "lambda") => &mut c.lambda,
+            (C::Adaptive(c), "gamma") => &mut c.gamma,
+            (C::RobustSaturation(c), "kv") => &mut c.kv,
+            (C::RobustSaturation(c), "lambda") => &mut c.lambda,
+            (C::RobustSaturation(c), "bound") => &mut c.bound,
+            (C::RobustSaturation(c), "epsilon") => &mut c.epsilon,
+            (C::Flnn(c), "kv") => &mut c.kv,
+            (C::Flnn(c), "lambda") => &mut c.lambda,
+            (C::Flnn(c), "f") => &mut c.f,
+            (C::Flnn(c), "kappa") => &mut c.kappa,
+            (C::TwoLayerNn(c), "kv") => &mut c.kv,
+            (C::TwoLayerNn(c), "lambda") => &mut c.lambda,
+            (C::TwoLayerNn(c), "f") => &mut c.f,
+            (C::TwoLayerNn(c), "g") => &mut c.g,
+            (C::TwoLayerNn(c), "kappa") => &mut c.kappa,
+            (C::TwoLayerNn(c), "kz") => &mut c.kz,
+            (C::TwoLayerNn(c), "zb") => &mut c.zb,
+            (C::TwoLayerNn(c), "init_scale") => &mut c.init_scale,
+            (C::NoNn(c), "kv") => &mut c.kv,
+            (C::NoNn(c), "lambda") => &mut c.lambda,
+            _ => return None,
+        })
+    }
+
+    /// The value of numeric parameter `key`: a gain, `model.<m1|m2|a1|a2|g>` (the model the
+    /// controller believes: its own, else `plant`), or `hidden`. None if the kind has no such key.
+    pub fn numeric(&self, key: &str, plant: &ArmParams) -> Option<f64> {
+        if key == "hidden" {
+            return match self {
+                ControllerConfig::TwoLayerNn(c) => Some(c.hidden as f64),
+                ControllerConfig::Flnn(c) => c.hidden.map(|h| h as f64),
+                _ => None,
+            };
+        }
+        let mut copy = self.clone();
+        if let Some(m) = key.strip_prefix("model.") {
+            let mut model = copy.model_mut()?.unwrap_or(*plant);
+            return model_field(&mut model, m).map(|v| *v);
+        }
+        copy.field_mut(key).map(|v| *v)
+    }
+
+    /// Sets numeric parameter `key` (see [`numeric`](Self::numeric)); setting one `model.*`
+    /// value starts the controller's model from `plant`. Range checks are the scenario
+    /// validation's ([`super::Scenario::validate`]).
+    pub fn set_numeric(
+        &mut self,
+        key: &str,
+        value: f64,
+        plant: &ArmParams,
+    ) -> Result<(), ParamError> {
+        let kind = self.kind();
+        let unused = || ParamError::Unused {
+            kind,
+            key: key.to_owned(),
+        };
+        if key == "hidden" {
+            let h = if value >= 0.0 && value.fract() == 0.0 && value <= usize::MAX as f64 {
+                value as usize
+            } else {
+                // Out of every range: the validation names it.
+                0
+            };
+            return match self {
+                ControllerConfig::TwoLayerNn(c) => {
+                    c.hidden = h;
+                    Ok(())
+                }
+                ControllerConfig::Flnn(c) => {
+                    c.hidden = Some(h);
+                    Ok(())
+                }
+                _ => Err(unused()),
+            };
+        }
+        if let Some(m) = key.strip_prefix("model.") {
+            let model = self.model_mut().ok_or_else(unused)?;
+            let params = model.get_or_insert(*plant);
+            *model_field(params, m).ok_or_else(unused)? = value;
+            return Ok(());
+        }
+        *self.field_mut(key).ok_or_else(unused)? = value;
+        Ok(())
+    }
+
+    /// A config of arm controller `kind` whose numeric parameters come from `value` (e.g. the
+    /// scenario's gains that the new kind also has, and what the user set); the other keys take
+    /// their documented defaults. A required parameter that `value` lacks is
+    /// [`ParamError::Missing`].
+    pub fn arm_from_values(
+        kind: &str,
+        value: impl Fn(&str) -> Option<f64>,
+        model: ModelConfig,
+    ) -> Result<Self, ParamError> {
+        let (kind, _) = ARM_NUMERIC_KEYS
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .ok_or_else(|| ParamError::NotArm {
+                kind: kind.to_owned(),
+            })?;
+        let need = |key: &'static str| value(key).ok_or(ParamError::Missing { kind, key });
+        let or = |key: &str, default: f64| value(key).unwrap_or(default);
+        let hidden = |v: f64| {
+            if v >= 1.0 && v.fract() == 0.0 {
+                v as usize
+            } else {
+                0
+            }
+        };
+        Ok(match *kind {
+            "pd_computed_torque" => ControllerConfig::PdComputedTorque(PdComputedTorqueConfig {
+                kp: need("kp")?,
+                kv: need("kv")?,
+                model,
+            }),
+            "pid_computed_torque" => ControllerConfig::PidComputedTorque(PidComputedTorqueConfig {
+                kp: need("kp")?,
+                kv: need("kv")?,
+                ki: need("ki")?,
+                model,
+            }),
+            "pd_gravity" => ControllerConfig::PdGravity(PdGravityConfig {
+                kp: need("kp")?,
+                kv: need("kv")?,
+                model,
+            }),
+            "independent_joint_pd" => {
+                ControllerConfig::IndependentJointPd(IndependentJointPdConfig {
+                    kp: need("kp")?,
+                    kv: need("kv")?,
+                })
+            }
+            "adaptive" => ControllerConfig::Adaptive(AdaptiveConfig {
+                kv: need("kv")?,
+                lambda: need("lambda")?,
+                gamma: need("gamma")?,
+                regression: RegressionKind::default(),
+                phi0: [0.0; 2],
+                model,
+            }),
+            "robust_saturation" => ControllerConfig::RobustSaturation(RobustSaturationConfig {
+                kv: need("kv")?,
+                lambda: need("lambda")?,
+                bound: need("bound")?,
+                epsilon: need("epsilon")?,
+                model,
+            }),
+            "flnn" => ControllerConfig::Flnn(FlnnConfig {
+                kv: need("kv")?,
+                lambda: need("lambda")?,
+                f: need("f")?,
+                kappa: or("kappa", 0.0),
+                tuning: FlnnTuning::default(),
+                basis: if value("hidden").is_some() {
+                    FlnnBasis::RandomSigmoid
+                } else {
+                    FlnnBasis::Physics
+                },
+                hidden: value("hidden").map(hidden),
+                seed: d_seed(),
+            }),
+            "two_layer_nn" => ControllerConfig::TwoLayerNn(TwoLayerNnConfig {
+                kv: need("kv")?,
+                lambda: need("lambda")?,
+                hidden: hidden(need("hidden")?),
+                f: need("f")?,
+                g: need("g")?,
+                kappa: or("kappa", 0.0),
+                kz: or("kz", 0.0),
+                zb: or("zb", 0.0),
+                tuning: TwoLayerTuning::default(),
+                ideal_w_law: IdealWLaw::default(),
+                init: WeightInit::default(),
+                seed: d_seed(),
+                init_scale: or("init_scale", d_init_scale()),
+            }),
+            _ => ControllerConfig::NoNn(NoNnConfig {
+                kv: need("kv")?,
+                lambda: need("lambda")?,
+            }),
+        })
+    }
+}
