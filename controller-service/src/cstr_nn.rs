@@ -66,11 +66,8 @@ pub fn cstr_config() -> UnknownGConfig<1> {
     }
 }
 
-/// Builds the CSTR controller with [`cstr_config`].
-pub fn cstr_controller() -> CstrNnController {
-    // cstr_config() satisfies every design condition; covered by tests.
-    match NnUnknownG::new(cstr_config()) {
-        Ok(c) => c,
-        Err(e) => panic!("cstr_config violates a design condition: {e}"),
-    }
+/// Builds the CSTR controller with [`cstr_config`] (which satisfies every design condition;
+/// tested).
+pub fn cstr_controller() -> Result<CstrNnController, crate::design_error::DesignError> {
+    NnUnknownG::new(cstr_config())
 }

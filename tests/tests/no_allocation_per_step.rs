@@ -2,23 +2,37 @@
 //! every shipped scenario (controller torque + advance + plant RK4 step).
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 struct Counting;
 
 static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
 
+thread_local! {
+    // Only the test's own thread is counted: the test harness's main thread allocates while it
+    // waits (output capture, timing), which used to show up as "allocated 4 times" at random.
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    // try_with: the allocator may run while thread-locals are being torn down.
+    if COUNTED.try_with(Cell::get).unwrap_or(false) {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
 // SAFETY: forwards to the system allocator; only counts calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -28,6 +42,14 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn closed_loop_steps_do_not_allocate() {
+    COUNTED.with(|c| c.set(true));
+    // The counter works: one allocation on this thread is seen.
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    drop(std::hint::black_box(vec![1u8; 16]));
+    assert!(
+        ALLOCATIONS.load(Ordering::SeqCst) > before,
+        "the counting allocator counts nothing"
+    );
     let dir = tests::workspace_root().join("scenarios");
     let mut checked = 0;
     let mut paths: Vec<_> = std::fs::read_dir(dir)
