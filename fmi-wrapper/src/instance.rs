@@ -130,7 +130,16 @@ pub trait GetValue: Sized {
 pub trait SetValue {
     const KIND: VarKind;
     fn set(self, m: &mut dyn DynModel, var: usize, elem: usize) -> Result<(), String>;
+    /// Is the value refused before any model sees it? Non-finite Float64 values are: no NaN
+    /// or infinity may reach a controller's learned state or a plant's integrator.
+    #[inline]
+    fn is_refused(&self) -> bool {
+        false
+    }
 }
+
+/// Why a value was refused, logged by the set calls.
+const NON_FINITE: &str = "is not a finite number: refused, nothing was set";
 
 macro_rules! value_type {
     ($t:ty, $set_t:ty, $kind:ident, $get:ident, $set:ident $(, $time:ident)?) => {
@@ -154,6 +163,13 @@ macro_rules! value_type {
             fn set(self, m: &mut dyn DynModel, var: usize, elem: usize) -> Result<(), String> {
                 m.$set(var, elem, self)
             }
+            $(
+            #[inline]
+            fn is_refused(&self) -> bool {
+                let $time = *self;
+                !$time.is_finite()
+            }
+            )?
         }
     };
 }
@@ -674,6 +690,9 @@ impl Core {
         if !vrs.iter().all(|&vr| ok(vr)) {
             return Err(self.fmi2_set_refused(fname, vrs, &|_: &Core, i| Ok(vals[i])));
         }
+        if let Some(i) = vals.iter().position(|v| !v.is_finite()) {
+            return Err(self.fail(fname, format!("value {i} (VR {}) {NON_FINITE}", vrs[i])));
+        }
         let r = self
             .model
             .set_f64_vrs(self.layout.fmi2_scalars(), vrs, vals);
@@ -716,7 +735,9 @@ impl Core {
             return Err(self.fmi2_set_refused(fname, vrs, &value));
         }
         for i in 0..vrs.len() {
-            value(self, i)?;
+            if value(self, i)?.is_refused() {
+                return Err(self.fail(fname, format!("value {i} (VR {}) {NON_FINITE}", vrs[i])));
+            }
         }
         for (i, &vr) in vrs.iter().enumerate() {
             if let Some((var, e)) = self.layout.fmi2_lookup(vr) {
@@ -872,7 +893,9 @@ impl Core {
             };
             self.check_settable(fname, var)?;
             for _ in 0..self.layout.vars[var].len {
-                value(self, k)?;
+                if value(self, k)?.is_refused() {
+                    return Err(self.fail(fname, format!("value {k} (VR {vr}) {NON_FINITE}")));
+                }
                 k += 1;
             }
         }

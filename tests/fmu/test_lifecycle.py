@@ -207,3 +207,38 @@ def test_instantiation_with_a_wrong_token_is_refused(unzipped, version):
         s.instantiate()
     assert s.log.has("unknown", status=ERROR), s.log.text()
     s.fmu.freeLibrary()
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_non_finite_inputs_are_refused_and_never_reach_the_weights(unzipped, version):
+    """A NaN or infinite input is refused with Error and logged; nothing is set, the instance
+    goes on, and the learned weights stay finite (issue: one NaN used to poison W and V)."""
+    s = Slave(version, unzipped[(version, "NnController")])
+    s.init()
+    s.set_array("q", [0.1, 0.2])
+    for bad in (float("nan"), float("inf"), -float("inf")):
+        raises_error(s.set_array, "q", [0.3, bad])
+        assert any("not a finite number" in m for _, _, m in s.log.messages), s.log.messages
+        # Nothing of the refused call was set, not even its finite first value.
+        assert s.get_array("q") == [0.1, 0.2]
+    for k in range(20):
+        tau = s.get_array("tau")
+        assert np.all(np.isfinite(tau))
+        s.do_step(k * H, H)
+    w = s.get_reals([s.vr("W_norm"), s.vr("V_norm")], 2)
+    assert np.all(np.isfinite(w)) and w[0] > 0.0
+    s.fmu.terminate()
+    s.free()
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_plant_step_with_a_non_finite_result_is_refused_and_the_state_kept(unzipped, version):
+    s = Slave(version, unzipped[(version, "TwoLinkArm")])
+    s.init()
+    s.set_array("tau", [1.0, 0.0])
+    s.do_step(0.0, H)
+    q = s.get_array("q")
+    raises_error(s.do_step, H, 1e300)
+    assert any("non-finite state" in m for _, _, m in s.log.messages), s.log.messages
+    assert s.get_array("q") == q
+    s.free()

@@ -357,6 +357,13 @@ impl FmuModel for NnBrunovsky {
     #[inline]
     fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), String> {
         self.ensure_control();
+        if !(self.u.is_finite() && self.r_norm.is_finite()) {
+            // Never let a non-finite sample into the learned state.
+            return Err(format!(
+                "doStep(t = {t}): the control u = {} (|r| = {}) is not finite: refused, the controller is not advanced",
+                self.u, self.r_norm
+            ));
+        }
         if let Some(run) = self.running.as_mut() {
             run.lp.advance(h);
         }

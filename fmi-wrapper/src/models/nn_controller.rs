@@ -814,6 +814,13 @@ impl FmuModel for NnController {
     #[inline]
     fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), String> {
         self.ensure_torque();
+        if !(self.tau.iter().all(|v| v.is_finite()) && self.r_norm.is_finite()) {
+            // Never let a non-finite sample into the learned weights.
+            return Err(format!(
+                "doStep(t = {t}): tau = {:?} (|r| = {}) is not finite: refused, the weights are not advanced",
+                self.tau, self.r_norm
+            ));
+        }
         if let Some(run) = self.running.as_mut() {
             run.law.advance(h);
         }

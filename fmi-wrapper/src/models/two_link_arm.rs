@@ -243,7 +243,16 @@ impl FmuModel for TwoLinkArmFmu {
     #[inline]
     fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), String> {
         if let Some(arm) = self.arm.as_mut() {
+            let before = (arm.q(), arm.dq());
             arm.step_torque(t, h, &Vec2::from(self.tau));
+            let (q, dq) = (arm.q(), arm.dq());
+            if !(q.iter().chain(dq.iter()).all(|v| v.is_finite())) {
+                // A step that leaves the state non-finite is refused and undone.
+                arm.set_state(before.0, before.1);
+                return Err(format!(
+                    "doStep(t = {t}, h = {h}) would leave a non-finite state (q = {q:?}, dq = {dq:?}): refused, state kept"
+                ));
+            }
         }
         Ok(())
     }

@@ -195,7 +195,16 @@ impl FmuModel for VanDerPolFmu {
     #[inline]
     fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), String> {
         if let Some(p) = self.plant.as_mut() {
-            p.step(t, h, &[self.u]);
+            let mut next = p.clone();
+            next.step(t, h, &[self.u]);
+            if !next.x().iter().all(|v| v.is_finite()) {
+                // A step that leaves the state non-finite is refused; the state is kept.
+                return Err(format!(
+                    "doStep(t = {t}, h = {h}) would leave a non-finite state {:?}: refused, state kept",
+                    next.x()
+                ));
+            }
+            *p = next;
         }
         Ok(())
     }
