@@ -23,7 +23,8 @@ use std::time::Duration;
     long_about = "Waits for the plant process of the same run id (plant-service serve), answers every \
                   state with a torque over iceoryx2 shared memory, and exits when the plant ends the run.\n\
                   Start order does not matter. Writes what it saw to --out (trajectory.csv, summary.json, \
-                  tracking.png). Exit codes: 0 completed, 1 plant lost, 2 bad input or mismatch, 130 interrupted.\n\
+                  tracking.png). Exit codes: 0 completed, 1 plant lost, 2 bad input or mismatch, 3 diverged \
+                  (a non-finite state, torque or controller value), 130 interrupted.\n\
                   Logging honours RUST_LOG."
 )]
 pub struct ControllerCli {
@@ -59,6 +60,14 @@ pub struct ControllerCli {
     /// Lock all memory (mlockall) if the system allows it.
     #[arg(long)]
     pub mlock: bool,
+    /// Write only every N-th sample (and the last) to trajectory.csv; the statistics and
+    /// trajectory_digest still cover every sample.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub record_every: u64,
+    /// Run even if the estimated output exceeds the 2 GiB limit (free disk space is still
+    /// checked).
+    #[arg(long)]
+    pub allow_large_output: bool,
 }
 
 /// Parses the process's command line and runs it.
@@ -69,7 +78,7 @@ pub fn main() -> ExitCode {
 }
 
 /// Runs the controller process with parsed flags (logging already set up); the exit code is
-/// 0 completed, 1 plant lost, 2 bad input or mismatch, 130 interrupted.
+/// 0 completed, 1 plant lost, 2 bad input or mismatch, 3 diverged, 130 interrupted.
 pub fn run(cli: ControllerCli) -> ExitCode {
     let path = scenario_path(cli.scenario);
     let loaded = Scenario::load(&path).and_then(|mut s| {
@@ -90,7 +99,25 @@ pub fn run(cli: ControllerCli) -> ExitCode {
     let out = OutputPaths::new(
         cli.out
             .unwrap_or_else(|| PathBuf::from("results").join(&run_id).join("controller")),
-    );
+    )
+    .with_record_every(cli.record_every);
+    let layout = scenario.plant.layout();
+    let columns = 2
+        + layout.state_names.len() as u64
+        + 2 * layout.output_names.len() as u64
+        + layout.input_names.len() as u64
+        + crate::MAX_STATE_VALUES as u64;
+    let samples = scenario.steps() + 1;
+    if let Err(e) = shared_io::recorder::check_output_size(
+        &out.dir,
+        shared_io::recorder::estimate_csv_bytes(columns, samples, cli.record_every),
+        samples,
+        shared_io::recorder::DEFAULT_OUTPUT_LIMIT_BYTES,
+        cli.allow_large_output,
+    ) {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
     let opts = ControllerOptions {
         run_id,
         transport: cli.transport,

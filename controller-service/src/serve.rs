@@ -23,6 +23,7 @@ use shared_io::recorder::{
 use shared_io::rt::{RtReport, RtRequest};
 use shared_io::transport::{IceoryxLink, Link, SocketLink, TransportKind};
 use shared_types::reference::Reference;
+use shared_types::sample::{Divergence, SignalNames};
 use shared_types::Scenario;
 use std::time::{Duration, Instant};
 
@@ -47,22 +48,27 @@ pub enum ControllerEnd {
     PeerLost(String),
     Interrupted,
     Mismatch(String),
+    /// A value this controller computed, or the plant state, became non-finite.
+    Diverged(String),
 }
 
 impl ControllerEnd {
     pub fn describe(&self) -> String {
         match self {
             ControllerEnd::Completed => "completed".into(),
-            ControllerEnd::PeerLost(s) | ControllerEnd::Mismatch(s) => s.clone(),
+            ControllerEnd::PeerLost(s)
+            | ControllerEnd::Mismatch(s)
+            | ControllerEnd::Diverged(s) => s.clone(),
             ControllerEnd::Interrupted => "interrupted (SIGINT/SIGTERM)".into(),
         }
     }
-    /// 0 completed, 1 peer lost, 2 configuration mismatch, 130 interrupted.
+    /// 0 completed, 1 peer lost, 2 configuration mismatch, 3 diverged, 130 interrupted.
     pub fn exit_code(&self) -> u8 {
         match self {
             ControllerEnd::Completed => 0,
             ControllerEnd::PeerLost(_) => 1,
             ControllerEnd::Mismatch(_) => 2,
+            ControllerEnd::Diverged(_) => 3,
             ControllerEnd::Interrupted => 130,
         }
     }
@@ -206,6 +212,12 @@ fn control_over(
         if s.flags & STATE_END != 0 {
             break ControllerEnd::Completed;
         }
+        if s.flags & ABORT != 0 && s.reason == reason::DIVERGED {
+            break ControllerEnd::Diverged(format!(
+                "diverged at t = {}: the plant state became non-finite (named in the plant's summary.json)",
+                s.t
+            ));
+        }
         if s.flags & ABORT != 0 {
             break ControllerEnd::PeerLost(format!(
                 "the plant {} and ended the run after {expected} states",
@@ -213,15 +225,12 @@ fn control_over(
             ));
         }
         if s.scenario_fingerprint != fingerprint {
-            let _ = ep.send(abort(reason::MISMATCH, s.seq));
-            break ControllerEnd::Mismatch(format!(
-                "the plant runs a different scenario (fingerprint {:016x}, ours {:016x} for {}): \
-                 start both sides with the same scenario file",
-                s.scenario_fingerprint, fingerprint, scenario.name
-            ));
+            let (code, msg) = mismatch(scenario, &s);
+            let _ = ep.send(abort(code, s.seq));
+            break ControllerEnd::Mismatch(msg);
         }
         if s.wait_strategy != opts.wait.code() {
-            let _ = ep.send(abort(reason::MISMATCH, s.seq));
+            let _ = ep.send(abort(reason::MISMATCH_WAIT, s.seq));
             break ControllerEnd::Mismatch(format!(
                 "the plant waits with --wait {}, this controller with --wait {}: use the same on both sides",
                 WaitStrategy::from_code(s.wait_strategy).map_or("?", |w| w.name()),
@@ -266,6 +275,39 @@ fn control_over(
         let x = &s.x[..s.dim as usize];
         ctrl.control(s.t, x, &mut u[..n_u]);
         ctrl.state_values(&mut values);
+        let view = SampleView {
+            k: s.seq,
+            t: s.t,
+            x,
+            u: &u[..n_u],
+            r_norm: ctrl.r_norm(),
+            controller_state: &values[..n_c],
+        };
+        if let Some(which) = view.first_non_finite() {
+            // Never sent as a command: the ABORT carries the non-finite values so that the
+            // plant can name them; the sample is not recorded.
+            let mut c = abort(reason::DIVERGED, s.seq);
+            c.u[..n_u].copy_from_slice(&u[..n_u]);
+            c.r_norm = view.r_norm;
+            c.state_values = values;
+            c.dim = n_u as u32;
+            c.n_state_values = n_c as u32;
+            let _ = ep.send(c);
+            let names = SignalNames {
+                state: layout.state_names,
+                input: layout.input_names,
+                controller_state: ctrl.state_names(),
+            };
+            break ControllerEnd::Diverged(
+                Divergence {
+                    k: s.seq,
+                    t: s.t,
+                    signal: names.describe(which),
+                    value: view.value(which),
+                }
+                .to_string(),
+            );
+        }
         let mut c = CommandMsg {
             seq: s.seq,
             dim: n_u as u32,
@@ -322,6 +364,47 @@ fn control_over(
     })
 }
 
+/// The abort code and message of a state whose scenario fingerprint differs from ours: names the
+/// control period or sub-steps when only they differ.
+fn mismatch(scenario: &Scenario, s: &StateMsg) -> (u32, String) {
+    let mut theirs = scenario.clone();
+    theirs.run.period = s.period;
+    theirs.run.substeps = s.substeps;
+    let only_timing = theirs.fingerprint() == s.scenario_fingerprint;
+    if only_timing && s.period != scenario.run.period {
+        return (
+            reason::MISMATCH_PERIOD,
+            format!(
+                "the plant runs run.period = {} s, this controller {} s: pass the same --period to \
+                 both sides (or to neither)",
+                s.period, scenario.run.period
+            ),
+        );
+    }
+    if only_timing {
+        return (
+            reason::MISMATCH_SUBSTEPS,
+            format!(
+                "the plant runs run.substeps = {}, this controller {}: start both sides with the \
+                 same scenario file",
+                s.substeps, scenario.run.substeps
+            ),
+        );
+    }
+    (
+        reason::MISMATCH,
+        format!(
+            "the plant runs a different scenario than {} (fingerprint {:016x}, ours {:016x}; \
+             its run.period = {} s, ours {} s): start both sides with the same scenario file",
+            scenario.name,
+            s.scenario_fingerprint,
+            scenario.fingerprint(),
+            s.period,
+            scenario.run.period
+        ),
+    )
+}
+
 fn new_recorder(
     scenario: &Scenario,
     controller_state_names: &'static [&'static str],
@@ -352,6 +435,7 @@ fn new_recorder(
             steps,
             Some(&csv),
         )
+        .map(|r| r.with_csv_every(out.record_every))
         .map_err(|e| format!("cannot write {}: {e}", csv.display()))
     });
     attempt.unwrap_or_else(|e| {

@@ -3,20 +3,37 @@
 //! For k = 0..=N: t_k = k·h; the controller samples x_k and its reference at t_k and returns
 //! u_k; the sample is recorded; then (for k < N) the controller advances its state to t_{k+1}
 //! by forward Euler and the plant integrates [t_k, t_{k+1}] with u_k held.
+//!
+//! A sample with a non-finite value (plant state, input, controller state or ‖r‖) ends the run
+//! as [`LoopEnd::Diverged`] before it is observed: the observer sees only finite samples. The
+//! check is a scan of the sample's few values, no allocation.
 
 use crate::plant::Plant;
 use controller_service::{LoopController, MAX_STATE_VALUES};
 use std::ops::ControlFlow;
 
-pub use shared_types::sample::{SampleView, MAX_DIM};
+pub use shared_types::sample::{Divergence, SampleView, SignalNames, MAX_DIM};
 
 /// How a run ended.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum LoopEnd {
     /// All N steps done.
     Completed,
     /// The observer asked to stop after sample `k` (e.g. Ctrl-C).
     Stopped { reason: String },
+    /// Sample `k` had a non-finite value; samples 0..k were observed, k was not.
+    Diverged(Divergence),
+}
+
+impl LoopEnd {
+    /// summary.json's `ended`.
+    pub fn describe(&self) -> String {
+        match self {
+            LoopEnd::Completed => "completed".to_owned(),
+            LoopEnd::Stopped { reason } => reason.clone(),
+            LoopEnd::Diverged(d) => d.to_string(),
+        }
+    }
 }
 
 /// Runs `steps` control periods of length `period`. `observe` sees every sample k = 0..=steps
@@ -44,6 +61,19 @@ pub fn run_in_process(
             r_norm: controller.r_norm(),
             controller_state: &cs[..n_c],
         };
+        if let Some(which) = view.first_non_finite() {
+            let names = SignalNames {
+                state: plant.state_names(),
+                input: plant.input_names(),
+                controller_state: controller.state_names(),
+            };
+            return LoopEnd::Diverged(Divergence {
+                k,
+                t,
+                signal: names.describe(which),
+                value: view.value(which),
+            });
+        }
         if let ControlFlow::Break(reason) = observe(&view) {
             return LoopEnd::Stopped { reason };
         }

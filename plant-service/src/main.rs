@@ -24,7 +24,8 @@ use std::time::{Duration, Instant};
                   serve:    the plant alone; the controller runs as `controller-service` (either start order).\n\
                   launch:   serve, with the controller spawned as a child process (this binary's own controller side).\n\
                   Outputs: trajectory.csv, summary.json and tracking.png in --out.\n\
-                  Exit codes: 0 completed, 1 peer lost or fault, 2 bad input, 130 interrupted.\n\
+                  Exit codes: 0 completed, 1 peer lost or fault, 2 bad input or mismatch, 3 diverged \
+                  (a non-finite state, input or controller value), 130 interrupted.\n\
                   Logging honours RUST_LOG (e.g. RUST_LOG=debug)."
 )]
 struct Cli {
@@ -59,6 +60,14 @@ struct CommonArgs {
     /// Override the scenario's run.period, the control period h (seconds, > 0; e.g. 0.0001).
     #[arg(long, allow_negative_numbers = true)]
     period: Option<f64>,
+    /// Write only every N-th sample (and the last) to trajectory.csv. summary.json's statistics
+    /// and trajectory_digest still cover every sample.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    record_every: u64,
+    /// Run even if the estimated output exceeds the 2 GiB limit (free disk space is still
+    /// checked).
+    #[arg(long)]
+    allow_large_output: bool,
 }
 
 #[derive(Args, Debug)]
@@ -119,8 +128,54 @@ fn main() -> ExitCode {
         Command::Simulate(args) => run_simulate(args),
         Command::Serve(args) => run_serve(args, false),
         Command::Launch(args) => run_serve(args, true),
-        Command::Controller(args) => controller_service::process::run(args),
+        Command::Controller(args) => {
+            // Spawned by `launch`: end with the parent even if it is killed with SIGKILL.
+            shared_io::rt::exit_with_parent(PARENT_PID_ENV);
+            controller_service::process::run(args)
+        }
     }
+}
+
+/// Environment variable through which `launch` tells its controller child the parent's pid.
+const PARENT_PID_ENV: &str = "NNCONTROL_LAUNCH_PARENT_PID";
+
+/// Refuses (exit 2) a run whose estimated output is above the limit or the free disk space.
+/// `csv_files`: trajectory.csv files written (launch: the plant's and the controller's);
+/// `latency_csv`: realtime mode's latency.csv.
+fn check_output(
+    scenario: &Scenario,
+    dir: &Path,
+    args: &CommonArgs,
+    csv_files: u64,
+    latency_csv: bool,
+) -> Result<(), ExitCode> {
+    let layout = scenario.plant.layout();
+    let columns = 2
+        + layout.state_names.len() as u64
+        + 2 * layout.output_names.len() as u64
+        + layout.input_names.len() as u64
+        + shared_types::sample::MAX_STATE_VALUES as u64;
+    let samples = scenario.steps() + 1;
+    let mut estimated = csv_files.saturating_mul(shared_io::recorder::estimate_csv_bytes(
+        columns,
+        samples,
+        args.record_every,
+    ));
+    if latency_csv {
+        estimated =
+            estimated.saturating_add(shared_io::recorder::estimate_csv_bytes(4, samples, 1));
+    }
+    shared_io::recorder::check_output_size(
+        dir,
+        estimated,
+        samples,
+        shared_io::recorder::DEFAULT_OUTPUT_LIMIT_BYTES,
+        args.allow_large_output,
+    )
+    .map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    })
 }
 
 fn load_scenario(path: &Path, args: &CommonArgs) -> Result<Scenario, ExitCode> {
@@ -140,8 +195,13 @@ fn run_simulate(args: CommonArgs) -> ExitCode {
     };
     let out = OutputPaths::new(
         args.out
+            .clone()
             .unwrap_or_else(|| PathBuf::from("results").join(&scenario.name)),
-    );
+    )
+    .with_record_every(args.record_every);
+    if let Err(code) = check_output(&scenario, &out.dir, &args, 1, false) {
+        return code;
+    }
     tracing::info!(
         scenario = %scenario.name,
         controller = scenario.controller.kind(),
@@ -170,6 +230,15 @@ fn run_simulate(args: CommonArgs) -> ExitCode {
         b.finish_and_clear();
     }
     match result {
+        Ok(summary) if shared_types::sample::is_divergence(&summary.ended) => {
+            eprintln!("plant-service: {}", summary.ended);
+            eprintln!(
+                "partial outputs (the {} samples before it) in {}",
+                summary.samples,
+                out.dir.display()
+            );
+            ExitCode::from(3)
+        }
         Ok(summary) => {
             println!(
                 "{}: {} steps in {:.3} s, rms error late {:?}, max |e| late {:?} (output units), ended: {}",
@@ -212,6 +281,17 @@ fn run_serve(args: ServeArgs, launch: bool) -> ExitCode {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&run_id));
+    let mode = args.mode.unwrap_or(scenario.run.mode);
+    let csv_files = if launch { 2 } else { 1 };
+    if let Err(code) = check_output(
+        &scenario,
+        &out_dir,
+        &args.common,
+        csv_files,
+        mode == TimingMode::Realtime,
+    ) {
+        return code;
+    }
     let opts = ServeOptions {
         run_id: run_id.clone(),
         transport: args.transport,
@@ -220,9 +300,9 @@ fn run_serve(args: ServeArgs, launch: bool) -> ExitCode {
             fifo_priority: args.rt_priority,
             mlock: args.mlock,
         },
-        mode: args.mode.unwrap_or(scenario.run.mode),
+        mode,
         wait: args.wait,
-        out: OutputPaths::new(&out_dir),
+        out: OutputPaths::new(&out_dir).with_record_every(args.common.record_every),
         connect_timeout: args.connect_timeout,
         peer_timeout: args.peer_timeout,
         warmup_steps: args.warmup_steps,
@@ -306,6 +386,12 @@ fn spawn_controller(
     if let Some(p) = args.common.period {
         cmd.arg("--period").arg(format!("{p}"));
     }
+    cmd.arg("--record-every")
+        .arg(format!("{}", args.common.record_every));
+    if args.common.allow_large_output {
+        cmd.arg("--allow-large-output");
+    }
+    cmd.env(PARENT_PID_ENV, format!("{}", std::process::id()));
     if let Some(c) = args.pin_core {
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         cmd.arg("--pin-core").arg(format!("{}", (c + 1) % cores));

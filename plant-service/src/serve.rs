@@ -31,6 +31,7 @@ use shared_io::rt::{RtReport, RtRequest};
 use shared_io::transport::{IceoryxLink, Link, SocketLink, TransportKind};
 use shared_types::config::TimingMode;
 use shared_types::reference::Reference;
+use shared_types::sample::{first_non_finite, Divergence, NonFinite, SignalNames};
 use shared_types::Scenario;
 use std::io::Write;
 use std::time::{Duration, Instant};
@@ -61,8 +62,13 @@ pub enum ServeEnd {
     PeerLost(String),
     /// SIGINT/SIGTERM.
     Interrupted,
-    /// Anything else (non-finite plant state, configuration mismatch reported by the peer).
+    /// Anything else (an error the peer reported).
     Fault(String),
+    /// The plant state, or a value the controller computed, became non-finite:
+    /// `diverged at t = …: <signal> = <value>`.
+    Diverged(String),
+    /// The controller refused this plant's configuration (period, sub-steps, scenario, wait).
+    Mismatch(String),
 }
 
 impl ServeEnd {
@@ -70,14 +76,20 @@ impl ServeEnd {
     pub fn describe(&self) -> String {
         match self {
             ServeEnd::Completed => "completed".to_owned(),
-            ServeEnd::PeerLost(s) | ServeEnd::Fault(s) => s.clone(),
+            ServeEnd::PeerLost(s)
+            | ServeEnd::Fault(s)
+            | ServeEnd::Diverged(s)
+            | ServeEnd::Mismatch(s) => s.clone(),
             ServeEnd::Interrupted => "interrupted (SIGINT/SIGTERM)".to_owned(),
         }
     }
-    /// The process exit code: 0, 1 (fault), 130 (interrupted).
+    /// The process exit code: 0, 1 (peer lost, fault), 2 (mismatch), 3 (diverged),
+    /// 130 (interrupted).
     pub fn exit_code(&self) -> u8 {
         match self {
             ServeEnd::Completed => 0,
+            ServeEnd::Mismatch(_) => 2,
+            ServeEnd::Diverged(_) => 3,
             ServeEnd::Interrupted => 130,
             _ => 1,
         }
@@ -237,7 +249,8 @@ fn serve_over(
     .map_err(|source| OutputError::Io {
         path: csv.clone(),
         source,
-    })?;
+    })?
+    .with_csv_every(opts.out.record_every);
     let mut stats = LinkStats::new(if opts.mode == TimingMode::Realtime {
         opts.warmup_steps.min(steps)
     } else {
@@ -288,6 +301,8 @@ fn serve_over(
             ServeEnd::Interrupted => reason::INTERRUPTED,
             ServeEnd::PeerLost(_) => reason::PEER_LOST,
             ServeEnd::Fault(_) => reason::FAULT,
+            ServeEnd::Diverged(_) => reason::DIVERGED,
+            ServeEnd::Mismatch(_) => reason::MISMATCH,
         },
         ..StateMsg::default()
     };
@@ -331,12 +346,21 @@ fn run_loop(
     let mut r_norm = f64::NAN;
     let mut values = [0.0; shared_io::messages::MAX_DIAG];
     let mut sent_ns = 0;
-    // Sends x_k; returns its send time, or the fault if the state is no longer finite.
+    let names = SignalNames {
+        state: plant.state_names(),
+        input: plant.input_names(),
+        controller_state: rec.layout().controller_state_names,
+    };
+    // Sends x_k; returns its send time, or the divergence if the state is no longer finite.
     let publish = |k: u64, x: &[f64]| -> Result<Result<u64, ServeEnd>, ServeError> {
-        if !x.iter().all(|v| v.is_finite()) {
-            return Ok(Err(ServeEnd::Fault(format!(
-                "the plant state became non-finite at step {k}"
-            ))));
+        if let Some(i) = first_non_finite(x) {
+            let d = Divergence {
+                k,
+                t: k as f64 * h,
+                signal: names.describe(NonFinite::State(i)),
+                value: x[i],
+            };
+            return Ok(Err(ServeEnd::Diverged(d.to_string())));
         }
         let mut msg = StateMsg {
             seq: k,
@@ -345,6 +369,8 @@ fn run_loop(
             scenario_fingerprint: fingerprint,
             wait_strategy: opts.wait.code(),
             dim: x.len().min(MAX_STATE_DIM) as u32,
+            period: h,
+            substeps: scenario.run.substeps,
             ..StateMsg::default()
         };
         msg.x[..x.len()].copy_from_slice(x);
@@ -397,10 +423,7 @@ fn run_loop(
         let mut cmd = None;
         match outcome {
             WaitOutcome::Message(c) if c.flags & ABORT != 0 => {
-                return Ok(ServeEnd::PeerLost(format!(
-                    "the controller {} and stopped before answering state {k}",
-                    reason::describe(c.reason)
-                )));
+                return Ok(peer_abort(&c, k, scenario, &names));
             }
             WaitOutcome::Message(c) => {
                 silent_since = None;
@@ -496,6 +519,58 @@ fn run_loop(
         }
     }
     Ok(ServeEnd::Completed)
+}
+
+/// How the run ends when the controller sends ABORT before answering state `k`.
+fn peer_abort(c: &CommandMsg, k: u64, scenario: &Scenario, names: &SignalNames) -> ServeEnd {
+    let h = scenario.run.period;
+    match c.reason {
+        reason::MISMATCH_PERIOD => ServeEnd::Mismatch(format!(
+            "the controller runs another control period than this plant's run.period = {h} s: \
+             pass the same --period to both sides (or to neither)"
+        )),
+        reason::MISMATCH_SUBSTEPS => ServeEnd::Mismatch(format!(
+            "the controller runs another run.substeps than this plant's {}: start both sides \
+             with the same scenario file",
+            scenario.run.substeps
+        )),
+        reason::MISMATCH_WAIT => ServeEnd::Mismatch(
+            "the controller uses another --wait strategy: use the same on both sides".to_owned(),
+        ),
+        code if reason::is_mismatch(code) => ServeEnd::Mismatch(format!(
+            "the controller runs a different scenario than this plant's {}: start both sides \
+             with the same scenario file",
+            scenario.name
+        )),
+        reason::DIVERGED => {
+            // The controller's ABORT carries the values it computed; name the first bad one.
+            let n_u = names.input.len().min(MAX_INPUT_DIM);
+            let n_c = names.controller_state.len().min(c.state_values.len());
+            let view = crate::closed_loop::SampleView {
+                k,
+                t: k as f64 * h,
+                x: &[],
+                u: &c.u[..n_u],
+                r_norm: c.r_norm,
+                controller_state: &c.state_values[..n_c],
+            };
+            let (signal, value) = view.first_non_finite().map_or_else(
+                || ("a controller value".to_owned(), f64::NAN),
+                |w| (names.describe(w), view.value(w)),
+            );
+            let d = Divergence {
+                k,
+                t: view.t,
+                signal,
+                value,
+            };
+            ServeEnd::Diverged(format!("{d} (computed by the controller)"))
+        }
+        other => ServeEnd::PeerLost(format!(
+            "the controller {} and stopped before answering state {k}",
+            reason::describe(other)
+        )),
+    }
 }
 
 fn lost(msg: String) -> ServeEnd {

@@ -34,8 +34,12 @@ pub fn run_info(scenario: &Scenario, transport: &str) -> RunInfo {
     }
 }
 
-/// Runs `scenario` in process. With `out`, writes trajectory.csv, summary.json and
-/// tracking.png there. `on_progress(k)` is called every 1024 samples.
+/// Runs `scenario` in process. With `out`, writes trajectory.csv (every `out.record_every`-th
+/// sample), summary.json and tracking.png there. `on_progress(k)` is called every 1024 samples.
+///
+/// A non-finite state, input or controller value stops the run: summary.json's `ended` is then
+/// `diverged at t = …: <signal> = <value>` ([`shared_types::sample::is_divergence`]) and the
+/// outputs hold the samples before it.
 pub fn simulate(
     scenario: &Scenario,
     out: Option<&OutputPaths>,
@@ -64,7 +68,8 @@ pub fn simulate(
     .map_err(|source| OutputError::Io {
         path: csv.clone().unwrap_or_default(),
         source,
-    })?;
+    })?
+    .with_csv_every(out.map_or(1, |o| o.record_every));
     let end = run_in_process(
         plant.as_mut(),
         controller.as_mut(),
@@ -78,10 +83,10 @@ pub fn simulate(
             ControlFlow::Continue(())
         },
     );
-    let ended = match end {
-        LoopEnd::Completed => "completed".to_owned(),
-        LoopEnd::Stopped { reason } => reason,
-    };
+    let ended = end.describe();
+    if let LoopEnd::Diverged(d) = &end {
+        tracing::warn!(k = d.k, "stopping: {d}");
+    }
     let summary = rec
         .finish(&ended, serde_json::Map::new())
         .map_err(|source| OutputError::Io {

@@ -234,6 +234,15 @@ pub fn table(configs: &[Value]) -> String {
             .map_or("-".to_owned(), |ns| format!("{:.1}µs", ns / 1e3))
     };
     for c in configs {
+        if let Some(e) = c.get("error").and_then(Value::as_str) {
+            // A failed configuration: say why instead of a row of placeholders.
+            let first = e.lines().next().unwrap_or("");
+            s += &format!(
+                "{:<28} failed: {first}\n",
+                c["label"].as_str().unwrap_or("?")
+            );
+            continue;
+        }
         s += &format!(
             "{:<28} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9} {:>8} {:>6}\n",
             c["label"].as_str().unwrap_or("?"),

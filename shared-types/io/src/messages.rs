@@ -9,7 +9,7 @@
 use iceoryx2::prelude::*;
 
 /// Version of the message layout; part of every type name.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 /// Most plant state entries a message carries (arm: 4; Brunovsky plants up to 8).
 pub const MAX_STATE_DIM: usize = shared_types::sample::MAX_DIM;
 /// Most control inputs a message carries.
@@ -34,15 +34,36 @@ pub mod reason {
     pub const PEER_LOST: u32 = 2;
     /// The sender hit an error (see its own log).
     pub const FAULT: u32 = 3;
-    /// The peer's configuration does not match.
+    /// The peer's configuration does not match (the scenario: plant, reference, controller).
     pub const MISMATCH: u32 = 4;
+    /// The sender stopped because a value became non-finite (NaN/inf). A controller's ABORT
+    /// command then carries the non-finite values it computed.
+    pub const DIVERGED: u32 = 5;
+    /// The peer runs another control period (`run.period`, `--period`).
+    pub const MISMATCH_PERIOD: u32 = 6;
+    /// The peer runs another number of RK4 sub-steps (`run.substeps`).
+    pub const MISMATCH_SUBSTEPS: u32 = 7;
+    /// The peer uses another `--wait` strategy.
+    pub const MISMATCH_WAIT: u32 = 8;
+
+    /// True for every mismatch code.
+    pub fn is_mismatch(code: u32) -> bool {
+        matches!(
+            code,
+            MISMATCH | MISMATCH_PERIOD | MISMATCH_SUBSTEPS | MISMATCH_WAIT
+        )
+    }
 
     pub fn describe(code: u32) -> &'static str {
         match code {
             INTERRUPTED => "interrupted (SIGINT/SIGTERM)",
             PEER_LOST => "lost its peer",
             FAULT => "hit an error",
-            MISMATCH => "found a configuration mismatch",
+            MISMATCH => "found a configuration mismatch (another scenario)",
+            DIVERGED => "diverged (a non-finite value)",
+            MISMATCH_PERIOD => "found a configuration mismatch (another run.period)",
+            MISMATCH_SUBSTEPS => "found a configuration mismatch (another run.substeps)",
+            MISMATCH_WAIT => "found a configuration mismatch (another --wait)",
             _ => "stopped",
         }
     }
@@ -50,7 +71,7 @@ pub mod reason {
 
 /// Plant → controller: the state x_k at t_k.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
-#[type_name("nncontrol.StateMsg.v1")]
+#[type_name("nncontrol.StateMsg.v2")]
 #[repr(C)]
 pub struct StateMsg {
     /// Sequence number k.
@@ -73,6 +94,12 @@ pub struct StateMsg {
     pub x: [f64; MAX_STATE_DIM],
     /// CLOCK_MONOTONIC time of sending (ns).
     pub send_time_ns: u64,
+    /// The plant's control period h (s), so that a mismatch names the differing value.
+    pub period: f64,
+    /// The plant's RK4 sub-steps per period.
+    pub substeps: u32,
+    /// Zero (keeps the layout free of padding).
+    pub reserved: u32,
 }
 
 impl Default for StateMsg {
@@ -88,13 +115,16 @@ impl Default for StateMsg {
             dim: 0,
             x: [0.0; MAX_STATE_DIM],
             send_time_ns: 0,
+            period: 0.0,
+            substeps: 0,
+            reserved: 0,
         }
     }
 }
 
 /// Controller → plant: u_k answering state k, with diagnostics.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
-#[type_name("nncontrol.CommandMsg.v1")]
+#[type_name("nncontrol.CommandMsg.v2")]
 #[repr(C)]
 pub struct CommandMsg {
     /// Sequence number of the state this answers.

@@ -112,6 +112,34 @@ pub fn draw_tracking(
     Ok(())
 }
 
+/// Largest magnitude an axis reaches: data beyond it is drawn clipped at the border. Ranges near
+/// f64::MAX overflow in plotters' key-point computation (which then never ends).
+pub const AXIS_LIMIT: f64 = 1e100;
+
+/// A drawable axis range for data in `lo..=hi`, padded by `pad` of its width on each side:
+/// always finite, `lo < hi`, magnitudes at most [`AXIS_LIMIT`], and at least 1e-9 of its own
+/// magnitude (and 1e-12) wide, so plotters can place its key points. Data that is empty
+/// (`lo > hi`) or non-finite gives -1..1.
+pub fn axis_range(lo: f64, hi: f64, pad: f64) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite()) || lo > hi {
+        return (-1.0, 1.0);
+    }
+    let (lo, hi) = (
+        lo.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+        hi.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+    );
+    let width = hi - lo;
+    let padded = (width * pad).min(AXIS_LIMIT);
+    let (mut lo, mut hi) = (lo - padded, hi + padded);
+    let min_width = (lo.abs().max(hi.abs()) * 1e-9).max(1e-12);
+    if hi - lo < min_width {
+        let mid = lo / 2.0 + hi / 2.0;
+        lo = mid - min_width;
+        hi = mid + min_width;
+    }
+    (lo, hi)
+}
+
 /// (label, points, dashed, colour index).
 type Series = (String, Vec<(f64, f64)>, bool, usize);
 
@@ -131,19 +159,14 @@ fn draw_panel<DB: DrawingBackend>(
             }
         }
     }
-    if t0 > t1 {
-        (t0, t1, lo, hi) = (0.0, 1.0, -1.0, 1.0);
-    }
-    if t1 <= t0 {
-        t1 = t0 + 1.0;
-    }
-    let pad = ((hi - lo).abs() * 0.05).max(1e-9);
+    let (t0, t1) = axis_range(t0, t1, 0.0);
+    let (lo, hi) = axis_range(lo, hi, 0.05);
     let mut chart = ChartBuilder::on(area)
         .caption(caption, ("sans-serif", 20))
         .margin(10)
         .x_label_area_size(35)
         .y_label_area_size(70)
-        .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))?;
+        .build_cartesian_2d(t0..t1, lo..hi)?;
     chart
         .configure_mesh()
         .x_desc("t (s)")

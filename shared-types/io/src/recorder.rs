@@ -4,6 +4,12 @@
 //! The digest is SHA-256 over the little-endian bytes of every sample's t_k, x_k (for the arm
 //! q_k then q̇_k) and u_k (τ_k), in sample order: two transports that produce the same
 //! trajectory bit for bit produce the same digest.
+//!
+//! The digest and every statistic cover every recorded sample, also when trajectory.csv is
+//! decimated ([`OutputPaths::record_every`]: only every N-th row, and the last, is written).
+//! A non-finite value never hides in a statistic: maxima propagate NaN (serialized as `null`)
+//! and `non_finite_samples` counts the samples that had one (the runners stop before recording
+//! such a sample, so it is 0 for every run they produce).
 
 use crate::plot::{draw_tracking, PlotError};
 use serde::Serialize;
@@ -69,6 +75,11 @@ pub struct Summary {
     pub max_abs_torque: Vec<f64>,
     pub controller_state: serde_json::Map<String, serde_json::Value>,
     pub trajectory_digest: String,
+    /// Samples with a non-finite state, input, error or controller value (0 unless a runner
+    /// recorded one).
+    pub non_finite_samples: u64,
+    /// trajectory.csv holds every `csv_every`-th sample and the last (1: every sample).
+    pub csv_every: u64,
     pub ended: String,
     /// Transport-specific additions (e.g. `latency`, `missed_deadlines`).
     #[serde(flatten)]
@@ -93,6 +104,20 @@ pub struct Recorder {
     plot_every: u64,
     plot: Vec<PlotPoint>,
     io_error: Option<std::io::Error>,
+    /// Samples of a complete run (N + 1).
+    expected_samples: u64,
+    csv_every: u64,
+    non_finite: u64,
+}
+
+/// max that propagates NaN (f64::max would drop it and hide a divergence).
+#[inline]
+fn max_nan(m: f64, v: f64) -> f64 {
+    if m.is_nan() || v.is_nan() {
+        f64::NAN
+    } else {
+        m.max(v)
+    }
 }
 
 impl Recorder {
@@ -132,12 +157,23 @@ impl Recorder {
             plot_every,
             plot: Vec::with_capacity((samples / plot_every + 1) as usize),
             io_error: None,
+            expected_samples: samples,
+            csv_every: 1,
+            non_finite: 0,
         })
+    }
+
+    /// Writes only every `n`-th sample (and the last) to trajectory.csv; the digest and the
+    /// statistics still cover every sample. `n = 0` is taken as 1.
+    pub fn with_csv_every(mut self, n: u64) -> Self {
+        self.csv_every = n.max(1);
+        self
     }
 
     /// Records one sample. I/O errors are kept and reported by [`finish`](Self::finish) so that
     /// the loop itself never stops on a full disk without saying so.
     pub fn record(&mut self, s: &SampleView<'_>) {
+        let index = self.samples;
         let n_y = self.layout.output_names.len();
         let mut yd = [0.0; MAX_DIM];
         let mut e = [0.0; MAX_DIM];
@@ -154,18 +190,27 @@ impl Recorder {
             self.digest.update(v.to_le_bytes());
         }
         let late = s.t >= self.late_from;
+        let mut finite =
+            s.x.iter()
+                .chain(s.u)
+                .chain(s.controller_state)
+                .all(|v| v.is_finite());
         for (i, ei) in e.iter().enumerate().take(n_y) {
+            finite &= ei.is_finite();
             self.sum_sq[i] += ei * ei;
             if late {
                 self.sum_sq_late[i] += ei * ei;
-                self.max_abs_late[i] = self.max_abs_late[i].max(ei.abs());
+                self.max_abs_late[i] = max_nan(self.max_abs_late[i], ei.abs());
             }
+        }
+        if !finite {
+            self.non_finite += 1;
         }
         if late {
             self.n_late += 1;
         }
         for (m, v) in self.max_abs_u.iter_mut().zip(s.u) {
-            *m = m.max(v.abs());
+            *m = max_nan(*m, v.abs());
         }
         let n_c = s.controller_state.len();
         self.last_controller_state[..n_c].copy_from_slice(s.controller_state);
@@ -184,7 +229,8 @@ impl Recorder {
             self.plot.push(p);
         }
         self.samples += 1;
-        if let Some(w) = self.csv.as_mut() {
+        let write = index % self.csv_every == 0 || index + 1 >= self.expected_samples;
+        if let (true, Some(w)) = (write, self.csv.as_mut()) {
             if self.io_error.is_none() {
                 if let Err(err) = write_row(w, s, &yd[..n_y], &e[..n_y]) {
                     self.io_error = Some(err);
@@ -256,6 +302,8 @@ impl Recorder {
                 &self.last_controller_state,
             ),
             trajectory_digest: hex(&self.digest.clone().finalize()),
+            non_finite_samples: self.non_finite,
+            csv_every: self.csv_every,
             ended: ended.to_owned(),
             extra,
         })
@@ -345,11 +393,21 @@ pub enum OutputError {
 #[derive(Debug, Clone)]
 pub struct OutputPaths {
     pub dir: PathBuf,
+    /// trajectory.csv keeps every `record_every`-th sample and the last (default 1: all).
+    pub record_every: u64,
 }
 
 impl OutputPaths {
     pub fn new(dir: impl Into<PathBuf>) -> Self {
-        Self { dir: dir.into() }
+        Self {
+            dir: dir.into(),
+            record_every: 1,
+        }
+    }
+    /// Decimates trajectory.csv to every `n`-th sample (and the last); see [`Recorder::with_csv_every`].
+    pub fn with_record_every(mut self, n: u64) -> Self {
+        self.record_every = n.max(1);
+        self
     }
     pub fn trajectory(&self) -> PathBuf {
         self.dir.join("trajectory.csv")
@@ -383,4 +441,127 @@ pub fn write_outputs(
     );
     draw_tracking(&out.plot(), &title, rec.layout(), rec.plot_points())?;
     Ok(())
+}
+
+/// Default limit of a run's estimated output (trajectory.csv, latency.csv, the controller's
+/// record): 2 GiB. Beyond it a run is refused unless decimated (`--record-every N`) or allowed
+/// (`--allow-large-output`).
+pub const DEFAULT_OUTPUT_LIMIT_BYTES: u64 = 2 << 30;
+/// Estimated bytes per CSV value (shortest round-trip f64, sign, exponent and comma).
+pub const CSV_BYTES_PER_VALUE: u64 = 22;
+
+/// Estimated size of a trajectory.csv with `columns` columns for `samples` samples, keeping
+/// every `every`-th row (and the last) plus the header.
+pub fn estimate_csv_bytes(columns: u64, samples: u64, every: u64) -> u64 {
+    let rows = samples.div_ceil(every.max(1)).saturating_add(2);
+    rows.saturating_mul(columns)
+        .saturating_mul(CSV_BYTES_PER_VALUE)
+}
+
+/// Why a run's outputs are refused before it starts.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputSizeError {
+    #[error(
+        "the run would write about {} of output to {dir} ({samples} samples), above the limit of {}: \
+         decimate trajectory.csv with --record-every N (e.g. --record-every {suggest}) or pass \
+         --allow-large-output",
+        human_bytes(*estimated), human_bytes(*limit)
+    )]
+    TooLarge {
+        dir: PathBuf,
+        estimated: u64,
+        limit: u64,
+        samples: u64,
+        suggest: u64,
+    },
+    #[error(
+        "the run would write about {} of output to {dir}, but only {} are free there: \
+         decimate trajectory.csv with --record-every N or free disk space",
+        human_bytes(*estimated), human_bytes(*available)
+    )]
+    NoSpace {
+        dir: PathBuf,
+        estimated: u64,
+        available: u64,
+    },
+}
+
+/// `1.5 GiB`, `20.0 MiB`, `512 B`.
+pub fn human_bytes(b: u64) -> String {
+    const UNITS: [&str; 5] = ["KiB", "MiB", "GiB", "TiB", "PiB"];
+    if b < 1024 {
+        return format!("{b} B");
+    }
+    let mut v = b as f64 / 1024.0;
+    let mut unit = 0;
+    while v >= 1024.0 && unit + 1 < UNITS.len() {
+        v /= 1024.0;
+        unit += 1;
+    }
+    format!("{v:.1} {}", UNITS[unit])
+}
+
+/// Checks a run's estimated output before it starts: refused above `limit` unless
+/// `allow_large`, and always refused if the file system of `dir` (or of its nearest existing
+/// ancestor) has less free space than the estimate. A file system whose free space cannot be
+/// read is not refused (the recorder still reports a write error).
+pub fn check_output_size(
+    dir: &Path,
+    estimated: u64,
+    samples: u64,
+    limit: u64,
+    allow_large: bool,
+) -> Result<(), OutputSizeError> {
+    if estimated > limit && !allow_large {
+        return Err(OutputSizeError::TooLarge {
+            dir: dir.to_path_buf(),
+            estimated,
+            limit,
+            samples,
+            suggest: estimated.div_ceil(limit.max(1)).max(2),
+        });
+    }
+    if let Ok(available) = available_bytes(dir) {
+        if estimated > available {
+            return Err(OutputSizeError::NoSpace {
+                dir: dir.to_path_buf(),
+                estimated,
+                available,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Bytes available to an unprivileged user on the file system holding `path` (or its nearest
+/// existing ancestor), from statvfs(3).
+pub fn available_bytes(path: &Path) -> std::io::Result<u64> {
+    use std::os::unix::ffi::OsStrExt;
+    let mut p = if path.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        path
+    };
+    while !p.exists() {
+        p = match p.parent() {
+            Some(q) if !q.as_os_str().is_empty() => q,
+            _ => Path::new("."),
+        };
+        if p == Path::new(".") {
+            break;
+        }
+    }
+    let c = std::ffi::CString::new(p.as_os_str().as_bytes())
+        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, e))?;
+    let mut st = std::mem::MaybeUninit::<libc::statvfs>::zeroed();
+    // SAFETY: `c` is a NUL-terminated path that outlives the call, and `st` points to writable
+    // memory of the size and alignment of `struct statvfs`, which statvfs fills on success; it
+    // is read only after a return value of 0.
+    let rc = unsafe { libc::statvfs(c.as_ptr(), st.as_mut_ptr()) };
+    if rc != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    // SAFETY: statvfs returned 0, so it initialised the whole struct (and it was zeroed before).
+    let st = unsafe { st.assume_init() };
+    Ok((st.f_bavail as u64).saturating_mul(st.f_frsize as u64))
 }

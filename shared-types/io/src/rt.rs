@@ -84,3 +84,38 @@ pub fn apply(req: &RtRequest) -> RtReport {
     }
     rep
 }
+
+/// For a child process that must not outlive its parent (the controller `launch` spawns): asks
+/// the kernel to send SIGTERM to this process when the parent dies, even by SIGKILL
+/// (PR_SET_PDEATHSIG), so the controller ends through its normal SIGTERM path — outputs
+/// written, then exit. `parent_pid_env` names the environment variable holding the pid of the
+/// intended parent; if this process has already been re-parented (the parent died before the
+/// call), SIGTERM is raised at once. Without the variable, nothing is done.
+pub fn exit_with_parent(parent_pid_env: &str) {
+    let Some(parent) = std::env::var(parent_pid_env)
+        .ok()
+        .and_then(|v| v.parse::<libc::pid_t>().ok())
+    else {
+        return;
+    };
+    // SAFETY: prctl(PR_SET_PDEATHSIG, sig) takes a signal number and touches no memory of ours;
+    // getppid and raise have no preconditions.
+    unsafe {
+        if libc::prctl(
+            libc::PR_SET_PDEATHSIG,
+            libc::SIGTERM as libc::c_ulong,
+            0,
+            0,
+            0,
+        ) != 0
+        {
+            tracing::warn!(
+                "prctl(PR_SET_PDEATHSIG) failed: {}",
+                std::io::Error::last_os_error()
+            );
+        }
+        if libc::getppid() != parent {
+            libc::raise(libc::SIGTERM);
+        }
+    }
+}

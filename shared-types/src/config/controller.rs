@@ -661,6 +661,16 @@ impl NnUnknownGConfig {
         }
         v.brunovsky_hidden("controller.hidden", self.hidden)?;
         v.net_init("controller.f_init", &self.f_init)?;
-        v.net_init("controller.g_init", &self.g_init)
+        v.net_init("controller.g_init", &self.g_init)?;
+        if self.g_init.w0 <= 0.0 {
+            // ĝ(0) = w0 Σ σ(·) must estimate g(x) > 0: with w0 = 0 the first u_c = (−f̂ + v)/ĝ
+            // is infinite.
+            return Err(v.err(
+                "controller.g_init.w0",
+                self.g_init.w0,
+                "must be > 0 (the g-net's initial estimate ĝ = w0 Σσ of g(x) > 0 divides u_c)",
+            ));
+        }
+        Ok(())
     }
 }

@@ -43,6 +43,7 @@ pub use controller::*;
 pub use plant::*;
 pub use reference::*;
 pub use run::*;
+pub use validate::{GRAVITY_RANGE, LENGTH_RANGE, MASS_RANGE, MAX_MAGNITUDE, PERIOD_RANGE};
 
 use crate::error::ConfigError;
 use serde::{Deserialize, Serialize};
@@ -138,6 +139,7 @@ impl Scenario {
             ));
         }
         v.positive("run.period", self.run.period)?;
+        v.in_range("run.period", self.run.period, validate::PERIOD_RANGE, "s")?;
         v.positive("run.duration", self.run.duration)?;
         if self.run.duration < self.run.period {
             return Err(v.err(
@@ -159,6 +161,18 @@ impl Scenario {
         self.plant.validate(&v)?;
         self.reference
             .validate(&v, self.plant.layout().output_names.len())?;
+        if let PlantConfig::Cstr(_) = &self.plant {
+            // The CSTR's output is the reactor temperature in kelvin.
+            let lowest = self.reference.lowest(0);
+            if lowest <= 0.0 {
+                return Err(v.err(
+                    self.reference.level_key(),
+                    lowest,
+                    "the CSTR reference is a temperature in K and must stay > 0 K \
+                     (offset - |amplitude| for a sinusoid)",
+                ));
+            }
+        }
         self.controller.validate(
             &v,
             PlantContext {

@@ -20,6 +20,31 @@ pub enum ReferenceConfig {
 }
 
 impl ReferenceConfig {
+    /// The lowest value channel `i` takes (offset − |amplitude| for a sinusoid).
+    pub fn lowest(&self, i: usize) -> f64 {
+        match self {
+            ReferenceConfig::Sinusoid {
+                amplitude, offset, ..
+            } => {
+                let o = offset
+                    .as_ref()
+                    .and_then(|o| o.get(i))
+                    .copied()
+                    .unwrap_or(0.0);
+                o - amplitude.get(i).copied().unwrap_or(0.0).abs()
+            }
+            ReferenceConfig::Constant { value } => value.get(i).copied().unwrap_or(0.0),
+        }
+    }
+
+    /// The key that sets the reference's level: `reference.value` or `reference.offset`.
+    pub fn level_key(&self) -> &'static str {
+        match self {
+            ReferenceConfig::Sinusoid { .. } => "reference.offset",
+            ReferenceConfig::Constant { .. } => "reference.value",
+        }
+    }
+
     /// Checks every value range against the plant's `channels` outputs.
     pub(crate) fn validate(&self, v: &Validator<'_>, channels: usize) -> Result<(), ConfigError> {
         match self {

@@ -5,6 +5,19 @@ use crate::error::ConfigError;
 use crate::two_link_arm::ArmParams;
 use std::path::{Path, PathBuf};
 
+/// Largest magnitude of any real-valued scenario value (gains, initial states, references,
+/// disturbances, design constants): beyond it the models' numbers overflow long before they
+/// mean anything physically.
+pub const MAX_MAGNITUDE: f64 = 1e6;
+/// Range of a link mass (kg).
+pub const MASS_RANGE: (f64, f64) = (1e-3, 1e4);
+/// Range of a link length (m).
+pub const LENGTH_RANGE: (f64, f64) = (1e-3, 1e2);
+/// Range of the gravitational acceleration (m/s²).
+pub const GRAVITY_RANGE: (f64, f64) = (0.0, 100.0);
+/// Range of the control period h (s).
+pub const PERIOD_RANGE: (f64, f64) = (1e-7, 1.0);
+
 /// Range checks whose errors name the file, the dotted key and the value.
 pub(crate) struct Validator<'a> {
     pub(crate) file: &'a Path,
@@ -26,10 +39,31 @@ impl Validator<'_> {
     }
 
     pub(crate) fn finite(&self, key: &str, x: f64) -> Result<(), ConfigError> {
-        if x.is_finite() {
+        if !x.is_finite() {
+            Err(self.err(key, x, "must be a finite number"))
+        } else if x.abs() > MAX_MAGNITUDE {
+            Err(self.err(
+                key,
+                x,
+                "must be within ±1e6 (larger values are not physically meaningful here)",
+            ))
+        } else {
+            Ok(())
+        }
+    }
+
+    /// `lo <= x <= hi`, with the unit named in the error.
+    pub(crate) fn in_range(
+        &self,
+        key: &str,
+        x: f64,
+        (lo, hi): (f64, f64),
+        unit: &str,
+    ) -> Result<(), ConfigError> {
+        if x.is_finite() && (lo..=hi).contains(&x) {
             Ok(())
         } else {
-            Err(self.err(key, x, "must be a finite number"))
+            Err(self.err(key, x, &format!("must be in {lo:e}..={hi:e} {unit}")))
         }
     }
 
@@ -145,10 +179,10 @@ impl Validator<'_> {
     }
 
     pub(crate) fn arm(&self, prefix: &str, p: &ArmParams) -> Result<(), ConfigError> {
-        self.positive(&format!("{prefix}.m1"), p.m1)?;
-        self.positive(&format!("{prefix}.m2"), p.m2)?;
-        self.positive(&format!("{prefix}.a1"), p.a1)?;
-        self.positive(&format!("{prefix}.a2"), p.a2)?;
-        self.nonneg(&format!("{prefix}.g"), p.g)
+        self.in_range(&format!("{prefix}.m1"), p.m1, MASS_RANGE, "kg")?;
+        self.in_range(&format!("{prefix}.m2"), p.m2, MASS_RANGE, "kg")?;
+        self.in_range(&format!("{prefix}.a1"), p.a1, LENGTH_RANGE, "m")?;
+        self.in_range(&format!("{prefix}.a2"), p.a2, LENGTH_RANGE, "m")?;
+        self.in_range(&format!("{prefix}.g"), p.g, GRAVITY_RANGE, "m/s^2")
     }
 }

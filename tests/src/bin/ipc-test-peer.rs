@@ -12,7 +12,7 @@ use shared_io::ipc::{
 use shared_io::messages::{CommandMsg, StateMsg, ABORT, STATE_END};
 use std::time::{Duration, Instant};
 
-/// Same layout as `StateMsg` v1, older schema version.
+/// The layout of `StateMsg` v1, an older schema version.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
 #[type_name("nncontrol.StateMsg.v0")]
 #[repr(C)]
@@ -29,16 +29,26 @@ struct StateMsgV0 {
     send_time_ns: u64,
 }
 
+/// A misbehaving peer for the transport tests (never used in production).
+#[derive(clap::Parser, Debug)]
+#[command(name = "ipc-test-peer", about, long_about = None)]
+enum Cli {
+    /// Hold the run's state service open with a state message of another schema version.
+    SchemaV0 {
+        run_id: String,
+        /// How long to hold it (s).
+        #[arg(value_parser = shared_io::cli::parse_seconds)]
+        seconds: Duration,
+    },
+    /// Answer like a controller, with a NaN torque on every 10th step.
+    NanController { run_id: String },
+}
+
 fn main() {
     shared_io::ipc::quiet_iceoryx2_logging();
-    let args: Vec<String> = std::env::args().collect();
-    match args.get(1).map(String::as_str) {
-        Some("schema-v0") => schema_v0(&args[2], args[3].parse().expect("seconds")),
-        Some("nan-controller") => nan_controller(&args[2]),
-        _ => {
-            eprintln!("usage: ipc-test-peer schema-v0 RUN_ID SECONDS | nan-controller RUN_ID");
-            std::process::exit(2);
-        }
+    match <Cli as clap::Parser>::parse() {
+        Cli::SchemaV0 { run_id, seconds } => schema_v0(&run_id, seconds.as_secs_f64()),
+        Cli::NanController { run_id } => nan_controller(&run_id),
     }
 }
 

@@ -30,69 +30,66 @@ fn parse_time(s: &str) -> Result<f64, String> {
     }
 }
 
+/// Latency and jitter of the plant-controller loop over iceoryx2 and the socket baselines
+/// (real processes, realtime mode, hdrhistogram percentiles).
+#[derive(clap::Parser, Debug)]
+#[command(name = "latency-report", about, long_about = None)]
+struct Cli {
+    /// Control periods, comma-separated (e.g. 1ms,100us; plain numbers are seconds).
+    #[arg(long, value_delimiter = ',', value_parser = parse_time, default_value = "1ms,100us")]
+    period: Vec<f64>,
+    /// Duration of every configuration (e.g. 10s).
+    #[arg(long, value_parser = parse_time, default_value = "10s")]
+    duration: f64,
+    /// Wait strategies, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "spin,spin-yield,event",
+          value_parser = ["spin", "spin-yield", "event"])]
+    wait: Vec<String>,
+    /// Transports, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "iceoryx2,uds,udp",
+          value_parser = ["iceoryx2", "uds", "udp"])]
+    transport: Vec<String>,
+    /// Steps at the start excluded from the statistics (fewer than the steps of a run).
+    #[arg(long, default_value_t = 200)]
+    warmup: u64,
+    /// Pin the plant to core 0 and the controller to core 1.
+    #[arg(long)]
+    pin: bool,
+    /// Ask for SCHED_FIFO at this priority (1..=99).
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
+    rt_priority: Option<i32>,
+    /// Lock all memory (mlockall).
+    #[arg(long)]
+    mlock: bool,
+    /// Output directory.
+    #[arg(long, default_value = "results/latency")]
+    out: PathBuf,
+}
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.iter().any(|a| a == "--help" || a == "-h") {
-        println!(
-            "{}",
-            include_str!("latency-report.rs")
-                .lines()
-                .take(8)
-                .map(|l| l.trim_start_matches("//!").trim_start())
-                .collect::<Vec<_>>()
-                .join("\n")
-        );
-        return;
-    }
-    let value = |name: &str| {
-        args.iter()
-            .position(|a| a == name)
-            .and_then(|i| args.get(i + 1))
-            .cloned()
-    };
+    let cli = <Cli as clap::Parser>::parse();
     let fail = |msg: String| -> ! {
         eprintln!("error: {msg}");
         std::process::exit(2);
     };
-    let periods: Vec<f64> = value("--period")
-        .unwrap_or_else(|| "1ms,100us".into())
-        .split(',')
-        .map(|p| parse_time(p).unwrap_or_else(|e| fail(format!("--period: {e}"))))
-        .collect();
-    let duration = parse_time(&value("--duration").unwrap_or_else(|| "10s".into()))
-        .unwrap_or_else(|e| fail(format!("--duration: {e}")));
-    let waits: Vec<String> = value("--wait")
-        .unwrap_or_else(|| "spin,spin-yield,event".into())
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    for w in &waits {
-        if !["spin", "spin-yield", "event"].contains(&w.as_str()) {
-            fail(format!("--wait: unknown strategy {w:?}"));
+    let (periods, duration, waits, transports) =
+        (cli.period, cli.duration, cli.wait, cli.transport);
+    let (warmup, out, pin, mlock, rt_priority) =
+        (cli.warmup, cli.out, cli.pin, cli.mlock, cli.rt_priority);
+    // Refuse a configuration that would measure nothing (every step a warm-up step) instead of
+    // printing an empty row.
+    for &period in &periods {
+        let steps = (duration / period).round();
+        if steps <= warmup as f64 {
+            fail(format!(
+                "--period {period} s with --duration {duration} s gives {steps} steps, not more than \
+                 --warmup {warmup}: nothing would be measured (lengthen --duration or shorten --period)"
+            ));
+        }
+        if !(1e-6..=1.0).contains(&period) {
+            fail(format!("--period {period} s: must be between 1us and 1s"));
         }
     }
-    let transports: Vec<String> = value("--transport")
-        .unwrap_or_else(|| "iceoryx2,uds,udp".into())
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    for t in &transports {
-        if !["iceoryx2", "uds", "udp"].contains(&t.as_str()) {
-            fail(format!("--transport: unknown transport {t:?}"));
-        }
-    }
-    let warmup: u64 = value("--warmup").map_or(200, |v| {
-        v.parse()
-            .unwrap_or_else(|_| fail(format!("--warmup: {v:?}")))
-    });
-    let out = PathBuf::from(value("--out").unwrap_or_else(|| "results/latency".into()));
-    let pin = args.iter().any(|a| a == "--pin");
-    let mlock = args.iter().any(|a| a == "--mlock");
-    let rt_priority = value("--rt-priority").map(|v| {
-        v.parse()
-            .unwrap_or_else(|_| fail(format!("--rt-priority: {v:?}")))
-    });
-
     let mut configs = Vec::new();
     for &period in &periods {
         for wait in &waits {

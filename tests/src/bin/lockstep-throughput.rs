@@ -6,34 +6,46 @@
 use std::process::Command;
 use std::time::Instant;
 
+/// Lockstep steps per second of a scenario over iceoryx2 against the in-process `simulate` of
+/// the same scenario, in the same run (a benchmark, not a test).
+#[derive(clap::Parser, Debug)]
+#[command(name = "lockstep-throughput", about, long_about = None)]
+struct Cli {
+    /// Scenario file. Default: scenarios/ex4_3_1_two_layer_nn.toml.
+    scenario: Option<std::path::PathBuf>,
+    /// Wait strategy of both processes.
+    #[arg(long, default_value = "spin", value_parser = ["spin", "spin-yield", "event"])]
+    wait: String,
+    /// Runs of each side; the best is reported.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    repeat: u64,
+}
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |name: &str, default: &str| -> String {
-        args.iter()
-            .position(|a| a == name)
-            .and_then(|i| args.get(i + 1).cloned())
-            .unwrap_or_else(|| default.to_owned())
+    let cli = <Cli as clap::Parser>::parse();
+    let fail = |msg: String| -> ! {
+        eprintln!("error: {msg}");
+        std::process::exit(2);
     };
-    let scenario = args
-        .first()
-        .filter(|a| !a.starts_with("--"))
-        .cloned()
-        .unwrap_or_else(|| {
-            tests::scenario_path("ex4_3_1_two_layer_nn")
-                .display()
-                .to_string()
-        });
-    let wait = flag("--wait", "spin");
-    let repeat: usize = flag("--repeat", "5").parse().expect("--repeat N");
-    let s = shared_types::Scenario::load(&scenario).unwrap_or_else(|e| panic!("{e}"));
+    let scenario = cli
+        .scenario
+        .unwrap_or_else(|| tests::scenario_path("ex4_3_1_two_layer_nn"))
+        .display()
+        .to_string();
+    let wait = cli.wait;
+    let repeat = cli.repeat as usize;
+    let s = shared_types::Scenario::load(&scenario).unwrap_or_else(|e| fail(e.to_string()));
 
     // In process, no file output (best of `repeat`).
     let mut best_sim = f64::MAX;
     for _ in 0..repeat {
         let t = Instant::now();
-        let sum = plant_service::simulate::simulate(&s, None, |_| {}).expect("simulate");
+        let sum = plant_service::simulate::simulate(&s, None, |_| {})
+            .unwrap_or_else(|e| fail(format!("simulate: {e}")));
         best_sim = best_sim.min(t.elapsed().as_secs_f64());
-        assert_eq!(sum.ended, "completed");
+        if sum.ended != "completed" {
+            fail(format!("simulate of {scenario}: {}", sum.ended));
+        }
     }
     let steps = s.steps() as f64;
     let sim_rate = steps / best_sim;
@@ -59,19 +71,21 @@ fn main() {
             .arg(&out)
             .env("RUST_LOG", "warn")
             .output()
-            .expect("launch");
-        assert!(
-            status.status.success(),
-            "{}",
-            String::from_utf8_lossy(&status.stderr)
-        );
-        let sum: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
-                .unwrap();
-        let loop_s = sum["loop_s"].as_f64().unwrap();
+            .unwrap_or_else(|e| fail(format!("cannot run {}: {e}", bin.display())));
+        if !status.status.success() {
+            fail(format!(
+                "plant-service launch failed: {}",
+                String::from_utf8_lossy(&status.stderr)
+            ));
+        }
+        let sum: serde_json::Value = std::fs::read_to_string(out.join("summary.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .unwrap_or_else(|| fail(format!("no readable summary.json in {}", out.display())));
+        let loop_s = sum["loop_s"].as_f64().unwrap_or(f64::MAX);
         if loop_s < best_ipc {
             best_ipc = loop_s;
-            rtt_p50 = sum["latency"]["rtt_ns"]["p50"].as_u64().unwrap();
+            rtt_p50 = sum["latency"]["rtt_ns"]["p50"].as_u64().unwrap_or(0);
         }
         std::fs::remove_dir_all(&out).ok();
     }
