@@ -224,3 +224,70 @@ fn missing_controller_kind_is_an_error_naming_kind() {
     let msg = parse_message(&text);
     assert!(msg.contains("missing field `kind`"), "{msg}");
 }
+
+/// Values the fault campaign found accepted although they only produce NaN (issue 11, item 4):
+/// each is now refused, naming the key and the value.
+#[test]
+fn physically_meaningless_values_are_rejected() {
+    let arm = GOOD.replace(
+        "kind = \"two_link_arm\"",
+        "kind = \"two_link_arm\"\nm1 = 5e-324",
+    );
+    let (k, v, msg) = invalid(&arm);
+    assert_eq!((k.as_str(), v.as_str()), ("plant.m1", "5e-324"));
+    assert!(msg.contains("kg") && msg.contains("bad.toml"), "{msg}");
+    let long = GOOD.replace(
+        "kind = \"two_link_arm\"",
+        "kind = \"two_link_arm\"\na2 = 1e5",
+    );
+    assert_eq!(invalid(&long).0, "plant.a2");
+    let (k, v, _) = invalid(&with("kv", "1e308"));
+    assert_eq!((k.as_str(), v.as_str()), ("controller.kv", "1e308"));
+    let (k, v, msg) = invalid(&with("period", "7.5"));
+    assert_eq!((k.as_str(), v.as_str()), ("run.period", "7.5"));
+    assert!(msg.contains("1e0 s"), "{msg}");
+    let (k, _, _) = invalid(&with("period", "1e-9"));
+    assert_eq!(k, "run.period");
+    let (k, v, _) = invalid(&with("amplitude", "[1e308, 1.0]"));
+    assert_eq!(
+        (k.as_str(), v.as_str()),
+        ("reference.amplitude[0]", "1e308")
+    );
+    // The documented bounds themselves are accepted.
+    assert!(parse(&with("period", "1.0")).is_ok());
+    assert!(parse(&with("kv", "1e6")).is_ok());
+}
+
+fn shipped(name: &str) -> String {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../scenarios/{name}.toml"));
+    std::fs::read_to_string(p).unwrap()
+}
+
+#[test]
+fn cstr_reference_must_stay_above_zero_kelvin() {
+    let text = shipped("ex6_3_3_cstr_case1").replace("value = [300.0]", "value = [0.0]");
+    let (k, v, msg) = invalid(&text);
+    assert_eq!((k.as_str(), v.as_str()), ("reference.value", "0"));
+    assert!(msg.contains("K"), "{msg}");
+}
+
+#[test]
+fn g_net_initial_weight_must_be_positive() {
+    let text = shipped("ex6_3_1_van_der_pol").replace("g_init = { w0 = 0.4", "g_init = { w0 = 0.0");
+    let (k, v, _) = invalid(&text);
+    assert_eq!((k.as_str(), v.as_str()), ("controller.g_init.w0", "0"));
+}
+
+#[test]
+fn every_shipped_scenario_stays_valid() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+    let mut n = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            n += 1;
+        }
+    }
+    assert!(n >= 25, "only {n} scenarios found");
+}

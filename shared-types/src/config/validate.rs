@@ -18,6 +18,17 @@ pub const GRAVITY_RANGE: (f64, f64) = (0.0, 100.0);
 /// Range of the control period h (s).
 pub const PERIOD_RANGE: (f64, f64) = (1e-7, 1.0);
 
+/// A number as an error shows it: plain (`0.001`, `-1`, `NaN`) unless that is long, then in
+/// exponent form (`5e-324`, `1e308`, not hundreds of digits).
+pub(crate) fn num(x: f64) -> String {
+    let plain = x.to_string();
+    if plain.len() <= 16 {
+        plain
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// Range checks whose errors name the file, the dotted key and the value.
 pub(crate) struct Validator<'a> {
     pub(crate) file: &'a Path,
@@ -40,11 +51,9 @@ impl Validator<'_> {
 
     pub(crate) fn finite(&self, key: &str, x: f64) -> Result<(), ConfigError> {
         if !x.is_finite() {
-            Err(self.err(key, x, "must be a finite number"))
+            Err(self.err(key, num(x), "must be a finite number"))
         } else if x.abs() > MAX_MAGNITUDE {
-            Err(self.err(
-                key,
-                x,
+            Err(self.err(key, num(x),
                 "must be within ±1e6 (larger values are not physically meaningful here)",
             ))
         } else {
@@ -63,7 +72,7 @@ impl Validator<'_> {
         if x.is_finite() && (lo..=hi).contains(&x) {
             Ok(())
         } else {
-            Err(self.err(key, x, &format!("must be in {lo:e}..={hi:e} {unit}")))
+            Err(self.err(key, num(x), &format!("must be in {lo:e}..={hi:e} {unit}")))
         }
     }
 
@@ -72,7 +81,7 @@ impl Validator<'_> {
         if x > 0.0 {
             Ok(())
         } else {
-            Err(self.err(key, x, "must be > 0"))
+            Err(self.err(key, num(x), "must be > 0"))
         }
     }
 
@@ -81,7 +90,7 @@ impl Validator<'_> {
         if x >= 0.0 {
             Ok(())
         } else {
-            Err(self.err(key, x, "must be >= 0 (negative gains are not allowed)"))
+            Err(self.err(key, num(x), "must be >= 0 (negative gains are not allowed)"))
         }
     }
 

@@ -31,7 +31,7 @@ struct StateMsgV0 {
 
 /// A misbehaving peer for the transport tests (never used in production).
 #[derive(clap::Parser, Debug)]
-#[command(name = "ipc-test-peer", about, long_about = None)]
+#[command(name = "ipc-test-peer")]
 enum Cli {
     /// Hold the run's state service open with a state message of another schema version.
     SchemaV0 {

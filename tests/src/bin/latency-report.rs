@@ -33,7 +33,7 @@ fn parse_time(s: &str) -> Result<f64, String> {
 /// Latency and jitter of the plant-controller loop over iceoryx2 and the socket baselines
 /// (real processes, realtime mode, hdrhistogram percentiles).
 #[derive(clap::Parser, Debug)]
-#[command(name = "latency-report", about, long_about = None)]
+#[command(name = "latency-report")]
 struct Cli {
     /// Control periods, comma-separated (e.g. 1ms,100us; plain numbers are seconds).
     #[arg(long, value_delimiter = ',', value_parser = parse_time, default_value = "1ms,100us")]

@@ -9,7 +9,7 @@ use std::time::Instant;
 /// Lockstep steps per second of a scenario over iceoryx2 against the in-process `simulate` of
 /// the same scenario, in the same run (a benchmark, not a test).
 #[derive(clap::Parser, Debug)]
-#[command(name = "lockstep-throughput", about, long_about = None)]
+#[command(name = "lockstep-throughput")]
 struct Cli {
     /// Scenario file. Default: scenarios/ex4_3_1_two_layer_nn.toml.
     scenario: Option<std::path::PathBuf>,
