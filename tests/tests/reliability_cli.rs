@@ -314,3 +314,47 @@ fn every_binary_parses_its_flags_with_clap() {
         );
     }
 }
+
+/// A finite but huge state makes the controller's own torque overflow: the controller must not
+/// send it, but stop with `diverged` (exit 3) and tell the plant why in its ABORT.
+#[test]
+fn a_controller_whose_torque_overflows_stops_as_diverged() {
+    let out = temp_dir("rel-ctrl-diverge");
+    let id = run_id("cdiv");
+    let ctrl = Command::new(binary("controller-service"))
+        .arg(scenario_path("ex4_no_nn"))
+        .args(["--run-id", &id, "--out"])
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let peer = Command::new(binary("ipc-test-peer"))
+        .args(["huge-plant", &id])
+        .arg(scenario_path("ex4_no_nn"))
+        .output()
+        .unwrap();
+    let ctrl = ctrl.wait_with_output().unwrap();
+    assert_eq!(ctrl.status.code(), Some(3), "{}", stderr(&ctrl));
+    let err = stderr(&ctrl);
+    assert!(
+        err.contains("diverged at t = 0: control input tau"),
+        "{err}"
+    );
+    let answer = String::from_utf8_lossy(&peer.stdout);
+    assert!(
+        answer.contains(&format!(
+            "abort reason={}",
+            shared_io::messages::reason::DIVERGED
+        )),
+        "{answer} {}",
+        stderr(&peer)
+    );
+    let s = summary(&out);
+    assert!(s["ended"]
+        .as_str()
+        .unwrap()
+        .starts_with("diverged at t = 0: control input"));
+    assert_eq!(s["samples"], 0);
+    std::fs::remove_dir_all(&out).ok();
+}

@@ -53,7 +53,9 @@ impl Validator<'_> {
         if !x.is_finite() {
             Err(self.err(key, num(x), "must be a finite number"))
         } else if x.abs() > MAX_MAGNITUDE {
-            Err(self.err(key, num(x),
+            Err(self.err(
+                key,
+                num(x),
                 "must be within ±1e6 (larger values are not physically meaningful here)",
             ))
         } else {
