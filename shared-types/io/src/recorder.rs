@@ -563,5 +563,8 @@ pub fn available_bytes(path: &Path) -> std::io::Result<u64> {
     }
     // SAFETY: statvfs returned 0, so it initialised the whole struct (and it was zeroed before).
     let st = unsafe { st.assume_init() };
-    Ok((st.f_bavail as u64).saturating_mul(st.f_frsize as u64))
+    // fsblkcnt_t and c_ulong are 32 bits wide on some targets.
+    #[allow(clippy::unnecessary_cast)]
+    let (blocks, block_size) = (st.f_bavail as u64, st.f_frsize as u64);
+    Ok(blocks.saturating_mul(block_size))
 }
