@@ -190,6 +190,38 @@ fn a_diverging_launch_exits_3_on_both_sides() {
     std::fs::remove_dir_all(&out).ok();
 }
 
+/// Realtime mode takes the same check: h = 0.5 s diverges at the third state (1.5 s of wall
+/// clock).
+#[test]
+fn a_diverging_realtime_launch_exits_3() {
+    let out = temp_dir("rel-rt-diverge");
+    let o = Command::new(binary("plant-service"))
+        .arg("launch")
+        .arg(scenario_path("ex4_3_1_two_layer_nn"))
+        .args([
+            "--mode",
+            "realtime",
+            "--period",
+            "0.5",
+            "--run-id",
+            &run_id("rtdiv"),
+        ])
+        .args(["--peer-timeout", "5", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let s = summary(&out);
+    assert_eq!(s["mode"], "realtime");
+    let ended = s["ended"].as_str().unwrap();
+    assert!(
+        ended.starts_with("diverged at t = ") && ended.contains("plant state"),
+        "{ended}"
+    );
+    assert_eq!(csv_rows(&out), s["samples"].as_u64().unwrap());
+    std::fs::remove_dir_all(&out).ok();
+}
+
 /// `launch`'s child (the hidden `controller` subcommand) must not outlive a parent killed with
 /// SIGKILL. Here the parent is a shell that starts it exactly as launch does (the parent pid in
 /// the environment) and no plant ever comes: without the fix the child waits out its 600 s
