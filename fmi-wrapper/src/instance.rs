@@ -734,9 +734,9 @@ impl Core {
         if !vrs.iter().all(|&vr| ok(vr)) {
             return Err(self.fmi2_set_refused(fname, vrs, &value));
         }
-        for i in 0..vrs.len() {
+        for (i, vr) in vrs.iter().enumerate() {
             if value(self, i)?.is_refused() {
-                return Err(self.fail(fname, format!("value {i} (VR {}) {NON_FINITE}", vrs[i])));
+                return Err(self.fail(fname, format!("value {i} (VR {vr}) {NON_FINITE}")));
             }
         }
         for (i, &vr) in vrs.iter().enumerate() {
