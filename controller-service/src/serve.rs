@@ -21,10 +21,10 @@ use shared_io::recorder::{
     write_outputs, Layout, OutputError, OutputPaths, Recorder, RunInfo, SampleView, Summary,
 };
 use shared_io::rt::{RtReport, RtRequest};
-use shared_io::transport::{IceoryxLink, Link, SocketLink, TransportKind};
+use shared_io::transport::{wait_while_alive, IceoryxLink, Link, SocketLink, TransportKind};
 use shared_types::reference::Reference;
 use shared_types::Scenario;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// How to run the controller process.
 #[derive(Debug, Clone)]
@@ -175,7 +175,9 @@ fn control_over(
             let _ = ep.send(abort(reason::INTERRUPTED, expected));
             break ControllerEnd::Interrupted;
         }
-        let outcome = ep.wait_for(Instant::now() + silence, &mut |s: &StateMsg| {
+        // No deadline: the plant is given up only if it died, left, or stayed silent for
+        // `silence` of this process's own running time.
+        let outcome = wait_while_alive(ep, silence, &mut |s: &StateMsg| {
             s.seq >= expected || s.flags & (STATE_END | ABORT) != 0
         })?;
         let s = match outcome {
@@ -183,7 +185,7 @@ fn control_over(
             WaitOutcome::TimedOut => {
                 let _ = ep.send(abort(reason::PEER_LOST, expected));
                 break ControllerEnd::PeerLost(format!(
-                    "the plant stopped sending: no state {expected} within {:.0} ms",
+                    "the plant stopped sending: no state {expected} within {:.0} ms of running time",
                     silence.as_secs_f64() * 1e3
                 ));
             }
@@ -294,10 +296,13 @@ fn control_over(
         expected = s.seq + 1;
     };
 
+    // CLOCK_MONOTONIC (ns) at which this side stopped (the fault campaign's detection time).
+    let stopped_at_ns = monotonic_ns();
     let summary = match run.as_mut() {
         Some(r) => {
             let mut extra = Map::new();
             extra.insert("side".into(), json!("controller"));
+            extra.insert("stopped_at_ns".into(), json!(stopped_at_ns));
             extra.insert("run_id".into(), json!(opts.run_id));
             extra.insert("realtime_setup".into(), json!(rt));
             extra.insert("wait".into(), json!(opts.wait.name()));

@@ -28,7 +28,9 @@ use shared_io::messages::{
     MAX_STATE_DIM, STATE_END,
 };
 use shared_io::rt::{RtReport, RtRequest};
-use shared_io::transport::{IceoryxLink, Link, SocketLink, TransportKind};
+use shared_io::transport::{
+    wait_while_alive, IceoryxLink, Link, SilenceClock, SocketLink, TransportKind, WAIT_SLICE,
+};
 use shared_types::config::TimingMode;
 use shared_types::reference::Reference;
 use shared_types::Scenario;
@@ -117,6 +119,9 @@ struct LinkStats {
     rejected_messages: u64,
     warmup_steps: u64,
     loop_seconds: f64,
+    /// CLOCK_MONOTONIC (ns) at which the loop stopped commanding: from then on the safe torque
+    /// (zero, nothing integrated) applies. The fault campaign measures detection with it.
+    stopped_at_ns: u64,
 }
 
 impl LinkStats {
@@ -133,6 +138,7 @@ impl LinkStats {
             rejected_messages: 0,
             warmup_steps,
             loop_seconds: 0.0,
+            stopped_at_ns: 0,
         }
     }
 
@@ -151,6 +157,7 @@ impl LinkStats {
         m.insert("seq_gaps".into(), json!(self.seq_gaps));
         m.insert("realtime_setup".into(), json!(rt));
         m.insert("loop_s".into(), json!(self.loop_seconds));
+        m.insert("stopped_at_ns".into(), json!(self.stopped_at_ns));
         let steps = samples.saturating_sub(1);
         let rate = if self.loop_seconds > 0.0 {
             steps as f64 / self.loop_seconds
@@ -259,6 +266,7 @@ fn serve_over(
             tracing::info!(run_id = %opts.run_id, mode = ?opts.mode, wait = opts.wait.name(), steps, "controller connected; running");
             let started = Instant::now();
             let end = run_loop(scenario, opts, link, plant.as_mut(), &mut rec, &mut stats)?;
+            stats.stopped_at_ns = monotonic_ns();
             stats.loop_seconds = started.elapsed().as_secs_f64();
             end
         }
@@ -327,7 +335,10 @@ fn run_loop(
     // Start a little after now so the first deadline is not already late.
     let t_start = Instant::now() + Duration::from_millis(2);
     let deadline = |k: u64| t_start + Duration::from_secs_f64(k as f64 * h);
-    let mut silent_since: Option<Instant> = None;
+    // Realtime: silence in this process's own running time (a stall of our own is no miss of
+    // the controller's); ticks come once per period.
+    let mut silence: Option<SilenceClock> = None;
+    let max_step = Duration::from_secs_f64(2.0 * h).max(2 * WAIT_SLICE);
     let mut r_norm = f64::NAN;
     let mut values = [0.0; shared_io::messages::MAX_DIAG];
     let mut sent_ns = 0;
@@ -376,14 +387,9 @@ fn run_loop(
             }
         }
 
-        let wait_until_t = if realtime {
-            deadline(k + 1)
-        } else {
-            Instant::now() + opts.peer_timeout
-        };
         let mut stale = 0;
         let mut ahead = 0;
-        let outcome = link.wait_for(wait_until_t, &mut |c: &CommandMsg| {
+        let mut accept = |c: &CommandMsg| {
             let ok = c.seq == k || c.flags & ABORT != 0;
             if c.seq < k {
                 stale += 1;
@@ -391,7 +397,13 @@ fn run_loop(
                 ahead += 1;
             }
             ok
-        })?;
+        };
+        // Realtime keeps its deadline; lockstep has none and waits while the controller lives.
+        let outcome = if realtime {
+            link.wait_for(deadline(k + 1), &mut accept)?
+        } else {
+            wait_while_alive(link, opts.peer_timeout, &mut accept)?
+        };
         stats.stale_messages += stale;
         stats.seq_gaps += ahead;
         let mut cmd = None;
@@ -403,7 +415,7 @@ fn run_loop(
                 )));
             }
             WaitOutcome::Message(c) => {
-                silent_since = None;
+                silence = None;
                 let received = monotonic_ns();
                 let rtt = received.saturating_sub(sent_ns).max(1);
                 let compute = c.send_time_ns.saturating_sub(c.recv_time_ns).max(1);
@@ -431,23 +443,25 @@ fn run_loop(
                 if let Some(w) = stats.per_step.as_mut() {
                     let _ = writeln!(w, "{k},,,{}", stats.last_lateness);
                 }
-                let since = *silent_since.get_or_insert_with(Instant::now);
+                let silent = silence
+                    .get_or_insert_with(|| SilenceClock::new(max_step))
+                    .tick();
                 if link.peer_dead() {
                     return Ok(lost(format!(
                         "the controller process died ({}) before answering state {k}",
                         link.death_evidence()
                     )));
                 }
-                if since.elapsed() >= opts.peer_timeout {
+                if silent >= opts.peer_timeout {
                     return Ok(lost(format!(
-                        "the controller stopped answering: no command for {:.0} ms (from state {k})",
-                        since.elapsed().as_secs_f64() * 1e3
+                        "the controller stopped answering: no command for {:.0} ms of running time (from state {k})",
+                        silent.as_secs_f64() * 1e3
                     )));
                 }
             }
             WaitOutcome::TimedOut => {
                 return Ok(lost(format!(
-                    "the controller stopped answering: no command for state {k} within {:.0} ms",
+                    "the controller stopped answering: no command for state {k} within {:.0} ms of running time",
                     opts.peer_timeout.as_secs_f64() * 1e3
                 )));
             }

@@ -571,3 +571,235 @@ fn bad_run_id_and_missing_peer_are_reported() {
     assert!(String::from_utf8_lossy(&r.stderr).contains("no controller connected"));
     std::fs::remove_dir_all(&out).ok();
 }
+
+/// Waits until the plant's trajectory.csv has grown past `bytes` (its loop is running).
+fn wait_until_recording(dir: &Path, bytes: u64, child: &mut Child) {
+    let start = Instant::now();
+    while std::fs::metadata(dir.join("trajectory.csv")).map_or(0, |m| m.len()) < bytes {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the plant ended before recording"
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "the plant never started recording"
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+/// Kills one side (alternating) with SIGKILL at a pseudo-random instant of its first 60 ms —
+/// while it creates its node and services — then starts both with the same run id: the run
+/// must complete every time (no run id left poisoned by a half-created service).
+fn startup_kills_never_poison(tries: u32) {
+    let name = "ex4_no_nn";
+    let mut seed: u64 = 0x9E37_79B9_7F4A_7C15 ^ u64::from(std::process::id());
+    for i in 0..tries {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        let at = Duration::from_micros(seed % 60_000);
+        let id = run_id(&format!("startup-{i}"));
+        let out = temp_dir(&format!("startup-{i}"));
+        let kill_plant = i % 2 == 0;
+        let mut victim = if kill_plant {
+            plant(&["serve", "--run-id", &id], name, &out)
+                .spawn()
+                .unwrap()
+        } else {
+            controller(&id, name, &out.join("controller"), &[])
+                .spawn()
+                .unwrap()
+        };
+        std::thread::sleep(at);
+        victim.kill().unwrap(); // SIGKILL
+        victim.wait().unwrap();
+        let mut p = plant(
+            &[
+                "serve",
+                "--run-id",
+                &id,
+                "--duration",
+                "0.2",
+                "--connect-timeout",
+                "20",
+            ],
+            name,
+            &out,
+        )
+        .spawn()
+        .unwrap();
+        let mut c = controller(
+            &id,
+            name,
+            &out.join("controller"),
+            &["--connect-timeout", "20"],
+        )
+        .spawn()
+        .unwrap();
+        let (a, _) = wait_within(
+            &mut p,
+            Duration::from_secs(60),
+            "plant after a start-up kill",
+        );
+        let (b, _) = wait_within(
+            &mut c,
+            Duration::from_secs(60),
+            "controller after a start-up kill",
+        );
+        let who = if kill_plant { "plant" } else { "controller" };
+        assert!(
+            a.success() && b.success(),
+            "run id {id} poisoned by a kill of the {who} after {at:?}: plant {a:?} ({}), controller {b:?}",
+            stderr_of(p)
+        );
+        assert_eq!(summary(&out)["ended"], "completed");
+        std::fs::remove_dir_all(&out).ok();
+    }
+}
+
+#[test]
+fn startup_kills_never_poison_the_run_id() {
+    startup_kills_never_poison(12);
+}
+
+/// The long count of the issue (≥ 50 tries); about a minute: `cargo test --release -p tests
+/// --test ipc_processes -- --ignored startup_kills`.
+#[test]
+#[ignore]
+fn startup_kills_never_poison_the_run_id_60_tries() {
+    startup_kills_never_poison(60);
+}
+
+#[test]
+fn both_sides_frozen_for_300ms_complete_with_the_same_digest() {
+    let name = "ex4_3_1_two_layer_nn";
+    let duration = 100.0;
+    let mut s = load_scenario(name);
+    s.run.duration = duration;
+    let expected = plant_service::simulate::simulate(&s, None, |_| {})
+        .unwrap()
+        .trajectory_digest;
+    for i in 0..30 {
+        let id = run_id(&format!("freeze-{i}"));
+        let out = temp_dir(&format!("freeze-{i}"));
+        // The default peer timeout (0.1 s): a stall of both must not count as silence.
+        let mut p = plant(&["serve", "--run-id", &id, "--duration", "100"], name, &out)
+            .spawn()
+            .unwrap();
+        let mut c = controller(&id, name, &out.join("controller"), &[])
+            .spawn()
+            .unwrap();
+        wait_until_recording(&out, 64 * 1024, &mut p);
+        // SAFETY: stops and continues our own child processes.
+        unsafe {
+            libc::kill(p.id() as i32, libc::SIGSTOP);
+            libc::kill(c.id() as i32, libc::SIGSTOP);
+        }
+        std::thread::sleep(Duration::from_millis(300));
+        unsafe {
+            libc::kill(p.id() as i32, libc::SIGCONT);
+            libc::kill(c.id() as i32, libc::SIGCONT);
+        }
+        let (a, _) = wait_within(&mut p, Duration::from_secs(120), "frozen plant");
+        let (b, _) = wait_within(&mut c, Duration::from_secs(120), "frozen controller");
+        let s = summary(&out);
+        assert!(
+            a.success() && b.success(),
+            "run {i}: plant {a:?}, controller {b:?}: {}",
+            s["ended"]
+        );
+        assert_eq!(s["ended"], "completed", "run {i}");
+        assert_eq!(s["trajectory_digest"], expected.as_str(), "run {i}");
+        assert_eq!(
+            summary(&out.join("controller"))["trajectory_digest"],
+            expected.as_str(),
+            "run {i}: controller side"
+        );
+        std::fs::remove_dir_all(&out).ok();
+    }
+}
+
+#[test]
+fn second_controller_on_a_run_id_is_refused() {
+    let id = run_id("second-ctrl");
+    let out = temp_dir("second-ctrl");
+    let name = "ex4_3_1_two_layer_nn";
+    let mut p = plant(
+        &[
+            "serve",
+            "--run-id",
+            &id,
+            "--duration",
+            "3600",
+            "--peer-timeout",
+            "5",
+        ],
+        name,
+        &out,
+    )
+    .spawn()
+    .unwrap();
+    let mut c = controller(&id, name, &out.join("controller"), &["--peer-timeout", "5"])
+        .spawn()
+        .unwrap();
+    wait_until_recording(&out, 64 * 1024, &mut p);
+    let second = controller(&id, name, &out.join("second"), &["--connect-timeout", "2"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(second.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!("run id {id} already has a controller")),
+        "{err}"
+    );
+    assert!(err.contains(&format!("controller-{}", c.id())), "{err}");
+    // The first pair is unaffected and ends cleanly.
+    // SAFETY: sends SIGINT to our own child process.
+    unsafe { libc::kill(p.id() as i32, libc::SIGINT) };
+    let (ps, _) = wait_within(&mut p, Duration::from_secs(10), "plant");
+    wait_within(&mut c, Duration::from_secs(10), "controller");
+    assert_eq!(ps.code(), Some(130));
+    assert_eq!(summary(&out)["stale_messages"], 0);
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn second_plant_on_a_run_id_is_refused() {
+    let id = run_id("second-plant");
+    let out = temp_dir("second-plant");
+    let name = "ex4_no_nn";
+    let mut first = plant(
+        &["serve", "--run-id", &id, "--connect-timeout", "30"],
+        name,
+        &out,
+    )
+    .spawn()
+    .unwrap();
+    // Until the first plant holds the run id (its services exist once it logs its wait, but a
+    // second plant started too early would simply be the first to get it: retry briefly).
+    let start = Instant::now();
+    let second = loop {
+        let r = plant(
+            &["serve", "--run-id", &id, "--connect-timeout", "0.5"],
+            name,
+            &out.join("second"),
+        )
+        .output()
+        .unwrap();
+        if r.status.code() == Some(2) || start.elapsed() > Duration::from_secs(20) {
+            break r;
+        }
+    };
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(second.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!("run id {id} already has a plant")),
+        "{err}"
+    );
+    assert!(err.contains(&format!("plant-{}", first.id())), "{err}");
+    unsafe { libc::kill(first.id() as i32, libc::SIGINT) };
+    let (s, _) = wait_within(&mut first, Duration::from_secs(10), "first plant");
+    assert_eq!(s.code(), Some(130));
+    std::fs::remove_dir_all(&out).ok();
+}

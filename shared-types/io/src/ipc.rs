@@ -7,9 +7,15 @@
 //!
 //! Liveness: while waiting, a side checks every [`LIVENESS_CHECK`] whether the peer's node is
 //! dead (iceoryx2 dead-node detection: the process holding it is gone, e.g. `kill -9`) or has
-//! left (its ports are gone), and gives up after the caller's timeout. Dead nodes are cleaned up
-//! when a node is created and whenever one is detected, so a restart after a crash works without
+//! left (its ports are gone), and gives up after the caller's timeout. Detection only looks: the
+//! dead peer's resources are removed when this process's node is dropped, after its outputs are
+//! written, and by the next start. Opening a run first repairs what a process killed during
+//! start-up left half-created ([`crate::stale`]), so a restart with the same run id works without
 //! touching /dev/shm by hand.
+//!
+//! Ownership: every publish-subscribe service allows one publisher and one subscriber, so a run
+//! id has exactly one plant and one controller; a second one is refused with
+//! [`IpcError::RunIdTaken`] naming the process that holds the run id.
 
 use crate::messages::{CommandMsg, StateMsg};
 use iceoryx2::port::listener::Listener;
@@ -101,6 +107,21 @@ pub enum IpcError {
     },
     #[error("iceoryx2 failed to {what}: {detail}")]
     Iceoryx { what: String, detail: String },
+    #[error(
+        "run id {run_id} already has a {role}: {holder} holds {service}; a run id has exactly one \
+         plant and one controller (stop that process or choose another --run-id)"
+    )]
+    RunIdTaken {
+        run_id: String,
+        role: &'static str,
+        holder: String,
+        service: String,
+    },
+    #[error(
+        "iceoryx2 service {service} stays half-created (left by a process that died while creating \
+         it) and could not be repaired: {detail}"
+    )]
+    StaleService { service: String, detail: String },
     #[error("socket transport failed to {what}: {detail}")]
     Socket { what: String, detail: String },
 }
@@ -118,6 +139,18 @@ pub enum Role {
     Plant,
     Controller,
 }
+
+impl Role {
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::Plant => "plant",
+            Role::Controller => "controller",
+        }
+    }
+}
+
+/// How often opening a run is retried after repairing a half-created service.
+pub const OPEN_ATTEMPTS: u32 = 3;
 
 /// The service names of a run.
 #[derive(Debug, Clone)]
@@ -145,6 +178,33 @@ impl ServiceNames {
             command_event: format!("nncontrol/{run_id}/command_event"),
         })
     }
+
+    /// The four services as the repair sees them.
+    pub fn services(&self) -> [crate::stale::RunService; 4] {
+        use crate::stale::RunService;
+        let ps = |n: &String| RunService {
+            name: n.clone(),
+            pattern: MessagingPattern::PublishSubscribe,
+        };
+        let ev = |n: &String| RunService {
+            name: n.clone(),
+            pattern: MessagingPattern::Event,
+        };
+        [
+            ps(&self.state),
+            ps(&self.command),
+            ev(&self.state_event),
+            ev(&self.command_event),
+        ]
+    }
+
+    /// The run id these names were made from.
+    pub fn run_id(&self) -> &str {
+        self.state
+            .strip_prefix("nncontrol/")
+            .and_then(|s| s.strip_suffix("/state"))
+            .unwrap_or(&self.state)
+    }
 }
 
 /// True once SIGINT or SIGTERM was received (iceoryx2's handler, installed with the node).
@@ -162,10 +222,16 @@ pub fn termination_requested() -> bool {
     false
 }
 
-/// Creates this process's node (which installs the SIGINT/SIGTERM handler and removes the
-/// resources of dead nodes of crashed processes).
+/// Creates this process's node (which installs the SIGINT/SIGTERM handler; iceoryx2 removes the
+/// resources of dead nodes of crashed processes on creation) and starts loading the plot's font.
 pub fn create_node(name: &str) -> Result<Node<Svc>, IpcError> {
+    // Not on destruction: a dead peer's resources are removed by the next start (and the repair
+    // of `Endpoint::open`), so a run that lost its peer exits right after writing its outputs
+    // instead of spending tens of ms of file removals with fsyncs on it.
+    let mut config = Config::global_config().clone();
+    config.global.node.cleanup_dead_nodes_on_destruction = false;
     let node = NodeBuilder::new()
+        .config(&config)
         .name(&NodeName::new(name).map_err(|e| iox("name the node", e))?)
         .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
         .create::<Svc>()
@@ -173,14 +239,7 @@ pub fn create_node(name: &str) -> Result<Node<Svc>, IpcError> {
     // Installs iceoryx2's SIGINT/SIGTERM handler now (it is otherwise installed lazily), so
     // Ctrl-C ends the run cleanly instead of killing the process mid-write.
     let _ = termination_requested();
-    let c = node.try_cleanup_dead_nodes();
-    if c.cleanups > 0 || c.failed_cleanups > 0 {
-        tracing::info!(
-            cleaned = c.cleanups,
-            failed = c.failed_cleanups,
-            "removed resources of dead nodes left by crashed processes"
-        );
-    }
+    crate::plot::warm_up_fonts();
     Ok(node)
 }
 
@@ -198,8 +257,9 @@ pub fn open_pubsub<T: Debug + ZeroCopySend>(
     let result = node
         .service_builder(&service_name)
         .publish_subscribe::<T>()
-        .max_publishers(2)
-        .max_subscribers(2)
+        // One plant and one controller per run id: a second one is refused (RunIdTaken).
+        .max_publishers(1)
+        .max_subscribers(1)
         .max_nodes(4)
         .history_size(0)
         // Deep enough to ride out a 256-period stall of the receiver (seen on shared VMs)
@@ -219,8 +279,48 @@ pub fn open_pubsub<T: Debug + ZeroCopySend>(
                 theirs: existing_payload(&service_name),
             })
         }
-        Err(e) => Err(iox(format!("open service {name}"), e)),
+        Err(e) => Err(open_error(name, e)),
     }
+}
+
+/// A service that hangs in creation (or is left corrupted) is the repairable kind.
+fn open_error(name: &str, e: impl Debug) -> IpcError {
+    let detail = format!("{e:?}");
+    if ["HangsInCreation", "CorruptedState", "MarkedForDestruction"]
+        .iter()
+        .any(|k| detail.contains(k))
+    {
+        IpcError::StaleService {
+            service: name.to_owned(),
+            detail,
+        }
+    } else {
+        iox(format!("open service {name}"), detail)
+    }
+}
+
+/// Who holds a port of `service` that this node cannot get: the live nodes attached to it.
+fn holders(
+    node: &Node<Svc>,
+    service: &impl iceoryx2::service::port_factory::PortFactory<Service = Svc>,
+) -> Option<String> {
+    use iceoryx2::node::NodeView;
+    let own = node.id().value();
+    let mut found = Vec::new();
+    let _ = service.nodes(|state| {
+        if let NodeState::Alive(v) = state {
+            if v.id().value() != own {
+                let name = v
+                    .details()
+                    .as_ref()
+                    .map_or_else(|| "?".to_owned(), |d| d.name().as_str().to_owned());
+                let pid = name.rsplit('-').next().unwrap_or("?").to_owned();
+                found.push(format!("process {name} (pid {pid})"));
+            }
+        }
+        CallbackProgression::Continue
+    });
+    (!found.is_empty()).then(|| found.join(", "))
 }
 
 /// Describes the payload type of an existing service (to explain a mismatch).
@@ -253,7 +353,7 @@ fn open_event(node: &Node<Svc>, name: &str) -> Result<EventService<Svc>, IpcErro
         .max_listeners(2)
         .max_nodes(4)
         .open_or_create()
-        .map_err(|e| iox(format!("open event service {name}"), e))
+        .map_err(|e| open_error(name, e))
 }
 
 /// What a wait ended with.
@@ -281,6 +381,8 @@ pub struct Endpoint<
     tx_service: PubSubService<Svc, Tx, ()>,
     rx_service: PubSubService<Svc, Rx, ()>,
     tx_event: EventService<Svc>,
+    /// Kept open for the life of the endpoint (its listener is the one used).
+    #[allow(dead_code)]
     rx_event: EventService<Svc>,
     publisher: Publisher<Svc, Tx, ()>,
     subscriber: Subscriber<Svc, Rx, ()>,
@@ -303,8 +405,12 @@ pub struct EventWaiter<'a> {
 impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy + 'static>
     Endpoint<Tx, Rx>
 {
+    /// Opens the run: repairs what a process killed during start-up left half-created, then
+    /// opens the services and ports, at most [`OPEN_ATTEMPTS`] times.
+    #[allow(clippy::too_many_arguments)]
     fn open(
         node: &Node<Svc>,
+        role: Role,
         names: ServiceNames,
         tx: &str,
         rx: &str,
@@ -312,18 +418,79 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         rx_ev: &str,
         wait: WaitStrategy,
     ) -> Result<Self, IpcError> {
+        let services = names.services();
+        let mut attempt = 1;
+        loop {
+            let repaired = crate::stale::repair(node, &services);
+            if !repaired.is_empty() {
+                tracing::info!(
+                    run_id = names.run_id(),
+                    services = ?repaired.services,
+                    dead_node_tags = repaired.dead_node_tags,
+                    "removed what a process killed during start-up left half-created"
+                );
+            }
+            if attempt == 1 || !repaired.is_empty() {
+                crate::stale::cleanup_dead_nodes(node, &services);
+            }
+            match Self::open_once(node, role, names.clone(), tx, rx, tx_ev, rx_ev, wait) {
+                Err(IpcError::StaleService { service, .. }) if attempt < OPEN_ATTEMPTS => {
+                    tracing::info!(%service, attempt, "service hangs in creation; repairing and retrying");
+                    attempt += 1;
+                }
+                other => return other,
+            }
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn open_once(
+        node: &Node<Svc>,
+        role: Role,
+        names: ServiceNames,
+        tx: &str,
+        rx: &str,
+        tx_ev: &str,
+        rx_ev: &str,
+        wait: WaitStrategy,
+    ) -> Result<Self, IpcError> {
+        use iceoryx2::port::publisher::PublisherCreateError as PubErr;
+        use iceoryx2::port::subscriber::SubscriberCreateError as SubErr;
         let tx_service = open_pubsub::<Tx>(node, tx)?;
         let rx_service = open_pubsub::<Rx>(node, rx)?;
         let tx_event = open_event(node, tx_ev)?;
         let rx_event = open_event(node, rx_ev)?;
-        let publisher = tx_service
-            .publisher_builder()
-            .create()
-            .map_err(|e| iox(format!("create a publisher on {tx}"), e))?;
-        let subscriber = rx_service
-            .subscriber_builder()
-            .create()
-            .map_err(|e| iox(format!("create a subscriber on {rx}"), e))?;
+        let taken = |service: &str, holder: Option<String>| IpcError::RunIdTaken {
+            run_id: names.run_id().to_owned(),
+            role: role.name(),
+            holder: holder.unwrap_or_else(|| {
+                "a process that died without its resources being removable".to_owned()
+            }),
+            service: service.to_owned(),
+        };
+        // A port left by a dead holder is removed with it; a live holder keeps the run id.
+        let publisher = match tx_service.publisher_builder().create() {
+            Err(PubErr::ExceedsMaxSupportedPublishers) if holders(node, &tx_service).is_none() => {
+                node.try_cleanup_dead_nodes();
+                tx_service.publisher_builder().create()
+            }
+            r => r,
+        }
+        .map_err(|e| match e {
+            PubErr::ExceedsMaxSupportedPublishers => taken(tx, holders(node, &tx_service)),
+            e => iox(format!("create a publisher on {tx}"), e),
+        })?;
+        let subscriber = match rx_service.subscriber_builder().create() {
+            Err(SubErr::ExceedsMaxSupportedSubscribers) if holders(node, &rx_service).is_none() => {
+                node.try_cleanup_dead_nodes();
+                rx_service.subscriber_builder().create()
+            }
+            r => r,
+        }
+        .map_err(|e| match e {
+            SubErr::ExceedsMaxSupportedSubscribers => taken(rx, holders(node, &rx_service)),
+            e => iox(format!("create a subscriber on {rx}"), e),
+        })?;
         let notifier = tx_event
             .notifier_builder()
             .create()
@@ -378,21 +545,18 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         self.rx_service.dynamic_config().number_of_publishers() == 0
     }
 
-    /// Some node attached to our services is dead (its process is gone). Cleans it up.
+    /// Some node attached to our services is dead (its process is gone). Only looks: the
+    /// cleanup (file removals with fsyncs, tens of ms) is left to the end of the run, after the
+    /// outputs are written, so the safe torque is never delayed by it.
     pub fn peer_dead(&self) -> bool {
         let mut dead = false;
         let _ = self.rx_service.nodes(|state| {
             if let NodeState::Dead(_) = state {
                 dead = true;
+                return CallbackProgression::Stop;
             }
             CallbackProgression::Continue
         });
-        if dead {
-            self.rx_service.try_cleanup_dead_nodes();
-            self.tx_service.try_cleanup_dead_nodes();
-            self.tx_event.try_cleanup_dead_nodes();
-            self.rx_event.try_cleanup_dead_nodes();
-        }
         dead
     }
 
@@ -539,6 +703,12 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
                 }
             }
             if now >= deadline {
+                // One last receive: the message may have arrived during the wait above.
+                while let Some(m) = self.try_receive()? {
+                    if accept(&m) {
+                        return Ok(WaitOutcome::Message(m));
+                    }
+                }
                 return Ok(WaitOutcome::TimedOut);
             }
         }
@@ -555,7 +725,7 @@ impl PlantEndpoint {
             n.state_event.clone(),
             n.command_event.clone(),
         );
-        Self::open(node, n, &tx, &rx, &txe, &rxe, wait)
+        Self::open(node, Role::Plant, n, &tx, &rx, &txe, &rxe, wait)
     }
 }
 
@@ -573,7 +743,7 @@ impl ControllerEndpoint {
             n.command_event.clone(),
             n.state_event.clone(),
         );
-        Self::open(node, n, &tx, &rx, &txe, &rxe, wait)
+        Self::open(node, Role::Controller, n, &tx, &rx, &txe, &rxe, wait)
     }
 }
 

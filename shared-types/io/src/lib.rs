@@ -3,6 +3,7 @@
 //!
 //! * [`messages`]: the versioned `#[repr(C)]` messages exchanged every control period.
 //! * [`ipc`]: the iceoryx2 link (publish-subscribe, events, dead-node detection).
+//! * [`stale`]: repair of services left half-created by a process killed during start-up.
 //! * [`transport`]: the [`transport::Link`] trait over iceoryx2 and the socket baselines.
 //! * [`rt`]: real-time settings (CPU pinning, SCHED_FIFO, mlockall).
 //! * [`recorder`] and [`plot`]: trajectory.csv, summary.json, the digest, tracking.png.
@@ -14,4 +15,5 @@ pub mod messages;
 pub mod plot;
 pub mod recorder;
 pub mod rt;
+pub mod stale;
 pub mod transport;

@@ -172,3 +172,14 @@ fn draw_panel<DB: DrawingBackend>(
         .draw()?;
     Ok(())
 }
+
+/// Loads the plot's font in a background thread (fontconfig's first lookup costs tens of ms):
+/// call it at start, so the outputs of a run that ends on a fault are not delayed by it.
+/// Fire and forget; the font cache it fills is process-wide.
+pub fn warm_up_fonts() {
+    let _ = std::thread::Builder::new()
+        .name("font-warm-up".into())
+        .spawn(|| {
+            let _ = ("sans-serif", 12).into_font().box_size("0");
+        });
+}

@@ -80,6 +80,66 @@ pub trait Link<Tx, Rx> {
     }
 }
 
+/// How long one slice of [`wait_while_alive`] waits before it looks at the clock again.
+pub const WAIT_SLICE: Duration = Duration::from_millis(10);
+
+/// Silence measured in this process's own running time: a gap between two [`tick`]s longer
+/// than `max_step` means this process was not running (SIGSTOP, a vCPU stall, heavy load) and
+/// counts as `max_step` only. A peer that was stopped together with us is therefore not given
+/// up when both resume, while a peer that stays silent while we run still is.
+///
+/// [`tick`]: SilenceClock::tick
+#[derive(Debug, Clone, Copy)]
+pub struct SilenceClock {
+    last: Instant,
+    counted: Duration,
+    max_step: Duration,
+}
+
+impl SilenceClock {
+    pub fn new(max_step: Duration) -> Self {
+        Self {
+            last: Instant::now(),
+            counted: Duration::ZERO,
+            max_step,
+        }
+    }
+
+    /// Adds the time since the last tick (at most `max_step`); returns the silence so far.
+    pub fn tick(&mut self) -> Duration {
+        let now = Instant::now();
+        self.counted += (now - self.last).min(self.max_step);
+        self.last = now;
+        self.counted
+    }
+}
+
+/// Waits for a message `accept` takes with no deadline (lockstep): the peer is given up only if
+/// it died, left, or stayed silent for `silence` of this process's own running time
+/// ([`SilenceClock`]), after one last receive.
+pub fn wait_while_alive<Tx, Rx>(
+    link: &dyn Link<Tx, Rx>,
+    silence: Duration,
+    accept: &mut dyn FnMut(&Rx) -> bool,
+) -> Result<WaitOutcome<Rx>, IpcError> {
+    let mut clock: Option<SilenceClock> = None;
+    loop {
+        match link.wait_for(Instant::now() + WAIT_SLICE, accept)? {
+            WaitOutcome::TimedOut => {
+                let c = clock.get_or_insert_with(|| SilenceClock::new(2 * WAIT_SLICE));
+                if c.tick() + WAIT_SLICE >= silence {
+                    // One last look before giving up.
+                    return Ok(match link.wait_for(Instant::now(), accept)? {
+                        WaitOutcome::TimedOut if link.peer_dead() => WaitOutcome::PeerDied,
+                        other => other,
+                    });
+                }
+            }
+            other => return Ok(other),
+        }
+    }
+}
+
 /// The iceoryx2 endpoint with its WaitSet, as a [`Link`].
 pub struct IceoryxLink<
     'a,
