@@ -41,8 +41,9 @@ pub struct ControllerCli {
     /// Seconds to wait for the plant to appear.
     #[arg(long, default_value = "30", value_parser = parse_seconds)]
     pub connect_timeout: Duration,
-    /// Seconds the plant may stay silent (plus two periods) before the run is declared lost.
-    #[arg(long, default_value = "0.1", value_parser = parse_seconds)]
+    /// Seconds the plant may stay silent (plus two periods), counted in this process's own
+    /// running time, before the run is declared lost (a dead plant is detected at once).
+    #[arg(long, default_value = "2", value_parser = parse_seconds)]
     pub peer_timeout: Duration,
     /// Override the scenario's run.period (must match the plant's).
     #[arg(long, allow_negative_numbers = true)]

@@ -80,9 +80,11 @@ struct ServeArgs {
     /// Seconds to wait for the controller to appear.
     #[arg(long, default_value = "30", value_parser = parse_seconds)]
     connect_timeout: Duration,
-    /// Seconds the controller may stay silent before the plant stops with the safe torque.
-    #[arg(long, default_value = "0.1", value_parser = parse_seconds)]
-    peer_timeout: Duration,
+    /// Seconds the controller may stay silent, counted in this process's own running time,
+    /// before the plant stops with the safe torque (a dead controller is detected at once).
+    /// Default: 2 in lockstep (no deadline: only a hung controller ends the run), 0.1 in realtime.
+    #[arg(long, value_parser = parse_seconds)]
+    peer_timeout: Option<Duration>,
     /// Realtime steps excluded from the latency statistics.
     #[arg(long, default_value_t = 100)]
     warmup_steps: u64,
@@ -212,6 +214,11 @@ fn run_serve(args: ServeArgs, launch: bool) -> ExitCode {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&run_id));
+    let mode = args.mode.unwrap_or(scenario.run.mode);
+    let peer_timeout = args.peer_timeout.unwrap_or(match mode {
+        TimingMode::Lockstep => Duration::from_secs(2),
+        TimingMode::Realtime => Duration::from_millis(100),
+    });
     let opts = ServeOptions {
         run_id: run_id.clone(),
         transport: args.transport,
@@ -220,16 +227,22 @@ fn run_serve(args: ServeArgs, launch: bool) -> ExitCode {
             fifo_priority: args.rt_priority,
             mlock: args.mlock,
         },
-        mode: args.mode.unwrap_or(scenario.run.mode),
+        mode,
         wait: args.wait,
         out: OutputPaths::new(&out_dir),
         connect_timeout: args.connect_timeout,
-        peer_timeout: args.peer_timeout,
+        peer_timeout,
         warmup_steps: args.warmup_steps,
     };
     let mut child = None;
     if launch {
-        match spawn_controller(&path, &args, &run_id, &out_dir.join("controller")) {
+        match spawn_controller(
+            &path,
+            &args,
+            &run_id,
+            &out_dir.join("controller"),
+            peer_timeout,
+        ) {
             Ok(c) => child = Some(c),
             Err(e) => {
                 eprintln!("error: {e}");
@@ -288,6 +301,7 @@ fn spawn_controller(
     args: &ServeArgs,
     run_id: &str,
     out: &Path,
+    peer_timeout: Duration,
 ) -> Result<Child, String> {
     // This very binary's hidden `controller` subcommand: the same build as the plant, never a
     // stale controller-service binary and never a nested cargo build.
@@ -302,7 +316,7 @@ fn spawn_controller(
         .arg("--connect-timeout")
         .arg(format!("{}", args.connect_timeout.as_secs_f64()))
         .arg("--peer-timeout")
-        .arg(format!("{}", args.peer_timeout.as_secs_f64()));
+        .arg(format!("{}", peer_timeout.as_secs_f64()));
     if let Some(p) = args.common.period {
         cmd.arg("--period").arg(format!("{p}"));
     }

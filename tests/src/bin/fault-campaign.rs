@@ -7,8 +7,8 @@
 //! * `kill-controller` / `kill-plant`: `kill -9` of one side mid-run. Measured from the kill:
 //!   when the survivor stopped (summary.json's `stopped_at_ns`; for the plant that is when the
 //!   safe torque applies) and when it exited. Then a restart with the same run id must complete.
-//! * `stop-controller`: SIGSTOP of the controller; the plant must give up after its silence
-//!   timeout (`--peer-timeout`, default 0.1 s) with the safe torque; then SIGCONT.
+//! * `stop-controller`: SIGSTOP of the controller; the plant (`--peer-timeout 0.1`) must give up
+//!   after its silence timeout with the safe torque; then SIGCONT.
 //! * `stop-both`: SIGSTOP of both for `--freeze` (0.3 s), then SIGCONT: the lockstep run must
 //!   complete with `simulate`'s digest.
 //! * `sigint-plant`: SIGINT to the plant: both must end with their outputs (plant exit 130).
@@ -289,7 +289,11 @@ fn kill_cycle(
 
 fn stop_controller_cycle(tool: &Tool, t: &mut Tally, rng: &mut Rng, run_id: &str, warmup: u64) {
     let out = tool.tmp.join(run_id);
-    let mut p = tool.plant(run_id, &out, &["--duration", "3600"]);
+    let mut p = tool.plant(
+        run_id,
+        &out,
+        &["--duration", "3600", "--peer-timeout", "0.1"],
+    );
     let mut c = tool.controller(run_id, &out.join("controller"), &["--peer-timeout", "5"]);
     std::thread::sleep(Duration::from_millis(warmup + rng.below(100)));
     let stopped_at = signal(&c, libc::SIGSTOP);
