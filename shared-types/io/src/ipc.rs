@@ -149,8 +149,11 @@ impl Role {
     }
 }
 
-/// How often opening a run is retried after repairing a half-created service.
-pub const OPEN_ATTEMPTS: u32 = 3;
+/// How often opening a run is tried: a service still in creation makes each attempt wait
+/// iceoryx2's creation timeout (1 s). One left by a dead process is removed before the second
+/// attempt; one a live process is still creating (stopped, or slowed by fsyncs under load) gets
+/// the remaining attempts.
+pub const OPEN_ATTEMPTS: u32 = 10;
 
 /// The service names of a run.
 #[derive(Debug, Clone)]
@@ -572,7 +575,14 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
             timeout.as_secs_f64()
         );
         loop {
-            if self.peer_present() {
+            if self.peer_dead() {
+                // Ports of a crashed earlier run are no peer: remove them (before the run, so
+                // the file removals cost nothing that matters) and keep waiting.
+                self.rx_service.try_cleanup_dead_nodes();
+                self.tx_service.try_cleanup_dead_nodes();
+                self.tx_event.try_cleanup_dead_nodes();
+                self.rx_event.try_cleanup_dead_nodes();
+            } else if self.peer_present() {
                 return WaitOutcome::Message(());
             }
             if termination_requested() {
@@ -581,7 +591,6 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
             if start.elapsed() >= timeout {
                 return WaitOutcome::TimedOut;
             }
-            self.peer_dead();
             if last_log.elapsed() >= Duration::from_secs(2) {
                 tracing::info!("still waiting for the {peer} on {}", self.names.state);
                 last_log = Instant::now();

@@ -89,6 +89,9 @@ struct Cli {
     /// Also write the results as JSON here.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Show the processes' error output (otherwise discarded).
+    #[arg(long)]
+    verbose: bool,
 }
 
 /// xorshift64*: reproducible instants without a dependency.
@@ -110,6 +113,7 @@ struct Tool {
     controller: PathBuf,
     scenario: PathBuf,
     tmp: PathBuf,
+    verbose: bool,
 }
 
 impl Tool {
@@ -123,7 +127,7 @@ impl Tool {
             .args(extra)
             .env("RUST_LOG", "error")
             .stdout(Stdio::null())
-            .stderr(Stdio::null())
+            .stderr(self.stderr(run_id, "plant"))
             .spawn()
             .expect("start plant-service")
     }
@@ -136,9 +140,34 @@ impl Tool {
             .args(extra)
             .env("RUST_LOG", "error")
             .stdout(Stdio::null())
-            .stderr(Stdio::null())
+            .stderr(self.stderr(run_id, "controller"))
             .spawn()
             .expect("start controller-service")
+    }
+    /// Error output goes to `<tmp>/<run id>.<side>.err` (shown in failures) unless --verbose.
+    fn stderr(&self, run_id: &str, side: &str) -> Stdio {
+        if self.verbose {
+            return Stdio::inherit();
+        }
+        std::fs::File::create(self.tmp.join(format!("{run_id}.{side}.err")))
+            .map_or_else(|_| Stdio::null(), Stdio::from)
+    }
+    /// The last lines the two sides of `run_id` wrote to their error output.
+    fn errors(&self, run_id: &str) -> String {
+        ["plant", "controller"]
+            .iter()
+            .filter_map(|side| {
+                let text =
+                    std::fs::read_to_string(self.tmp.join(format!("{run_id}.{side}.err"))).ok()?;
+                let last = text
+                    .lines()
+                    .rev()
+                    .find(|l| !l.trim().is_empty())?
+                    .to_owned();
+                Some(format!("[{side}] {last}"))
+            })
+            .collect::<Vec<_>>()
+            .join(" ")
     }
 }
 
@@ -238,9 +267,10 @@ fn restart_completes(tool: &Tool, run_id: &str, out: &Path) -> Result<(), String
     match (a, b) {
         (Some((a, _)), Some((b, _))) if a.success() && b.success() => Ok(()),
         (a, b) => Err(format!(
-            "restart of {run_id}: plant {:?}, controller {:?}",
+            "restart of {run_id}: plant {:?}, controller {:?}; {}",
             a.map(|x| x.0.code()),
-            b.map(|x| x.0.code())
+            b.map(|x| x.0.code()),
+            tool.errors(run_id)
         )),
     }
 }
@@ -277,8 +307,14 @@ fn kill_cycle(
                 None => t.fail(format!("{run_id}: survivor wrote no summary.json")),
             }
         }
-        Some((st, _)) => t.fail(format!("{run_id}: survivor exited {st}")),
-        None => t.fail(format!("{run_id}: survivor hung after the kill")),
+        Some((st, _)) => t.fail(format!(
+            "{run_id}: survivor exited {st}; {}",
+            tool.errors(run_id)
+        )),
+        None => t.fail(format!(
+            "{run_id}: survivor hung after the kill; {}",
+            tool.errors(run_id)
+        )),
     }
     match restart_completes(tool, run_id, &tool.tmp.join(format!("{run_id}-restart"))) {
         Ok(()) => t.restarts_ok += 1,
@@ -312,9 +348,10 @@ fn stop_controller_cycle(tool: &Tool, t: &mut Tally, rng: &mut Rng, run_id: &str
             }
         }
         (a, b) => t.fail(format!(
-            "{run_id}: plant {:?}, controller {:?}",
+            "{run_id}: plant {:?}, controller {:?}; {}",
             a.map(|x| x.0.code()),
-            b.map(|x| x.0.code())
+            b.map(|x| x.0.code()),
+            tool.errors(run_id)
         )),
     }
     let _ = std::fs::remove_dir_all(&out);
@@ -351,11 +388,12 @@ fn stop_both_cycle(
             t.ok += 1
         }
         (a, b) => t.fail(format!(
-            "{run_id}: plant {:?}, controller {:?}, ended {:?}, digest matches: {}",
+            "{run_id}: plant {:?}, controller {:?}, ended {:?}, digest matches: {}; {}",
             a.map(|x| x.0.code()),
             b.map(|x| x.0.code()),
             s.as_ref().map(|s| s["ended"].clone()),
-            got.as_deref() == Some(digest)
+            got.as_deref() == Some(digest),
+            tool.errors(run_id)
         )),
     }
     let _ = std::fs::remove_dir_all(&out);
@@ -381,9 +419,10 @@ fn sigint_cycle(tool: &Tool, t: &mut Tally, rng: &mut Rng, run_id: &str, warmup:
             }
         }
         (a, b) => t.fail(format!(
-            "{run_id}: plant {:?}, controller {:?}",
+            "{run_id}: plant {:?}, controller {:?}; {}",
             a.map(|x| x.0.code()),
-            b.map(|x| x.0.code())
+            b.map(|x| x.0.code()),
+            tool.errors(run_id)
         )),
     }
     let _ = std::fs::remove_dir_all(&out);
@@ -458,6 +497,7 @@ fn main() -> ExitCode {
         controller: tests::binary("controller-service"),
         scenario,
         tmp: tests::temp_dir("fault-campaign"),
+        verbose: args.verbose,
     };
     let digest = if faults.contains(&Fault::StopBoth) {
         let mut s = loaded.clone();
