@@ -122,6 +122,8 @@ pub enum IpcError {
          it) and could not be repaired: {detail}"
     )]
     StaleService { service: String, detail: String },
+    #[error("iceoryx2 was interrupted by a signal while opening {service}: {detail}")]
+    OpenInterrupted { service: String, detail: String },
     #[error("socket transport failed to {what}: {detail}")]
     Socket { what: String, detail: String },
 }
@@ -297,6 +299,13 @@ fn open_error(name: &str, e: impl Debug) -> IpcError {
             service: name.to_owned(),
             detail,
         }
+    } else if detail.contains("Interrupt") {
+        // EINTR, e.g. from a SIGSTOP/SIGCONT while creating the service: retried unless a
+        // termination was requested.
+        IpcError::OpenInterrupted {
+            service: name.to_owned(),
+            detail,
+        }
     } else {
         iox(format!("open service {name}"), detail)
     }
@@ -357,6 +366,36 @@ fn open_event(node: &Node<Svc>, name: &str) -> Result<EventService<Svc>, IpcErro
         .max_nodes(4)
         .open_or_create()
         .map_err(|e| open_error(name, e))
+}
+
+/// An exclusive `flock` on `<tmp>/nncontrol-<run id>.lock` while a side repairs and opens the
+/// run's services (released when dropped, and by the kernel if the process dies). Without it the
+/// run is opened unserialized (logged at debug level).
+struct RunLock(#[allow(dead_code)] std::fs::File);
+
+impl RunLock {
+    fn acquire(run_id: &str) -> Option<Self> {
+        use std::os::fd::AsRawFd;
+        let path = std::env::temp_dir().join(format!("nncontrol-{run_id}.lock"));
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)
+            .map_err(|e| tracing::debug!("cannot open {}: {e}", path.display()))
+            .ok()?;
+        loop {
+            // SAFETY: flock on a descriptor this function owns.
+            if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) } == 0 {
+                return Some(Self(file));
+            }
+            let e = std::io::Error::last_os_error();
+            if e.kind() != std::io::ErrorKind::Interrupted || termination_requested() {
+                tracing::debug!("cannot lock {}: {e}", path.display());
+                return None;
+            }
+        }
+    }
 }
 
 /// What a wait ended with.
@@ -422,6 +461,9 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         wait: WaitStrategy,
     ) -> Result<Self, IpcError> {
         let services = names.services();
+        // The plant and the controller of a run repair and create its services one after the
+        // other, so one never removes what the other is creating.
+        let _lock = RunLock::acquire(names.run_id());
         let mut attempt = 1;
         loop {
             let repaired = crate::stale::repair(node, &services);
@@ -439,6 +481,12 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
             match Self::open_once(node, role, names.clone(), tx, rx, tx_ev, rx_ev, wait) {
                 Err(IpcError::StaleService { service, .. }) if attempt < OPEN_ATTEMPTS => {
                     tracing::info!(%service, attempt, "service hangs in creation; repairing and retrying");
+                    attempt += 1;
+                }
+                Err(IpcError::OpenInterrupted { service, .. })
+                    if attempt < OPEN_ATTEMPTS && !termination_requested() =>
+                {
+                    tracing::info!(%service, attempt, "opening was interrupted by a signal; retrying");
                     attempt += 1;
                 }
                 other => return other,
