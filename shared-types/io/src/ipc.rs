@@ -368,36 +368,6 @@ fn open_event(node: &Node<Svc>, name: &str) -> Result<EventService<Svc>, IpcErro
         .map_err(|e| open_error(name, e))
 }
 
-/// An exclusive `flock` on `<tmp>/nncontrol-<run id>.lock` while a side repairs and opens the
-/// run's services (released when dropped, and by the kernel if the process dies). Without it the
-/// run is opened unserialized (logged at debug level).
-struct RunLock(#[allow(dead_code)] std::fs::File);
-
-impl RunLock {
-    fn acquire(run_id: &str) -> Option<Self> {
-        use std::os::fd::AsRawFd;
-        let path = std::env::temp_dir().join(format!("nncontrol-{run_id}.lock"));
-        let file = std::fs::OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&path)
-            .map_err(|e| tracing::debug!("cannot open {}: {e}", path.display()))
-            .ok()?;
-        loop {
-            // SAFETY: flock on a descriptor this function owns.
-            if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) } == 0 {
-                return Some(Self(file));
-            }
-            let e = std::io::Error::last_os_error();
-            if e.kind() != std::io::ErrorKind::Interrupted || termination_requested() {
-                tracing::debug!("cannot lock {}: {e}", path.display());
-                return None;
-            }
-        }
-    }
-}
-
 /// What a wait ended with.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum WaitOutcome<T> {
@@ -461,9 +431,6 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         wait: WaitStrategy,
     ) -> Result<Self, IpcError> {
         let services = names.services();
-        // The plant and the controller of a run repair and create its services one after the
-        // other, so one never removes what the other is creating.
-        let _lock = RunLock::acquire(names.run_id());
         let mut attempt = 1;
         loop {
             let repaired = crate::stale::repair(node, &services);
