@@ -235,6 +235,14 @@ pub fn create_node(name: &str) -> Result<Node<Svc>, IpcError> {
     // instead of spending tens of ms of file removals with fsyncs on it.
     let mut config = Config::global_config().clone();
     config.global.node.cleanup_dead_nodes_on_destruction = false;
+    // Nor on creation in this thread: iceoryx2 0.10's cleanup of a dead node waits without a
+    // bound on a service whose dynamic config that node left half-created (seen after kills in
+    // the middle of start-up), and would hang every later start on the machine. The cleanup
+    // runs on a helper thread instead, through a node of its own; if it hangs there, it hangs
+    // alone and ends with the process. This run's own services are repaired by
+    // `Endpoint::open`.
+    config.global.node.cleanup_dead_nodes_on_creation = false;
+    spawn_dead_node_cleanup();
     let node = NodeBuilder::new()
         .config(&config)
         .name(&NodeName::new(name).map_err(|e| iox("name the node", e))?)
@@ -246,6 +254,32 @@ pub fn create_node(name: &str) -> Result<Node<Svc>, IpcError> {
     let _ = termination_requested();
     crate::plot::warm_up_fonts();
     Ok(node)
+}
+
+/// Removes the resources of dead nodes on a detached thread (see [`create_node`]).
+fn spawn_dead_node_cleanup() {
+    let spawned = std::thread::Builder::new()
+        .name("iceoryx2-cleanup".into())
+        .spawn(|| {
+            let mut config = Config::global_config().clone();
+            config.global.node.cleanup_dead_nodes_on_creation = false;
+            config.global.node.cleanup_dead_nodes_on_destruction = false;
+            if let Ok(node) = NodeBuilder::new()
+                .config(&config)
+                .signal_handling_mode(SignalHandlingMode::Disabled)
+                .create::<Svc>()
+            {
+                let state = node.try_cleanup_dead_nodes();
+                tracing::debug!(
+                    cleaned = state.cleanups,
+                    failed = state.failed_cleanups,
+                    "dead-node cleanup on the helper thread"
+                );
+            }
+        });
+    if let Err(e) = spawned {
+        tracing::debug!("no dead-node cleanup thread: {e}");
+    }
 }
 
 /// Opens (or creates) a publish-subscribe service with the settings both sides must share.
