@@ -256,6 +256,46 @@ pub fn create_node(name: &str) -> Result<Node<Svc>, IpcError> {
     Ok(node)
 }
 
+/// How long a start waits for a dead-node cleanup before going on without it.
+const CLEANUP_WAIT: Duration = Duration::from_secs(2);
+
+/// Runs a dead-node cleanup `f` on a helper thread with a node of its own and waits for it at
+/// most [`CLEANUP_WAIT`]: iceoryx2 0.10 can wait without a bound inside a cleanup (see
+/// [`create_node`]); such a cleanup is left running and ends with the process.
+fn bounded_cleanup(f: impl FnOnce(&Node<Svc>) + Send + 'static) {
+    let (done_tx, done_rx) = std::sync::mpsc::channel();
+    let spawned = std::thread::Builder::new()
+        .name("iceoryx2-cleanup".into())
+        .spawn(move || {
+            if let Some(node) = cleanup_node() {
+                f(&node);
+            }
+            let _ = done_tx.send(());
+        });
+    match spawned {
+        Ok(_) => {
+            if done_rx.recv_timeout(CLEANUP_WAIT).is_err() {
+                tracing::debug!(
+                    "dead-node cleanup still waiting on a resource a crashed process left half-created; going on without it"
+                );
+            }
+        }
+        Err(e) => tracing::debug!("no dead-node cleanup thread: {e}"),
+    }
+}
+
+/// A node for cleanups only (no signal handling, no cleanup of its own).
+fn cleanup_node() -> Option<Node<Svc>> {
+    let mut config = Config::global_config().clone();
+    config.global.node.cleanup_dead_nodes_on_creation = false;
+    config.global.node.cleanup_dead_nodes_on_destruction = false;
+    NodeBuilder::new()
+        .config(&config)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<Svc>()
+        .ok()
+}
+
 /// Removes the resources of dead nodes on a detached thread (see [`create_node`]).
 fn spawn_dead_node_cleanup() {
     let spawned = std::thread::Builder::new()
@@ -477,7 +517,8 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
                 );
             }
             if attempt == 1 || !repaired.is_empty() {
-                crate::stale::cleanup_dead_nodes(node, &services);
+                let services = services.clone();
+                bounded_cleanup(move |n| crate::stale::cleanup_dead_nodes(n, &services));
             }
             match Self::open_once(node, role, names.clone(), tx, rx, tx_ev, rx_ev, wait) {
                 Err(IpcError::StaleService { service, .. }) if attempt < OPEN_ATTEMPTS => {
@@ -523,7 +564,9 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         // A port left by a dead holder is removed with it; a live holder keeps the run id.
         let publisher = match tx_service.publisher_builder().create() {
             Err(PubErr::ExceedsMaxSupportedPublishers) if holders(node, &tx_service).is_none() => {
-                node.try_cleanup_dead_nodes();
+                bounded_cleanup(|n| {
+                    n.try_cleanup_dead_nodes();
+                });
                 tx_service.publisher_builder().create()
             }
             r => r,
@@ -534,7 +577,9 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         })?;
         let subscriber = match rx_service.subscriber_builder().create() {
             Err(SubErr::ExceedsMaxSupportedSubscribers) if holders(node, &rx_service).is_none() => {
-                node.try_cleanup_dead_nodes();
+                bounded_cleanup(|n| {
+                    n.try_cleanup_dead_nodes();
+                });
                 rx_service.subscriber_builder().create()
             }
             r => r,
