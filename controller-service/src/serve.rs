@@ -467,9 +467,15 @@ fn write_checkpoint(out: &OutputPaths, ctrl: &dyn LoopController) -> Result<(), 
         path: path.clone(),
         source,
     };
-    let saved = ctrl
-        .save_state()
-        .map_err(|e| io(std::io::Error::other(e.to_string())))?;
+    let saved = match ctrl.save_state() {
+        Ok(saved) => saved,
+        // A diverged controller has no learned state worth keeping (and none may hold a NaN).
+        Err(crate::StateError::NonFinite) => {
+            tracing::warn!("no controller_state.bin: the controller's state is not finite");
+            return Ok(());
+        }
+        Err(e) => return Err(io(std::io::Error::other(e.to_string()))),
+    };
     let bytes = bincode::serialize(&saved).map_err(|e| io(std::io::Error::other(e.to_string())))?;
     std::fs::write(&path, bytes).map_err(io)
 }
