@@ -776,21 +776,32 @@ fn second_plant_on_a_run_id_is_refused() {
     )
     .spawn()
     .unwrap();
-    // Until the first plant holds the run id (its services exist once it logs its wait, but a
-    // second plant started too early would simply be the first to get it: retry briefly).
-    let start = Instant::now();
-    let second = loop {
-        let r = plant(
-            &["serve", "--run-id", &id, "--connect-timeout", "0.5"],
-            name,
-            &out.join("second"),
-        )
-        .output()
-        .unwrap();
-        if r.status.code() == Some(2) || start.elapsed() > Duration::from_secs(20) {
-            break r;
-        }
-    };
+    // The second plant starts only once the first holds the run id: it logs its wait for the
+    // controller after its ports exist (started earlier, the second would simply be first).
+    {
+        use std::io::BufRead;
+        let stderr = first.stderr.take().unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in std::io::BufReader::new(stderr)
+                .lines()
+                .map_while(Result::ok)
+            {
+                if line.contains("waiting for the controller") {
+                    let _ = tx.send(());
+                }
+            }
+        });
+        rx.recv_timeout(Duration::from_secs(30))
+            .expect("the first plant never waited for its controller");
+    }
+    let second = plant(
+        &["serve", "--run-id", &id, "--connect-timeout", "0.5"],
+        name,
+        &out.join("second"),
+    )
+    .output()
+    .unwrap();
     let err = String::from_utf8_lossy(&second.stderr);
     assert_eq!(second.status.code(), Some(2), "{err}");
     assert!(

@@ -257,7 +257,7 @@ pub fn create_node(name: &str) -> Result<Node<Svc>, IpcError> {
 }
 
 /// How long a start waits for a dead-node cleanup before going on without it.
-const CLEANUP_WAIT: Duration = Duration::from_secs(2);
+const CLEANUP_WAIT: Duration = Duration::from_millis(300);
 
 /// Runs a dead-node cleanup `f` on a helper thread with a node of its own and waits for it at
 /// most [`CLEANUP_WAIT`]: iceoryx2 0.10 can wait without a bound inside a cleanup (see
