@@ -301,14 +301,7 @@ fn spawn_dead_node_cleanup() {
     let spawned = std::thread::Builder::new()
         .name("iceoryx2-cleanup".into())
         .spawn(|| {
-            let mut config = Config::global_config().clone();
-            config.global.node.cleanup_dead_nodes_on_creation = false;
-            config.global.node.cleanup_dead_nodes_on_destruction = false;
-            if let Ok(node) = NodeBuilder::new()
-                .config(&config)
-                .signal_handling_mode(SignalHandlingMode::Disabled)
-                .create::<Svc>()
-            {
+            if let Some(node) = cleanup_node() {
                 let state = node.try_cleanup_dead_nodes();
                 tracing::debug!(
                     cleaned = state.cleanups,
