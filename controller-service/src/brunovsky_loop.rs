@@ -128,10 +128,10 @@ where
 {
     #[inline]
     fn control(&mut self, t: f64, x: &[f64], u: &mut [f64]) {
+        // y_d … y_d^(n) from one sin_cos; orders above n stay zero
+        let all = self.reference.derivatives::<{ MAX_DERIVATIVE + 1 }>(0, t);
         let mut yd = [0.0; MAX_DERIVATIVE + 1];
-        for (i, v) in yd.iter_mut().enumerate().take(self.order + 1) {
-            *v = self.reference.value(0, i, t);
-        }
+        yd[..=self.order].copy_from_slice(&all[..=self.order]);
         if let OutputMap::CstrTemperature { gamma, t_fd } = self.map {
             yd[0] = gamma * (yd[0] / t_fd - 1.0);
             for v in yd.iter_mut().skip(1) {

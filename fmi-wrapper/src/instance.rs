@@ -120,7 +120,7 @@ pub struct SavedState {
 /// FMI 3.0 Float64/Int32/Boolean/String).
 pub trait GetValue: Sized {
     const KIND: VarKind;
-    fn get(m: &mut dyn DynModel, var: usize, elem: usize) -> Result<Self, String>;
+    fn get(m: &mut dyn DynModel, var: usize, elem: usize) -> Result<Self, ModelError>;
     /// The value of `time` (VR 0) in this type: only Float64 has one.
     fn from_time(_t: f64) -> Option<Self> {
         None
@@ -129,7 +129,7 @@ pub trait GetValue: Sized {
 /// A scalar type the typed accessors write.
 pub trait SetValue {
     const KIND: VarKind;
-    fn set(self, m: &mut dyn DynModel, var: usize, elem: usize) -> Result<(), String>;
+    fn set(self, m: &mut dyn DynModel, var: usize, elem: usize) -> Result<(), ModelError>;
     /// Is the value refused before any model sees it? Non-finite Float64 values are: no NaN
     /// or infinity may reach a controller's learned state or a plant's integrator.
     #[inline]
@@ -146,7 +146,7 @@ macro_rules! value_type {
         impl GetValue for $t {
             const KIND: VarKind = VarKind::$kind;
             #[inline]
-            fn get(m: &mut dyn DynModel, var: usize, elem: usize) -> Result<Self, String> {
+            fn get(m: &mut dyn DynModel, var: usize, elem: usize) -> Result<Self, ModelError> {
                 m.$get(var, elem)
             }
             $(
@@ -160,7 +160,7 @@ macro_rules! value_type {
         impl SetValue for $set_t {
             const KIND: VarKind = VarKind::$kind;
             #[inline]
-            fn set(self, m: &mut dyn DynModel, var: usize, elem: usize) -> Result<(), String> {
+            fn set(self, m: &mut dyn DynModel, var: usize, elem: usize) -> Result<(), ModelError> {
                 m.$set(var, elem, self)
             }
             $(
@@ -285,9 +285,9 @@ impl Core {
 
     /// A model method failed: log and move to the Error state.
     #[cold]
-    fn model_fail(&mut self, fname: &str, msg: String) -> Fail {
+    fn model_fail(&mut self, fname: &str, e: ModelError) -> Fail {
         self.st = St::Error;
-        self.fail(fname, format!("model error: {msg}"))
+        self.fail(fname, format!("model error: {e}"))
     }
 
     #[cold]

@@ -63,33 +63,46 @@ pub fn encode(models: &[PackagedModel]) -> Vec<u8> {
     o
 }
 
-pub fn decode(b: &[u8]) -> Result<Vec<PackagedModel>, String> {
+/// Why the manifest a library returned does not decode (a library from another build).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ManifestError {
+    #[error("manifest truncated at byte {0}")]
+    Truncated(usize),
+    #[error("manifest length {0} does not fit this platform")]
+    BadLength(u64),
+    #[error("manifest string at byte {0} is not UTF-8")]
+    NotUtf8(usize),
+    #[error("bad manifest magic")]
+    BadMagic,
+}
+
+pub fn decode(b: &[u8]) -> Result<Vec<PackagedModel>, ManifestError> {
     struct Rd<'a>(&'a [u8], usize);
     impl<'a> Rd<'a> {
-        fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        fn take(&mut self, n: usize) -> Result<&'a [u8], ManifestError> {
             if self.0.len() - self.1 < n {
-                return Err("manifest truncated".into());
+                return Err(ManifestError::Truncated(self.1));
             }
             let s = &self.0[self.1..self.1 + n];
             self.1 += n;
             Ok(s)
         }
-        fn u32(&mut self) -> Result<u32, String> {
+        fn u32(&mut self) -> Result<u32, ManifestError> {
             Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap()))
         }
-        fn bytes(&mut self) -> Result<Vec<u8>, String> {
+        fn bytes(&mut self) -> Result<Vec<u8>, ManifestError> {
             let n = u64::from_le_bytes(self.take(8)?.try_into().unwrap());
-            Ok(self
-                .take(usize::try_from(n).map_err(|_| "bad length")?)?
-                .to_vec())
+            let n = usize::try_from(n).map_err(|_| ManifestError::BadLength(n))?;
+            Ok(self.take(n)?.to_vec())
         }
-        fn string(&mut self) -> Result<String, String> {
-            String::from_utf8(self.bytes()?).map_err(|_| "manifest string is not UTF-8".into())
+        fn string(&mut self) -> Result<String, ManifestError> {
+            let at = self.1;
+            String::from_utf8(self.bytes()?).map_err(|_| ManifestError::NotUtf8(at))
         }
     }
     let mut r = Rd(b, 0);
     if r.take(8)? != MAGIC {
-        return Err("bad manifest magic".into());
+        return Err(ManifestError::BadMagic);
     }
     let n = r.u32()?;
     let mut out = Vec::new();

@@ -5,6 +5,7 @@
 //! Nothing in this module mentions FMI C types: a model implementation never
 //! sees pointers, value references or status codes.
 
+pub use crate::models::ModelError;
 use std::path::PathBuf;
 
 /// Causality of a variable (FMI 2.0 §2.2.7 / FMI 3.0 §2.4.7.4).
@@ -238,41 +239,41 @@ pub trait FmuModel: Send + 'static {
     }
 
     /// Create an instance with all start values applied.
-    fn new(ctx: &InstanceContext) -> Result<Self, String>
+    fn new(ctx: &InstanceContext) -> Result<Self, ModelError>
     where
         Self: Sized;
 
-    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), String>;
-    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, String>;
-    fn set_i32(&mut self, var: usize, _elem: usize, _v: i32) -> Result<(), String> {
-        Err(format!(
-            "variable {var}: Int32 access not implemented by the model"
-        ))
+    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), ModelError>;
+    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, ModelError>;
+    fn set_i32(&mut self, var: usize, _elem: usize, _v: i32) -> Result<(), ModelError> {
+        Err(ModelError::Access { var, kind: "Int32" })
     }
-    fn get_i32(&mut self, var: usize, _elem: usize) -> Result<i32, String> {
-        Err(format!(
-            "variable {var}: Int32 access not implemented by the model"
-        ))
+    fn get_i32(&mut self, var: usize, _elem: usize) -> Result<i32, ModelError> {
+        Err(ModelError::Access { var, kind: "Int32" })
     }
-    fn set_bool(&mut self, var: usize, _elem: usize, _v: bool) -> Result<(), String> {
-        Err(format!(
-            "variable {var}: Boolean access not implemented by the model"
-        ))
+    fn set_bool(&mut self, var: usize, _elem: usize, _v: bool) -> Result<(), ModelError> {
+        Err(ModelError::Access {
+            var,
+            kind: "Boolean",
+        })
     }
-    fn get_bool(&mut self, var: usize, _elem: usize) -> Result<bool, String> {
-        Err(format!(
-            "variable {var}: Boolean access not implemented by the model"
-        ))
+    fn get_bool(&mut self, var: usize, _elem: usize) -> Result<bool, ModelError> {
+        Err(ModelError::Access {
+            var,
+            kind: "Boolean",
+        })
     }
-    fn set_str(&mut self, var: usize, _elem: usize, _v: &str) -> Result<(), String> {
-        Err(format!(
-            "variable {var}: String access not implemented by the model"
-        ))
+    fn set_str(&mut self, var: usize, _elem: usize, _v: &str) -> Result<(), ModelError> {
+        Err(ModelError::Access {
+            var,
+            kind: "String",
+        })
     }
-    fn get_str(&mut self, var: usize, _elem: usize) -> Result<String, String> {
-        Err(format!(
-            "variable {var}: String access not implemented by the model"
-        ))
+    fn get_str(&mut self, var: usize, _elem: usize) -> Result<String, ModelError> {
+        Err(ModelError::Access {
+            var,
+            kind: "String",
+        })
     }
 
     /// Called by `EnterInitializationMode` (FMI 2.0: with the values given to
@@ -282,40 +283,23 @@ pub trait FmuModel: Send + 'static {
         _start_time: f64,
         _stop_time: Option<f64>,
         _log: &Log,
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         Ok(())
     }
     /// Called by `ExitInitializationMode`: build internal objects (e.g. the
     /// controller) from the parameters set so far.
-    fn exit_initialization(&mut self, log: &Log) -> Result<(), String>;
+    fn exit_initialization(&mut self, log: &Log) -> Result<(), ModelError>;
     /// Advance from `t` to `t + h`.
-    fn do_step(&mut self, t: f64, h: f64, log: &Log) -> Result<(), String>;
+    fn do_step(&mut self, t: f64, h: f64, log: &Log) -> Result<(), ModelError>;
     /// Called by `Terminate`.
-    fn terminate(&mut self, _log: &Log) -> Result<(), String> {
+    fn terminate(&mut self, _log: &Log) -> Result<(), ModelError> {
         Ok(())
     }
 
     /// Serialize the complete model state (the wrapper adds header+checksum).
-    fn save_state(&self) -> Result<Vec<u8>, String>;
+    fn save_state(&self) -> Result<Vec<u8>, ModelError>;
     /// Restore a state produced by `save_state` (atomically, see above).
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String>;
-}
-
-/// Why a generated accessor refused a variable (see [`crate::fmu_fields!`]);
-/// the generic layer only calls accessors that match the table, so these
-/// mean a table bug.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum AccessError {
-    #[error("variable {var} cannot be accessed as {kind}")]
-    Unknown { var: usize, kind: &'static str },
-    #[error("variable {var} is computed by the model and cannot be set")]
-    ReadOnly { var: usize },
-}
-
-impl From<AccessError> for String {
-    fn from(e: AccessError) -> String {
-        e.to_string()
-    }
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), ModelError>;
 }
 
 /// Generate a model's typed accessors (`get_f64`/`set_f64`, `get_i32`/
@@ -346,19 +330,19 @@ macro_rules! fmu_fields {
     (@kind String $($rest:tt)*) => { $crate::fmu_fields!(@fns get_str set_str String, &str, "String" $($rest)*); };
     (@fns $get:ident $set:ident $t:ty, $set_t:ty, $name:literal $s:ident $elem:ident { $($mode:ident $var:path => $e:expr),* }) => {
         #[inline]
-        fn $get(&mut $s, index: usize, $elem: usize) -> Result<$t, String> {
+        fn $get(&mut $s, index: usize, $elem: usize) -> Result<$t, $crate::ModelError> {
             let _ = $elem;
             Ok(match index {
                 $($var => ::core::clone::Clone::clone(&$e),)*
-                _ => return Err($crate::model::AccessError::Unknown { var: index, kind: $name }.into()),
+                _ => return Err($crate::ModelError::Access { var: index, kind: $name }),
             })
         }
         #[inline]
-        fn $set(&mut $s, index: usize, $elem: usize, v: $set_t) -> Result<(), String> {
+        fn $set(&mut $s, index: usize, $elem: usize, v: $set_t) -> Result<(), $crate::ModelError> {
             let _ = $elem;
             match index {
                 $($var => $crate::fmu_fields!(@set $mode index, $e, v),)*
-                _ => Err($crate::model::AccessError::Unknown { var: index, kind: $name }.into()),
+                _ => Err($crate::ModelError::Access { var: index, kind: $name }),
             }
         }
     };
@@ -368,21 +352,21 @@ macro_rules! fmu_fields {
     }};
     (@set ro $index:ident, $e:expr, $v:expr) => {{
         let _ = $v;
-        Err($crate::model::AccessError::ReadOnly { var: $index }.into())
+        Err($crate::ModelError::ReadOnly { var: $index })
     }};
 }
 
 /// Helpers for models that serialize with serde + bincode 1.3 (fixed-int
 /// little-endian encoding, `bincode::options()` defaults are *not* used, so the
 /// format is bincode 1.x's stable default `serialize`/`deserialize`).
-///
-/// They return `String` errors like the [`FmuModel`] methods they serve.
 pub mod codec {
-    pub fn encode<T: serde::Serialize>(v: &T) -> Result<Vec<u8>, String> {
-        bincode::serialize(v).map_err(|e| format!("state encoding failed: {e}"))
+    use super::ModelError;
+
+    pub fn encode<T: serde::Serialize>(v: &T) -> Result<Vec<u8>, ModelError> {
+        bincode::serialize(v).map_err(ModelError::StateEncode)
     }
     /// Decodes and rejects trailing bytes. Limits allocation to the input size.
-    pub fn decode<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, String> {
+    pub fn decode<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, ModelError> {
         use bincode::Options;
         bincode::DefaultOptions::new()
             .with_fixint_encoding()
@@ -390,6 +374,6 @@ pub mod codec {
             .reject_trailing_bytes()
             .with_limit(bytes.len() as u64 + 64)
             .deserialize(bytes)
-            .map_err(|e| format!("state decoding failed: {e}"))
+            .map_err(ModelError::StateDecode)
     }
 }

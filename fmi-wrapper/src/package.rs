@@ -55,7 +55,11 @@ pub enum PackageError {
     #[error("fmiw_manifest of {} changed its size between two calls", .0.display())]
     ManifestSizeChanged(PathBuf),
     #[error("invalid manifest in {}: {reason}", path.display())]
-    BadManifest { path: PathBuf, reason: String },
+    BadManifest {
+        path: PathBuf,
+        #[source]
+        reason: crate::manifest::ManifestError,
+    },
     #[error("cannot locate the running executable")]
     CurrentExe(#[source] std::io::Error),
     #[error("{} does not exist; build it with `cargo build --release -p fmi-wrapper` (or run `cargo run --release -p fmi-wrapper --bin fmu-package`)", .0.display())]

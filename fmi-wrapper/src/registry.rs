@@ -7,25 +7,25 @@ use crate::units::find_unit;
 /// Object-safe mirror of [`FmuModel`] (instance methods only). Implemented
 /// automatically for every `FmuModel`.
 pub trait DynModel: Send {
-    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), String>;
-    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, String>;
-    fn set_i32(&mut self, var: usize, elem: usize, v: i32) -> Result<(), String>;
-    fn get_i32(&mut self, var: usize, elem: usize) -> Result<i32, String>;
-    fn set_bool(&mut self, var: usize, elem: usize, v: bool) -> Result<(), String>;
-    fn get_bool(&mut self, var: usize, elem: usize) -> Result<bool, String>;
-    fn set_str(&mut self, var: usize, elem: usize, v: &str) -> Result<(), String>;
-    fn get_str(&mut self, var: usize, elem: usize) -> Result<String, String>;
+    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), ModelError>;
+    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, ModelError>;
+    fn set_i32(&mut self, var: usize, elem: usize, v: i32) -> Result<(), ModelError>;
+    fn get_i32(&mut self, var: usize, elem: usize) -> Result<i32, ModelError>;
+    fn set_bool(&mut self, var: usize, elem: usize, v: bool) -> Result<(), ModelError>;
+    fn get_bool(&mut self, var: usize, elem: usize) -> Result<bool, ModelError>;
+    fn set_str(&mut self, var: usize, elem: usize, v: &str) -> Result<(), ModelError>;
+    fn get_str(&mut self, var: usize, elem: usize) -> Result<String, ModelError>;
     fn enter_initialization(
         &mut self,
         start: f64,
         stop: Option<f64>,
         log: &Log,
-    ) -> Result<(), String>;
-    fn exit_initialization(&mut self, log: &Log) -> Result<(), String>;
-    fn do_step(&mut self, t: f64, h: f64, log: &Log) -> Result<(), String>;
-    fn terminate(&mut self, log: &Log) -> Result<(), String>;
-    fn save_state(&self) -> Result<Vec<u8>, String>;
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String>;
+    ) -> Result<(), ModelError>;
+    fn exit_initialization(&mut self, log: &Log) -> Result<(), ModelError>;
+    fn do_step(&mut self, t: f64, h: f64, log: &Log) -> Result<(), ModelError>;
+    fn terminate(&mut self, log: &Log) -> Result<(), ModelError>;
+    fn save_state(&self) -> Result<Vec<u8>, ModelError>;
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), ModelError>;
 
     /// FMI 2.0 GetReal in one virtual call (the per-step path): `out[i]` is the
     /// scalar `scalars[vrs[i] - 1]`, or `time` for VR 0. The VRs have been checked.
@@ -35,39 +35,39 @@ pub trait DynModel: Send {
         vrs: &[u32],
         time: f64,
         out: &mut [f64],
-    ) -> Result<(), String>;
+    ) -> Result<(), ModelError>;
     /// FMI 2.0 SetReal in one virtual call; the VRs and their settability have been checked.
     fn set_f64_vrs(
         &mut self,
         scalars: &[(usize, usize)],
         vrs: &[u32],
         vals: &[f64],
-    ) -> Result<(), String>;
+    ) -> Result<(), ModelError>;
 }
 
 impl<M: FmuModel> DynModel for M {
-    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), String> {
+    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), ModelError> {
         FmuModel::set_f64(self, var, elem, v)
     }
-    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, String> {
+    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, ModelError> {
         FmuModel::get_f64(self, var, elem)
     }
-    fn set_i32(&mut self, var: usize, elem: usize, v: i32) -> Result<(), String> {
+    fn set_i32(&mut self, var: usize, elem: usize, v: i32) -> Result<(), ModelError> {
         FmuModel::set_i32(self, var, elem, v)
     }
-    fn get_i32(&mut self, var: usize, elem: usize) -> Result<i32, String> {
+    fn get_i32(&mut self, var: usize, elem: usize) -> Result<i32, ModelError> {
         FmuModel::get_i32(self, var, elem)
     }
-    fn set_bool(&mut self, var: usize, elem: usize, v: bool) -> Result<(), String> {
+    fn set_bool(&mut self, var: usize, elem: usize, v: bool) -> Result<(), ModelError> {
         FmuModel::set_bool(self, var, elem, v)
     }
-    fn get_bool(&mut self, var: usize, elem: usize) -> Result<bool, String> {
+    fn get_bool(&mut self, var: usize, elem: usize) -> Result<bool, ModelError> {
         FmuModel::get_bool(self, var, elem)
     }
-    fn set_str(&mut self, var: usize, elem: usize, v: &str) -> Result<(), String> {
+    fn set_str(&mut self, var: usize, elem: usize, v: &str) -> Result<(), ModelError> {
         FmuModel::set_str(self, var, elem, v)
     }
-    fn get_str(&mut self, var: usize, elem: usize) -> Result<String, String> {
+    fn get_str(&mut self, var: usize, elem: usize) -> Result<String, ModelError> {
         FmuModel::get_str(self, var, elem)
     }
     fn enter_initialization(
@@ -75,22 +75,22 @@ impl<M: FmuModel> DynModel for M {
         start: f64,
         stop: Option<f64>,
         log: &Log,
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         FmuModel::enter_initialization(self, start, stop, log)
     }
-    fn exit_initialization(&mut self, log: &Log) -> Result<(), String> {
+    fn exit_initialization(&mut self, log: &Log) -> Result<(), ModelError> {
         FmuModel::exit_initialization(self, log)
     }
-    fn do_step(&mut self, t: f64, h: f64, log: &Log) -> Result<(), String> {
+    fn do_step(&mut self, t: f64, h: f64, log: &Log) -> Result<(), ModelError> {
         FmuModel::do_step(self, t, h, log)
     }
-    fn terminate(&mut self, log: &Log) -> Result<(), String> {
+    fn terminate(&mut self, log: &Log) -> Result<(), ModelError> {
         FmuModel::terminate(self, log)
     }
-    fn save_state(&self) -> Result<Vec<u8>, String> {
+    fn save_state(&self) -> Result<Vec<u8>, ModelError> {
         FmuModel::save_state(self)
     }
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
         FmuModel::load_state(self, bytes)
     }
     #[inline]
@@ -100,7 +100,7 @@ impl<M: FmuModel> DynModel for M {
         vrs: &[u32],
         time: f64,
         out: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         for (o, &vr) in out.iter_mut().zip(vrs) {
             *o = match (vr as usize).checked_sub(1).and_then(|k| scalars.get(k)) {
                 None => time,
@@ -115,7 +115,7 @@ impl<M: FmuModel> DynModel for M {
         scalars: &[(usize, usize)],
         vrs: &[u32],
         vals: &[f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         for (&v, &vr) in vals.iter().zip(vrs) {
             if let Some(&(var, e)) = (vr as usize).checked_sub(1).and_then(|k| scalars.get(k)) {
                 FmuModel::set_f64(self, var, e, v)?;
@@ -136,10 +136,10 @@ pub struct ModelEntry {
     pub units: fn() -> &'static [UnitDef],
     pub default_experiment: fn() -> DefaultExperiment,
     pub resource_files: fn() -> Vec<(String, Vec<u8>)>,
-    pub create: fn(&InstanceContext) -> Result<Box<dyn DynModel>, String>,
+    pub create: fn(&InstanceContext) -> Result<Box<dyn DynModel>, ModelError>,
 }
 
-fn create_boxed<M: FmuModel>(ctx: &InstanceContext) -> Result<Box<dyn DynModel>, String> {
+fn create_boxed<M: FmuModel>(ctx: &InstanceContext) -> Result<Box<dyn DynModel>, ModelError> {
     M::new(ctx).map(|m| Box::new(m) as Box<dyn DynModel>)
 }
 
@@ -471,25 +471,25 @@ mod tests {
         fn variables() -> &'static [VariableDesc] {
             &BAD_VARS
         }
-        fn new(_: &InstanceContext) -> Result<Self, String> {
+        fn new(_: &InstanceContext) -> Result<Self, ModelError> {
             Ok(Bad)
         }
-        fn set_f64(&mut self, _: usize, _: usize, _: f64) -> Result<(), String> {
+        fn set_f64(&mut self, _: usize, _: usize, _: f64) -> Result<(), ModelError> {
             Ok(())
         }
-        fn get_f64(&mut self, _: usize, _: usize) -> Result<f64, String> {
+        fn get_f64(&mut self, _: usize, _: usize) -> Result<f64, ModelError> {
             Ok(0.0)
         }
-        fn exit_initialization(&mut self, _: &Log) -> Result<(), String> {
+        fn exit_initialization(&mut self, _: &Log) -> Result<(), ModelError> {
             Ok(())
         }
-        fn do_step(&mut self, _: f64, _: f64, _: &Log) -> Result<(), String> {
+        fn do_step(&mut self, _: f64, _: f64, _: &Log) -> Result<(), ModelError> {
             Ok(())
         }
-        fn save_state(&self) -> Result<Vec<u8>, String> {
+        fn save_state(&self) -> Result<Vec<u8>, ModelError> {
             Ok(vec![])
         }
-        fn load_state(&mut self, _: &[u8]) -> Result<(), String> {
+        fn load_state(&mut self, _: &[u8]) -> Result<(), ModelError> {
             Ok(())
         }
     }

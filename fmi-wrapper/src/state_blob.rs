@@ -27,6 +27,29 @@ use crate::instance::{SavedState, St};
 pub const MAGIC: &[u8; 8] = b"FMIWSTAT";
 pub const FORMAT_VERSION: u16 = 1;
 
+/// Why a serialized FMU state was refused (nothing of it was used).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum StateBlobError {
+    #[error("too short ({len} bytes, at least {min} needed)")]
+    TooShort { len: usize, min: usize },
+    #[error("bad magic (not an fmi-wrapper FMU state)")]
+    BadMagic,
+    #[error("checksum mismatch (stored {stored:08x}, computed {computed:08x})")]
+    Checksum { stored: u32, computed: u32 },
+    #[error("unsupported format version {0} (supported: {FORMAT_VERSION})")]
+    Version(u16),
+    #[error("truncated at byte {0}")]
+    Truncated(usize),
+    #[error("token is not UTF-8")]
+    TokenNotUtf8,
+    #[error("bad state code {0}")]
+    StateCode(u8),
+    #[error("bad stop-time flag {0}")]
+    StopFlag(u8),
+    #[error("{0} trailing bytes")]
+    Trailing(usize),
+}
+
 pub fn encode(s: &SavedState) -> Vec<u8> {
     let mut o = Vec::with_capacity(64 + s.token.len() + s.model.len());
     o.extend_from_slice(MAGIC);
@@ -53,75 +76,75 @@ struct Rd<'a> {
 }
 
 impl<'a> Rd<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], StateBlobError> {
         if self.b.len() - self.pos < n {
-            return Err("truncated".into());
+            return Err(StateBlobError::Truncated(self.pos));
         }
         let s = &self.b[self.pos..self.pos + n];
         self.pos += n;
         Ok(s)
     }
-    fn u8(&mut self) -> Result<u8, String> {
+    fn u8(&mut self) -> Result<u8, StateBlobError> {
         Ok(self.take(1)?[0])
     }
-    fn u32(&mut self) -> Result<u32, String> {
+    fn u32(&mut self) -> Result<u32, StateBlobError> {
         Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap()))
     }
-    fn u64(&mut self) -> Result<u64, String> {
+    fn u64(&mut self) -> Result<u64, StateBlobError> {
         Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
     }
-    fn f64(&mut self) -> Result<f64, String> {
+    fn f64(&mut self) -> Result<f64, StateBlobError> {
         Ok(f64::from_bits(self.u64()?))
     }
 }
 
-pub fn decode(bytes: &[u8]) -> Result<SavedState, String> {
+pub fn decode(bytes: &[u8]) -> Result<SavedState, StateBlobError> {
     const MIN: usize = 8 + 2 + 1 + 1 + 4 + 1 + 8 + 8 + 1 + 8 + 8 + 4;
     if bytes.len() < MIN {
-        return Err(format!(
-            "too short ({} bytes, at least {MIN} needed)",
-            bytes.len()
-        ));
+        return Err(StateBlobError::TooShort {
+            len: bytes.len(),
+            min: MIN,
+        });
     }
     if &bytes[..8] != MAGIC {
-        return Err("bad magic (not an fmi-wrapper FMU state)".into());
+        return Err(StateBlobError::BadMagic);
     }
     let (body, tail) = bytes.split_at(bytes.len() - 4);
     let want = u32::from_le_bytes(tail.try_into().unwrap());
     let got = crc32fast::hash(body);
     if want != got {
-        return Err(format!(
-            "checksum mismatch (stored {want:08x}, computed {got:08x})"
-        ));
+        return Err(StateBlobError::Checksum {
+            stored: want,
+            computed: got,
+        });
     }
     let mut r = Rd { b: body, pos: 8 };
     let ver = u16::from_le_bytes(r.take(2)?.try_into().unwrap());
     if ver != FORMAT_VERSION {
-        return Err(format!(
-            "unsupported format version {ver} (supported: {FORMAT_VERSION})"
-        ));
+        return Err(StateBlobError::Version(ver));
     }
     let fmi = r.u8()?;
     let _reserved = r.u8()?;
     let n = r.u32()? as usize;
     let token = std::str::from_utf8(r.take(n)?)
-        .map_err(|_| "token is not UTF-8".to_string())?
+        .map_err(|_| StateBlobError::TokenNotUtf8)?
         .to_string();
-    let st = St::from_code(r.u8()?).ok_or("bad state code")?;
+    let code = r.u8()?;
+    let st = St::from_code(code).ok_or(StateBlobError::StateCode(code))?;
     let time = r.f64()?;
     let start_time = r.f64()?;
     let has_stop = r.u8()?;
     let stop = r.f64()?;
     let m = r.u64()?;
     if m > (body.len() - r.pos) as u64 {
-        return Err("truncated model payload".into());
+        return Err(StateBlobError::Truncated(r.pos));
     }
     let model = r.take(m as usize)?.to_vec();
     if r.pos != body.len() {
-        return Err("trailing bytes".into());
+        return Err(StateBlobError::Trailing(body.len() - r.pos));
     }
     if has_stop > 1 {
-        return Err("bad stop-time flag".into());
+        return Err(StateBlobError::StopFlag(has_stop));
     }
     Ok(SavedState {
         fmi,

@@ -3,7 +3,7 @@
 
 use fmi_wrapper::fmi3::imp as fmi3;
 use fmi_wrapper::{
-    Causality, FmuModel, InstanceContext, Log, ModelEntry, Start, VarKind, Variability,
+    Causality, FmuModel, InstanceContext, Log, ModelEntry, ModelError, Start, VarKind, Variability,
     VariableDesc,
 };
 use std::ffi::c_void;
@@ -25,25 +25,25 @@ impl FmuModel for Panicky {
     fn variables() -> &'static [VariableDesc] {
         &VARS
     }
-    fn new(_: &InstanceContext) -> Result<Self, String> {
+    fn new(_: &InstanceContext) -> Result<Self, ModelError> {
         Ok(Panicky)
     }
-    fn set_f64(&mut self, _: usize, _: usize, _: f64) -> Result<(), String> {
+    fn set_f64(&mut self, _: usize, _: usize, _: f64) -> Result<(), ModelError> {
         Ok(())
     }
-    fn get_f64(&mut self, _: usize, _: usize) -> Result<f64, String> {
+    fn get_f64(&mut self, _: usize, _: usize) -> Result<f64, ModelError> {
         Ok(0.0)
     }
-    fn exit_initialization(&mut self, _: &Log) -> Result<(), String> {
+    fn exit_initialization(&mut self, _: &Log) -> Result<(), ModelError> {
         Ok(())
     }
-    fn do_step(&mut self, _: f64, _: f64, _: &Log) -> Result<(), String> {
+    fn do_step(&mut self, _: f64, _: f64, _: &Log) -> Result<(), ModelError> {
         panic!("test panic in do_step")
     }
-    fn save_state(&self) -> Result<Vec<u8>, String> {
+    fn save_state(&self) -> Result<Vec<u8>, ModelError> {
         Ok(Vec::new())
     }
-    fn load_state(&mut self, _: &[u8]) -> Result<(), String> {
+    fn load_state(&mut self, _: &[u8]) -> Result<(), ModelError> {
         Ok(())
     }
 }

@@ -33,6 +33,27 @@ impl SineChannel {
             _ => a * w * w * w * w * s,
         }
     }
+
+    /// Derivatives 0..K at `t` from one `sin_cos` (the per-step path: the same numbers as K
+    /// calls of [`SineChannel::derivative`], bit for bit, for a third of the cost at K = 3).
+    #[inline]
+    pub fn derivatives<const K: usize>(&self, t: f64) -> [f64; K] {
+        let arg = self.omega * t + self.phase;
+        let (s, c) = arg.sin_cos();
+        let w = self.omega;
+        let a = self.amplitude;
+        let mut out = [0.0; K];
+        for (order, v) in out.iter_mut().enumerate() {
+            *v = match order {
+                0 => self.offset + a * s,
+                1 => a * w * c,
+                2 => -a * w * w * s,
+                3 => -a * w * w * w * c,
+                _ => a * w * w * w * w * s,
+            };
+        }
+        out
+    }
 }
 
 /// A reference trajectory with up to [`MAX_CHANNELS`] channels.
@@ -115,14 +136,63 @@ impl Reference {
         }
     }
 
+    /// Derivatives 0..K of channel `channel` at `t` (one `sin_cos` for a sinusoid).
+    #[inline]
+    pub fn derivatives<const K: usize>(&self, channel: usize, t: f64) -> [f64; K] {
+        match self {
+            Reference::Sinusoid { channels, .. } => channels[channel].derivatives(t),
+            Reference::Constant { value, .. } => {
+                let mut out = [0.0; K];
+                if let Some(v) = out.first_mut() {
+                    *v = value[channel];
+                }
+                out
+            }
+        }
+    }
+
     /// Position, velocity and acceleration of two joint channels at `t`.
     #[inline]
     pub fn joint2(&self, t: f64) -> (crate::Vec2, crate::Vec2, crate::Vec2) {
         use crate::Vec2;
-        (
-            Vec2::new(self.value(0, 0, t), self.value(1, 0, t)),
-            Vec2::new(self.value(0, 1, t), self.value(1, 1, t)),
-            Vec2::new(self.value(0, 2, t), self.value(1, 2, t)),
-        )
+        let [p0, v0, a0] = self.derivatives::<3>(0, t);
+        let [p1, v1, a1] = self.derivatives::<3>(1, t);
+        (Vec2::new(p0, p1), Vec2::new(v0, v1), Vec2::new(a0, a1))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The one-`sin_cos` path is the per-order formula, bit for bit (digests depend on it).
+    #[test]
+    fn derivatives_equal_per_order_values_bit_for_bit() {
+        let ch = SineChannel {
+            amplitude: 1.3,
+            omega: 2.7,
+            phase: 0.4,
+            offset: -0.2,
+        };
+        let r = Reference::Sinusoid {
+            channels: [ch; MAX_CHANNELS],
+            len: 2,
+        };
+        for k in 0..2000 {
+            let t = k as f64 * 1.7e-3 + 1e3 * (k % 7) as f64;
+            let d = r.derivatives::<{ MAX_DERIVATIVE + 1 }>(1, t);
+            for (order, v) in d.iter().enumerate() {
+                assert_eq!(
+                    v.to_bits(),
+                    r.value(1, order, t).to_bits(),
+                    "order {order}, t {t}"
+                );
+            }
+        }
+        let c = Reference::Constant {
+            value: [0.5, -1.0, 0.0, 0.0],
+            len: 2,
+        };
+        assert_eq!(c.derivatives::<3>(1, 3.0), [-1.0, 0.0, 0.0]);
     }
 }

@@ -239,6 +239,6 @@ def test_plant_step_with_a_non_finite_result_is_refused_and_the_state_kept(unzip
     s.do_step(0.0, H)
     q = s.get_array("q")
     raises_error(s.do_step, H, 1e300)
-    assert any("non-finite state" in m for _, _, m in s.log.messages), s.log.messages
+    assert any("is not finite: refused, the state is kept" in m for _, _, m in s.log.messages), s.log.messages
     assert s.get_array("q") == q
     s.free()

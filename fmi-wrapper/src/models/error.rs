@@ -1,4 +1,5 @@
-//! Typed errors of the models; the generic layer logs their text and returns `Error`.
+//! The one error type of model calls ([`crate::FmuModel`]): the generic layer logs its text
+//! (`<function>: model error: …`) and returns `Error`; tests match on the variant.
 
 use shared_types::ConfigError;
 
@@ -8,6 +9,9 @@ pub enum ModelError {
     /// `scenario` names no scenario in `resources/` (nor among the embedded ones).
     #[error("unknown scenario {name:?}; available: {available}")]
     UnknownScenario { name: String, available: String },
+    /// A scenario the model cannot drive (another plant or controller family).
+    #[error("scenario {scenario}: {reason}")]
+    UnsupportedScenario { scenario: String, reason: String },
     /// A scenario file of `resources/` exists but cannot be read.
     #[error("cannot read {file}: {message}")]
     Resource { file: String, message: String },
@@ -40,16 +44,33 @@ pub enum ModelError {
     /// A variable index the model does not handle with this accessor (a table bug).
     #[error("variable {var} cannot be accessed as {kind}")]
     Access { var: usize, kind: &'static str },
+    /// A computed variable (output) written through a generated accessor (a table bug).
+    #[error("variable {var} is computed by the model and cannot be set")]
+    ReadOnly { var: usize },
     /// The (overridden) scenario's controller cannot be built.
     #[error("cannot build the controller: {0}")]
     Build(#[from] controller_service::BuildError),
+    /// A step whose result (a control or a plant state) is not finite: refused, nothing
+    /// advanced, so no NaN reaches a learned or integrated state.
+    #[error("doStep(t = {t}, h = {h}): {what} is not finite: refused, {kept}")]
+    NonFiniteStep {
+        t: f64,
+        h: f64,
+        /// The signal and its values, e.g. `tau = [NaN, 1.0] (|r| = NaN)`.
+        what: String,
+        /// What was kept, e.g. `the weights are not advanced`.
+        kept: &'static str,
+    },
+    /// The model's state could not be encoded.
+    #[error("state encoding failed: {0}")]
+    StateEncode(#[source] bincode::Error),
     /// A serialized model state that does not decode.
-    #[error("{0}")]
-    State(String),
-}
-
-impl From<ModelError> for String {
-    fn from(e: ModelError) -> String {
-        e.to_string()
-    }
+    #[error("state decoding failed: {0}")]
+    StateDecode(#[source] bincode::Error),
+    /// A decoded model state whose content is inconsistent (e.g. a wrong length).
+    #[error("invalid state: {0}")]
+    InvalidState(String),
+    /// A controller's learned state refused by the law (kind, version, dimensions, finiteness).
+    #[error("learned state: {0}")]
+    LearnedState(#[from] controller_service::StateError),
 }

@@ -126,36 +126,37 @@ pub fn resource_files() -> Vec<(String, Vec<u8>)> {
         .collect()
 }
 
-fn accepted(s: &Scenario) -> Result<(), String> {
+fn accepted(s: &Scenario) -> Result<(), ModelError> {
     if !matches!(s.plant, PlantConfig::VanDerPol(_)) {
-        return Err(format!(
-            "scenario {}: plant `{}` is not the van_der_pol system NnBrunovsky drives",
-            s.name,
-            s.plant.kind()
-        ));
+        return Err(ModelError::UnsupportedScenario {
+            scenario: s.name.clone(),
+            reason: format!(
+                "plant `{}` is not the van_der_pol system NnBrunovsky drives",
+                s.plant.kind()
+            ),
+        });
     }
     let kind = s.controller.kind();
     if !KINDS.contains(&kind) {
-        return Err(format!(
-            "scenario {}: controller kind `{kind}` is not one of {KINDS:?}",
-            s.name
-        ));
+        return Err(ModelError::UnsupportedScenario {
+            scenario: s.name.clone(),
+            reason: format!("controller kind `{kind}` is not one of {KINDS:?}"),
+        });
     }
     Ok(())
 }
 
 /// Parses and checks a scenario text and builds its loop.
-fn build_loop(file: &str, text: &str) -> Result<Box<dyn LoopController>, String> {
+fn build_loop(file: &str, text: &str) -> Result<Box<dyn LoopController>, ModelError> {
     let shown = PathBuf::from("resources").join(file);
     let stem = file.trim_end_matches(".toml");
-    let scenario = Scenario::from_toml_str(text, &shown, stem).map_err(|source| {
-        String::from(ModelError::Config {
+    let scenario =
+        Scenario::from_toml_str(text, &shown, stem).map_err(|source| ModelError::Config {
             source,
             hint: String::new(),
-        })
-    })?;
+        })?;
     accepted(&scenario)?;
-    build(&scenario).map_err(|e| String::from(ModelError::from(e)))
+    Ok(build(&scenario)?)
 }
 
 struct Running {
@@ -262,19 +263,18 @@ impl FmuModel for NnBrunovsky {
     fn resource_files() -> Vec<(String, Vec<u8>)> {
         resource_files()
     }
-    fn new(ctx: &InstanceContext) -> Result<Self, String> {
+    fn new(ctx: &InstanceContext) -> Result<Self, ModelError> {
         Ok(NnBrunovsky::with_resources(ctx.resource_dir.clone()))
     }
 
-    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), String> {
+    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), ModelError> {
         match var {
             var::X => self.x[elem] = v,
             _ => {
                 return Err(ModelError::Access {
                     var,
                     kind: "Float64",
-                }
-                .into())
+                })
             }
         }
         self.is_current = false;
@@ -282,7 +282,7 @@ impl FmuModel for NnBrunovsky {
     }
 
     #[inline]
-    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, String> {
+    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, ModelError> {
         Ok(match var {
             var::X => self.x[elem],
             var::U => {
@@ -300,13 +300,12 @@ impl FmuModel for NnBrunovsky {
                 return Err(ModelError::Access {
                     var,
                     kind: "Float64",
-                }
-                .into())
+                })
             }
         })
     }
 
-    fn set_str(&mut self, var: usize, _elem: usize, v: &str) -> Result<(), String> {
+    fn set_str(&mut self, var: usize, _elem: usize, v: &str) -> Result<(), ModelError> {
         match var {
             var::SCENARIO => {
                 self.scenario = Some(v.to_owned());
@@ -315,18 +314,16 @@ impl FmuModel for NnBrunovsky {
             _ => Err(ModelError::Access {
                 var,
                 kind: "String",
-            }
-            .into()),
+            }),
         }
     }
-    fn get_str(&mut self, var: usize, _elem: usize) -> Result<String, String> {
+    fn get_str(&mut self, var: usize, _elem: usize) -> Result<String, ModelError> {
         match var {
             var::SCENARIO => Ok(self.scenario_name().to_owned()),
             _ => Err(ModelError::Access {
                 var,
                 kind: "String",
-            }
-            .into()),
+            }),
         }
     }
 
@@ -335,13 +332,13 @@ impl FmuModel for NnBrunovsky {
         start_time: f64,
         _stop_time: Option<f64>,
         _log: &Log,
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         self.clock = SampleClock::new(start_time);
         self.is_current = false;
         Ok(())
     }
 
-    fn exit_initialization(&mut self, log: &Log) -> Result<(), String> {
+    fn exit_initialization(&mut self, log: &Log) -> Result<(), ModelError> {
         let (file, text) = scenarios::read(self.scenario_name(), self.resource_dir.as_deref())?;
         let lp = build_loop(&file, &text)?;
         log.info(&format!(
@@ -355,14 +352,16 @@ impl FmuModel for NnBrunovsky {
     }
 
     #[inline]
-    fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), String> {
+    fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), ModelError> {
         self.ensure_control();
         if !(self.u.is_finite() && self.r_norm.is_finite()) {
             // Never let a non-finite sample into the learned state.
-            return Err(format!(
-                "doStep(t = {t}): the control u = {} (|r| = {}) is not finite: refused, the controller is not advanced",
-                self.u, self.r_norm
-            ));
+            return Err(ModelError::NonFiniteStep {
+                t,
+                h,
+                what: format!("the control u = {} (|r| = {})", self.u, self.r_norm),
+                kept: "the controller is not advanced",
+            });
         }
         if let Some(run) = self.running.as_mut() {
             run.lp.advance(h);
@@ -372,14 +371,10 @@ impl FmuModel for NnBrunovsky {
         Ok(())
     }
 
-    fn save_state(&self) -> Result<Vec<u8>, String> {
+    fn save_state(&self) -> Result<Vec<u8>, ModelError> {
         let running = match &self.running {
             None => None,
-            Some(r) => Some((
-                r.file.clone(),
-                r.text.clone(),
-                r.lp.save_state().map_err(|e| e.to_string())?,
-            )),
+            Some(r) => Some((r.file.clone(), r.text.clone(), r.lp.save_state()?)),
         };
         codec::encode(&Snapshot {
             x: self.x,
@@ -393,20 +388,19 @@ impl FmuModel for NnBrunovsky {
         })
     }
 
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
         let s: Snapshot = codec::decode(bytes)?;
         if s.values.len() != MAX_STATE_VALUES {
-            return Err(ModelError::State(format!(
+            return Err(ModelError::InvalidState(format!(
                 "state holds {} state values, expected {MAX_STATE_VALUES}",
                 s.values.len()
-            ))
-            .into());
+            )));
         }
         let running = match s.running {
             None => None,
             Some((file, text, state)) => {
                 let mut lp = build_loop(&file, &text)?;
-                lp.restore_state(&state).map_err(|e| e.to_string())?;
+                lp.restore_state(&state)?;
                 Some(Running { file, text, lp })
             }
         };
@@ -442,7 +436,10 @@ mod tests {
     fn arm_scenario_is_refused() {
         let mut c = NnBrunovsky::with_resources(None);
         c.set_str(var::SCENARIO, 0, "ex4_3_1_two_layer_nn").unwrap();
-        let e = c.exit_initialization(&Log::discard()).unwrap_err();
+        let e = c
+            .exit_initialization(&Log::discard())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("van_der_pol"), "{e}");
     }
 

@@ -423,10 +423,13 @@ impl NnController {
     fn build_running(&self) -> Result<Running, ModelError> {
         let scenario = self.effective_scenario()?;
         let PlantConfig::TwoLinkArm(arm) = &scenario.plant else {
-            return Err(ModelError::State(format!(
-                "scenario plant `{}` is not the two-link arm NnController drives",
-                scenario.plant.kind()
-            )));
+            return Err(ModelError::UnsupportedScenario {
+                scenario: scenario.name.clone(),
+                reason: format!(
+                    "plant `{}` is not the two-link arm NnController drives",
+                    scenario.plant.kind()
+                ),
+            });
         };
         let plant_params = arm.params();
         Ok(Running {
@@ -566,10 +569,7 @@ impl NnController {
         let running = match &self.running {
             None => None,
             Some(r) => Some(RunningImage {
-                learned: r
-                    .law
-                    .save_state()
-                    .map_err(|e| ModelError::State(e.to_string()))?,
+                learned: r.law.save_state()?,
             }),
         };
         Ok(Snapshot {
@@ -591,10 +591,7 @@ impl NnController {
                 let mut with_overrides = self.clone();
                 with_overrides.overrides = s.overrides.clone();
                 let mut running = with_overrides.build_running()?;
-                running
-                    .law
-                    .restore_state(&r.learned)
-                    .map_err(|e| ModelError::State(e.to_string()))?;
+                running.law.restore_state(&r.learned)?;
                 Some(running)
             }
         };
@@ -642,11 +639,11 @@ impl FmuModel for NnController {
     fn resource_files() -> Vec<(String, Vec<u8>)> {
         scenarios::resource_files()
     }
-    fn new(ctx: &InstanceContext) -> Result<Self, String> {
+    fn new(ctx: &InstanceContext) -> Result<Self, ModelError> {
         Ok(NnController::with_resources(ctx.resource_dir.clone()))
     }
 
-    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), String> {
+    fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), ModelError> {
         let i = &mut self.inputs;
         match var {
             var::Q => i.q[elem] = v,
@@ -661,8 +658,7 @@ impl FmuModel for NnController {
                 return Err(ModelError::Access {
                     var,
                     kind: "Float64",
-                }
-                .into())
+                })
             }
         }
         self.torque_is_current = false;
@@ -670,7 +666,7 @@ impl FmuModel for NnController {
     }
 
     #[inline]
-    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, String> {
+    fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, ModelError> {
         let i = &self.inputs;
         Ok(match var {
             var::Q => i.q[elem],
@@ -695,28 +691,27 @@ impl FmuModel for NnController {
                 return Err(ModelError::Access {
                     var,
                     kind: "Float64",
-                }
-                .into())
+                })
             }
         })
     }
 
-    fn set_i32(&mut self, var: usize, _elem: usize, v: i32) -> Result<(), String> {
+    fn set_i32(&mut self, var: usize, _elem: usize, v: i32) -> Result<(), ModelError> {
         match var {
             var::HIDDEN => {
                 self.overrides.hidden = Some(v);
                 Ok(())
             }
-            _ => Err(ModelError::Access { var, kind: "Int32" }.into()),
+            _ => Err(ModelError::Access { var, kind: "Int32" }),
         }
     }
-    fn get_i32(&mut self, var: usize, _elem: usize) -> Result<i32, String> {
+    fn get_i32(&mut self, var: usize, _elem: usize) -> Result<i32, ModelError> {
         match var {
             var::HIDDEN => Ok(self.hidden_value()),
-            _ => Err(ModelError::Access { var, kind: "Int32" }.into()),
+            _ => Err(ModelError::Access { var, kind: "Int32" }),
         }
     }
-    fn set_bool(&mut self, var: usize, _elem: usize, v: bool) -> Result<(), String> {
+    fn set_bool(&mut self, var: usize, _elem: usize, v: bool) -> Result<(), ModelError> {
         match var {
             var::USE_EXTERNAL_REFERENCE => {
                 self.overrides.use_external_reference = v;
@@ -726,21 +721,19 @@ impl FmuModel for NnController {
             _ => Err(ModelError::Access {
                 var,
                 kind: "Boolean",
-            }
-            .into()),
+            }),
         }
     }
-    fn get_bool(&mut self, var: usize, _elem: usize) -> Result<bool, String> {
+    fn get_bool(&mut self, var: usize, _elem: usize) -> Result<bool, ModelError> {
         match var {
             var::USE_EXTERNAL_REFERENCE => Ok(self.overrides.use_external_reference),
             _ => Err(ModelError::Access {
                 var,
                 kind: "Boolean",
-            }
-            .into()),
+            }),
         }
     }
-    fn set_str(&mut self, var: usize, _elem: usize, v: &str) -> Result<(), String> {
+    fn set_str(&mut self, var: usize, _elem: usize, v: &str) -> Result<(), ModelError> {
         match var {
             var::SCENARIO => self.overrides.scenario = Some(v.to_owned()),
             var::CONTROLLER => self.overrides.controller = Some(v.to_owned()),
@@ -748,13 +741,12 @@ impl FmuModel for NnController {
                 return Err(ModelError::Access {
                     var,
                     kind: "String",
-                }
-                .into())
+                })
             }
         }
         Ok(())
     }
-    fn get_str(&mut self, var: usize, _elem: usize) -> Result<String, String> {
+    fn get_str(&mut self, var: usize, _elem: usize) -> Result<String, ModelError> {
         match var {
             var::SCENARIO => Ok(self.scenario_name().to_owned()),
             var::CONTROLLER => Ok(match (&self.running, &self.overrides.controller) {
@@ -765,8 +757,7 @@ impl FmuModel for NnController {
             _ => Err(ModelError::Access {
                 var,
                 kind: "String",
-            }
-            .into()),
+            }),
         }
     }
 
@@ -775,13 +766,13 @@ impl FmuModel for NnController {
         start_time: f64,
         _stop_time: Option<f64>,
         _log: &Log,
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         self.clock = SampleClock::new(start_time);
         self.torque_is_current = false;
         Ok(())
     }
 
-    fn exit_initialization(&mut self, log: &Log) -> Result<(), String> {
+    fn exit_initialization(&mut self, log: &Log) -> Result<(), ModelError> {
         let running = self.build_running()?;
         log.info(&format!(
             "NnController: scenario {}, controller {}, reference {}, overrides: {}",
@@ -812,14 +803,16 @@ impl FmuModel for NnController {
     }
 
     #[inline]
-    fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), String> {
+    fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), ModelError> {
         self.ensure_torque();
         if !(self.tau.iter().all(|v| v.is_finite()) && self.r_norm.is_finite()) {
             // Never let a non-finite sample into the learned weights.
-            return Err(format!(
-                "doStep(t = {t}): tau = {:?} (|r| = {}) is not finite: refused, the weights are not advanced",
-                self.tau, self.r_norm
-            ));
+            return Err(ModelError::NonFiniteStep {
+                t,
+                h,
+                what: format!("tau = {:?} (|r| = {})", self.tau, self.r_norm),
+                kept: "the weights are not advanced",
+            });
         }
         if let Some(run) = self.running.as_mut() {
             run.law.advance(h);
@@ -829,13 +822,13 @@ impl FmuModel for NnController {
         Ok(())
     }
 
-    fn save_state(&self) -> Result<Vec<u8>, String> {
+    fn save_state(&self) -> Result<Vec<u8>, ModelError> {
         codec::encode(&self.snapshot()?)
     }
 
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
         let s: Snapshot = codec::decode(bytes)?;
-        self.restore(s).map_err(String::from)
+        self.restore(s)
     }
 }
 
@@ -844,7 +837,7 @@ mod tests {
     use super::*;
     use std::path::Path;
 
-    fn built(set: impl FnOnce(&mut NnController)) -> Result<NnController, String> {
+    fn built(set: impl FnOnce(&mut NnController)) -> Result<NnController, ModelError> {
         let mut c = NnController::with_resources(None);
         set(&mut c);
         c.enter_initialization(0.0, None, &Log::discard())?;
@@ -863,14 +856,20 @@ mod tests {
         // like a scenario file and refuses it (it used to panic in the next DoStep).
         let mut snap: Snapshot = codec::decode(&good).unwrap();
         snap.overrides.hidden = Some(100);
-        let e = c.load_state(&codec::encode(&snap).unwrap()).unwrap_err();
+        let e = c
+            .load_state(&codec::encode(&snap).unwrap())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("hidden"), "{e}");
         // A NaN in the learned weights is refused.
         let mut snap: Snapshot = codec::decode(&good).unwrap();
         let learned = &mut snap.running.as_mut().unwrap().learned;
         let at = learned.data.len() - 8;
         learned.data[at..].copy_from_slice(&f64::NAN.to_le_bytes());
-        let e = c.load_state(&codec::encode(&snap).unwrap()).unwrap_err();
+        let e = c
+            .load_state(&codec::encode(&snap).unwrap())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("non-finite"), "{e}");
         // Both refusals left the instance as it was.
         assert_eq!(c.save_state().unwrap(), good);
@@ -906,18 +905,24 @@ mod tests {
             ControllerConfig::TwoLayerNn(c) => assert_eq!(c.kv, 7.5),
             other => panic!("{other:?}"),
         }
-        let e = built(|c| c.set_f64(gain_index("Kv"), 0, -1.0).unwrap()).unwrap_err();
+        let e = built(|c| c.set_f64(gain_index("Kv"), 0, -1.0).unwrap())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("controller.kv") && e.contains("`Kv`"), "{e}");
     }
 
     #[test]
     fn parameter_unused_by_the_kind_is_rejected() {
-        let e = built(|c| c.set_f64(gain_index("Gamma"), 0, 3.0).unwrap()).unwrap_err();
+        let e = built(|c| c.set_f64(gain_index("Gamma"), 0, 3.0).unwrap())
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("Gamma") && e.contains("two_layer_nn") && e.contains("adaptive"),
             "{e}"
         );
-        let e = built(|c| c.set_f64(gain_index("Kd"), 0, 3.0).unwrap()).unwrap_err();
+        let e = built(|c| c.set_f64(gain_index("Kd"), 0, 3.0).unwrap())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("Kd"), "{e}");
     }
 
@@ -931,8 +936,9 @@ mod tests {
                 lambda: 5.0
             })
         );
-        let e =
-            built(|c| c.set_str(var::CONTROLLER, 0, "pd_computed_torque").unwrap()).unwrap_err();
+        let e = built(|c| c.set_str(var::CONTROLLER, 0, "pd_computed_torque").unwrap())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("kp") && e.contains("`Kp`"), "{e}");
         let c = built(|c| {
             c.set_str(var::CONTROLLER, 0, "pd_computed_torque").unwrap();
@@ -951,20 +957,28 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        let e = built(|c| c.set_str(var::CONTROLLER, 0, "fuzzy").unwrap()).unwrap_err();
+        let e = built(|c| c.set_str(var::CONTROLLER, 0, "fuzzy").unwrap())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("unknown controller kind"), "{e}");
     }
 
     #[test]
     fn unknown_scenario_and_bad_hidden_are_errors() {
-        let e = built(|c| c.set_str(var::SCENARIO, 0, "../etc/passwd").unwrap()).unwrap_err();
+        let e = built(|c| c.set_str(var::SCENARIO, 0, "../etc/passwd").unwrap())
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("unknown scenario") && e.contains("ex4_3_1_two_layer_nn"),
             "{e}"
         );
-        let e = built(|c| c.set_i32(var::HIDDEN, 0, 0).unwrap()).unwrap_err();
+        let e = built(|c| c.set_i32(var::HIDDEN, 0, 0).unwrap())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("hidden"), "{e}");
-        let e = built(|c| c.set_i32(var::HIDDEN, 0, 65).unwrap()).unwrap_err();
+        let e = built(|c| c.set_i32(var::HIDDEN, 0, 65).unwrap())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("controller.hidden"), "{e}");
     }
 
@@ -980,7 +994,10 @@ mod tests {
                 result.unwrap_or_else(|e| panic!("{file}: {e}"));
             } else {
                 // The ch. 2/6 scenarios (Brunovsky plants) are not for the arm controller FMU.
-                let e = result.err().unwrap_or_else(|| panic!("{file}: accepted"));
+                let e = result
+                    .err()
+                    .unwrap_or_else(|| panic!("{file}: accepted"))
+                    .to_string();
                 assert!(e.contains("not the two-link arm"), "{file}: {e}");
             }
         }

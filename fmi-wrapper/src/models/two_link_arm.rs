@@ -211,7 +211,7 @@ impl FmuModel for TwoLinkArmFmu {
             tolerance: None,
         }
     }
-    fn new(_ctx: &InstanceContext) -> Result<Self, String> {
+    fn new(_ctx: &InstanceContext) -> Result<Self, ModelError> {
         Ok(TwoLinkArmFmu::default())
     }
 
@@ -233,7 +233,7 @@ impl FmuModel for TwoLinkArmFmu {
         }
     }
 
-    fn exit_initialization(&mut self, log: &Log) -> Result<(), String> {
+    fn exit_initialization(&mut self, log: &Log) -> Result<(), ModelError> {
         self.setup.check()?;
         self.arm = Some(self.setup.build());
         log.info(&format!("TwoLinkArm: {:?}", self.setup));
@@ -241,7 +241,7 @@ impl FmuModel for TwoLinkArmFmu {
     }
 
     #[inline]
-    fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), String> {
+    fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), ModelError> {
         if let Some(arm) = self.arm.as_mut() {
             let before = (arm.q(), arm.dq());
             arm.step_torque(t, h, &Vec2::from(self.tau));
@@ -249,15 +249,18 @@ impl FmuModel for TwoLinkArmFmu {
             if !(q.iter().chain(dq.iter()).all(|v| v.is_finite())) {
                 // A step that leaves the state non-finite is refused and undone.
                 arm.set_state(before.0, before.1);
-                return Err(format!(
-                    "doStep(t = {t}, h = {h}) would leave a non-finite state (q = {q:?}, dq = {dq:?}): refused, state kept"
-                ));
+                return Err(ModelError::NonFiniteStep {
+                    t,
+                    h,
+                    what: format!("the state it would reach (q = {q:?}, dq = {dq:?})"),
+                    kept: "the state is kept",
+                });
             }
         }
         Ok(())
     }
 
-    fn save_state(&self) -> Result<Vec<u8>, String> {
+    fn save_state(&self) -> Result<Vec<u8>, ModelError> {
         let state = self.arm.as_ref().map(|a| {
             let (q, dq) = (a.q(), a.dq());
             ([q[0], q[1]], [dq[0], dq[1]])
@@ -269,7 +272,7 @@ impl FmuModel for TwoLinkArmFmu {
         })
     }
 
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
         let s: Snapshot = codec::decode(bytes)?;
         let arm = match s.state {
             None => None,
@@ -297,7 +300,16 @@ mod tests {
         let mut p = TwoLinkArmFmu::default();
         p.set_f64(var::M1, 0, -1.0).unwrap();
         let e = p.exit_initialization(&Log::discard()).unwrap_err();
-        assert!(e.contains("m1"), "{e}");
+        assert!(
+            matches!(
+                e,
+                ModelError::InvalidParameter {
+                    parameter: "m1",
+                    ..
+                }
+            ),
+            "{e}"
+        );
         let mut p = TwoLinkArmFmu::default();
         p.set_i32(var::SUBSTEPS, 0, 0).unwrap();
         assert!(p.exit_initialization(&Log::discard()).is_err());

@@ -168,7 +168,7 @@ impl FmuModel for VanDerPolFmu {
             tolerance: None,
         }
     }
-    fn new(_ctx: &InstanceContext) -> Result<Self, String> {
+    fn new(_ctx: &InstanceContext) -> Result<Self, ModelError> {
         Ok(VanDerPolFmu::default())
     }
 
@@ -186,30 +186,32 @@ impl FmuModel for VanDerPolFmu {
         }
     }
 
-    fn exit_initialization(&mut self, log: &Log) -> Result<(), String> {
+    fn exit_initialization(&mut self, log: &Log) -> Result<(), ModelError> {
         self.plant = Some(self.setup.build()?);
         log.info(&format!("VanDerPol: {:?}", self.setup));
         Ok(())
     }
 
     #[inline]
-    fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), String> {
+    fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), ModelError> {
         if let Some(p) = self.plant.as_mut() {
             let mut next = p.clone();
             next.step(t, h, &[self.u]);
             if !next.x().iter().all(|v| v.is_finite()) {
                 // A step that leaves the state non-finite is refused; the state is kept.
-                return Err(format!(
-                    "doStep(t = {t}, h = {h}) would leave a non-finite state {:?}: refused, state kept",
-                    next.x()
-                ));
+                return Err(ModelError::NonFiniteStep {
+                    t,
+                    h,
+                    what: format!("the state it would reach {:?}", next.x()),
+                    kept: "the state is kept",
+                });
             }
             *p = next;
         }
         Ok(())
     }
 
-    fn save_state(&self) -> Result<Vec<u8>, String> {
+    fn save_state(&self) -> Result<Vec<u8>, ModelError> {
         codec::encode(&Snapshot {
             setup: self.setup.clone(),
             u: self.u,
@@ -217,7 +219,7 @@ impl FmuModel for VanDerPolFmu {
         })
     }
 
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
         let s: Snapshot = codec::decode(bytes)?;
         let plant = match s.state {
             None => None,
@@ -243,7 +245,10 @@ mod tests {
         assert!(crate::validate_model(&crate::ModelEntry::of::<VanDerPolFmu>()).is_empty());
         let mut p = VanDerPolFmu::default();
         p.set_str(var::INPUT_GAIN, 0, "huge").unwrap();
-        let e = p.exit_initialization(&Log::discard()).unwrap_err();
+        let e = p
+            .exit_initialization(&Log::discard())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("input_gain"), "{e}");
         let mut p = VanDerPolFmu::default();
         p.set_i32(var::SUBSTEPS, 0, 0).unwrap();
