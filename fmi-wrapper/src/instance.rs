@@ -89,13 +89,19 @@ pub struct Logger {
     sink: Sink,
     pub logging_on: bool,
     pub cats: [bool; LOG_CATEGORIES.len()],
+    /// SetDebugLogging was called: from then on warnings follow its choice too.
+    pub categories_chosen: bool,
 }
 
 impl Logger {
     #[inline]
     pub fn enabled(&self, cat: usize) -> bool {
-        // Errors and fatal errors are always reported so failures are never silent.
-        cat == CAT_ERROR || cat == CAT_FATAL || (self.logging_on && self.cats[cat])
+        // Errors and fatal errors are always reported so failures are never silent; warnings
+        // (e.g. an ignored parameter) too, until the master chooses categories itself.
+        cat == CAT_ERROR
+            || cat == CAT_FATAL
+            || (cat == CAT_WARNING && !self.categories_chosen)
+            || (self.logging_on && self.cats[cat])
     }
     pub fn log(&self, status: Status, cat: usize, msg: &str) {
         if self.enabled(cat) {
@@ -215,6 +221,7 @@ impl Core {
             sink,
             logging_on,
             cats: [true; LOG_CATEGORIES.len()],
+            categories_chosen: false,
         };
         let problems: Vec<String> = validate_model(entry)
             .iter()
@@ -332,6 +339,7 @@ impl Core {
             }
         }
         self.logger.logging_on = on;
+        self.logger.categories_chosen = true;
         if on {
             self.logger.cats = mask;
         } else if !cats.is_empty() {

@@ -8,7 +8,7 @@
 //! Strings/bytes are u64-length-prefixed; integers little endian.
 
 use crate::registry::{validate_model, ModelEntry};
-use crate::xml::{fmi2_model_description, fmi3_model_description};
+use crate::xml::{fmi2_model_description, fmi3_model_description, Description};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 pub const MAGIC: &[u8; 8] = b"FMIWMAN1";
@@ -29,8 +29,8 @@ pub fn describe(models: &[ModelEntry]) -> Vec<PackagedModel> {
         .map(|m| PackagedModel {
             name: m.name.to_string(),
             token: m.token.to_string(),
-            fmi2_xml: fmi2_model_description(m),
-            fmi3_xml: fmi3_model_description(m),
+            fmi2_xml: fmi2_model_description(&Description::of(m)),
+            fmi3_xml: fmi3_model_description(&Description::of(m)),
             problems: validate_model(m).iter().map(ToString::to_string).collect(),
             resources: (m.resource_files)(),
         })

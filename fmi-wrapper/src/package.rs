@@ -83,6 +83,16 @@ pub enum PackageError {
     },
     #[error("none of the models {0:?} is in the library")]
     NoSuchModel(Vec<String>),
+    #[error("--scenario")]
+    Scenario(#[source] shared_types::ConfigError),
+    #[error("--scenario {}: {reason}", file.display())]
+    UnsupportedScenario { file: PathBuf, reason: String },
+    #[error(
+        "--name {0:?}: a model identifier is a letter or `_` followed by letters, digits and `_`"
+    )]
+    InvalidName(String),
+    #[error("the library {} is not the one this packager was built with: its {model} table differs (pass the libfmi_wrapper.so of the same build)", path.display())]
+    LibraryMismatch { path: PathBuf, model: &'static str },
 }
 
 fn io_err(op: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> PackageError {
@@ -332,35 +342,162 @@ pub fn write_fmus(
         if !only.is_empty() && !only.iter().any(|o| o == &m.name) {
             continue;
         }
-        if !m.problems.is_empty() {
-            return Err(PackageError::InvalidModel {
-                name: m.name.clone(),
-                problems: m.problems.clone(),
-            });
-        }
         for &v in versions {
-            let (xml, platform) = match v {
-                2 => (&m.fmi2_xml, fmi2_platform()?.to_string()),
-                3 => (&m.fmi3_xml, fmi3_platform()?),
-                _ => return Err(PackageError::UnknownFmiVersion(v)),
-            };
-            let mut z = FmuArchive::new();
-            z.add("modelDescription.xml", xml.as_bytes())?;
-            z.add(&format!("binaries/{platform}/{}.so", m.name), &so)?;
-            for (name, data) in &m.resources {
-                let name = name.trim_start_matches('/');
-                z.add(&format!("resources/{name}"), data)?;
-            }
-            std::fs::create_dir_all(out).map_err(io_err("mkdir", out))?;
-            let path = out.join(fmu_file_name(&m.name, v));
-            std::fs::write(&path, z.finish()?).map_err(io_err("write", &path))?;
-            written.push(path);
+            written.push(write_fmu(m, &so, out, v)?);
         }
     }
     if !only.is_empty() && written.is_empty() {
         return Err(PackageError::NoSuchModel(only.to_vec()));
     }
     Ok(written)
+}
+
+/// Write the FMU of `m` for FMI `version` into `out`, with the library bytes `so`.
+fn write_fmu(
+    m: &PackagedModel,
+    so: &[u8],
+    out: &Path,
+    version: u8,
+) -> Result<PathBuf, PackageError> {
+    if !m.problems.is_empty() {
+        return Err(PackageError::InvalidModel {
+            name: m.name.clone(),
+            problems: m.problems.clone(),
+        });
+    }
+    let (xml, platform) = match version {
+        2 => (&m.fmi2_xml, fmi2_platform()?.to_string()),
+        3 => (&m.fmi3_xml, fmi3_platform()?),
+        _ => return Err(PackageError::UnknownFmiVersion(version)),
+    };
+    let mut z = FmuArchive::new();
+    z.add("modelDescription.xml", xml.as_bytes())?;
+    z.add(&format!("binaries/{platform}/{}.so", m.name), so)?;
+    for (name, data) in &m.resources {
+        let name = name.trim_start_matches('/');
+        z.add(&format!("resources/{name}"), data)?;
+    }
+    std::fs::create_dir_all(out).map_err(io_err("mkdir", out))?;
+    let path = out.join(fmu_file_name(&m.name, version));
+    std::fs::write(&path, z.finish()?).map_err(io_err("write", &path))?;
+    Ok(path)
+}
+
+/// The model identifier of a dedicated FMU: `name`, else `NnController_<scenario stem>`.
+fn dedicated_name(name: Option<&str>, stem: &str) -> Result<String, PackageError> {
+    let name = name.map_or_else(
+        || format!("NnController_{}", stem.replace('-', "_")),
+        str::to_owned,
+    );
+    let mut chars = name.chars();
+    let ok = chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if ok {
+        Ok(name)
+    } else {
+        Err(PackageError::InvalidName(name))
+    }
+}
+
+/// `fmu-package --scenario FILE [--name NAME]`: an NnController FMU dedicated to one scenario.
+/// Its declared start values, `scenario` start and DefaultExperiment (stop = `run.duration`,
+/// step = `run.period`) are the scenario's; it packs the scenario as `resources/<stem>.toml`
+/// with the marker [`nn_controller::DEFAULT_SCENARIO_FILE`], from which the model takes the same
+/// starts at run time ([`DeclaredStarts::for_resources`]). The value references and the binary
+/// are the standard NnController's (checked against the library's own table).
+///
+/// [`nn_controller::DEFAULT_SCENARIO_FILE`]: crate::models::nn_controller::DEFAULT_SCENARIO_FILE
+/// [`DeclaredStarts::for_resources`]: crate::models::nn_controller::DeclaredStarts::for_resources
+pub fn write_dedicated_fmus(
+    models: &[PackagedModel],
+    lib: &Path,
+    scenario_file: &Path,
+    name: Option<&str>,
+    out: &Path,
+    versions: &[u8],
+) -> Result<Vec<PathBuf>, PackageError> {
+    use crate::models::nn_controller::{DeclaredStarts, DEFAULT_SCENARIO_FILE};
+    use crate::models::NnController;
+    use crate::xml::{fmi2_model_description, fmi3_model_description, Description};
+    use crate::FmuModel;
+
+    let scenario = shared_types::Scenario::load(scenario_file).map_err(PackageError::Scenario)?;
+    let unsupported = |reason: String| PackageError::UnsupportedScenario {
+        file: scenario_file.to_path_buf(),
+        reason,
+    };
+    let stem = scenario.name.clone();
+    crate::models::scenarios::file_name(&stem).map_err(|_| {
+        unsupported(format!(
+            "the file stem {stem:?} is not a plain scenario name (letters, digits, `_`, `-`)"
+        ))
+    })?;
+    let starts = DeclaredStarts::of(&scenario).map_err(|e| {
+        unsupported(format!(
+            "{e} (dedicated FMUs are NnController FMUs of two-link-arm scenarios)"
+        ))
+    })?;
+    let entry = crate::ModelEntry::of::<NnController>();
+    let standard = Description::of(&entry);
+    let Some(packaged) = models.iter().find(|m| m.token == entry.token) else {
+        return Err(PackageError::NoSuchModel(vec![entry.name.to_owned()]));
+    };
+    if packaged.fmi2_xml != fmi2_model_description(&standard) {
+        return Err(PackageError::LibraryMismatch {
+            path: lib.to_path_buf(),
+            model: entry.name,
+        });
+    }
+    let name = dedicated_name(name, &stem)?;
+    // The XML generator takes 'static tables (as the library's own); this one-shot tool
+    // leaks the two small ones it builds.
+    let stem_static: &'static str = Box::leak(stem.clone().into_boxed_str());
+    let variables: &'static [crate::VariableDesc] =
+        Box::leak(starts.variables(stem_static).into_boxed_slice());
+    let description = format!(
+        "{} — dedicated to scenario {stem}: its parameters' start values are the scenario's",
+        NnController::DESCRIPTION
+    );
+    let dedicated = Description {
+        name: &name,
+        description: &description,
+        variables,
+        default_experiment: crate::DefaultExperiment {
+            start_time: 0.0,
+            stop_time: scenario.run.duration,
+            step_size: scenario.run.period,
+            tolerance: None,
+        },
+        ..standard
+    };
+    let file = format!("{stem}.toml");
+    let text = std::fs::read(scenario_file).map_err(io_err("read", scenario_file))?;
+    let mut resources: Vec<(String, Vec<u8>)> = packaged
+        .resources
+        .iter()
+        .filter(|(n, _)| n.trim_start_matches('/') != file)
+        .cloned()
+        .collect();
+    resources.push((file, text));
+    resources.push((
+        DEFAULT_SCENARIO_FILE.to_owned(),
+        format!("{stem}\n").into_bytes(),
+    ));
+    let model = PackagedModel {
+        name: name.clone(),
+        token: entry.token.to_owned(),
+        fmi2_xml: fmi2_model_description(&dedicated),
+        fmi3_xml: fmi3_model_description(&dedicated),
+        problems: Vec::new(),
+        resources,
+    };
+    let so = std::fs::read(lib).map_err(io_err("read", lib))?;
+    versions
+        .iter()
+        .map(|&v| write_fmu(&model, &so, out, v))
+        .collect()
 }
 
 #[cfg(test)]

@@ -165,7 +165,10 @@ pub fn find_model<'a>(models: &'a [ModelEntry], token: &str) -> Option<&'a Model
 
 /// Log categories declared in every modelDescription.xml, in order.
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
-    ("logStatusWarning", "Messages with status Warning"),
+    (
+        "logStatusWarning",
+        "Messages with status Warning (reported until SetDebugLogging chooses categories)",
+    ),
     (
         "logStatusError",
         "Messages with status Error (always reported)",

@@ -8,6 +8,34 @@ use std::fmt::Write;
 
 pub const GENERATION_TOOL: &str = concat!("fmi-wrapper ", env!("CARGO_PKG_VERSION"));
 
+/// What a modelDescription.xml describes: a model's own tables ([`Description::of`]), or a
+/// dedicated variant of them (other start values, name and default experiment: `fmu-package
+/// --scenario`) with the same value references.
+#[derive(Debug, Clone, Copy)]
+pub struct Description<'a> {
+    /// modelName and modelIdentifier.
+    pub name: &'a str,
+    pub token: &'a str,
+    pub description: &'a str,
+    pub variables: &'static [VariableDesc],
+    pub units: &'static [UnitDef],
+    pub default_experiment: DefaultExperiment,
+}
+
+impl Description<'static> {
+    /// The description of a model entry, as the library declares it.
+    pub fn of(m: &ModelEntry) -> Description<'static> {
+        Description {
+            name: m.name,
+            token: m.token,
+            description: m.description,
+            variables: (m.variables)(),
+            units: (m.units)(),
+            default_experiment: (m.default_experiment)(),
+        }
+    }
+}
+
 fn esc(s: &str) -> String {
     let mut o = String::with_capacity(s.len());
     for c in s.chars() {
@@ -87,13 +115,13 @@ fn start_scalar(s: &Start) -> Option<String> {
     }
 }
 
-fn used_units(m: &ModelEntry) -> Vec<UnitDef> {
+fn used_units(m: &Description) -> Vec<UnitDef> {
     // "s" is always used by the independent variable `time`
-    let mut out: Vec<UnitDef> = find_unit("s", (m.units)()).into_iter().collect();
-    for v in (m.variables)() {
+    let mut out: Vec<UnitDef> = find_unit("s", m.units).into_iter().collect();
+    for v in m.variables {
         if let Some(u) = v.unit {
             if !out.iter().any(|x| x.name == u) {
-                if let Some(def) = find_unit(u, (m.units)()) {
+                if let Some(def) = find_unit(u, m.units) {
                     out.push(def);
                 }
             }
@@ -102,7 +130,7 @@ fn used_units(m: &ModelEntry) -> Vec<UnitDef> {
     out
 }
 
-fn write_units(x: &mut String, m: &ModelEntry) {
+fn write_units(x: &mut String, m: &Description) {
     let units = used_units(m);
     if units.is_empty() {
         return;
@@ -144,8 +172,8 @@ fn write_log_categories(x: &mut String) {
     x.push_str("  </LogCategories>\n");
 }
 
-fn write_default_experiment(x: &mut String, m: &ModelEntry) {
-    let de = (m.default_experiment)();
+fn write_default_experiment(x: &mut String, m: &Description) {
+    let de = m.default_experiment;
     let _ = write!(
         x,
         "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"",
@@ -168,8 +196,8 @@ fn desc_attr(d: &str) -> String {
 }
 
 /// FMI 2.0 modelDescription.xml (Co-Simulation only).
-pub fn fmi2_model_description(m: &ModelEntry) -> String {
-    let vars = (m.variables)();
+pub fn fmi2_model_description(m: &Description) -> String {
+    let vars = m.variables;
     let layout = Layout::new(vars);
     let mut x = String::new();
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
@@ -283,8 +311,8 @@ pub fn fmi2_model_description(m: &ModelEntry) -> String {
 }
 
 /// FMI 3.0 modelDescription.xml (Co-Simulation only).
-pub fn fmi3_model_description(m: &ModelEntry) -> String {
-    let vars = (m.variables)();
+pub fn fmi3_model_description(m: &Description) -> String {
+    let vars = m.variables;
     let layout = Layout::new(vars);
     let mut x = String::new();
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");

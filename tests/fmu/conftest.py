@@ -98,6 +98,9 @@ class Log:
         return any(needle in m and (status is None or s == status) for s, _, m in self.messages)
 
 
+_PROXIED_LOGGERS = []
+
+
 def fmi2_callbacks(log):
     from ctypes import byref
 
@@ -109,6 +112,10 @@ def fmi2_callbacks(log):
 
     cb = fmi2CallbackFunctions()
     cb.logger = fmi2CallbackLoggerTYPE(logger)
+    # fmpy's native proxy keeps the last wrapped logger in a global that every proxied callback
+    # struct (fmpy's own default ones too) calls: it must outlive this Slave, or the next FMU
+    # that logs through fmpy's defaults calls freed memory.
+    _PROXIED_LOGGERS.append(cb.logger)
     cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     # fmpy's native proxy formats the variadic message (format "%s") before calling Python

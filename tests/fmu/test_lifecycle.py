@@ -128,9 +128,7 @@ def test_unknown_value_references_and_wrong_types(unzipped, version):
 def test_parameter_rules_give_errors_with_the_scenario_message(unzipped, version):
     cases = [
         ({"Kv": -1.0}, "`controller.kv` = -1: must be > 0"),
-        ({"Gamma": 3.0}, "controller kind `two_layer_nn` does not use it"),
         ({"scenario": "no_such_scenario"}, "unknown scenario"),
-        ({"controller": "pd_computed_torque"}, "`Kp`"),
         ({"hidden": 65}, "`controller.hidden` = 65"),
     ]
     for params, needle in cases:

@@ -51,7 +51,6 @@ def so_of(unzipdir, version, model):
     return unzipdir / "binaries" / plat / f"{model}.so"
 
 
-
 def test_header_lists_are_complete():
     assert len(FMI2_HEADER) == len(set(FMI2_HEADER)) == 44
     assert len(FMI3_HEADER) == len(set(FMI3_HEADER)) == 75
@@ -86,21 +85,6 @@ def test_fmu_layout(fmus, version, model):
     assert md.fmiVersion == f"{version}.0"
     assert md.coSimulation.modelIdentifier == model
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
-
-
-def fmpy_bound(cls, prefix):
-    """The C functions fmpy binds for a class (fmpy's _loadFunctions does getattr(dll, name))."""
-    return sorted(n for n, _ in inspect.getmembers(cls) if n.startswith(prefix))
-
-
-def dynamic_symbols(so_path):
-    out = subprocess.run(["nm", "-D", "--defined-only", str(so_path)], capture_output=True, text=True, check=True).stdout
-    return {line.split()[-1] for line in out.splitlines() if line.strip()}
-
-
-def so_of(unzipdir, version, model):
-    plat = "linux64" if version == 2 else "x86_64-linux"
-    return unzipdir / "binaries" / plat / f"{model}.so"
 
 
 @pytest.mark.parametrize("version", VERSIONS)

@@ -9,6 +9,9 @@
 //!      target/fmu/VanDerPol.fmu     target/fmu/VanDerPol_fmi3.fmu
 //! ```
 //!
+//! `--scenario FILE [--name NAME]` writes instead `NnController_<stem>.fmu` (and `_fmi3`): the
+//! NnController FMU dedicated to that scenario, whose declared start values are the scenario's.
+//!
 //! modelDescription.xml, the resources and the symbol check all come from the library itself
 //! (its `fmiw_manifest` export), so the FMU describes exactly the binary it contains.
 //! Exit status: 0 on success, 1 when packaging fails, 2 on a command-line error.
@@ -48,6 +51,13 @@ struct Cli {
     /// Print the library's models and instantiation tokens instead of packing.
     #[arg(long)]
     list: bool,
+    /// Write only an NnController FMU dedicated to this two-link-arm scenario: its parameters'
+    /// declared start values, `scenario` start and DefaultExperiment are the scenario's.
+    #[arg(long, value_name = "FILE.toml", conflicts_with_all = ["models", "list"])]
+    scenario: Option<PathBuf>,
+    /// With --scenario: the FMU's model identifier and file name [default: NnController_<stem>].
+    #[arg(long, value_name = "NAME", requires = "scenario")]
+    name: Option<String>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -100,7 +110,18 @@ fn run(cli: Cli) -> Result<(), PackageError> {
         return Ok(());
     }
     let out = cli.out.unwrap_or_else(default_out_dir);
-    for p in write_fmus(&models, &lib, &out, cli.fmi.versions(), &cli.models)? {
+    let written = match &cli.scenario {
+        Some(file) => write_dedicated_fmus(
+            &models,
+            &lib,
+            file,
+            cli.name.as_deref(),
+            &out,
+            cli.fmi.versions(),
+        )?,
+        None => write_fmus(&models, &lib, &out, cli.fmi.versions(), &cli.models)?,
+    };
+    for p in written {
         println!("{}", p.display());
     }
     Ok(())

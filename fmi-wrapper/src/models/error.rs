@@ -23,13 +23,6 @@ pub enum ModelError {
         source: ConfigError,
         hint: String,
     },
-    /// A parameter the master set is not used by the chosen controller kind.
-    #[error("parameter `{parameter}` was set, but controller kind `{kind}` does not use it (it is used by: {users})")]
-    UnusedParameter {
-        parameter: &'static str,
-        kind: String,
-        users: String,
-    },
     /// The `controller` override names no controller kind, or the overridden controller table
     /// does not deserialize (e.g. a required gain is missing).
     #[error("controller override: {0}")]

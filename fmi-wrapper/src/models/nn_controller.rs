@@ -19,11 +19,14 @@
 //!
 //! # Parameters and the controller kinds
 //!
-//! A parameter the master did not set takes the chosen scenario's value (its start value in
-//! modelDescription.xml is that of the default scenario, Ex 4.3.1, for information). A
-//! parameter that was set but that the chosen kind does not use is an error at
-//! ExitInitializationMode (so that a mistyped experiment fails loudly instead of silently doing
-//! something else).
+//! FMI semantics: every parameter has a value from the start. The declared start values are
+//! those of the FMU's default scenario ([`DeclaredStarts`]: Ex 4.3.1 for the standard FMU, the
+//! packaged scenario for a dedicated FMU built with `fmu-package --scenario FILE`). A parameter
+//! the master did not set, **or set to its declared start**, takes the chosen scenario's value;
+//! so an importer that sets every start value runs the scenario unchanged. A parameter that was
+//! set but that the chosen kind does not use is ignored with a logged warning at
+//! ExitInitializationMode. A kind chosen with `controller` takes the gains it needs from the
+//! set parameters, then from the scenario, then from the parameters' declared starts.
 //!
 //! | FMU parameter | scenario key | used by |
 //! |---|---|---|
@@ -44,8 +47,8 @@
 //!
 //! `controller` (String, default empty = the scenario's kind) selects another kind; its table
 //! then starts from the scenario's numeric gains that the new kind accepts (`kv`, `lambda`,
-//! `kp`, `ki`, `f`, `g`, `kappa`, `kz`, `zb`, `gamma`, `model`) plus the set parameters; a
-//! required gain that is still missing is an error naming the FMU parameter to set.
+//! `kp`, `ki`, `f`, `g`, `kappa`, `kz`, `zb`, `gamma`, `model`) plus the set parameters, and
+//! takes a gain still missing from the FMU parameter's declared start.
 
 use super::{scenarios, ModelError, SampleClock};
 use crate::model::{
@@ -265,6 +268,129 @@ pub static VARIABLES: [VariableDesc; var::HIDDEN + 1] = [
     },
 ];
 
+// ---- declared start values ---------------------------------------------------------------
+
+/// The resource file of a dedicated FMU (`fmu-package --scenario`) that names its default
+/// scenario, `resources/<stem>.toml` beside it.
+pub const DEFAULT_SCENARIO_FILE: &str = "default_scenario.txt";
+
+/// The parameters' declared start values: those of the FMU's default scenario (Ex 4.3.1 for
+/// the standard FMU, the packaged one for `fmu-package --scenario`). modelDescription.xml
+/// declares them and the model treats a set equal to them as no change, so an importer that
+/// sets every start value runs the scenario unchanged.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeclaredStarts {
+    /// Start of `scenario`.
+    pub scenario: String,
+    /// Starts of the [`GAINS`] parameters, in table order.
+    pub gains: [f64; GAINS.len()],
+    /// Start of `hidden`.
+    pub hidden: i32,
+}
+
+impl DeclaredStarts {
+    /// The standard FMU's starts: the static table's ([`VARIABLES`]), which are Ex 4.3.1's
+    /// (pinned by a test).
+    pub fn default_fmu() -> DeclaredStarts {
+        let hidden = match VARIABLES[var::HIDDEN].start {
+            Start::Int32(h) => h,
+            _ => 10,
+        };
+        DeclaredStarts {
+            scenario: DEFAULT_SCENARIO.to_owned(),
+            gains: GAINS.map(|g| g.start),
+            hidden,
+        }
+    }
+
+    /// The starts of an FMU whose default scenario is `scenario`: the value each parameter
+    /// has in it, else (a gain the scenario's kind does not use) the standard table's start;
+    /// the believed model `m1 … g` of a model-free kind is the scenario's plant.
+    pub fn of(scenario: &Scenario) -> Result<DeclaredStarts, ModelError> {
+        let unsupported = |reason: String| ModelError::UnsupportedScenario {
+            scenario: scenario.name.clone(),
+            reason,
+        };
+        let PlantConfig::TwoLinkArm(arm) = &scenario.plant else {
+            return Err(unsupported(format!(
+                "plant `{}` is not the two-link arm NnController drives",
+                scenario.plant.kind()
+            )));
+        };
+        let kind = scenario.controller.kind();
+        if !controller_kinds().any(|k| k == kind) {
+            return Err(unsupported(format!(
+                "controller kind `{kind}` is not an arm controller NnController runs"
+            )));
+        }
+        let plant = arm.params();
+        let mut gains = GAINS.map(|g| g.start);
+        for (g, start) in GAINS.iter().zip(gains.iter_mut()) {
+            let from_scenario = if g.used_by(kind) {
+                scenario.controller.numeric(g.key, &plant)
+            } else {
+                None
+            };
+            let from_plant = match g.key {
+                "model.m1" => Some(plant.m1),
+                "model.m2" => Some(plant.m2),
+                "model.a1" => Some(plant.a1),
+                "model.a2" => Some(plant.a2),
+                "model.g" => Some(plant.g),
+                _ => None,
+            };
+            if let Some(v) = from_scenario.or(from_plant) {
+                *start = v;
+            }
+        }
+        let hidden = scenario
+            .controller
+            .numeric("hidden", &plant)
+            .map_or(Self::default_fmu().hidden, |h| h as i32);
+        Ok(DeclaredStarts {
+            scenario: scenario.name.clone(),
+            gains,
+            hidden,
+        })
+    }
+
+    /// The starts of the FMU unpacked at `resource_dir`: its dedicated scenario's if it has a
+    /// [`DEFAULT_SCENARIO_FILE`], else the standard FMU's.
+    pub fn for_resources(resource_dir: Option<&std::path::Path>) -> Result<Self, ModelError> {
+        let Some(marker) = resource_dir
+            .map(|d| d.join(DEFAULT_SCENARIO_FILE))
+            .filter(|m| m.is_file())
+        else {
+            return Ok(Self::default_fmu());
+        };
+        let name = std::fs::read_to_string(&marker).map_err(|e| ModelError::Resource {
+            file: marker.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let (file, text) = scenarios::read(name.trim(), resource_dir)?;
+        let shown = PathBuf::from("resources").join(&file);
+        let scenario = Scenario::from_toml_str(&text, &shown, file.trim_end_matches(".toml"))
+            .map_err(|source| ModelError::Config {
+                source,
+                hint: String::new(),
+            })?;
+        Self::of(&scenario)
+    }
+
+    /// [`VARIABLES`] with these starts (the variable table of a dedicated FMU's
+    /// modelDescription.xml; the value references and everything else are unchanged).
+    /// `scenario` is the `scenario` start as a `'static` string (the packager leaks it).
+    pub fn variables(&self, scenario: &'static str) -> Vec<VariableDesc> {
+        let mut vars = VARIABLES.to_vec();
+        for (i, v) in self.gains.iter().enumerate() {
+            vars[var::FIRST_GAIN + i].start = Start::Float64(*v);
+        }
+        vars[var::HIDDEN].start = Start::Int32(self.hidden);
+        vars[var::SCENARIO].start = Start::String(scenario);
+        vars
+    }
+}
+
 // ---- the model -----------------------------------------------------------------------------
 
 /// The arm inputs at the current communication point.
@@ -295,6 +421,8 @@ struct Running {
     /// The effective `[controller]` after the overrides (for the parameter getters).
     config: ControllerConfig,
     plant_params: ArmParams,
+    /// The scenario's control period h (the communication step it was designed for).
+    period: f64,
 }
 
 /// What [`FmuModel::save_state`] writes (bincode): everything that influences the future.
@@ -322,6 +450,8 @@ struct RunningImage {
 pub struct NnController {
     inputs: ArmInputs,
     overrides: ParameterOverrides,
+    /// The parameters' declared start values (this FMU's default scenario).
+    starts: DeclaredStarts,
     resource_dir: Option<PathBuf>,
     running: Option<Running>,
     clock: SampleClock,
@@ -329,21 +459,30 @@ pub struct NnController {
     r_norm: f64,
     /// τ_k and ‖r‖ have been computed from the current inputs at the current t_k.
     torque_is_current: bool,
+    /// A communication step other than the scenario's period was reported (once per run).
+    step_reported: bool,
 }
 
 impl NnController {
     /// A controller with all start values, reading scenarios from `resource_dir` (or the
     /// embedded copies).
     pub fn with_resources(resource_dir: Option<PathBuf>) -> Self {
+        Self::with_starts(resource_dir, DeclaredStarts::default_fmu())
+    }
+
+    /// A controller whose parameters start at `starts` (a dedicated FMU's scenario).
+    pub fn with_starts(resource_dir: Option<PathBuf>, starts: DeclaredStarts) -> Self {
         NnController {
             inputs: ArmInputs::default(),
             overrides: ParameterOverrides::default(),
+            starts,
             resource_dir,
             running: None,
             clock: SampleClock::new(0.0),
             tau: [0.0; 2],
             r_norm: 0.0,
             torque_is_current: false,
+            step_reported: false,
         }
     }
 
@@ -351,7 +490,43 @@ impl NnController {
         self.overrides
             .scenario
             .as_deref()
-            .unwrap_or(DEFAULT_SCENARIO)
+            .unwrap_or(&self.starts.scenario)
+    }
+
+    /// The declared start of the FMU parameter that sets `key` for `kind` (the value a
+    /// parameter has when the master does not set it and the scenario lacks the key).
+    fn declared_start(&self, kind: &str, key: &str) -> Option<f64> {
+        if key == "hidden" {
+            return Some(f64::from(self.starts.hidden));
+        }
+        GAINS
+            .iter()
+            .position(|g| g.key == key && g.used_by(kind))
+            .map(|i| self.starts.gains[i])
+    }
+
+    /// "`Gamma` = 3" for every parameter the master set that `kind` does not use: they are
+    /// ignored, with a warning at ExitInitializationMode (FMI: a parameter always has a value;
+    /// one a law does not read changes nothing).
+    fn unused_overrides(&self, kind: &str) -> Vec<String> {
+        let o = &self.overrides;
+        let mut unused: Vec<String> = GAINS
+            .iter()
+            .zip(&o.gains)
+            .filter(|(g, v)| v.is_some() && !g.used_by(kind))
+            .map(|(g, v)| {
+                format!(
+                    "`{}` = {} (used by: {})",
+                    g.name,
+                    v.unwrap_or_default(),
+                    g.users()
+                )
+            })
+            .collect();
+        if let (Some(h), false) = (o.hidden, ControllerConfig::kind_has(kind, "hidden")) {
+            unused.push(format!("`hidden` = {h}"));
+        }
+        unused
     }
 
     /// τ_k from the current inputs and the controller state at t_k (once per t_k and inputs).
@@ -437,6 +612,7 @@ impl NnController {
             reference: Reference::from_config(&scenario.reference),
             config: scenario.controller,
             plant_params,
+            period: scenario.run.period,
         })
     }
 
@@ -452,30 +628,16 @@ impl NnController {
                 ))
             })?,
         };
-        let nothing_set =
-            kind == scenario_kind && o.gains.iter().all(Option::is_none) && o.hidden.is_none();
+        // parameters the kind does not use are ignored (a warning at ExitInitializationMode)
+        let hidden = o
+            .hidden
+            .filter(|_| ControllerConfig::kind_has(kind, "hidden"));
+        let used = |(g, v): (&GainParameter, &Option<f64>)| v.filter(|_| g.used_by(kind));
+        let nothing_set = kind == scenario_kind
+            && GAINS.iter().zip(&o.gains).all(|gv| used(gv).is_none())
+            && hidden.is_none();
         if nothing_set {
             return Ok(scenario.controller.clone());
-        }
-        // Reject set parameters the chosen kind does not use.
-        for (g, v) in GAINS.iter().zip(&o.gains) {
-            if v.is_some() && !g.used_by(kind) {
-                return Err(ModelError::UnusedParameter {
-                    parameter: g.name,
-                    kind: kind.to_owned(),
-                    users: g.users(),
-                });
-            }
-        }
-        if o.hidden.is_some() && !ControllerConfig::kind_has(kind, "hidden") {
-            return Err(ModelError::UnusedParameter {
-                parameter: "hidden",
-                kind: kind.to_owned(),
-                users: controller_kinds()
-                    .filter(|k| ControllerConfig::kind_has(k, "hidden"))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            });
         }
         let PlantConfig::TwoLinkArm(arm) = &scenario.plant else {
             return Err(ModelError::ControllerOverride(format!(
@@ -490,20 +652,20 @@ impl NnController {
                 .zip(&o.gains)
                 .find(|(g, v)| v.is_some() && g.key == key && g.used_by(kind))
                 .and_then(|(_, v)| *v)
-                .or_else(|| {
-                    (key == "hidden")
-                        .then_some(o.hidden.map(f64::from))
-                        .flatten()
-                })
+                .or_else(|| (key == "hidden").then_some(hidden.map(f64::from)).flatten())
         };
         let mut config = if kind == scenario_kind {
             scenario.controller.clone()
         } else {
             // A new kind starts from the scenario's numeric values it also has, plus what the
-            // master set.
+            // master set, then the parameters' declared starts (a parameter always has a value).
             ControllerConfig::arm_from_values(
                 kind,
-                |key| set(key).or_else(|| scenario.controller.numeric(key, &plant)),
+                |key| {
+                    set(key)
+                        .or_else(|| scenario.controller.numeric(key, &plant))
+                        .or_else(|| self.declared_start(kind, key))
+                },
                 None,
             )
             .map_err(|e| {
@@ -516,14 +678,14 @@ impl NnController {
                 ModelError::ControllerOverride(format!("{e}{hint}"))
             })?
         };
-        for (g, v) in GAINS.iter().zip(&o.gains) {
-            if let Some(v) = *v {
+        for gv in GAINS.iter().zip(&o.gains) {
+            if let Some(v) = used(gv) {
                 config
-                    .set_numeric(g.key, v, &plant)
+                    .set_numeric(gv.0.key, v, &plant)
                     .map_err(|e| ModelError::ControllerOverride(e.to_string()))?;
             }
         }
-        if let Some(h) = o.hidden {
+        if let Some(h) = hidden {
             if h < 1 {
                 return Err(ModelError::InvalidParameter {
                     parameter: "hidden",
@@ -545,12 +707,13 @@ impl NnController {
             return v;
         }
         let g = &GAINS[i];
+        let start = self.starts.gains[i];
         match &self.running {
             Some(run) if g.used_by(run.config.kind()) => run
                 .config
                 .numeric(g.key, &run.plant_params)
-                .unwrap_or(g.start),
-            _ => g.start,
+                .unwrap_or(start),
+            _ => start,
         }
     }
 
@@ -560,8 +723,8 @@ impl NnController {
         }
         match self.running.as_ref().map(|r| &r.config) {
             Some(ControllerConfig::TwoLayerNn(c)) => c.hidden as i32,
-            Some(ControllerConfig::Flnn(c)) => c.hidden.map_or(10, |h| h as i32),
-            _ => 10,
+            Some(ControllerConfig::Flnn(c)) => c.hidden.map_or(self.starts.hidden, |h| h as i32),
+            _ => self.starts.hidden,
         }
     }
 
@@ -640,7 +803,8 @@ impl FmuModel for NnController {
         scenarios::resource_files()
     }
     fn new(ctx: &InstanceContext) -> Result<Self, ModelError> {
-        Ok(NnController::with_resources(ctx.resource_dir.clone()))
+        let starts = DeclaredStarts::for_resources(ctx.resource_dir.as_deref())?;
+        Ok(NnController::with_starts(ctx.resource_dir.clone(), starts))
     }
 
     fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), ModelError> {
@@ -652,7 +816,9 @@ impl FmuModel for NnController {
             var::DQD => i.dqd[elem] = v,
             var::DDQD => i.ddqd[elem] = v,
             g if (var::FIRST_GAIN..var::HIDDEN).contains(&g) => {
-                self.overrides.gains[g - var::FIRST_GAIN] = Some(v)
+                // FMI: setting a parameter to its start value changes nothing
+                let i = g - var::FIRST_GAIN;
+                self.overrides.gains[i] = (v != self.starts.gains[i]).then_some(v)
             }
             _ => {
                 return Err(ModelError::Access {
@@ -699,7 +865,7 @@ impl FmuModel for NnController {
     fn set_i32(&mut self, var: usize, _elem: usize, v: i32) -> Result<(), ModelError> {
         match var {
             var::HIDDEN => {
-                self.overrides.hidden = Some(v);
+                self.overrides.hidden = (v != self.starts.hidden).then_some(v);
                 Ok(())
             }
             _ => Err(ModelError::Access { var, kind: "Int32" }),
@@ -735,8 +901,10 @@ impl FmuModel for NnController {
     }
     fn set_str(&mut self, var: usize, _elem: usize, v: &str) -> Result<(), ModelError> {
         match var {
-            var::SCENARIO => self.overrides.scenario = Some(v.to_owned()),
-            var::CONTROLLER => self.overrides.controller = Some(v.to_owned()),
+            var::SCENARIO => {
+                self.overrides.scenario = (v != self.starts.scenario).then(|| v.to_owned())
+            }
+            var::CONTROLLER => self.overrides.controller = (!v.is_empty()).then(|| v.to_owned()),
             _ => {
                 return Err(ModelError::Access {
                     var,
@@ -774,6 +942,12 @@ impl FmuModel for NnController {
 
     fn exit_initialization(&mut self, log: &Log) -> Result<(), ModelError> {
         let running = self.build_running()?;
+        for p in self.unused_overrides(running.config.kind()) {
+            log.warning(&format!(
+                "NnController: parameter {p} was set, but controller kind `{}` does not use it: ignored",
+                running.config.kind()
+            ));
+        }
         log.info(&format!(
             "NnController: scenario {}, controller {}, reference {}, overrides: {}",
             self.scenario_name(),
@@ -787,6 +961,7 @@ impl FmuModel for NnController {
                 let set: Vec<String> = GAINS
                     .iter()
                     .zip(&self.overrides.gains)
+                    .filter(|(g, _)| g.used_by(running.config.kind()))
                     .filter_map(|(g, v)| v.map(|v| format!("{} = {v}", g.name)))
                     .chain(self.overrides.hidden.map(|h| format!("hidden = {h}")))
                     .collect();
@@ -799,11 +974,21 @@ impl FmuModel for NnController {
         ));
         self.running = Some(running);
         self.torque_is_current = false;
+        self.step_reported = false;
         Ok(())
     }
 
     #[inline]
-    fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> Result<(), ModelError> {
+    fn do_step(&mut self, t: f64, h: f64, log: &Log) -> Result<(), ModelError> {
+        if let Some(run) = self.running.as_ref().filter(|_| !self.step_reported) {
+            if (h - run.period).abs() > 1e-9 * run.period {
+                self.step_reported = true;
+                log.warning(&format!(
+                    "NnController: communication step {h} s differs from the scenario's period {} s: the controller samples at the step (pass output_interval = {} to fmpy.simulate_fmu, which otherwise picks its own)",
+                    run.period, run.period
+                ));
+            }
+        }
         self.ensure_torque();
         if !(self.tau.iter().all(|v| v.is_finite()) && self.r_norm.is_finite()) {
             // Never let a non-finite sample into the learned weights.
@@ -911,23 +1096,137 @@ mod tests {
         assert!(e.contains("controller.kv") && e.contains("`Kv`"), "{e}");
     }
 
-    #[test]
-    fn parameter_unused_by_the_kind_is_rejected() {
-        let e = built(|c| c.set_f64(gain_index("Gamma"), 0, 3.0).unwrap())
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("Gamma") && e.contains("two_layer_nn") && e.contains("adaptive"),
-            "{e}"
-        );
-        let e = built(|c| c.set_f64(gain_index("Kd"), 0, 3.0).unwrap())
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("Kd"), "{e}");
+    /// Builds like [`built`] and returns the warnings logged at ExitInitializationMode.
+    fn built_with_warnings(
+        set: impl FnOnce(&mut NnController),
+    ) -> Result<(NnController, Vec<String>), ModelError> {
+        let warnings = std::cell::RefCell::new(Vec::new());
+        let sink = |l: crate::model::LogLevel, m: &str| {
+            if l == crate::model::LogLevel::Warning {
+                warnings.borrow_mut().push(m.to_owned());
+            }
+        };
+        let mut c = NnController::with_resources(None);
+        set(&mut c);
+        c.enter_initialization(0.0, None, &Log::discard())?;
+        c.exit_initialization(&Log::from_fn(&sink))?;
+        Ok((c, warnings.into_inner()))
     }
 
     #[test]
-    fn kind_override_carries_gains_and_names_missing_ones() {
+    fn parameter_unused_by_the_kind_is_ignored_with_a_warning() {
+        let (plain, none) = built_with_warnings(|_| {}).unwrap();
+        assert!(none.is_empty(), "{none:?}");
+        let (c, w) = built_with_warnings(|c| {
+            c.set_f64(gain_index("Gamma"), 0, 3.0).unwrap();
+            c.set_f64(gain_index("Kd"), 0, 3.0).unwrap();
+        })
+        .unwrap();
+        let cfg = |c: &NnController| c.running.as_ref().unwrap().config.clone();
+        assert_eq!(cfg(&c), cfg(&plain), "an unused parameter changed the law");
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(
+            w[0].contains("`Gamma` = 3")
+                && w[0].contains("two_layer_nn")
+                && w[0].contains("adaptive"),
+            "{w:?}"
+        );
+        assert!(
+            w[1].contains("`Kd` = 3") && w[1].contains("ignored"),
+            "{w:?}"
+        );
+    }
+
+    /// What many importers do: set every parameter to its declared start. Nothing changes.
+    #[test]
+    fn setting_every_declared_start_changes_nothing() {
+        let set_all_starts = |c: &mut NnController| {
+            for (i, v) in VARIABLES.iter().enumerate() {
+                if v.causality != C::Parameter && v.causality != C::StructuralParameter {
+                    continue;
+                }
+                match v.start {
+                    Start::Float64(x) => c.set_f64(i, 0, x).unwrap(),
+                    Start::Int32(x) => c.set_i32(i, 0, x).unwrap(),
+                    Start::Boolean(x) => c.set_bool(i, 0, x).unwrap(),
+                    Start::String(x) => c.set_str(i, 0, x).unwrap(),
+                    Start::None => {}
+                }
+            }
+        };
+        let (mut all, w) = built_with_warnings(set_all_starts).unwrap();
+        assert!(w.is_empty(), "{w:?}");
+        let mut plain = built(|_| {}).unwrap();
+        assert_eq!(all.overrides, ParameterOverrides::default());
+        for k in 0..50 {
+            let t = k as f64 * 1e-3;
+            for c in [&mut all, &mut plain] {
+                c.set_f64(var::Q, 0, 0.3 * t.sin()).unwrap();
+                c.do_step(t, 1e-3, &Log::discard()).unwrap();
+            }
+        }
+        assert_eq!(all.save_state().unwrap(), plain.save_state().unwrap());
+        // the pd kind without its gains set takes Kp's and Kd's declared starts
+        let c = built(|c| {
+            set_all_starts(c);
+            c.set_str(var::CONTROLLER, 0, "pd_computed_torque").unwrap();
+        })
+        .unwrap();
+        match &c.running.as_ref().unwrap().config {
+            ControllerConfig::PdComputedTorque(p) => assert_eq!((p.kp, p.kv), (100.0, 20.0)),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    /// modelDescription.xml declares the static table's starts; they must be Ex 4.3.1's, the
+    /// scenario the standard FMU runs when nothing is set.
+    #[test]
+    fn declared_starts_of_the_default_scenario_are_the_static_table() {
+        let (file, text) = scenarios::read(DEFAULT_SCENARIO, None).unwrap();
+        let s = Scenario::from_toml_str(&text, Path::new(&file), DEFAULT_SCENARIO).unwrap();
+        assert_eq!(
+            DeclaredStarts::of(&s).unwrap(),
+            DeclaredStarts::default_fmu()
+        );
+    }
+
+    /// A dedicated FMU (`fmu-package --scenario`): its resources name the scenario, its starts
+    /// are that scenario's, and setting them changes nothing.
+    #[test]
+    fn dedicated_fmu_starts_follow_its_scenario() {
+        let dir = std::env::temp_dir().join(format!("nnc-dedicated-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (_, text) = scenarios::read(DEFAULT_SCENARIO, None).unwrap();
+        let text = text.replacen("kv = 20.0", "kv = 40.0", 1);
+        assert!(
+            text.contains("kv = 40.0"),
+            "the default scenario's kv line changed"
+        );
+        std::fs::write(dir.join("my_arm.toml"), &text).unwrap();
+        std::fs::write(dir.join(DEFAULT_SCENARIO_FILE), "my_arm\n").unwrap();
+        let starts = DeclaredStarts::for_resources(Some(&dir)).unwrap();
+        assert_eq!(starts.scenario, "my_arm");
+        assert_eq!(starts.gains[gain_index("Kv") - var::FIRST_GAIN], 40.0);
+        let mut c = NnController::with_starts(Some(dir.clone()), starts);
+        assert_eq!(c.get_f64(gain_index("Kv"), 0).unwrap(), 40.0);
+        assert_eq!(c.get_str(var::SCENARIO, 0).unwrap(), "my_arm");
+        c.set_f64(gain_index("Kv"), 0, 40.0).unwrap();
+        c.enter_initialization(0.0, None, &Log::discard()).unwrap();
+        c.exit_initialization(&Log::discard()).unwrap();
+        match &c.running.as_ref().unwrap().config {
+            ControllerConfig::TwoLayerNn(n) => assert_eq!(n.kv, 40.0),
+            other => panic!("{other:?}"),
+        }
+        std::fs::write(dir.join(DEFAULT_SCENARIO_FILE), "no_such_file").unwrap();
+        assert!(matches!(
+            DeclaredStarts::for_resources(Some(&dir)),
+            Err(ModelError::UnknownScenario { .. })
+        ));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn kind_override_carries_gains_and_takes_missing_ones_from_the_starts() {
         let c = built(|c| c.set_str(var::CONTROLLER, 0, "no_nn").unwrap()).unwrap();
         assert_eq!(
             c.running.as_ref().unwrap().config,
@@ -936,10 +1235,11 @@ mod tests {
                 lambda: 5.0
             })
         );
-        let e = built(|c| c.set_str(var::CONTROLLER, 0, "pd_computed_torque").unwrap())
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("kp") && e.contains("`Kp`"), "{e}");
+        let c = built(|c| c.set_str(var::CONTROLLER, 0, "pd_computed_torque").unwrap()).unwrap();
+        match &c.running.as_ref().unwrap().config {
+            ControllerConfig::PdComputedTorque(p) => assert_eq!((p.kp, p.kv), (100.0, 20.0)),
+            other => panic!("{other:?}"),
+        }
         let c = built(|c| {
             c.set_str(var::CONTROLLER, 0, "pd_computed_torque").unwrap();
             c.set_f64(gain_index("Kp"), 0, 100.0).unwrap();
