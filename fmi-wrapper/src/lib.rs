@@ -77,6 +77,8 @@ pub mod models;
 #[cfg(feature = "packager")]
 pub mod package;
 pub mod registry;
+#[cfg(feature = "packager")]
+pub mod ssp;
 pub mod state_blob;
 pub mod units;
 pub mod xml;

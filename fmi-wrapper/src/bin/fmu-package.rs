@@ -7,6 +7,7 @@
 //!      target/fmu/TwoLinkArm.fmu    target/fmu/TwoLinkArm_fmi3.fmu
 //!      target/fmu/NnBrunovsky.fmu   target/fmu/NnBrunovsky_fmi3.fmu
 //!      target/fmu/VanDerPol.fmu     target/fmu/VanDerPol_fmi3.fmu
+//!      target/fmu/ClosedLoop.ssp    target/fmu/ClosedLoopBrunovsky.ssp   (SSP 1.0)
 //! ```
 //!
 //! `--scenario FILE [--name NAME]` writes instead `NnController_<stem>.fmu` (and `_fmi3`): the
@@ -119,7 +120,14 @@ fn run(cli: Cli) -> Result<(), PackageError> {
             &out,
             cli.fmi.versions(),
         )?,
-        None => write_fmus(&models, &lib, &out, cli.fmi.versions(), &cli.models)?,
+        None => {
+            let mut written = write_fmus(&models, &lib, &out, cli.fmi.versions(), &cli.models)?;
+            // the closed loops as SSPs, from the FMI 2.0 FMUs just written
+            if cli.models.is_empty() && cli.fmi.versions().contains(&2) {
+                written.extend(fmi_wrapper::ssp::write_default_ssps(&out)?);
+            }
+            written
+        }
     };
     for p in written {
         println!("{}", p.display());

@@ -65,7 +65,7 @@ pub static VARIABLES: [VariableDesc; 5] = [
     },
 ];
 
-fn gain_name(g: VdpInputGain) -> &'static str {
+pub(crate) fn gain_name(g: VdpInputGain) -> &'static str {
     match g {
         VdpInputGain::Unit => "unit",
         VdpInputGain::WellDefined => "well_defined",
