@@ -168,6 +168,52 @@ fn wire2(
         .collect()
 }
 
+/// The system of controller model `C` and plant model `P` for `scenario`.
+fn closed_loop<C: FmuModel, P: FmuModel>(
+    name: &'static str,
+    scenario: &Scenario,
+    controller: Vec<(String, SspValue)>,
+    plant: Vec<(String, SspValue)>,
+    connections: Vec<(&'static str, String, &'static str, String)>,
+) -> SspSystem {
+    SspSystem {
+        name,
+        description: format!(
+            "{} (scenario {}): {} and {} at a communication step of {} s",
+            scenario.description.trim_end_matches('.'),
+            scenario.name,
+            C::MODEL_NAME,
+            P::MODEL_NAME,
+            fmt_f64(scenario.run.period)
+        ),
+        components: vec![
+            SspComponent {
+                name: "controller",
+                model: C::MODEL_NAME,
+                variables: C::variables(),
+                parameters: controller,
+            },
+            SspComponent {
+                name: "plant",
+                model: P::MODEL_NAME,
+                variables: P::variables(),
+                parameters: plant,
+            },
+        ],
+        connections,
+        start_time: 0.0,
+        stop_time: scenario.run.duration,
+    }
+}
+
+/// The plant's `substeps` parameter: the scenario's RK4 sub-steps.
+fn substeps(scenario: &Scenario) -> (String, SspValue) {
+    (
+        "substeps".into(),
+        SspValue::Integer(i32::try_from(scenario.run.substeps).unwrap_or(i32::MAX)),
+    )
+}
+
 /// NnController + TwoLinkArm with the parameters of `scenario` (a two-link-arm scenario).
 pub fn arm_closed_loop(scenario: &Scenario) -> Result<SspSystem, PackageError> {
     let unsupported = |reason: String| PackageError::UnsupportedScenario {
@@ -199,38 +245,16 @@ pub fn arm_closed_loop(scenario: &Scenario) -> Result<SspSystem, PackageError> {
     for (n, v) in [("q0", arm.q0), ("dq0", arm.dq0)] {
         plant.extend((0..2).map(|i| real(format!("{n}[{}]", i + 1), v[i])));
     }
-    plant.push((
-        "substeps".into(),
-        SspValue::Integer(i32::try_from(scenario.run.substeps).unwrap_or(i32::MAX)),
-    ));
+    plant.push(substeps(scenario));
     let mut connections = wire2("plant", "controller", &["q", "dq"]);
     connections.extend(wire2("controller", "plant", &["tau"]));
-    Ok(SspSystem {
-        name: "ClosedLoop",
-        description: format!(
-            "{} (scenario {}): NnController and TwoLinkArm at a communication step of {} s",
-            scenario.description.trim_end_matches('.'),
-            scenario.name,
-            fmt_f64(scenario.run.period)
-        ),
-        components: vec![
-            SspComponent {
-                name: "controller",
-                model: NnController::MODEL_NAME,
-                variables: NnController::variables(),
-                parameters: controller,
-            },
-            SspComponent {
-                name: "plant",
-                model: TwoLinkArmFmu::MODEL_NAME,
-                variables: TwoLinkArmFmu::variables(),
-                parameters: plant,
-            },
-        ],
+    Ok(closed_loop::<NnController, TwoLinkArmFmu>(
+        "ClosedLoop",
+        scenario,
+        controller,
+        plant,
         connections,
-        start_time: 0.0,
-        stop_time: scenario.run.duration,
-    })
+    ))
 }
 
 /// NnBrunovsky + VanDerPol with the parameters of `scenario` (a van_der_pol scenario).
@@ -246,38 +270,17 @@ pub fn brunovsky_closed_loop(scenario: &Scenario) -> Result<SspSystem, PackageEr
         SspValue::String(van_der_pol::gain_name(vdp.input_gain).to_owned()),
     )];
     plant.extend((0..2).map(|i| real(format!("x0[{}]", i + 1), vdp.x0[i])));
-    plant.push((
-        "substeps".into(),
-        SspValue::Integer(i32::try_from(scenario.run.substeps).unwrap_or(i32::MAX)),
-    ));
+    plant.push(substeps(scenario));
     let mut connections = wire2("plant", "controller", &["x"]);
     connections.push(("controller", "u".into(), "plant", "u".into()));
-    Ok(SspSystem {
-        name: "ClosedLoopBrunovsky",
-        description: format!(
-            "{} (scenario {}): NnBrunovsky and VanDerPol at a communication step of {} s",
-            scenario.description.trim_end_matches('.'),
-            scenario.name,
-            fmt_f64(scenario.run.period)
-        ),
-        components: vec![
-            SspComponent {
-                name: "controller",
-                model: NnBrunovsky::MODEL_NAME,
-                variables: NnBrunovsky::variables(),
-                parameters: vec![("scenario".into(), SspValue::String(scenario.name.clone()))],
-            },
-            SspComponent {
-                name: "plant",
-                model: VanDerPolFmu::MODEL_NAME,
-                variables: VanDerPolFmu::variables(),
-                parameters: plant,
-            },
-        ],
+    let controller = vec![("scenario".into(), SspValue::String(scenario.name.clone()))];
+    Ok(closed_loop::<NnBrunovsky, VanDerPolFmu>(
+        "ClosedLoopBrunovsky",
+        scenario,
+        controller,
+        plant,
         connections,
-        start_time: 0.0,
-        stop_time: scenario.run.duration,
-    })
+    ))
 }
 
 /// The default scenario of a controller model, from the embedded scenario files.
