@@ -46,8 +46,8 @@ pub struct ControllerCli {
     /// running time, before the run is declared lost (a dead plant is detected at once).
     #[arg(long, default_value = "2", value_parser = parse_seconds)]
     pub peer_timeout: Duration,
-    /// Override the scenario's run.period (must match the plant's).
-    #[arg(long, allow_negative_numbers = true)]
+    /// Override the scenario's run.period (must match the plant's; e.g. 1ms, 0.001).
+    #[arg(long, allow_negative_numbers = true, value_parser = shared_io::cli::parse_time)]
     pub period: Option<f64>,
     /// Transport: iceoryx2, uds or udp (must match the plant's).
     #[arg(long, default_value = "iceoryx2")]

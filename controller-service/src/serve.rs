@@ -138,6 +138,17 @@ fn control_over(
     let n_c = ctrl.state_names().len().min(MAX_STATE_VALUES);
     let n_u = layout.input_names.len().min(MAX_INPUT_DIM);
     let n_x = layout.state_names.len();
+    tracing::debug!(
+        controller = ctrl.kind(),
+        states = n_x,
+        inputs = n_u,
+        state_values = n_c,
+        period_s = h,
+        fingerprint = format_args!("{fingerprint:016x}"),
+        connect_timeout_s = opts.connect_timeout.as_secs_f64(),
+        peer_timeout_s = opts.peer_timeout.as_secs_f64(),
+        "controller built; waiting for the plant"
+    );
 
     match ep.wait_for_peer(opts.connect_timeout, "plant") {
         WaitOutcome::Message(()) => tracing::info!(run_id = %opts.run_id, "plant connected"),

@@ -54,11 +54,11 @@ struct CommonArgs {
     /// Output directory. Default: results/<scenario name>/ (serve, launch: results/<run id>/).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Override the scenario's run.duration (seconds, > 0).
-    #[arg(long, allow_negative_numbers = true)]
+    /// Override the scenario's run.duration (> 0; e.g. 10s, 500ms; a plain number is seconds).
+    #[arg(long, allow_negative_numbers = true, value_parser = shared_io::cli::parse_time)]
     duration: Option<f64>,
-    /// Override the scenario's run.period, the control period h (seconds, > 0; e.g. 0.0001).
-    #[arg(long, allow_negative_numbers = true)]
+    /// Override the scenario's run.period, the control period h (> 0; e.g. 1ms, 100us, 0.0001).
+    #[arg(long, allow_negative_numbers = true, value_parser = shared_io::cli::parse_time)]
     period: Option<f64>,
     /// Write only every N-th sample (and the last) to trajectory.csv. summary.json's statistics
     /// and trajectory_digest still cover every sample.
@@ -167,6 +167,15 @@ fn check_output(
         estimated =
             estimated.saturating_add(shared_io::recorder::estimate_csv_bytes(4, samples, 1));
     }
+    tracing::debug!(
+        samples,
+        columns,
+        record_every = args.record_every,
+        estimated_bytes = estimated,
+        limit_bytes = shared_io::recorder::DEFAULT_OUTPUT_LIMIT_BYTES,
+        dir = %dir.display(),
+        "output size estimate"
+    );
     shared_io::recorder::check_output_size(
         dir,
         estimated,
@@ -181,12 +190,26 @@ fn check_output(
 }
 
 fn load_scenario(path: &Path, args: &CommonArgs) -> Result<Scenario, ExitCode> {
-    Scenario::load(path)
+    let scenario = Scenario::load(path)
         .and_then(|s| with_overrides(s, args.duration, args.period, path))
         .map_err(|e| {
             eprintln!("error: {e}");
             ExitCode::from(2)
-        })
+        })?;
+    tracing::debug!(
+        file = %path.display(),
+        plant = scenario.plant.kind(),
+        controller = scenario.controller.kind(),
+        period_s = scenario.run.period,
+        duration_s = scenario.run.duration,
+        substeps = scenario.run.substeps,
+        mode = ?scenario.run.mode,
+        overridden_period = args.period.is_some(),
+        overridden_duration = args.duration.is_some(),
+        fingerprint = format_args!("{:016x}", scenario.fingerprint()),
+        "scenario loaded"
+    );
+    Ok(scenario)
 }
 
 fn run_simulate(args: CommonArgs) -> ExitCode {

@@ -274,6 +274,15 @@ fn serve_over(
         let _ = writeln!(w, "k,rtt_ns,compute_ns,lateness_ns");
         stats.per_step = Some(w);
     }
+    tracing::debug!(
+        run_id = %opts.run_id,
+        transport = opts.transport.name(),
+        steps,
+        connect_timeout_s = opts.connect_timeout.as_secs_f64(),
+        peer_timeout_s = opts.peer_timeout.as_secs_f64(),
+        out = %opts.out.dir.display(),
+        "plant ready; waiting for the controller"
+    );
     let end = match link.wait_for_peer(opts.connect_timeout, "controller") {
         WaitOutcome::Message(()) => {
             tracing::info!(run_id = %opts.run_id, mode = ?opts.mode, wait = opts.wait.name(), steps, "controller connected; running");

@@ -81,7 +81,7 @@ struct Cli {
     #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u64).range(1..=5000))]
     freeze_ms: u64,
     /// Simulated seconds of a `stop-both` run (lockstep; long enough to be frozen mid-run).
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, default_value = "100s", value_parser = shared_io::cli::parse_time)]
     stop_both_duration: f64,
     /// Seed of the random instants.
     #[arg(long, default_value_t = 1)]

@@ -10,23 +10,11 @@ use serde_json::json;
 use std::path::PathBuf;
 use tests::latency::{draw_cdf, machine, rtt_samples, run, table, Config};
 
+/// A positive time (`1ms`, `100us`, `10s`, plain seconds), the syntax of every binary.
 fn parse_time(s: &str) -> Result<f64, String> {
-    let (num, scale) = if let Some(v) = s.strip_suffix("us") {
-        (v, 1e-6)
-    } else if let Some(v) = s.strip_suffix("ms") {
-        (v, 1e-3)
-    } else if let Some(v) = s.strip_suffix('s') {
-        (v, 1.0)
-    } else {
-        (s, 1.0)
-    };
-    let v: f64 = num
-        .parse()
-        .map_err(|_| format!("{s:?} is not a time (e.g. 1ms, 100us, 10s)"))?;
-    if v.is_finite() && v > 0.0 {
-        Ok(v * scale)
-    } else {
-        Err(format!("{s:?} must be positive"))
+    match shared_io::cli::parse_time(s)? {
+        v if v > 0.0 => Ok(v),
+        _ => Err(format!("{s:?} must be a positive time")),
     }
 }
 
