@@ -1,5 +1,7 @@
 //! The plant abstraction every transport drives.
 
+use shared_types::saved_state::{SavedState, StateError};
+
 /// A continuous-time plant sampled every control period. Implementations integrate their
 /// dynamics over one period with the control input held (zero-order hold).
 pub trait Plant: Send {
@@ -17,4 +19,14 @@ pub trait Plant: Send {
     fn outputs(&self, out: &mut [f64]);
     /// Integrates `[t, t + h]` with `u` held.
     fn step(&mut self, t: f64, h: f64, u: &[f64]);
+    /// The integrated state vector, tagged with [`Plant::kind`] — the one state-save mechanism
+    /// the controllers use too ([`shared_types::saved_state`]), for the FMU state and any
+    /// checkpoint. Never the parameters: a state is restored into a plant built from the same
+    /// configuration. A plant holds no clock (t is an argument of [`Plant::step`]), so after
+    /// [`Plant::restore_state`] the same steps continue the trajectory bit for bit.
+    fn save_state(&self) -> SavedState;
+    /// Restores a state [`Plant::save_state`] wrote; a state of another kind or version, of
+    /// another length or holding a non-finite number is refused with a typed error and leaves
+    /// the plant unchanged.
+    fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError>;
 }

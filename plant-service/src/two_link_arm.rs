@@ -8,6 +8,7 @@ use nalgebra::SVector;
 use shared_types::config::{
     ArmPlantConfig, DisturbanceConfig, FrictionConfig, TWO_LINK_ARM_LAYOUT,
 };
+use shared_types::saved_state::{self, SavedState, StateError};
 use shared_types::two_link_arm::{sgn, solve2, ArmParams};
 use shared_types::Vec2;
 
@@ -118,5 +119,14 @@ impl Plant for TwoLinkArm {
     }
     fn step(&mut self, t: f64, h: f64, u: &[f64]) {
         self.step_torque(t, h, &Vec2::new(u[0], u[1]));
+    }
+    /// x = [q1, q2, q̇1, q̇2].
+    fn save_state(&self) -> SavedState {
+        saved_state::save_state_vector(self.kind(), self.x.as_slice())
+    }
+    fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError> {
+        let x: [f64; 4] = saved_state::restore_state_vector(self.kind(), s)?;
+        self.x = ArmState::from(x);
+        Ok(())
     }
 }

@@ -9,6 +9,7 @@
 //! * [`reference`]: desired trajectories q_d(t), q̇_d(t), q̈_d(t).
 //! * [`sample`]: one closed-loop sample and the fixed maxima that size per-step buffers.
 //! * [`rng`]: the seeded PRNG of random initial weights.
+//! * [`saved_state`]: the one state-save mechanism of every controller and plant.
 //! * [`error`]: typed errors.
 
 #![forbid(unsafe_code)]
@@ -19,10 +20,12 @@ pub mod nonlinear_models;
 pub mod reference;
 pub mod rng;
 pub mod sample;
+pub mod saved_state;
 pub mod two_link_arm;
 
 pub use config::Scenario;
 pub use error::ConfigError;
+pub use saved_state::{SavedState, StateError};
 
 /// Two-vector of joint quantities (angles, rates, torques).
 pub type Vec2 = nalgebra::SVector<f64, 2>;

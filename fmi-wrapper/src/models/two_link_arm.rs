@@ -11,7 +11,9 @@ use crate::model::{
     Variability as V, VariableDesc,
 };
 use plant_service::two_link_arm::TwoLinkArm;
+use plant_service::Plant;
 use serde::{Deserialize, Serialize};
+use shared_types::saved_state::SavedState;
 use shared_types::two_link_arm::ArmParams;
 use shared_types::Vec2;
 
@@ -117,13 +119,15 @@ struct ArmSetup {
     substeps: i32,
 }
 
-/// What [`FmuModel::save_state`] writes: the parameters, the input and the exact arm state.
+/// What [`FmuModel::save_state`] writes: the parameters, the input and, once initialized, the
+/// arm's own [`Plant::save_state`] — the state-save mechanism the controller FMUs and every
+/// plant share. On restore the arm is rebuilt from the (checked) parameters and then takes the
+/// saved state vector, which is refused unless it is an arm's, 4 long and finite.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct Snapshot {
     setup: ArmSetup,
     tau: [f64; 2],
-    /// `Some((q, dq))` once initialized.
-    state: Option<([f64; 2], [f64; 2])>,
+    state: Option<SavedState>,
 }
 
 impl Default for TwoLinkArmFmu {
@@ -258,25 +262,22 @@ impl FmuModel for TwoLinkArmFmu {
     }
 
     fn save_state(&self) -> Result<Vec<u8>, String> {
-        let state = self.arm.as_ref().map(|a| {
-            let (q, dq) = (a.q(), a.dq());
-            ([q[0], q[1]], [dq[0], dq[1]])
-        });
         codec::encode(&Snapshot {
             setup: self.setup,
             tau: self.tau,
-            state,
+            state: self.arm.as_ref().map(Plant::save_state),
         })
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
         let s: Snapshot = codec::decode(bytes)?;
-        let arm = match s.state {
+        let arm = match &s.state {
             None => None,
-            Some((q, dq)) => {
+            Some(saved) => {
                 s.setup.check()?;
                 let mut arm = s.setup.build();
-                arm.set_state(Vec2::from(q), Vec2::from(dq));
+                arm.restore_state(saved)
+                    .map_err(|e| ModelError::State(e.to_string()))?;
                 Some(arm)
             }
         };
@@ -347,5 +348,32 @@ mod tests {
             fmu.get_f64(var::Q, 1).unwrap().to_bits(),
             other.get_f64(var::Q, 1).unwrap().to_bits()
         );
+    }
+
+    #[test]
+    fn a_crafted_arm_state_is_refused_and_the_instance_is_unchanged() {
+        let mut fmu = TwoLinkArmFmu::default();
+        fmu.exit_initialization(&Log::discard()).unwrap();
+        fmu.set_f64(var::TAU, 0, 1.0).unwrap();
+        fmu.do_step(0.0, 1e-3, &Log::discard()).unwrap();
+        let good = fmu.save_state().unwrap();
+        let crafted = |edit: &dyn Fn(&mut SavedState)| {
+            let mut snap: Snapshot = codec::decode(&good).unwrap();
+            edit(snap.state.as_mut().unwrap());
+            codec::encode(&snap).unwrap()
+        };
+        let nan = crafted(&|s| s.data[16..24].copy_from_slice(&f64::NAN.to_le_bytes()));
+        let e = fmu.load_state(&nan).unwrap_err();
+        assert!(e.contains("non-finite"), "{e}");
+        let other_kind = crafted(&|s| s.kind = "van_der_pol".to_owned());
+        let e = fmu.load_state(&other_kind).unwrap_err();
+        assert!(e.contains("van_der_pol"), "{e}");
+        // A well-formed vector of 2 instead of 4 entries.
+        let short = crafted(&|s| {
+            *s = shared_types::saved_state::save_state_vector("two_link_arm", &[0.1, 0.2])
+        });
+        let e = fmu.load_state(&short).unwrap_err();
+        assert!(e.contains("holds 2 values"), "{e}");
+        assert_eq!(fmu.save_state().unwrap(), good);
     }
 }

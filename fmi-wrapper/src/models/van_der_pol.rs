@@ -17,6 +17,7 @@ use plant_service::brunovsky::{BrunovskyPlant, ControlledVanDerPol};
 use plant_service::Plant;
 use serde::{Deserialize, Serialize};
 use shared_types::config::{VdpInputGain, VAN_DER_POL_LAYOUT};
+use shared_types::saved_state::SavedState;
 
 /// Index of each variable in [`VARIABLES`].
 pub mod var {
@@ -122,12 +123,15 @@ impl VdpSetup {
     }
 }
 
-/// What [`FmuModel::save_state`] writes: the parameters, the input and the exact state.
+/// What [`FmuModel::save_state`] writes: the parameters, the input and, once initialized, the
+/// plant's own [`Plant::save_state`] — the state-save mechanism the controller FMUs and every
+/// plant share. On restore the plant is rebuilt from the (checked) parameters and then takes
+/// the saved state vector, which is refused unless it is a Van der Pol's, 2 long and finite.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct Snapshot {
     setup: VdpSetup,
     u: f64,
-    state: Option<[f64; 2]>,
+    state: Option<SavedState>,
 }
 
 /// The plant FMU.
@@ -213,17 +217,18 @@ impl FmuModel for VanDerPolFmu {
         codec::encode(&Snapshot {
             setup: self.setup.clone(),
             u: self.u,
-            state: self.plant.as_ref().map(|p| [p.x()[0], p.x()[1]]),
+            state: self.plant.as_ref().map(|p| p.save_state()),
         })
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
         let s: Snapshot = codec::decode(bytes)?;
-        let plant = match s.state {
+        let plant = match &s.state {
             None => None,
-            Some(x) => {
+            Some(saved) => {
                 let mut p = s.setup.build()?;
-                p.set_x(x);
+                p.restore_state(saved)
+                    .map_err(|e| ModelError::State(e.to_string()))?;
                 Some(p)
             }
         };
@@ -265,5 +270,30 @@ mod tests {
             a.get_f64(var::X, 1).unwrap().to_bits(),
             b.get_f64(var::X, 1).unwrap().to_bits()
         );
+    }
+
+    #[test]
+    fn a_crafted_plant_state_is_refused_and_the_instance_is_unchanged() {
+        let mut a = VanDerPolFmu::default();
+        a.exit_initialization(&Log::discard()).unwrap();
+        a.do_step(0.0, 1e-3, &Log::discard()).unwrap();
+        let good = a.save_state().unwrap();
+        let crafted = |edit: &dyn Fn(&mut SavedState)| {
+            let mut snap: Snapshot = codec::decode(&good).unwrap();
+            edit(snap.state.as_mut().unwrap());
+            codec::encode(&snap).unwrap()
+        };
+        let inf = crafted(&|s| s.data[8..16].copy_from_slice(&f64::INFINITY.to_le_bytes()));
+        let e = a.load_state(&inf).unwrap_err();
+        assert!(e.contains("non-finite"), "{e}");
+        let other_version = crafted(&|s| s.version += 1);
+        let e = a.load_state(&other_version).unwrap_err();
+        assert!(e.contains("version"), "{e}");
+        let long = crafted(&|s| {
+            *s = shared_types::saved_state::save_state_vector("van_der_pol", &[0.1, 0.2, 0.3])
+        });
+        let e = a.load_state(&long).unwrap_err();
+        assert!(e.contains("holds 3 values"), "{e}");
+        assert_eq!(a.save_state().unwrap(), good);
     }
 }

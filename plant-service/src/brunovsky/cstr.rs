@@ -5,6 +5,7 @@ use crate::plant::Plant;
 use nalgebra::{SVector, Vector2};
 pub use shared_types::config::InletDisturbanceScaling;
 use shared_types::config::{CstrConfig, CSTR_LAYOUT};
+use shared_types::saved_state::{self, SavedState, StateError};
 
 /// The three parameter cases of the CSTR, Example 6.3.3 (table after eq. 6.3.37).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -213,5 +214,15 @@ impl Plant for CstrPlant {
     fn step(&mut self, t: f64, h: f64, u: &[f64]) {
         self.x = rk4_interval(&self.model, t, h, &self.x, u[0], self.substeps);
         self.expose();
+    }
+    /// The integrated model state [x1, x2] (the exposed `[T_K, x1, x2]` follows from it).
+    fn save_state(&self) -> SavedState {
+        saved_state::save_state_vector(self.kind(), self.x.as_slice())
+    }
+    fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError> {
+        let x: [f64; 2] = saved_state::restore_state_vector(self.kind(), s)?;
+        self.x = SVector::from(x);
+        self.expose();
+        Ok(())
     }
 }

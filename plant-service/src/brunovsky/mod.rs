@@ -23,6 +23,7 @@ use crate::plant::Plant;
 use crate::rk4::rk4;
 pub use nalgebra::SVector;
 use shared_types::config::PlantLayout;
+use shared_types::saved_state::{self, SavedState, StateError};
 
 /// A single-input continuous-time plant `ẋ = F(t, x, u)` with `N` states.
 ///
@@ -88,11 +89,6 @@ impl<D: Dynamics<N>, const N: usize> BrunovskyPlant<D, N> {
     pub fn x(&self) -> &SVector<f64, N> {
         &self.x
     }
-
-    /// Sets the current state (e.g. to restore a checkpoint).
-    pub fn set_x(&mut self, x: [f64; N]) {
-        self.x = SVector::from(x);
-    }
 }
 
 impl<D: Dynamics<N> + Send, const N: usize> Plant for BrunovskyPlant<D, N> {
@@ -117,6 +113,14 @@ impl<D: Dynamics<N> + Send, const N: usize> Plant for BrunovskyPlant<D, N> {
     #[inline]
     fn step(&mut self, t: f64, h: f64, u: &[f64]) {
         self.x = rk4_interval(&self.model, t, h, &self.x, u[0], self.substeps);
+    }
+    fn save_state(&self) -> SavedState {
+        saved_state::save_state_vector(self.kind, self.x.as_slice())
+    }
+    fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError> {
+        let x: [f64; N] = saved_state::restore_state_vector(self.kind, s)?;
+        self.x = SVector::from(x);
+        Ok(())
     }
 }
 
