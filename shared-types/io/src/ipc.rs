@@ -242,7 +242,7 @@ pub fn create_node(name: &str) -> Result<Node<Svc>, IpcError> {
     // alone and ends with the process. This run's own services are repaired by
     // `Endpoint::open`.
     config.global.node.cleanup_dead_nodes_on_creation = false;
-    spawn_dead_node_cleanup();
+    bounded_cleanup(Duration::ZERO, cleanup_all_dead_nodes);
     let node = NodeBuilder::new()
         .config(&config)
         .name(&NodeName::new(name).map_err(|e| iox("name the node", e))?)
@@ -256,32 +256,45 @@ pub fn create_node(name: &str) -> Result<Node<Svc>, IpcError> {
     Ok(node)
 }
 
-/// How long a start waits for a dead-node cleanup before going on without it.
+/// How long opening a run waits for a dead-node cleanup before going on without it.
 const CLEANUP_WAIT: Duration = Duration::from_millis(300);
 
-/// Runs a dead-node cleanup `f` on a helper thread with a node of its own and waits for it at
-/// most [`CLEANUP_WAIT`]: iceoryx2 0.10 can wait without a bound inside a cleanup (see
-/// [`create_node`]); such a cleanup is left running and ends with the process.
-fn bounded_cleanup(f: impl FnOnce(&Node<Svc>) + Send + 'static) {
+/// The one way every dead-node cleanup runs: `cleanup` on a helper thread, with a node of its
+/// own, waited for at most `wait` (not at all for `Duration::ZERO`). iceoryx2 0.10 can wait
+/// without a bound inside a cleanup (see [`create_node`]); such a cleanup is left running
+/// alone and ends with the process, so no start is ever held up longer than `wait`.
+fn bounded_cleanup(wait: Duration, cleanup: impl FnOnce(&Node<Svc>) + Send + 'static) {
     let (done_tx, done_rx) = std::sync::mpsc::channel();
     let spawned = std::thread::Builder::new()
         .name("iceoryx2-cleanup".into())
         .spawn(move || {
             if let Some(node) = cleanup_node() {
-                f(&node);
+                cleanup(&node);
             }
+            // The receiver is gone when nobody waits (any more): nothing to tell.
             let _ = done_tx.send(());
         });
     match spawned {
+        Err(e) => tracing::debug!("no dead-node cleanup thread: {e}"),
+        Ok(_) if wait.is_zero() => {}
         Ok(_) => {
-            if done_rx.recv_timeout(CLEANUP_WAIT).is_err() {
+            if done_rx.recv_timeout(wait).is_err() {
                 tracing::debug!(
                     "dead-node cleanup still waiting on a resource a crashed process left half-created; going on without it"
                 );
             }
         }
-        Err(e) => tracing::debug!("no dead-node cleanup thread: {e}"),
     }
+}
+
+/// Removes the resources of every dead node (of any run) that can be removed.
+fn cleanup_all_dead_nodes(node: &Node<Svc>) {
+    let state = node.try_cleanup_dead_nodes();
+    tracing::debug!(
+        cleaned = state.cleanups,
+        failed = state.failed_cleanups,
+        "dead-node cleanup on the helper thread"
+    );
 }
 
 /// A node for cleanups only (no signal handling, no cleanup of its own).
@@ -294,25 +307,6 @@ fn cleanup_node() -> Option<Node<Svc>> {
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<Svc>()
         .ok()
-}
-
-/// Removes the resources of dead nodes on a detached thread (see [`create_node`]).
-fn spawn_dead_node_cleanup() {
-    let spawned = std::thread::Builder::new()
-        .name("iceoryx2-cleanup".into())
-        .spawn(|| {
-            if let Some(node) = cleanup_node() {
-                let state = node.try_cleanup_dead_nodes();
-                tracing::debug!(
-                    cleaned = state.cleanups,
-                    failed = state.failed_cleanups,
-                    "dead-node cleanup on the helper thread"
-                );
-            }
-        });
-    if let Err(e) = spawned {
-        tracing::debug!("no dead-node cleanup thread: {e}");
-    }
 }
 
 /// Opens (or creates) a publish-subscribe service with the settings both sides must share.
@@ -511,7 +505,9 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
             }
             if attempt == 1 || !repaired.is_empty() {
                 let services = services.clone();
-                bounded_cleanup(move |n| crate::stale::cleanup_dead_nodes(n, &services));
+                bounded_cleanup(CLEANUP_WAIT, move |n| {
+                    crate::stale::cleanup_dead_nodes(n, &services)
+                });
             }
             match Self::open_once(node, role, names.clone(), tx, rx, tx_ev, rx_ev, wait) {
                 Err(IpcError::StaleService { service, .. }) if attempt < OPEN_ATTEMPTS => {
@@ -557,9 +553,7 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         // A port left by a dead holder is removed with it; a live holder keeps the run id.
         let publisher = match tx_service.publisher_builder().create() {
             Err(PubErr::ExceedsMaxSupportedPublishers) if holders(node, &tx_service).is_none() => {
-                bounded_cleanup(|n| {
-                    n.try_cleanup_dead_nodes();
-                });
+                bounded_cleanup(CLEANUP_WAIT, cleanup_all_dead_nodes);
                 tx_service.publisher_builder().create()
             }
             r => r,
@@ -570,9 +564,7 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         })?;
         let subscriber = match rx_service.subscriber_builder().create() {
             Err(SubErr::ExceedsMaxSupportedSubscribers) if holders(node, &rx_service).is_none() => {
-                bounded_cleanup(|n| {
-                    n.try_cleanup_dead_nodes();
-                });
+                bounded_cleanup(CLEANUP_WAIT, cleanup_all_dead_nodes);
                 rx_service.subscriber_builder().create()
             }
             r => r,
@@ -854,4 +846,50 @@ pub fn new_waitset() -> Result<WaitSet<Svc>, IpcError> {
 /// (its "no config file was loaded" warning is expected: we use the defaults).
 pub fn quiet_iceoryx2_logging() {
     set_log_level_from_env_or(LogLevel::Error);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::{mpsc, Arc};
+    use std::time::Instant;
+
+    #[test]
+    fn a_cleanup_is_waited_for_up_to_its_bound_and_never_longer() {
+        // One that finishes in time has done its work when the caller goes on.
+        let done = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&done);
+        bounded_cleanup(Duration::from_secs(20), move |_| {
+            flag.store(true, Ordering::SeqCst)
+        });
+        assert!(
+            done.load(Ordering::SeqCst),
+            "the cleanup was not waited for"
+        );
+
+        // One that hangs (as iceoryx2 0.10's can) holds the caller for its bound only, or not
+        // at all with a zero bound; both hang until released at the end.
+        let (release, hang) = mpsc::channel::<()>();
+        let (release_too, hang_too) = mpsc::channel::<()>();
+        let start = Instant::now();
+        bounded_cleanup(Duration::from_millis(200), move |_| {
+            let _ = hang.recv();
+        });
+        let waited = start.elapsed();
+        assert!(
+            waited >= Duration::from_millis(200) && waited < Duration::from_secs(5),
+            "waited {waited:?} for a hanging cleanup bounded at 200 ms"
+        );
+        let start = Instant::now();
+        bounded_cleanup(Duration::ZERO, move |_| {
+            let _ = hang_too.recv();
+        });
+        let waited = start.elapsed();
+        assert!(
+            waited < Duration::from_millis(150),
+            "waited {waited:?} for a cleanup that is never to be waited for"
+        );
+        drop((release, release_too));
+    }
 }
