@@ -13,9 +13,11 @@ fn run_id(tag: &str) -> String {
     format!("t-{tag}-{}", std::process::id())
 }
 
-fn plant(args: &[&str], scenario: &str, out: &Path) -> Command {
+/// `plant-service <subcommand> --run-id <run_id> <extra…> <scenario> --out <out>`, output piped.
+fn plant(subcommand: &str, run_id: &str, scenario: &str, out: &Path, extra: &[&str]) -> Command {
     let mut c = Command::new(binary("plant-service"));
-    c.args(args)
+    c.args([subcommand, "--run-id", run_id])
+        .args(extra)
         .arg(scenario_path(scenario))
         .arg("--out")
         .arg(out)
@@ -24,6 +26,7 @@ fn plant(args: &[&str], scenario: &str, out: &Path) -> Command {
     c
 }
 
+/// `controller-service <scenario> --run-id <run_id> --out <out> <extra…>`, output piped.
 fn controller(run_id: &str, scenario: &str, out: &Path, extra: &[&str]) -> Command {
     let mut c = Command::new(binary("controller-service"));
     c.arg(scenario_path(scenario))
@@ -34,6 +37,61 @@ fn controller(run_id: &str, scenario: &str, out: &Path, extra: &[&str]) -> Comma
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
     c
+}
+
+/// A plant `serve` writing to `out` and its controller writing to `out/controller`, both on
+/// run id `run_id`, started in that order.
+fn start_pair(
+    run_id: &str,
+    scenario: &str,
+    out: &Path,
+    plant_extra: &[&str],
+    controller_extra: &[&str],
+) -> (Child, Child) {
+    let p = plant("serve", run_id, scenario, out, plant_extra)
+        .spawn()
+        .unwrap();
+    let c = controller(run_id, scenario, &out.join("controller"), controller_extra)
+        .spawn()
+        .unwrap();
+    (p, c)
+}
+
+/// How both processes of a run ended.
+struct PairEnd {
+    plant: ExitStatus,
+    controller: ExitStatus,
+    plant_stderr: String,
+    controller_stderr: String,
+}
+
+impl PairEnd {
+    fn both_succeeded(&self) -> bool {
+        self.plant.success() && self.controller.success()
+    }
+}
+
+impl std::fmt::Display for PairEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "plant {:?} ({}), controller {:?} ({})",
+            self.plant, self.plant_stderr, self.controller, self.controller_stderr
+        )
+    }
+}
+
+/// Waits for the plant `p` and the controller `c` of `what` to exit, each within `limit` (see
+/// [`wait_within`]), and collects what they wrote to stderr.
+fn finish_pair(mut p: Child, mut c: Child, limit: Duration, what: &str) -> PairEnd {
+    let (plant, _) = wait_within(&mut p, limit, &format!("the plant of {what}"));
+    let (controller, _) = wait_within(&mut c, limit, &format!("the controller of {what}"));
+    PairEnd {
+        plant,
+        controller,
+        plant_stderr: stderr_of(p),
+        controller_stderr: stderr_of(c),
+    }
 }
 
 fn summary(dir: &Path) -> Value {
@@ -93,13 +151,9 @@ fn lockstep_matches_in_process_digest() {
     for name in ["ex4_3_1_two_layer_nn", "ex3_4_1_adaptive"] {
         let out = temp_dir(&format!("lockstep-{name}"));
         let id = run_id(&format!("ls-{name}"));
-        let result = plant(
-            &["launch", "--run-id", &id, "--peer-timeout", "5"],
-            name,
-            &out,
-        )
-        .output()
-        .unwrap();
+        let result = plant("launch", &id, name, &out, &["--peer-timeout", "5"])
+            .output()
+            .unwrap();
         assert!(
             result.status.success(),
             "{}",
@@ -136,17 +190,11 @@ fn either_start_order_works() {
         let name = "ex4_3_1_two_layer_nn";
         let start_plant = || {
             plant(
-                &[
-                    "serve",
-                    "--run-id",
-                    &id,
-                    "--duration",
-                    "2",
-                    "--peer-timeout",
-                    "5",
-                ],
+                "serve",
+                &id,
                 name,
                 &out,
+                &["--duration", "2", "--peer-timeout", "5"],
             )
             .spawn()
             .unwrap()
@@ -156,21 +204,18 @@ fn either_start_order_works() {
                 .spawn()
                 .unwrap()
         };
-        let (mut first, mut second) = if plant_first {
+        let (p, c) = if plant_first {
             let p = start_plant();
             std::thread::sleep(Duration::from_millis(300));
             (p, start_ctrl())
         } else {
             let c = start_ctrl();
             std::thread::sleep(Duration::from_millis(300));
-            (c, start_plant())
+            (start_plant(), c)
         };
-        let (a, _) = wait_within(&mut first, Duration::from_secs(60), "first process");
-        let (b, _) = wait_within(&mut second, Duration::from_secs(60), "second process");
-        assert!(
-            a.success() && b.success(),
-            "plant first: {plant_first}: {a:?} {b:?}"
-        );
+        let what = format!("the run with the plant first: {plant_first}");
+        let end = finish_pair(p, c, Duration::from_secs(60), &what);
+        assert!(end.both_succeeded(), "{what}: {end}");
         let s = summary(&out);
         assert_eq!(s["ended"], "completed");
         assert_eq!(s["steps"], 2000);
@@ -189,25 +234,14 @@ fn kill_one_side(kill_plant: bool) {
     let name = "ex4_3_1_two_layer_nn";
     // A generous silence timeout: a loaded CI machine must not end the run before the kill;
     // a killed peer is detected as a dead node within milliseconds anyway.
-    let mut p = plant(
-        &[
-            "serve",
-            "--run-id",
-            &id,
-            "--duration",
-            "3600",
-            "--peer-timeout",
-            "5",
-        ],
+    let (mut p, mut c) = start_pair(
+        &id,
         name,
         &out,
-    )
-    .spawn()
-    .unwrap();
+        &["--duration", "3600", "--peer-timeout", "5"],
+        &["--peer-timeout", "5"],
+    );
     let ctrl_out = out.join("controller");
-    let mut c = controller(&id, name, &ctrl_out, &["--peer-timeout", "5"])
-        .spawn()
-        .unwrap();
     // Let it run until both sides have done real work.
     std::thread::sleep(Duration::from_millis(800));
     let (victim, survivor, survivor_out) = if kill_plant {
@@ -242,32 +276,15 @@ fn kill_one_side(kill_plant: bool) {
 
     // A restart with the same run id right after the crash works without manual cleanup.
     let out2 = temp_dir(&format!("restart-{kill_plant}"));
-    let mut p = plant(
-        &[
-            "serve",
-            "--run-id",
-            &id,
-            "--duration",
-            "1",
-            "--peer-timeout",
-            "5",
-        ],
-        name,
-        &out2,
-    )
-    .spawn()
-    .unwrap();
-    let mut c = controller(
+    let (p, c) = start_pair(
         &id,
         name,
-        &out2.join("controller"),
+        &out2,
+        &["--duration", "1", "--peer-timeout", "5"],
         &["--peer-timeout", "5"],
-    )
-    .spawn()
-    .unwrap();
-    let (a, _) = wait_within(&mut p, Duration::from_secs(60), "restarted plant");
-    let (b, _) = wait_within(&mut c, Duration::from_secs(60), "restarted controller");
-    assert!(a.success() && b.success(), "restart: {a:?} {b:?}");
+    );
+    let end = finish_pair(p, c, Duration::from_secs(60), "the restart");
+    assert!(end.both_succeeded(), "restart: {end}");
     assert_eq!(summary(&out2)["ended"], "completed");
     std::fs::remove_dir_all(&out).ok();
     std::fs::remove_dir_all(&out2).ok();
@@ -288,24 +305,13 @@ fn silent_controller_is_noticed_within_the_peer_timeout() {
     let id = run_id("stop");
     let out = temp_dir("stop");
     let name = "ex4_3_1_two_layer_nn";
-    let mut p = plant(
-        &[
-            "serve",
-            "--run-id",
-            &id,
-            "--duration",
-            "3600",
-            "--peer-timeout",
-            "0.1",
-        ],
+    let (mut p, mut c) = start_pair(
+        &id,
         name,
         &out,
-    )
-    .spawn()
-    .unwrap();
-    let mut c = controller(&id, name, &out.join("controller"), &["--peer-timeout", "5"])
-        .spawn()
-        .unwrap();
+        &["--duration", "3600", "--peer-timeout", "0.1"],
+        &["--peer-timeout", "5"],
+    );
     std::thread::sleep(Duration::from_millis(800));
     // SAFETY: stops our own child process (it stays alive but silent).
     unsafe { libc::kill(c.id() as i32, libc::SIGSTOP) };
@@ -331,32 +337,20 @@ fn two_runs_side_by_side_do_not_cross_talk() {
     let a_id = run_id("side-a");
     let b_id = run_id("side-b");
     let mut a = plant(
-        &[
-            "launch",
-            "--run-id",
-            &a_id,
-            "--duration",
-            "3",
-            "--peer-timeout",
-            "5",
-        ],
+        "launch",
+        &a_id,
         "ex4_3_1_two_layer_nn",
         &a_out,
+        &["--duration", "3", "--peer-timeout", "5"],
     )
     .spawn()
     .unwrap();
     let mut b = plant(
-        &[
-            "launch",
-            "--run-id",
-            &b_id,
-            "--duration",
-            "3",
-            "--peer-timeout",
-            "5",
-        ],
+        "launch",
+        &b_id,
         "ex3_4_1_adaptive",
         &b_out,
+        &["--duration", "3", "--peer-timeout", "5"],
     )
     .spawn()
     .unwrap();
@@ -396,9 +390,11 @@ fn other_schema_version_is_refused_with_a_clear_error() {
     .unwrap();
     assert_eq!(line.trim(), "ready");
     let result = plant(
-        &["serve", "--run-id", &id, "--connect-timeout", "2"],
+        "serve",
+        &id,
         "ex4_3_1_two_layer_nn",
         &out,
+        &["--connect-timeout", "2"],
     )
     .output()
     .unwrap();
@@ -419,17 +415,11 @@ fn non_finite_torques_are_rejected_and_counted() {
     let id = run_id("nan");
     let out = temp_dir("nan");
     let mut p = plant(
-        &[
-            "serve",
-            "--run-id",
-            &id,
-            "--duration",
-            "1",
-            "--peer-timeout",
-            "5",
-        ],
+        "serve",
+        &id,
         "ex4_no_nn",
         &out,
+        &["--duration", "1", "--peer-timeout", "5"],
     )
     .spawn()
     .unwrap();
@@ -456,37 +446,20 @@ fn non_finite_torques_are_rejected_and_counted() {
 fn sigint_ends_both_sides_cleanly_with_outputs() {
     let id = run_id("sigint");
     let out = temp_dir("sigint");
-    let mut p = plant(
-        &[
-            "serve",
-            "--run-id",
-            &id,
-            "--duration",
-            "3600",
-            "--peer-timeout",
-            "5",
-        ],
-        "ex4_3_1_two_layer_nn",
-        &out,
-    )
-    .spawn()
-    .unwrap();
-    let ctrl_out = out.join("controller");
-    let mut c = controller(
+    let (p, c) = start_pair(
         &id,
         "ex4_3_1_two_layer_nn",
-        &ctrl_out,
+        &out,
+        &["--duration", "3600", "--peer-timeout", "5"],
         &["--peer-timeout", "5"],
-    )
-    .spawn()
-    .unwrap();
+    );
+    let ctrl_out = out.join("controller");
     std::thread::sleep(Duration::from_millis(800));
     // SAFETY: sends SIGINT to our own child process.
     unsafe { libc::kill(p.id() as i32, libc::SIGINT) };
-    let (ps, _) = wait_within(&mut p, Duration::from_secs(5), "plant");
-    let (cs, _) = wait_within(&mut c, Duration::from_secs(5), "controller");
-    assert_eq!(ps.code(), Some(130));
-    assert!(!cs.success());
+    let end = finish_pair(p, c, Duration::from_secs(5), "the interrupted run");
+    assert_eq!(end.plant.code(), Some(130), "{end}");
+    assert!(!end.controller.success(), "{end}");
     let s = summary(&out);
     assert_eq!(s["ended"], "interrupted (SIGINT/SIGTERM)");
     assert_valid_csv(&out, s["samples"].as_u64().unwrap());
@@ -504,10 +477,11 @@ fn realtime_run_completes_and_reports_latency() {
     let id = run_id("rt");
     let out = temp_dir("rt");
     let result = plant(
+        "launch",
+        &id,
+        "ex4_3_1_two_layer_nn",
+        &out,
         &[
-            "launch",
-            "--run-id",
-            &id,
             "--mode",
             "realtime",
             "--wait",
@@ -517,8 +491,6 @@ fn realtime_run_completes_and_reports_latency() {
             "--peer-timeout",
             "2",
         ],
-        "ex4_3_1_two_layer_nn",
-        &out,
     )
     .output()
     .unwrap();
@@ -554,16 +526,18 @@ fn realtime_run_completes_and_reports_latency() {
 #[test]
 fn bad_run_id_and_missing_peer_are_reported() {
     let out = temp_dir("badid");
-    let r = plant(&["serve", "--run-id", "has space"], "ex4_no_nn", &out)
+    let r = plant("serve", "has space", "ex4_no_nn", &out, &[])
         .output()
         .unwrap();
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("invalid run id"));
     let id = run_id("lonely");
     let r = plant(
-        &["serve", "--run-id", &id, "--connect-timeout", "0.3"],
+        "serve",
+        &id,
         "ex4_no_nn",
         &out,
+        &["--connect-timeout", "0.3"],
     )
     .output()
     .unwrap();
@@ -603,9 +577,7 @@ fn startup_kills_never_poison(tries: u32) {
         let out = temp_dir(&format!("startup-{i}"));
         let kill_plant = i % 2 == 0;
         let mut victim = if kill_plant {
-            plant(&["serve", "--run-id", &id], name, &out)
-                .spawn()
-                .unwrap()
+            plant("serve", &id, name, &out, &[]).spawn().unwrap()
         } else {
             controller(&id, name, &out.join("controller"), &[])
                 .spawn()
@@ -614,44 +586,23 @@ fn startup_kills_never_poison(tries: u32) {
         std::thread::sleep(at);
         victim.kill().unwrap(); // SIGKILL
         victim.wait().unwrap();
-        let mut p = plant(
-            &[
-                "serve",
-                "--run-id",
-                &id,
-                "--duration",
-                "0.2",
-                "--connect-timeout",
-                "20",
-            ],
-            name,
-            &out,
-        )
-        .spawn()
-        .unwrap();
-        let mut c = controller(
+        let (p, c) = start_pair(
             &id,
             name,
-            &out.join("controller"),
+            &out,
+            &["--duration", "0.2", "--connect-timeout", "20"],
             &["--connect-timeout", "20"],
-        )
-        .spawn()
-        .unwrap();
-        let (a, _) = wait_within(
-            &mut p,
-            Duration::from_secs(60),
-            "plant after a start-up kill",
         );
-        let (b, _) = wait_within(
-            &mut c,
+        let end = finish_pair(
+            p,
+            c,
             Duration::from_secs(60),
-            "controller after a start-up kill",
+            "a start after a start-up kill",
         );
         let who = if kill_plant { "plant" } else { "controller" };
         assert!(
-            a.success() && b.success(),
-            "run id {id} poisoned by a kill of the {who} after {at:?}: plant {a:?} ({}), controller {b:?}",
-            stderr_of(p)
+            end.both_succeeded(),
+            "run id {id} poisoned by a kill of the {who} after {at:?}: {end}"
         );
         assert_eq!(summary(&out)["ended"], "completed");
         std::fs::remove_dir_all(&out).ok();
@@ -684,12 +635,7 @@ fn both_sides_frozen_for_300ms_complete_with_the_same_digest() {
         let id = run_id(&format!("freeze-{i}"));
         let out = temp_dir(&format!("freeze-{i}"));
         // The default peer timeout (0.1 s): a stall of both must not count as silence.
-        let mut p = plant(&["serve", "--run-id", &id, "--duration", "100"], name, &out)
-            .spawn()
-            .unwrap();
-        let mut c = controller(&id, name, &out.join("controller"), &[])
-            .spawn()
-            .unwrap();
+        let (mut p, c) = start_pair(&id, name, &out, &["--duration", "100"], &[]);
         wait_until_recording(&out, 64 * 1024, &mut p);
         // SAFETY: stops and continues our own child processes.
         unsafe {
@@ -701,14 +647,9 @@ fn both_sides_frozen_for_300ms_complete_with_the_same_digest() {
             libc::kill(p.id() as i32, libc::SIGCONT);
             libc::kill(c.id() as i32, libc::SIGCONT);
         }
-        let (a, _) = wait_within(&mut p, Duration::from_secs(120), "frozen plant");
-        let (b, _) = wait_within(&mut c, Duration::from_secs(120), "frozen controller");
+        let end = finish_pair(p, c, Duration::from_secs(120), "a frozen run");
         let s = summary(&out);
-        assert!(
-            a.success() && b.success(),
-            "run {i}: plant {a:?}, controller {b:?}: {}",
-            s["ended"]
-        );
+        assert!(end.both_succeeded(), "run {i}: {end}: {}", s["ended"]);
         assert_eq!(s["ended"], "completed", "run {i}");
         assert_eq!(s["trajectory_digest"], expected.as_str(), "run {i}");
         assert_eq!(
@@ -725,24 +666,13 @@ fn second_controller_on_a_run_id_is_refused() {
     let id = run_id("second-ctrl");
     let out = temp_dir("second-ctrl");
     let name = "ex4_3_1_two_layer_nn";
-    let mut p = plant(
-        &[
-            "serve",
-            "--run-id",
-            &id,
-            "--duration",
-            "3600",
-            "--peer-timeout",
-            "5",
-        ],
+    let (mut p, c) = start_pair(
+        &id,
         name,
         &out,
-    )
-    .spawn()
-    .unwrap();
-    let mut c = controller(&id, name, &out.join("controller"), &["--peer-timeout", "5"])
-        .spawn()
-        .unwrap();
+        &["--duration", "3600", "--peer-timeout", "5"],
+        &["--peer-timeout", "5"],
+    );
     wait_until_recording(&out, 64 * 1024, &mut p);
     let second = controller(&id, name, &out.join("second"), &["--connect-timeout", "2"])
         .output()
@@ -757,9 +687,8 @@ fn second_controller_on_a_run_id_is_refused() {
     // The first pair is unaffected and ends cleanly.
     // SAFETY: sends SIGINT to our own child process.
     unsafe { libc::kill(p.id() as i32, libc::SIGINT) };
-    let (ps, _) = wait_within(&mut p, Duration::from_secs(10), "plant");
-    wait_within(&mut c, Duration::from_secs(10), "controller");
-    assert_eq!(ps.code(), Some(130));
+    let end = finish_pair(p, c, Duration::from_secs(10), "the first pair");
+    assert_eq!(end.plant.code(), Some(130), "{end}");
     assert_eq!(summary(&out)["stale_messages"], 0);
     std::fs::remove_dir_all(&out).ok();
 }
@@ -769,13 +698,9 @@ fn second_plant_on_a_run_id_is_refused() {
     let id = run_id("second-plant");
     let out = temp_dir("second-plant");
     let name = "ex4_no_nn";
-    let mut first = plant(
-        &["serve", "--run-id", &id, "--connect-timeout", "30"],
-        name,
-        &out,
-    )
-    .spawn()
-    .unwrap();
+    let mut first = plant("serve", &id, name, &out, &["--connect-timeout", "30"])
+        .spawn()
+        .unwrap();
     // The second plant starts only once the first holds the run id: it logs its wait for the
     // controller after its ports exist (started earlier, the second would simply be first).
     {
@@ -796,9 +721,11 @@ fn second_plant_on_a_run_id_is_refused() {
             .expect("the first plant never waited for its controller");
     }
     let second = plant(
-        &["serve", "--run-id", &id, "--connect-timeout", "0.5"],
+        "serve",
+        &id,
         name,
         &out.join("second"),
+        &["--connect-timeout", "0.5"],
     )
     .output()
     .unwrap();
