@@ -63,7 +63,8 @@ pub enum ModelError {
     /// A decoded model state whose content is inconsistent (e.g. a wrong length).
     #[error("invalid state: {0}")]
     InvalidState(String),
-    /// A controller's learned state refused by the law (kind, version, dimensions, finiteness).
-    #[error("learned state: {0}")]
-    LearnedState(#[from] controller_service::StateError),
+    /// A saved state (a controller's learned values, a plant's state vector) refused by its
+    /// owner: kind, version, dimensions, finiteness.
+    #[error("{0}")]
+    SavedState(#[from] shared_types::StateError),
 }

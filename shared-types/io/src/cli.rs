@@ -57,6 +57,17 @@ pub fn parse_seconds(s: &str) -> Result<std::time::Duration, String> {
     }
 }
 
+/// tracing to stderr, filtered by RUST_LOG (default `info`).
+pub fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .try_init();
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -87,15 +98,4 @@ mod tests {
         );
         assert!(parse_seconds("0").is_err() && parse_seconds("-1s").is_err());
     }
-}
-
-/// tracing to stderr, filtered by RUST_LOG (default `info`).
-pub fn init_logging() {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .with_target(false)
-        .try_init();
 }
