@@ -33,6 +33,7 @@ pub mod nn_known_g;
 pub mod nn_unknown_g;
 pub mod no_nn;
 pub mod open_loop;
+pub mod partitioned_nn;
 pub mod pd_gravity;
 #[cfg(feature = "process")]
 pub mod process;
@@ -106,6 +107,7 @@ pub enum ArmController {
     RobustSaturation(robust_saturation::RobustSaturation),
     Flnn(Box<functional_link_nn::FunctionalLinkNn>),
     TwoLayerNn(Box<two_layer_nn::TwoLayerNn>),
+    PartitionedNn(Box<partitioned_nn::PartitionedNn>),
     NoNn(no_nn::NoNn),
 }
 
@@ -120,6 +122,7 @@ macro_rules! dispatch {
             ArmController::RobustSaturation($c) => $e,
             ArmController::Flnn($c) => $e,
             ArmController::TwoLayerNn($c) => $e,
+            ArmController::PartitionedNn($c) => $e,
             ArmController::NoNn($c) => $e,
         }
     };
@@ -187,7 +190,19 @@ impl ArmController {
                 ))
             }
             ControllerConfig::Flnn(c) => {
-                ArmController::Flnn(Box::new(functional_link_nn::FunctionalLinkNn::try_from(c)?))
+                let mut law = functional_link_nn::FunctionalLinkNn::try_from(c)?;
+                if c.basis == shared_types::config::FlnnBasis::Exact {
+                    // Diagnostic only: the weight error against the plant's own ideal weights.
+                    law.ideal = Some(functional_link_nn::exact_basis_weights(
+                        plant_model,
+                        [0.0; 2],
+                        [0.0; 2],
+                    ));
+                }
+                ArmController::Flnn(Box::new(law))
+            }
+            ControllerConfig::PartitionedNn(c) => {
+                ArmController::PartitionedNn(Box::new(partitioned_nn::PartitionedNn::try_from(c)?))
             }
             ControllerConfig::TwoLayerNn(c) => {
                 ArmController::TwoLayerNn(Box::new(two_layer_nn::TwoLayerNn::try_from(c)?))
@@ -225,6 +240,7 @@ pub enum ArmLearned {
     RobustSaturation(f64),
     Flnn(Box<functional_link_nn::FlnnLearned>),
     TwoLayerNn(Box<two_layer_nn::TwoLayerLearned>),
+    PartitionedNn(Box<partitioned_nn::PartitionedLearned>),
     NoNn(f64),
 }
 
@@ -288,6 +304,7 @@ learned_dispatch!(
     RobustSaturation,
     Flnn,
     TwoLayerNn,
+    PartitionedNn,
     NoNn
 );
 
@@ -318,6 +335,7 @@ impl ArmController {
             ArmController::RobustSaturation(_) => "robust_saturation",
             ArmController::Flnn(_) => "flnn",
             ArmController::TwoLayerNn(_) => "two_layer_nn",
+            ArmController::PartitionedNn(_) => "partitioned_nn",
             ArmController::NoNn(_) => "no_nn",
         }
     }

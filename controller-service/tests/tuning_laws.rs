@@ -370,11 +370,19 @@ fn nn_input(s: &ArmSample) -> DVector<f64> {
 fn check_flnn(tuning: FlnnTuning, basis: FlnnBasis, seed: u64) {
     let mut rng = Rng::new(seed);
     for k in 0..SAMPLES {
+        let (kv, lambda, f, kappa) = (
+            rng.u(1.0, 50.0),
+            rng.u(0.5, 10.0),
+            rng.u(0.5, 50.0),
+            rng.u(0.01, 1.0),
+        );
+        // One F for every row, as Tables 4.2.1 / 4.2.2 print it.
         let gains = FlnnGains {
-            kv: rng.u(1.0, 50.0),
-            lambda: rng.u(0.5, 10.0),
-            f: rng.u(0.5, 50.0),
-            kappa: rng.u(0.01, 1.0),
+            kv,
+            lambda,
+            f,
+            f_g: f,
+            kappa,
         };
         let hidden = [1, 5, 10, 33, MAX_HIDDEN][k % 5];
         let mut c = FunctionalLinkNn::new(gains, tuning, basis, hidden, rng.seed());
@@ -489,6 +497,7 @@ fn flnn_physics_basis_represents_the_arm_function_exactly_with_the_closed_form_w
             kv: 0.0,
             lambda,
             f: 1.0,
+            f_g: 1.0,
             kappa: 0.0,
         };
         let mut c = FunctionalLinkNn::new(gains, FlnnTuning::Backprop, FlnnBasis::Physics, 0, 0);

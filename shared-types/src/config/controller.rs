@@ -42,6 +42,21 @@ pub enum FlnnBasis {
     Physics,
     /// A fixed random sigmoid layer σ(V₀ᵀ x) (V₀ drawn from `seed`), plus a bias.
     RandomSigmoid,
+    /// §4.4.3: the 13-function regression basis of the equation sheet, in which the arm's
+    /// f(x) = Wᵀφ(x) holds exactly for a constant W known in closed form (no bias term).
+    Exact,
+}
+
+/// Input preprocessing of the partitioned NN's subnets (§4.4.2, a **[rec]** of the sheet).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preprocessing {
+    /// §4.4.2: a revolute joint angle q_i enters as (cos q_i, sin q_i); velocities as they are;
+    /// sgn q̇_i is added for the friction subnet.
+    #[default]
+    Trig,
+    /// No preprocessing: the subnets see q and q̇ themselves.
+    Raw,
 }
 
 /// Weight tuning of the two-layer net.
@@ -226,6 +241,10 @@ pub struct FlnnConfig {
     pub kv: f64,
     pub lambda: f64,
     pub f: f64,
+    /// F_G for the basis functions that are not products with ζ (physics and exact bases;
+    /// default: `f`).
+    #[serde(default)]
+    pub f_g: Option<f64>,
     #[serde(default)]
     pub kappa: f64,
     #[serde(default)]
@@ -262,6 +281,49 @@ pub struct TwoLayerNnConfig {
     #[serde(default = "d_seed")]
     pub seed: u64,
     #[serde(default = "d_init_scale")]
+    pub init_scale: f64,
+}
+
+fn d_subnet_hidden() -> usize {
+    6
+}
+
+/// Most sigmoid neurons of one partitioned-NN subnet (the basis is statically sized).
+pub const MAX_SUBNET_HIDDEN: usize = 16;
+
+/// §4.4 partitioned NN: subnets for M(q)ζ1, Vm(q,q̇)ζ2, G(q), F(q̇), each a one-layer net with
+/// a fixed sigmoid layer on the preprocessed inputs, which together are one functional-link
+/// net with the Kronecker-product basis, tuned by the whole-net law of Table 4.2.1 / 4.2.2.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PartitionedNnConfig {
+    pub kv: f64,
+    pub lambda: f64,
+    /// F = f I for the M ζ1 and Vm ζ2 subnets.
+    pub f: f64,
+    /// F_G = f_g I for the G and F subnets (default: `f`).
+    #[serde(default)]
+    pub f_g: Option<f64>,
+    #[serde(default)]
+    pub kappa: f64,
+    #[serde(default)]
+    pub tuning: FlnnTuning,
+    #[serde(default)]
+    pub preprocessing: Preprocessing,
+    /// Sigmoid neurons of the M subnet (default 6).
+    #[serde(default = "d_subnet_hidden")]
+    pub hidden_m: usize,
+    /// Sigmoid neurons of the Vm subnet (default 6).
+    #[serde(default = "d_subnet_hidden")]
+    pub hidden_v: usize,
+    /// Sigmoid neurons of the G subnet (default 6).
+    #[serde(default = "d_subnet_hidden")]
+    pub hidden_g: usize,
+    /// Seed of the fixed first layers.
+    #[serde(default = "d_seed")]
+    pub seed: u64,
+    /// Half width of the uniform fixed first layers (default 1).
+    #[serde(default = "d_one_f")]
     pub init_scale: f64,
 }
 
@@ -393,6 +455,8 @@ controller_kinds! {
     Flnn(FlnnConfig) = "flnn" on ARM;
     /// Tables 4.3.1 / 4.3.2 / 4.3.3.
     TwoLayerNn(TwoLayerNnConfig) = "two_layer_nn" on ARM;
+    /// §4.4 partitioned NN.
+    PartitionedNn(PartitionedNnConfig) = "partitioned_nn" on ARM;
     /// The ch. 4 baseline τ = Kv r.
     NoNn(NoNnConfig) = "no_nn" on ARM;
     /// Open loop (ch. 2/6 plants).
@@ -434,6 +498,7 @@ impl ControllerConfig {
             ControllerConfig::RobustSaturation(c) => c.validate(v),
             ControllerConfig::Flnn(c) => c.validate(v),
             ControllerConfig::TwoLayerNn(c) => c.validate(v),
+            ControllerConfig::PartitionedNn(c) => c.validate(v),
             ControllerConfig::NoNn(c) => c.validate(v),
             ControllerConfig::OpenLoop(c) => c.validate(v, ctx),
             ControllerConfig::FeedbackLinearization(c) => c.validate(v),
@@ -507,6 +572,16 @@ impl FlnnConfig {
         v.positive("controller.kv", self.kv)?;
         v.positive("controller.lambda", self.lambda)?;
         v.positive("controller.f", self.f)?;
+        if let Some(f_g) = self.f_g {
+            v.positive("controller.f_g", f_g)?;
+            if self.basis == FlnnBasis::RandomSigmoid {
+                return Err(v.err(
+                    "controller.f_g",
+                    f_g,
+                    "is for the physics and exact bases (basis = \"random_sigmoid\" has one F)",
+                ));
+            }
+        }
         v.nonneg("controller.kappa", self.kappa)?;
         if self.tuning == FlnnTuning::Emod && self.kappa <= 0.0 {
             return Err(v.err(
@@ -522,12 +597,12 @@ impl FlnnConfig {
                 "basis = \"random_sigmoid\" needs the number of neurons",
             )),
             (FlnnBasis::RandomSigmoid, Some(h)) => v.hidden("controller.hidden", h),
-            (FlnnBasis::Physics, Some(h)) => Err(v.err(
+            (FlnnBasis::Physics | FlnnBasis::Exact, Some(h)) => Err(v.err(
                 "controller.hidden",
                 h,
-                "the physics basis has a fixed size; `hidden` is for basis = \"random_sigmoid\"",
+                "the physics and exact bases have a fixed size; `hidden` is for basis = \"random_sigmoid\"",
             )),
-            (FlnnBasis::Physics, None) => Ok(()),
+            (FlnnBasis::Physics | FlnnBasis::Exact, None) => Ok(()),
         }
     }
 }
@@ -549,6 +624,40 @@ impl TwoLayerNnConfig {
                 self.kappa,
                 "must be > 0 for the augmented tunings (Tables 4.3.2, 4.3.3)",
             ));
+        }
+        Ok(())
+    }
+}
+
+impl PartitionedNnConfig {
+    fn validate(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        v.positive("controller.kv", self.kv)?;
+        v.positive("controller.lambda", self.lambda)?;
+        v.positive("controller.f", self.f)?;
+        if let Some(f_g) = self.f_g {
+            v.positive("controller.f_g", f_g)?;
+        }
+        v.nonneg("controller.kappa", self.kappa)?;
+        v.nonneg("controller.init_scale", self.init_scale)?;
+        if self.tuning == FlnnTuning::Emod && self.kappa <= 0.0 {
+            return Err(v.err(
+                "controller.kappa",
+                self.kappa,
+                "must be > 0 with tuning = \"emod\" (Table 4.2.2)",
+            ));
+        }
+        for (key, h) in [
+            ("controller.hidden_m", self.hidden_m),
+            ("controller.hidden_v", self.hidden_v),
+            ("controller.hidden_g", self.hidden_g),
+        ] {
+            if h > MAX_SUBNET_HIDDEN {
+                return Err(v.err(
+                    key,
+                    h,
+                    &format!("must be in 0..={MAX_SUBNET_HIDDEN} (0: the subnet is its bias only)"),
+                ));
+            }
         }
         Ok(())
     }
@@ -703,6 +812,7 @@ pub const ARM_NUMERIC_KEYS: &[(&str, &[&str])] = &[
             "init_scale",
         ],
     ),
+    ("partitioned_nn", &["kv", "lambda", "f", "kappa"]),
     ("no_nn", &["kv", "lambda"]),
 ];
 
@@ -791,6 +901,10 @@ impl ControllerConfig {
             (C::TwoLayerNn(c), "kz") => &mut c.kz,
             (C::TwoLayerNn(c), "zb") => &mut c.zb,
             (C::TwoLayerNn(c), "init_scale") => &mut c.init_scale,
+            (C::PartitionedNn(c), "kv") => &mut c.kv,
+            (C::PartitionedNn(c), "lambda") => &mut c.lambda,
+            (C::PartitionedNn(c), "f") => &mut c.f,
+            (C::PartitionedNn(c), "kappa") => &mut c.kappa,
             (C::NoNn(c), "kv") => &mut c.kv,
             (C::NoNn(c), "lambda") => &mut c.lambda,
             _ => return None,
@@ -924,6 +1038,7 @@ impl ControllerConfig {
                 kv: need("kv")?,
                 lambda: need("lambda")?,
                 f: need("f")?,
+                f_g: None,
                 kappa: or("kappa", 0.0),
                 tuning: FlnnTuning::default(),
                 basis: if value("hidden").is_some() {
@@ -948,6 +1063,20 @@ impl ControllerConfig {
                 init: WeightInit::default(),
                 seed: d_seed(),
                 init_scale: or("init_scale", d_init_scale()),
+            }),
+            "partitioned_nn" => ControllerConfig::PartitionedNn(PartitionedNnConfig {
+                kv: need("kv")?,
+                lambda: need("lambda")?,
+                f: need("f")?,
+                f_g: None,
+                kappa: or("kappa", 0.0),
+                tuning: FlnnTuning::default(),
+                preprocessing: Preprocessing::default(),
+                hidden_m: d_subnet_hidden(),
+                hidden_v: d_subnet_hidden(),
+                hidden_g: d_subnet_hidden(),
+                seed: d_seed(),
+                init_scale: d_one_f(),
             }),
             _ => ControllerConfig::NoNn(NoNnConfig {
                 kv: need("kv")?,

@@ -31,6 +31,10 @@
 //! | `controller.init` (NN) | `"deterministic"` |
 //! | `controller.seed` / `init_scale` (NN, `init = "random"`) | 1 / 0.1 |
 //! | `controller.ideal_w_law` (Table 4.3.1) | `"sheet"` |
+//! | `controller.tuning` (partitioned NN) | `"backprop"` (Table 4.2.1) |
+//! | `controller.preprocessing` (partitioned NN) | `"trig"` (§4.4.2) |
+//! | `controller.hidden_m`, `hidden_v`, `hidden_g` (partitioned NN) | 6, 6, 6 |
+//! | `controller.seed` / `init_scale` (partitioned NN) | 1 / 1.0 |
 
 mod controller;
 mod parse;
