@@ -39,6 +39,12 @@ fn bench_controller(c: &mut Criterion, label: &str, name: &str) {
 fn benches(c: &mut Criterion) {
     bench_controller(c, "two_layer_nn_step_L10 (ex4_3_1)", "ex4_3_1_two_layer_nn");
     bench_controller(c, "flnn_step (ex4_2_1)", "ex4_2_1_flnn");
+    bench_controller(
+        c,
+        "partitioned_nn_step (ex4_4, L = 6 per subnet)",
+        "ex4_4_partitioned_nn",
+    );
+    bench_controller(c, "flnn_exact_basis_step (ex4_4)", "ex4_4_flnn_exact_basis");
     bench_controller(c, "adaptive_step (ex3_4_1)", "ex3_4_1_adaptive");
     bench_controller(
         c,

@@ -129,6 +129,34 @@ fn lockstep_matches_in_process_digest() {
 }
 
 #[test]
+fn partitioned_nn_lockstep_matches_in_process_digest() {
+    // §4.4 over iceoryx2, with its own run id.
+    let name = "ex4_4_partitioned_nn";
+    let out = temp_dir("lockstep-partitioned");
+    let id = run_id("ls-partitioned-nn");
+    let result = plant(
+        &["launch", "--run-id", &id, "--peer-timeout", "5"],
+        name,
+        &out,
+    )
+    .output()
+    .unwrap();
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let expected = simulate_digest(name);
+    assert_eq!(summary(&out)["ended"], "completed");
+    assert_eq!(summary(&out)["trajectory_digest"], expected.as_str());
+    assert_eq!(
+        summary(&out.join("controller"))["trajectory_digest"],
+        expected.as_str()
+    );
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
 fn either_start_order_works() {
     for plant_first in [true, false] {
         let out = temp_dir(&format!("order-{plant_first}"));
