@@ -59,6 +59,12 @@ fn restored_adaptive_and_pid_continue_bit_for_bit() {
 }
 
 #[test]
+fn restored_partitioned_nn_and_exact_basis_flnn_continue_bit_for_bit() {
+    continues_bit_for_bit("ex4_4_partitioned_nn", 4);
+    continues_bit_for_bit("ex4_4_flnn_exact_basis", 4);
+}
+
+#[test]
 fn restored_table_6_3_1_controller_continues_bit_for_bit() {
     continues_bit_for_bit("ex6_3_1_van_der_pol", 2);
     continues_bit_for_bit("ex2_4_1_feedback_linearization", 3);

@@ -358,6 +358,33 @@ fn physics_basis(s: &ArmSample, lambda: f64) -> DVector<f64> {
     ])
 }
 
+/// The §4.4.3 exact basis in the sheet's order (13 functions, no bias).
+fn exact_basis(s: &ArmSample, lambda: f64) -> DVector<f64> {
+    let (z1, z2) = zetas(s, lambda);
+    let (c1, c2, s2, c12) = (
+        s.q[0].cos(),
+        s.q[1].cos(),
+        s.q[1].sin(),
+        (s.q[0] + s.q[1]).cos(),
+    );
+    let (dq1, dq2) = (s.dq[0], s.dq[1]);
+    DVector::from_vec(vec![
+        z1[0],
+        z1[1],
+        c2 * z1[0],
+        c2 * z1[1],
+        s2 * dq2 * z2[0],
+        s2 * (dq1 + dq2) * z2[1],
+        s2 * dq1 * z2[0],
+        c1,
+        c12,
+        dq1,
+        dq2,
+        dq1.signum(),
+        dq2.signum(),
+    ])
+}
+
 /// NN input x = [1, eᵀ, ėᵀ, q_dᵀ, q̇_dᵀ, q̈_dᵀ]ᵀ (ch. 4, [lit]).
 fn nn_input(s: &ArmSample) -> DVector<f64> {
     let e = s.qd - s.q;
@@ -376,12 +403,18 @@ fn check_flnn(tuning: FlnnTuning, basis: FlnnBasis, seed: u64) {
             rng.u(0.5, 50.0),
             rng.u(0.01, 1.0),
         );
-        // One F for every row, as Tables 4.2.1 / 4.2.2 print it.
+        // One F for every row, as Tables 4.2.1 / 4.2.2 print it; the exact basis is checked
+        // with a separate F_G on its 6 rows that are not products with ζ.
+        let f_g = if basis == FlnnBasis::Exact {
+            2.5 * f
+        } else {
+            f
+        };
         let gains = FlnnGains {
             kv,
             lambda,
             f,
-            f_g: f,
+            f_g,
             kappa,
         };
         let hidden = [1, 5, 10, 33, MAX_HIDDEN][k % 5];
@@ -389,6 +422,7 @@ fn check_flnn(tuning: FlnnTuning, basis: FlnnBasis, seed: u64) {
         let s = random_sample(&mut rng);
         let phi = match basis {
             FlnnBasis::Physics => physics_basis(&s, gains.lambda),
+            FlnnBasis::Exact => exact_basis(&s, gains.lambda),
             FlnnBasis::RandomSigmoid => {
                 // φ = [1; σ(V₀ᵀ x)] with the fixed first layer V₀ (module docs).
                 let v0 = c.basis_first_layer();
@@ -422,7 +456,13 @@ fn check_flnn(tuning: FlnnTuning, basis: FlnnBasis, seed: u64) {
         let scale = nn.norm() + gains.kv * rn + 1.0;
         assert_close("FLNN τ", k, tau.as_slice(), tau_want.as_slice(), scale);
 
-        let f = DMatrix::<f64>::identity(n, n) * gains.f;
+        // F on the first 7 rows (products with ζ), F_G on the rest (physics, exact bases).
+        let f = DMatrix::<f64>::from_fn(n, n, |i, j| match (i == j, i < 7) {
+            (false, _) => 0.0,
+            (true, true) => gains.f,
+            (true, false) if basis == FlnnBasis::RandomSigmoid => gains.f,
+            (true, false) => gains.f_g,
+        });
         // Table 4.2.1: Ẇ = F φ rᵀ.
         let backprop = &f * &phi * r.transpose();
         // Table 4.2.2 adds the e-modification −κ F ‖r‖ W.
@@ -461,6 +501,12 @@ fn flnn_emod_torque_and_weight_rates_match_table_4_2_2_physics_basis() {
 #[test]
 fn flnn_emod_torque_and_weight_rates_match_table_4_2_2_random_sigmoid_basis() {
     check_flnn(FlnnTuning::Emod, FlnnBasis::RandomSigmoid, 304);
+}
+
+#[test]
+fn flnn_torque_and_weight_rates_match_tables_4_2_1_and_4_2_2_exact_basis_with_f_g() {
+    check_flnn(FlnnTuning::Backprop, FlnnBasis::Exact, 306);
+    check_flnn(FlnnTuning::Emod, FlnnBasis::Exact, 307);
 }
 
 /// The module's claim: f(x) = M ζ1 + Vm ζ2 + G + F_v q̇ + F_c sgn q̇ is exactly Wᵀφ for a constant

@@ -236,7 +236,7 @@ pub static VARIABLES: [VariableDesc; var::HIDDEN + 1] = [
         ..VariableDesc::new("scenario", K::String, C::Parameter, V::Fixed, Start::String(DEFAULT_SCENARIO))
     },
     VariableDesc {
-        description: "Controller kind overriding the scenario's (pd_computed_torque, pid_computed_torque, pd_gravity, independent_joint_pd, adaptive, robust_saturation, flnn, two_layer_nn, no_nn); empty = the scenario's",
+        description: "Controller kind overriding the scenario's (pd_computed_torque, pid_computed_torque, pd_gravity, independent_joint_pd, adaptive, robust_saturation, flnn, two_layer_nn, partitioned_nn, no_nn); empty = the scenario's",
         ..VariableDesc::new("controller", K::String, C::Parameter, V::Fixed, Start::String(""))
     },
     VariableDesc {
