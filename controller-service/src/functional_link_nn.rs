@@ -262,26 +262,12 @@ impl FunctionalLinkNn {
     fn evaluate_basis(&mut self, s: &ArmSample) {
         match self.basis {
             FlnnBasis::Physics => {
-                let (z1, z2) = zetas(s, self.gains.lambda);
-                let (s2, c2) = s.q[1].sin_cos();
-                let c1 = s.q[0].cos();
-                let c12 = (s.q[0] + s.q[1]).cos();
-                let (dq1, dq2) = (s.dq[0], s.dq[1]);
+                // The same functions as the exact basis (the same arithmetic, so the same
+                // bits) in the physics order, plus the bias.
+                let e = exact_basis(s, self.gains.lambda);
                 let b = [
-                    z1[0],
-                    z1[1],
-                    c2 * z1[0],
-                    c2 * z1[1],
-                    s2 * dq1 * z2[0],
-                    s2 * dq2 * z2[0],
-                    s2 * (dq1 + dq2) * z2[1],
-                    c1,
-                    c12,
-                    dq1,
-                    dq2,
-                    sgn(dq1),
-                    sgn(dq2),
-                    1.0,
+                    e[0], e[1], e[2], e[3], e[6], e[4], e[5], e[7], e[8], e[9], e[10], e[11],
+                    e[12], 1.0,
                 ];
                 self.phi
                     .fixed_rows_mut::<PHYSICS_BASIS_LEN>(0)

@@ -90,7 +90,12 @@ fn assert_valid_csv(dir: &Path, rows: u64) {
 
 #[test]
 fn lockstep_matches_in_process_digest() {
-    for name in ["ex4_3_1_two_layer_nn", "ex3_4_1_adaptive"] {
+    // Each scenario on its own run id (§4.4's partitioned NN included).
+    for name in [
+        "ex4_3_1_two_layer_nn",
+        "ex3_4_1_adaptive",
+        "ex4_4_partitioned_nn",
+    ] {
         let out = temp_dir(&format!("lockstep-{name}"));
         let id = run_id(&format!("ls-{name}"));
         let result = plant(
@@ -126,34 +131,6 @@ fn lockstep_matches_in_process_digest() {
         assert!(out.join("tracking.png").exists());
         std::fs::remove_dir_all(&out).ok();
     }
-}
-
-#[test]
-fn partitioned_nn_lockstep_matches_in_process_digest() {
-    // §4.4 over iceoryx2, with its own run id.
-    let name = "ex4_4_partitioned_nn";
-    let out = temp_dir("lockstep-partitioned");
-    let id = run_id("ls-partitioned-nn");
-    let result = plant(
-        &["launch", "--run-id", &id, "--peer-timeout", "5"],
-        name,
-        &out,
-    )
-    .output()
-    .unwrap();
-    assert!(
-        result.status.success(),
-        "{}",
-        String::from_utf8_lossy(&result.stderr)
-    );
-    let expected = simulate_digest(name);
-    assert_eq!(summary(&out)["ended"], "completed");
-    assert_eq!(summary(&out)["trajectory_digest"], expected.as_str());
-    assert_eq!(
-        summary(&out.join("controller"))["trajectory_digest"],
-        expected.as_str()
-    );
-    std::fs::remove_dir_all(&out).ok();
 }
 
 #[test]
