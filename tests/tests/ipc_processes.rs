@@ -148,7 +148,12 @@ fn assert_valid_csv(dir: &Path, rows: u64) {
 
 #[test]
 fn lockstep_matches_in_process_digest() {
-    for name in ["ex4_3_1_two_layer_nn", "ex3_4_1_adaptive"] {
+    // Each scenario on its own run id (§4.4's partitioned NN included).
+    for name in [
+        "ex4_3_1_two_layer_nn",
+        "ex3_4_1_adaptive",
+        "ex4_4_partitioned_nn",
+    ] {
         let out = temp_dir(&format!("lockstep-{name}"));
         let id = run_id(&format!("ls-{name}"));
         let result = plant("launch", &id, name, &out, &["--peer-timeout", "5"])
