@@ -25,6 +25,18 @@ pub use nn_controller::NnController;
 pub use two_link_arm::TwoLinkArmFmu;
 pub use van_der_pol::VanDerPolFmu;
 
+/// Refuses a restored FMU state that holds a non-finite number: NaN or infinity may not reach a
+/// plant's integrator or a controller through a state blob any more than through a Set call
+/// (the blob's checksum only proves it is intact, not that it came from this wrapper).
+pub(crate) fn check_finite_state(what: &str, values: &[f64]) -> Result<(), ModelError> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(v) => Err(ModelError::State(format!(
+            "the state's {what} holds {v}: refused, nothing restored"
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// Bit-exact sample times `t_k = t_anchor + k·h` under a master's communication points.
 ///
 /// `docs/semantics.md` computes sample times as `k·h`, never accumulated. The master's
@@ -47,6 +59,11 @@ impl SampleClock {
             step: 0.0,
             k: 0,
         }
+    }
+
+    /// Refuses a restored clock whose anchor or step is not a finite number.
+    pub(crate) fn check_finite(&self) -> Result<(), ModelError> {
+        check_finite_state("sample clock", &[self.anchor, self.step])
     }
 
     /// The current sample time t_k.

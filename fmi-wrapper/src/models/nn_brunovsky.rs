@@ -395,6 +395,10 @@ impl FmuModel for NnBrunovsky {
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
         let s: Snapshot = codec::decode(bytes)?;
+        super::check_finite_state("x", &s.x)?;
+        super::check_finite_state("u", &[s.u, s.r_norm])?;
+        super::check_finite_state("state values", &s.values)?;
+        s.clock.check_finite()?;
         if s.values.len() != MAX_STATE_VALUES {
             return Err(ModelError::State(format!(
                 "state holds {} state values, expected {MAX_STATE_VALUES}",

@@ -584,6 +584,19 @@ impl NnController {
     }
 
     fn restore(&mut self, s: Snapshot) -> Result<(), ModelError> {
+        let i = &s.inputs;
+        for (what, v) in [
+            ("q", i.q),
+            ("dq", i.dq),
+            ("qd", i.qd),
+            ("dqd", i.dqd),
+            ("ddqd", i.ddqd),
+            ("tau", s.tau),
+        ] {
+            super::check_finite_state(what, &v)?;
+        }
+        super::check_finite_state("r_norm", &[s.r_norm])?;
+        s.clock.check_finite()?;
         let running = match &s.running {
             None => None,
             Some(r) => {

@@ -271,9 +271,12 @@ impl FmuModel for TwoLinkArmFmu {
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
         let s: Snapshot = codec::decode(bytes)?;
+        super::check_finite_state("tau", &s.tau)?;
         let arm = match s.state {
             None => None,
             Some((q, dq)) => {
+                super::check_finite_state("q", &q)?;
+                super::check_finite_state("dq", &dq)?;
                 s.setup.check()?;
                 let mut arm = s.setup.build();
                 arm.set_state(Vec2::from(q), Vec2::from(dq));

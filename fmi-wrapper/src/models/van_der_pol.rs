@@ -219,9 +219,11 @@ impl FmuModel for VanDerPolFmu {
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
         let s: Snapshot = codec::decode(bytes)?;
+        super::check_finite_state("u", &[s.u])?;
         let plant = match s.state {
             None => None,
             Some(x) => {
+                super::check_finite_state("x", &x)?;
                 let mut p = s.setup.build()?;
                 p.set_x(x);
                 Some(p)
