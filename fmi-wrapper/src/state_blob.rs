@@ -123,6 +123,18 @@ pub fn decode(bytes: &[u8]) -> Result<SavedState, String> {
     if has_stop > 1 {
         return Err("bad stop-time flag".into());
     }
+    // The instance takes these as its communication point and experiment: a non-finite one
+    // would switch off DoStep's point check (|t - NaN| > tol is false for every t).
+    if !time.is_finite() || !start_time.is_finite() {
+        return Err(format!(
+            "time {time} / start time {start_time} is not finite"
+        ));
+    }
+    if has_stop == 1 && (stop.is_nan() || stop < start_time) {
+        return Err(format!(
+            "stop time {stop} is before the start time {start_time}"
+        ));
+    }
     Ok(SavedState {
         fmi,
         token,
@@ -185,5 +197,42 @@ mod tests {
         let mut longer = b.clone();
         longer.push(0);
         assert!(decode(&longer).is_err());
+    }
+
+    /// Found by the `state_blob` fuzz target: a checksummed blob with a NaN time restored
+    /// fine, and DoStep then accepted any communication point.
+    #[test]
+    fn non_finite_times_and_a_stop_before_the_start_are_refused() {
+        let bad = [
+            SavedState {
+                time: f64::NAN,
+                ..sample()
+            },
+            SavedState {
+                time: f64::INFINITY,
+                ..sample()
+            },
+            SavedState {
+                start_time: f64::NEG_INFINITY,
+                ..sample()
+            },
+            SavedState {
+                stop_time: Some(f64::NAN),
+                ..sample()
+            },
+            SavedState {
+                stop_time: Some(-1.0),
+                ..sample()
+            },
+        ];
+        for s in bad {
+            let e = decode(&encode(&s)).unwrap_err();
+            assert!(e.contains("time"), "{e}");
+        }
+        assert!(decode(&encode(&SavedState {
+            stop_time: Some(f64::INFINITY),
+            ..sample()
+        }))
+        .is_ok());
     }
 }
