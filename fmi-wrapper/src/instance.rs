@@ -125,6 +125,13 @@ pub trait GetValue: Sized {
     fn from_time(_t: f64) -> Option<Self> {
         None
     }
+    /// Is a value the model computed refused rather than handed to the importer? Non-finite
+    /// Float64 values are (e.g. a torque that overflowed on extreme but finite inputs): a Get
+    /// answers Error instead of OK with NaN or infinity, and the instance goes on.
+    #[inline]
+    fn is_refused(&self) -> bool {
+        false
+    }
 }
 /// A scalar type the typed accessors write.
 pub trait SetValue {
@@ -140,6 +147,9 @@ pub trait SetValue {
 
 /// Why a value was refused, logged by the set calls.
 const NON_FINITE: &str = "is not a finite number: refused, nothing was set";
+/// Why a Get was refused: the model computed a non-finite value from its inputs and state.
+const COMPUTED_NON_FINITE: &str =
+    "is not a finite number (the inputs or the state are out of range): refused";
 
 macro_rules! value_type {
     ($t:ty, $set_t:ty, $kind:ident, $get:ident, $set:ident $(, $time:ident)?) => {
@@ -154,6 +164,11 @@ macro_rules! value_type {
             fn from_time(t: f64) -> Option<Self> {
                 let $time = t;
                 Some($time)
+            }
+            #[inline]
+            fn is_refused(&self) -> bool {
+                let $time = *self;
+                !$time.is_finite()
             }
             )?
         }
@@ -586,6 +601,10 @@ impl Core {
     #[inline]
     fn get_one<T: GetValue>(&mut self, fname: &str, var: usize, elem: usize) -> R<T> {
         match T::get(&mut *self.model, var, elem) {
+            Ok(v) if v.is_refused() => Err(self.fail(
+                fname,
+                format!("{} {COMPUTED_NON_FINITE}", self.layout.fmi2_name(var, elem)),
+            )),
             Ok(v) => Ok(v),
             Err(e) => Err(self.model_fail(fname, e)),
         }
@@ -677,7 +696,17 @@ impl Core {
         let r = self
             .model
             .get_f64_vrs(self.layout.fmi2_scalars(), vrs, self.time, out);
-        r.map_err(|e| self.model_fail(fname, e))
+        r.map_err(|e| self.model_fail(fname, e))?;
+        match out.iter().zip(vrs).find(|(v, _)| !v.is_finite()) {
+            Some((_, &vr)) => {
+                let name = match self.layout.fmi2_lookup(vr) {
+                    Some((var, elem)) => self.layout.fmi2_name(var, elem),
+                    None => "time".to_owned(),
+                };
+                Err(self.fail(fname, format!("{name} (VR {vr}) {COMPUTED_NON_FINITE}")))
+            }
+            None => Ok(()),
+        }
     }
 
     /// [`Core::fmi2_set`] for Real, with one virtual model call for all VRs.
