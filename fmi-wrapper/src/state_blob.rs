@@ -108,6 +108,11 @@ pub fn decode(bytes: &[u8]) -> Result<SavedState, String> {
         .map_err(|_| "token is not UTF-8".to_string())?
         .to_string();
     let st = St::from_code(r.u8()?).ok_or("bad state code")?;
+    if st == St::Fatal {
+        // GetFMUstate is refused in Fatal, so no genuine state holds it; restoring one would
+        // leave the instance refusing every call but FreeInstance.
+        return Err("the state is Fatal (no instance can save one)".into());
+    }
     let time = r.f64()?;
     let start_time = r.f64()?;
     let has_stop = r.u8()?;
@@ -202,7 +207,7 @@ mod tests {
     /// Found by the `state_blob` fuzz target: a checksummed blob with a NaN time restored
     /// fine, and DoStep then accepted any communication point.
     #[test]
-    fn non_finite_times_and_a_stop_before_the_start_are_refused() {
+    fn non_finite_times_a_stop_before_the_start_and_the_fatal_state_are_refused() {
         let bad = [
             SavedState {
                 time: f64::NAN,
