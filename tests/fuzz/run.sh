@@ -21,7 +21,9 @@ targets=("$@")
 
 cargo +nightly fuzz --version >/dev/null 2>&1 ||
   { echo "run.sh: needs cargo-fuzz on the nightly toolchain (cargo install cargo-fuzz)" >&2; exit 2; }
-cargo +nightly fuzz build "${targets[@]/#/}" >/dev/null 2>&1 || cargo +nightly fuzz build || exit 2
+echo "== cargo +nightly fuzz build"
+cargo +nightly fuzz build 2>&1 | grep -E '^(error|warning: unused)|Finished' || true
+[ "${PIPESTATUS[0]}" -eq 0 ] || { echo "run.sh: the fuzz build failed" >&2; exit 2; }
 
 crashed=()
 for t in "${targets[@]}"; do

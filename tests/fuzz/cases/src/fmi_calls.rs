@@ -240,9 +240,15 @@ fn set_f64(slot: &mut Slot, b: &mut Bytes) {
     let values: Vec<f64> = (0..n).map(|_| b.f64()).collect();
     let s = slot.fmu.set_f64(&vrs, &values);
     if s == OK {
+        // FMI 2.0 passes one value per VR (no count); FMI 3.0 passes them all with nValues.
+        let passed = if slot.fmu.fmi == 2 {
+            &values[..vrs.len().min(values.len())]
+        } else {
+            &values[..]
+        };
         assert!(
-            values.iter().all(|v| v.is_finite()),
-            "SetReal/SetFloat64 accepted {values:?}"
+            passed.iter().all(|v| v.is_finite()),
+            "SetReal/SetFloat64 accepted {passed:?}"
         );
     }
     slot.settle(s, None);
@@ -309,14 +315,30 @@ fn other_types(slot: &mut Slot, b: &mut Bytes) {
     slot.settle(s, None);
 }
 
-fn get_state(slot: &mut Slot, b: &mut Bytes) {
+/// Where Get/DeSerialize FMUstate writes: `(overwrite, k, pointer)`, a new state (NULL) or
+/// the existing state `k`.
+fn target_slot(slot: &Slot, b: &mut Bytes) -> (bool, usize, *mut c_void) {
     let overwrite = !slot.handles.is_empty() && b.bool();
     let k = b.below(slot.handles.len().max(1));
-    let mut p = if overwrite {
+    let p = if overwrite {
         slot.handles[k].ptr
     } else {
         ptr::null_mut()
     };
+    (overwrite, k, p)
+}
+
+/// Records a state Get/DeSerialize FMUstate answered with OK.
+fn keep_handle(slot: &mut Slot, overwrite: bool, k: usize, h: Handle) {
+    if overwrite {
+        slot.handles[k] = h;
+    } else {
+        slot.handles.push(h);
+    }
+}
+
+fn get_state(slot: &mut Slot, b: &mut Bytes) {
+    let (overwrite, k, mut p) = target_slot(slot, b);
     let s = slot.fmu.get_state(&mut p);
     if s == OK {
         assert!(!p.is_null(), "GetFMUstate answered OK with NULL");
@@ -330,10 +352,8 @@ fn get_state(slot: &mut Slot, b: &mut Bytes) {
                 p, slot.handles[k].ptr,
                 "GetFMUstate moved an overwritten state"
             );
-            slot.handles[k] = h;
-        } else {
-            slot.handles.push(h);
         }
+        keep_handle(slot, overwrite, k, h);
     }
     slot.settle(s, None);
 }
@@ -417,13 +437,7 @@ fn deserialize(slot: &mut Slot, b: &mut Bytes, blobs: &[Vec<u8>]) {
         1 => bytes.truncate(b.below(bytes.len() + 1)),
         _ => {}
     }
-    let overwrite = !slot.handles.is_empty() && b.bool();
-    let k = b.below(slot.handles.len().max(1));
-    let mut p = if overwrite {
-        slot.handles[k].ptr
-    } else {
-        ptr::null_mut()
-    };
+    let (overwrite, k, mut p) = target_slot(slot, b);
     let s = slot.fmu.deserialize(&bytes, &mut p);
     let decoded = decode(&bytes);
     if s == OK {
@@ -442,11 +456,7 @@ fn deserialize(slot: &mut Slot, b: &mut Bytes, blobs: &[Vec<u8>]) {
             st: Some(saved.st),
             time: Some(saved.time),
         };
-        if overwrite {
-            slot.handles[k] = h;
-        } else {
-            slot.handles.push(h);
-        }
+        keep_handle(slot, overwrite, k, h);
     } else if let Ok(saved) = decoded {
         assert!(
             saved.token != slot.fmu.entry.token || saved.fmi != slot.fmu.fmi,
