@@ -28,7 +28,7 @@ pub const MAGIC: &[u8; 8] = b"FMIWSTAT";
 pub const FORMAT_VERSION: u16 = 1;
 
 /// Why a serialized FMU state was refused (nothing of it was used).
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StateBlobError {
     #[error("too short ({len} bytes, at least {min} needed)")]
     TooShort { len: usize, min: usize },
@@ -46,6 +46,12 @@ pub enum StateBlobError {
     StateCode(u8),
     #[error("bad stop-time flag {0}")]
     StopFlag(u8),
+    #[error("the state is Fatal (no instance can save one)")]
+    FatalState,
+    #[error("time {time} / start time {start_time} is not finite")]
+    Times { time: f64, start_time: f64 },
+    #[error("stop time {stop} is before the start time {start_time}")]
+    StopTime { stop: f64, start_time: f64 },
     #[error("{0} trailing bytes")]
     Trailing(usize),
 }
@@ -131,6 +137,11 @@ pub fn decode(bytes: &[u8]) -> Result<SavedState, StateBlobError> {
         .to_string();
     let code = r.u8()?;
     let st = St::from_code(code).ok_or(StateBlobError::StateCode(code))?;
+    if st == St::Fatal {
+        // GetFMUstate is refused in Fatal, so no genuine state holds it; restoring one would
+        // leave the instance refusing every call but FreeInstance.
+        return Err(StateBlobError::FatalState);
+    }
     let time = r.f64()?;
     let start_time = r.f64()?;
     let has_stop = r.u8()?;
@@ -145,6 +156,14 @@ pub fn decode(bytes: &[u8]) -> Result<SavedState, StateBlobError> {
     }
     if has_stop > 1 {
         return Err(StateBlobError::StopFlag(has_stop));
+    }
+    // The instance takes these as its communication point and experiment: a non-finite one
+    // would switch off DoStep's point check (|t - NaN| > tol is false for every t).
+    if !time.is_finite() || !start_time.is_finite() {
+        return Err(StateBlobError::Times { time, start_time });
+    }
+    if has_stop == 1 && (stop.is_nan() || stop < start_time) {
+        return Err(StateBlobError::StopTime { stop, start_time });
     }
     Ok(SavedState {
         fmi,
@@ -208,5 +227,48 @@ mod tests {
         let mut longer = b.clone();
         longer.push(0);
         assert!(decode(&longer).is_err());
+    }
+
+    /// Found by the `state_blob` fuzz target: a checksummed blob with a NaN time restored
+    /// fine, and DoStep then accepted any communication point.
+    #[test]
+    fn non_finite_times_a_stop_before_the_start_and_the_fatal_state_are_refused() {
+        let bad = [
+            SavedState {
+                time: f64::NAN,
+                ..sample()
+            },
+            SavedState {
+                time: f64::INFINITY,
+                ..sample()
+            },
+            SavedState {
+                start_time: f64::NEG_INFINITY,
+                ..sample()
+            },
+            SavedState {
+                stop_time: Some(f64::NAN),
+                ..sample()
+            },
+            SavedState {
+                stop_time: Some(-1.0),
+                ..sample()
+            },
+        ];
+        for s in bad {
+            let e = decode(&encode(&s)).unwrap_err();
+            assert!(
+                matches!(
+                    e,
+                    StateBlobError::Times { .. } | StateBlobError::StopTime { .. }
+                ),
+                "{e}"
+            );
+        }
+        assert!(decode(&encode(&SavedState {
+            stop_time: Some(f64::INFINITY),
+            ..sample()
+        }))
+        .is_ok());
     }
 }

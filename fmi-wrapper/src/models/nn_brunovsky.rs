@@ -390,6 +390,10 @@ impl FmuModel for NnBrunovsky {
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
         let s: Snapshot = codec::decode(bytes)?;
+        super::check_finite_state("x", &s.x)?;
+        super::check_finite_state("u", &[s.u, s.r_norm])?;
+        super::check_finite_state("state values", &s.values)?;
+        s.clock.check_finite()?;
         if s.values.len() != MAX_STATE_VALUES {
             return Err(ModelError::InvalidState(format!(
                 "state holds {} state values, expected {MAX_STATE_VALUES}",

@@ -274,6 +274,7 @@ impl FmuModel for TwoLinkArmFmu {
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
         let s: Snapshot = codec::decode(bytes)?;
+        super::check_finite_state("tau", &s.tau)?;
         let arm = match &s.state {
             None => None,
             Some(saved) => {

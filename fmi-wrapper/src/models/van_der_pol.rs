@@ -225,6 +225,7 @@ impl FmuModel for VanDerPolFmu {
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
         let s: Snapshot = codec::decode(bytes)?;
+        super::check_finite_state("u", &[s.u])?;
         let plant = match &s.state {
             None => None,
             Some(saved) => {
