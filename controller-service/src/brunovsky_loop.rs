@@ -16,15 +16,16 @@ use crate::feedback_linearization::{
     FeedbackLinearization, FlConfig, OuterLoop, ThreeStateModel, VanDerPolModel,
 };
 use crate::nn_known_g::{KnownGConfig, NnKnownG};
-use crate::nn_unknown_g::{GainSchedule, NetInit, NnUnknownG, UnknownGConfig};
+use crate::nn_unknown_g::{GProjection, GainSchedule, NetInit, NnUnknownG, UnknownGConfig};
 use crate::open_loop::OpenLoop;
 use crate::saved_state::{self, SavedState, StateError};
 use crate::sigmoid_net::HiddenInit;
 use crate::BuildError;
 use crate::{LoopController, MAX_STATE_VALUES};
 use shared_types::config::{
-    ControllerConfig, FeedbackLinearizationConfig, HiddenInitKind, KvSchedule, NetInitConfig,
-    NnKnownGConfig, NnUnknownGConfig, PlantConfig, Scenario, SignKind, BRUNOVSKY_HIDDEN,
+    ControllerConfig, FeedbackLinearizationConfig, GProjectionKind, HiddenInitKind, KvSchedule,
+    NetInitConfig, NnKnownGConfig, NnUnknownGConfig, PlantConfig, Scenario, SignKind,
+    BRUNOVSKY_HIDDEN,
 };
 use shared_types::reference::{Reference, MAX_DERIVATIVE};
 
@@ -294,6 +295,12 @@ pub fn unknown_g_config<const N: usize>(
         chain_start,
         f_init: net_init(&c.f_init),
         g_init: net_init(&c.g_init),
+        g_projection: match c.g_projection {
+            GProjectionKind::Floor => GProjection::Floor {
+                margin: c.g_projection_margin,
+            },
+            GProjectionKind::None => GProjection::None,
+        },
     })
 }
 

@@ -14,7 +14,7 @@
 //! documented there.
 
 use crate::brunovsky::SignApprox;
-use crate::nn_unknown_g::{GainSchedule, NetInit, NnUnknownG, UnknownGConfig};
+use crate::nn_unknown_g::{GProjection, GainSchedule, NetInit, NnUnknownG, UnknownGConfig};
 use crate::sigmoid_net::HiddenInit;
 
 /// Hidden neurons per net (book: 6).
@@ -33,6 +33,8 @@ pub type CstrNnController = NnUnknownG<1, 3, CSTR_HIDDEN>;
 /// * Initial weights: W_f = 0, W_g = 0.4 (ĝ(0) ≈ 6·0.4·σ ≈ 1.2 > g_low), first layers
 ///   uniform in [−1, 1] (seeds 11, 12).
 /// * `sgn ≈ tanh(r/0.05)` (x2 errors are small numbers).
+/// * g-net update with the **\[rec\]** ĝ ≥ 1.05·g_low projection (as Ex 6.3.1; see
+///   [`crate::nn_unknown_g`]).
 pub fn cstr_config() -> UnknownGConfig<1> {
     UnknownGConfig {
         lambda: [1.0],
@@ -63,6 +65,7 @@ pub fn cstr_config() -> UnknownGConfig<1> {
                 seed: 12,
             },
         },
+        g_projection: GProjection::Floor { margin: 0.05 },
     }
 }
 

@@ -29,6 +29,16 @@ pub enum DesignError {
         /// Offending value.
         value: f64,
     },
+    /// The parameter exceeds its upper limit.
+    #[error("design parameter `{param}` must be <= {max}, got {value}")]
+    TooLarge {
+        /// Parameter name.
+        param: &'static str,
+        /// Offending value.
+        value: f64,
+        /// The largest allowed value.
+        max: f64,
+    },
     /// Table 6.3.1 requires γ < ln 2 / s.
     #[error("design parameter `gamma` = {value} violates gamma < ln2/s = {limit} (s = {s})")]
     GammaTooLarge {

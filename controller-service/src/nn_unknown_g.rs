@@ -20,6 +20,28 @@
 //! Design conditions (Table 6.3.1, checked by [`NnUnknownG::new`]): s > 0, 0 < γ < ln2/s, μ ≥ 2,
 //! g_low > 0, Λ > 0 with last entry 1, K_N > 0, M_i, N_i > 0, κ > 0, all finite.
 //!
+//! ## Keeping ĝ ≥ g_low: the projection **\[rec\]** ([`GProjection`])
+//! Table 6.3.1 guards ĝ only by freezing the g-net while I = 0 (remark 3 after Theorem 6.3.1).
+//! That guard acts one sample late: the I = 1 step that takes ĝ below g_low is applied in full.
+//! In Ex 6.3.1 at h = 1 ms the sixth sample (r ≈ 5, u_c ≈ −9.9, M_g = 20) has
+//! `h M_g |u_c r| Σσ(σ − σ'z) ≈ 2`: one Euler step drops ĝ(x_k) from 2.35 to 0.27 < g_low = 1,
+//! I = 0 freezes the net there and it never learns again (I = 1 in 0.005 % of the samples, u_r
+//! carries the tracking). The e-modification term −κ|r||u_c|W_g pulls the same way (towards
+//! ĝ = 0). [`GProjection::Floor`] (default) applies, after each I = 1 step, the smallest change
+//! of the output weights W_g (the layer in which ĝ is linear, so the projection is exact) that
+//! restores `ĝ(x_k) ≥ (1 + margin) g_low` at the sample's own x:
+//!
+//! ```text
+//! W_g ← W_g + max(0, ĝ_floor − W_gᵀσ_g) σ_g / ‖σ_g‖²,   σ_g = σ(V_gᵀx̄_k) after the step
+//! ```
+//!
+//! It is the Euclidean (= M_g⁻¹-weighted, M_g scalar) projection onto the half-space
+//! {W : Wᵀσ_g ≥ ĝ_floor}, which holds the ideal weights wherever g(x) ≥ ĝ_floor up to the
+//! approximation error, so — the standard argument for parameter projection — it does not
+//! increase the W̃_g term of the Lyapunov function (6.3.26). The margin keeps ĝ above g_low at
+//! the next sample (x moves by O(h)), so I does not chatter on the boundary. While I = 0 the
+//! g-net stays frozen exactly as in (6.3.25). [`GProjection::None`] is the table as printed.
+//!
 //! ## Implementation notes
 //! * `|ĝ||u_c| = |−f̂ + v|`, so u_r is computed from `|−f̂ + v|` and stays finite at ĝ = 0.
 //! * When `u_c` is not finite (ĝ = 0 exactly) the I = 0 branch is used with its limit u = u_r.
@@ -57,6 +79,19 @@ pub enum GainSchedule {
         k_z: f64,
         /// Bound Θ_fm ≥ 0 on the ideal f-net weights.
         theta_fm: f64,
+    },
+}
+
+/// How the g-net update keeps ĝ above g_low (module docs, "Keeping ĝ ≥ g_low").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GProjection {
+    /// Table 6.3.1 as printed: only the I = 0 freeze guards ĝ.
+    None,
+    /// **\[rec\]** After each I = 1 step, the minimum-norm change of W_g that makes
+    /// ĝ(x_k) ≥ (1 + `margin`)·g_low.
+    Floor {
+        /// Relative margin, 0 ≤ margin ≤ 1.
+        margin: f64,
     },
 }
 
@@ -104,6 +139,8 @@ pub struct UnknownGConfig<const N: usize> {
     pub f_init: NetInit,
     /// g-net initial weights (book: 0.4 so that ĝ(0) > 1).
     pub g_init: NetInit,
+    /// ĝ ≥ g_low projection of the g-net update.
+    pub g_projection: GProjection,
 }
 
 impl UnknownGConfig<2> {
@@ -111,7 +148,8 @@ impl UnknownGConfig<2> {
     /// the rest 1 (κ = 1, g_low = 1 since g ≥ 1, tanh width 1), Θ_f(0) = 0, W_g(0) = 0.4.
     ///
     /// First layers: **\[rec\]** `Uniform { half_width: 1, seed }` (f-net seed 1, g-net seed 2);
-    /// the literal reading ([`HiddenInit::Constant`]) is tested separately.
+    /// the literal reading ([`HiddenInit::Constant`]) is tested separately. g-net update:
+    /// **\[rec\]** [`GProjection::Floor`] with a 5 % margin (module docs).
     pub fn ex_6_3_1() -> Self {
         Self {
             lambda: [5.0, 1.0],
@@ -142,6 +180,7 @@ impl UnknownGConfig<2> {
                     seed: 2,
                 },
             },
+            g_projection: GProjection::Floor { margin: 0.05 },
         }
     }
 
@@ -185,6 +224,15 @@ impl<const N: usize> UnknownGConfig<N> {
         positive("n_g", self.n_g)?;
         if let SignApprox::Tanh { width } = self.sign {
             positive("sign_width", width)?;
+        }
+        if let GProjection::Floor { margin } = self.g_projection {
+            if non_negative("g_projection_margin", margin)? > 1.0 {
+                return Err(DesignError::TooLarge {
+                    param: "g_projection_margin",
+                    value: margin,
+                    max: 1.0,
+                });
+            }
         }
         for (name, init) in [("f_init", self.f_init), ("g_init", self.g_init)] {
             finite(
@@ -385,6 +433,10 @@ impl<const N: usize, const NA: usize, const L: usize> Controller for NnUnknownG<
                 c.n_g,
             );
             self.g_net.euler(h, &dwg, &dvg);
+            if let GProjection::Floor { margin } = c.g_projection {
+                self.g_net
+                    .project_output_floor(&p.xa, (1.0 + margin) * c.g_low);
+            }
         }
         self.f_net.euler(h, &dwf, &dvf);
     }

@@ -138,6 +138,21 @@ impl<const NA: usize, const L: usize> TwoLayerNet<NA, L> {
         (dw, dv)
     }
 
+    /// Projects the output weights onto `{W : Wᵀσ(Vᵀx̄) ≥ floor}` at the input `xa`: when the
+    /// output is below `floor`, adds the smallest (Euclidean) change `(floor − ŷ) σ/‖σ‖²`, after
+    /// which `ŷ(xa) = floor` up to rounding (V is unchanged, so σ is). Returns whether W moved.
+    /// Sigmoids are positive, so ‖σ‖² > 0 unless every neuron underflows; then W is left as is.
+    #[inline]
+    pub fn project_output_floor(&mut self, xa: &SVector<f64, NA>, floor: f64) -> bool {
+        let ev = self.eval(xa);
+        let norm_sq = ev.sigma.norm_squared();
+        if ev.y >= floor || norm_sq <= 0.0 || !norm_sq.is_finite() {
+            return false;
+        }
+        self.w += ev.sigma * ((floor - ev.y) / norm_sq);
+        true
+    }
+
     /// Forward-Euler update `Θ ← Θ + h Θ̇`.
     #[inline]
     pub fn euler(&mut self, h: f64, dw: &SVector<f64, L>, dv: &SMatrix<f64, NA, L>) {
@@ -159,6 +174,26 @@ pub fn augment<const NA: usize>(x: &[f64]) -> SVector<f64, NA> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn output_floor_projection_lifts_to_the_floor_and_leaves_higher_outputs_alone() {
+        let mut net = TwoLayerNet::<3, 4>::new(
+            -0.2,
+            HiddenInit::Uniform {
+                half_width: 1.0,
+                seed: 3,
+            },
+        );
+        let xa = SVector::<f64, 3>::new(1.0, 0.5, -1.5);
+        let v0 = net.v;
+        assert!(net.eval(&xa).y < 1.05);
+        assert!(net.project_output_floor(&xa, 1.05));
+        assert!((net.eval(&xa).y - 1.05).abs() < 1e-12);
+        assert_eq!(net.v, v0, "the projection changes W only");
+        let w = net.w;
+        assert!(!net.project_output_floor(&xa, 1.0));
+        assert_eq!(net.w, w);
+    }
 
     #[test]
     fn tuning_rates_match_finite_difference_gradient() {

@@ -15,7 +15,9 @@ use controller_service::feedback_linearization::{
     VdpInputGain,
 };
 use controller_service::nn_known_g::{KnownGConfig, NnKnownG};
-use controller_service::nn_unknown_g::{GainSchedule, NetInit, NnUnknownG, UnknownGConfig};
+use controller_service::nn_unknown_g::{
+    GProjection, GainSchedule, NetInit, NnUnknownG, UnknownGConfig,
+};
 use controller_service::sigmoid_net::{HiddenInit, TwoLayerNet};
 use nalgebra::{DMatrix, DVector};
 use shared_types::rng::SplitMix64;
@@ -420,6 +422,8 @@ fn random_unknown_g_config<const N: usize>(
                 width: rng.u(0.05, 2.0),
             }
         },
+        // The literal law of (6.3.25); the projection is checked by its own test.
+        g_projection: GProjection::None,
         ..base
     }
 }
@@ -573,5 +577,64 @@ fn chain3_base() -> UnknownGConfig<3> {
         chain_start: 0,
         f_init: e.f_init,
         g_init: e.g_init,
+        g_projection: e.g_projection,
     }
+}
+
+#[test]
+fn g_projection_floor_lifts_g_hat_at_the_sample_to_the_floor_and_changes_only_w_g() {
+    // An I = 1 sample (ĝ(x) ≈ 1.88 ≥ g_low = 1, u_c ≈ −5.3) whose literal g-net step (6.3.25)
+    // at h = 10 ms takes ĝ(x) below g_low (ε = u_c r ≈ −2.7, M_g = 20).
+    let x = [1.0, 1.0];
+    let yd = [0.9, 1.0, 0.0];
+    let h = 0.01;
+    let step = |g_projection| {
+        let cfg = UnknownGConfig {
+            g_projection,
+            ..UnknownGConfig::ex_6_3_1()
+        };
+        let mut c = NnUnknownG::<2, 3, 10>::new(cfg).expect("valid design");
+        let out = c.control(0.0, &x, &yd);
+        assert!(out.diagnostics.indicator, "the sample must have I = 1");
+        c.advance(h);
+        c
+    };
+    let literal = step(GProjection::None);
+    let projected = step(GProjection::Floor { margin: 0.05 });
+    let xa = nalgebra::SVector::<f64, 3>::new(1.0, x[0], x[1]);
+    let g_literal = literal.g_net.eval(&xa).y;
+    let g_projected = projected.g_net.eval(&xa);
+    eprintln!(
+        "ĝ(x) after one I = 1 step: literal {g_literal:.4}, projected {:.6}",
+        g_projected.y
+    );
+    assert!(
+        g_literal < 1.0,
+        "the literal step must cross g_low (got {g_literal})"
+    );
+    assert!(
+        (g_projected.y - 1.05).abs() < 1e-12,
+        "ĝ = {}",
+        g_projected.y
+    );
+    // Same f-net and first layer; W_g moved along σ_g only (minimum-norm correction).
+    assert_eq!(literal.f_net, projected.f_net);
+    assert_eq!(literal.g_net.v, projected.g_net.v);
+    let dw = projected.g_net.w - literal.g_net.w;
+    let along = g_projected.sigma * (dw.dot(&g_projected.sigma) / g_projected.sigma.norm_squared());
+    assert!((dw - along).norm() < 1e-12 && dw.norm() > 0.1);
+    // Above the floor the projection is inactive: bit-identical to the literal law.
+    let mut a = NnUnknownG::<2, 3, 10>::new(UnknownGConfig::ex_6_3_1()).unwrap();
+    let mut b = NnUnknownG::<2, 3, 10>::new(UnknownGConfig {
+        g_projection: GProjection::None,
+        ..UnknownGConfig::ex_6_3_1()
+    })
+    .unwrap();
+    let g0 = a.g_net;
+    for m in [&mut a, &mut b] {
+        assert!(m.control(0.0, &x, &[0.99, 1.0, 0.0]).diagnostics.indicator);
+        m.advance(1e-3);
+    }
+    assert_ne!(a.g_net, g0, "the g-net must have learned");
+    assert_eq!(a.g_net, b.g_net);
 }

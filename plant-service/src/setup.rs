@@ -28,7 +28,9 @@ pub fn build_plant(s: &Scenario) -> Box<dyn Plant> {
         )),
         PlantConfig::Cstr(cfg) => Box::new(CstrPlant::new(
             Cstr::from_config(cfg),
-            cfg.x0,
+            // Scenario validation refuses the only configs without a steady state (x2c ≤ −γ
+            // with start = "steady_state"), so x0 is used here only for start = "x0".
+            Cstr::initial_state(cfg).unwrap_or(cfg.x0),
             s.run.substeps,
         )),
     }

@@ -335,3 +335,54 @@ fn every_shipped_scenario_stays_valid() {
     }
     assert!(n >= 25, "only {n} scenarios found");
 }
+
+#[test]
+fn g_projection_keys_are_validated_with_file_key_and_value() {
+    let base = shipped("ex6_3_1_van_der_pol");
+    let margin = |value: &str| {
+        base.replace(
+            "g_projection_margin = 0.05",
+            &format!("g_projection_margin = {value}"),
+        )
+    };
+    for (value, shown) in [("-0.1", "-0.1"), ("1.5", "1.5"), ("nan", "NaN")] {
+        let (k, v, msg) = invalid(&margin(value));
+        assert_eq!(
+            (k.as_str(), v.as_str()),
+            ("controller.g_projection_margin", shown)
+        );
+        assert!(msg.contains("bad.toml"), "{msg}");
+    }
+    assert!(parse(&margin("0.0")).is_ok() && parse(&margin("1.0")).is_ok());
+    // A margin without the projection it belongs to is refused, not ignored.
+    let literal = margin("0.2").replace("g_projection = \"floor\"", "g_projection = \"none\"");
+    let (k, v, msg) = invalid(&literal);
+    assert_eq!(
+        (k.as_str(), v.as_str()),
+        ("controller.g_projection_margin", "0.2")
+    );
+    assert!(msg.contains("floor"), "{msg}");
+    let literal = base.replace("g_projection = \"floor\"", "g_projection = \"none\"");
+    assert!(parse(&literal).is_ok());
+    let wrong = base.replace("g_projection = \"floor\"", "g_projection = \"clip\"");
+    let msg = parse(&wrong).unwrap_err().to_string();
+    assert!(
+        msg.contains("g_projection") || msg.contains("clip"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn cstr_steady_state_start_needs_a_coolant_above_zero_kelvin() {
+    let base = shipped("ex6_3_3_cstr_open_loop_case1");
+    assert!(base.contains("start = \"steady_state\""));
+    let cold = base.replace("x2c = 0.0", "x2c = -20.0");
+    let (k, v, msg) = invalid(&cold);
+    assert_eq!((k.as_str(), v.as_str()), ("plant.x2c", "-20"));
+    assert!(msg.contains("steady_state"), "{msg}");
+    // The same coolant is accepted when the run starts from x0.
+    let from_x0 = cold.replace("start = \"steady_state\"", "start = \"x0\"");
+    assert!(parse(&from_x0).is_ok());
+    let wrong = base.replace("start = \"steady_state\"", "start = \"equilibrium\"");
+    assert!(parse(&wrong).is_err());
+}

@@ -18,7 +18,8 @@ use plant_service::setup::{build_controller, build_plant};
 use plant_service::Plant;
 use serde::{de::DeserializeOwned, Serialize};
 use shared_types::config::{
-    ControllerConfig, InletDisturbanceScaling, PlantConfig, VdpInputGain, THREE_STATE_LAYOUT,
+    ControllerConfig, CstrStart, GProjectionKind, InletDisturbanceScaling, PlantConfig,
+    VdpInputGain, THREE_STATE_LAYOUT,
 };
 use shared_types::reference::Reference;
 use shared_types::Scenario;
@@ -254,35 +255,150 @@ fn two_runs_give_the_same_digest() {
     assert_eq!(a.trajectory_digest, b.trajectory_digest);
 }
 
-#[test]
-fn ex_6_3_1_g_net_freeze_is_a_sampling_effect() {
-    // Finding (documented, not a book claim): at h = 1 ms the first samples of the violent
-    // initial transient push ĝ below g_low = 1; I = 0 then freezes the g-net (Table 6.3.1) and
-    // tracking is carried by the u_c/u_r blend. At h = 10 µs I = 1 most of the time.
-    fn run_h(h: f64) -> (f64, f64) {
-        let mut s = load_scenario("ex6_3_1_van_der_pol");
-        s.run.period = h;
-        s.run.substeps = 1;
-        let mut lp = vdp_loop(&s, UnknownGConfig::ex_6_3_1());
-        let n = s.steps() as f64;
-        let (mut on, mut max_e) = (0usize, 0.0f64);
-        run_typed(&s, &mut lp, |_, t, _, _, d| {
-            on += d.indicator as usize;
-            if t >= 1.0 {
-                max_e = max_e.max(d.e1.abs());
+/// What the Table 6.3.1 runs report in summary.json (`simulate`), and what a run shows after its
+/// first second (t ≥ 1) sample by sample.
+struct After1s {
+    summary: shared_io::recorder::IndicatorSummary,
+    max_abs_error: f64,
+    max_abs_u: f64,
+    /// max |u*| of the exact linearising control on the trajectory, u* = (ÿ_d − f(x_d))/g(x_d)
+    /// with x_d = (sin t, cos t): what the plant needs to follow y_d.
+    needed_u: f64,
+}
+
+fn after_1s(s: &Scenario) -> After1s {
+    let sum = plant_service::simulate::simulate(s, None, |_| {}).unwrap();
+    assert_eq!(sum.ended, "completed");
+    let summary = sum
+        .indicator
+        .expect("Table 6.3.1 runs report the indicator");
+    let PlantConfig::VanDerPol(p) = &s.plant else {
+        unreachable!()
+    };
+    let model = VanDerPolModel { gain: p.input_gain };
+    let (mut max_abs_error, mut max_abs_u, mut needed_u) = (0.0f64, 0.0f64, 0.0f64);
+    run(s, |v| {
+        if v.t >= 1.0 {
+            max_abs_error = max_abs_error.max((v.x[0] - v.t.sin()).abs());
+            max_abs_u = max_abs_u.max(v.u[0].abs());
+            let xd = [v.t.sin(), v.t.cos()];
+            let g = model.g(&xd);
+            if g != 0.0 {
+                needed_u = needed_u.max(((-v.t.sin() - model.f(&xd)) / g).abs());
             }
-        });
-        (on as f64 / n, max_e)
+        }
+    });
+    After1s {
+        summary,
+        max_abs_error,
+        max_abs_u,
+        needed_u,
     }
-    let (on_coarse, e_coarse) = run_h(1e-3);
-    let (on_fine, e_fine) = run_h(1e-5);
-    eprintln!("Ex 6.3.1 I=1 fraction: h=1ms {on_coarse:.4} (max|e| {e_coarse:.4}), h=10us {on_fine:.3} (max|e| {e_fine:.4})");
-    assert!(e_coarse < 0.05 && e_fine < 0.05);
-    assert!(on_fine > 0.5);
-    assert!(
-        on_coarse < 0.01,
-        "documented g-net freeze no longer occurs: update docs"
+}
+
+#[test]
+fn ex_6_3_1_the_nn_controller_is_in_control_after_the_first_second() {
+    // Issue 10, Part A, item 1: with the ĝ ≥ g_low projection (default, [rec]) the indicator is
+    // 1, ĝ stays ≥ g_low, the error < 0.05 and |u| is what the plant needs (|cos³t|/2 ≤ 0.5).
+    let s = load_scenario("ex6_3_1_van_der_pol");
+    let g_low = table_6_3_1(&s).g_low;
+    let r = after_1s(&s);
+    let m = &r.summary;
+    eprintln!(
+        "Ex 6.3.1 (projection): I=1 {:.5} of all samples, {:.5} after 1 s; min ĝ {:.4} (after 1 s {:.4}); \
+         after 1 s max|e| {:.4}, peak |u| {:.3} (plant needs {:.3})",
+        m.indicator_on_fraction,
+        m.indicator_on_fraction_after_1s.unwrap(),
+        m.g_hat_min,
+        m.g_hat_min_after_1s.unwrap(),
+        r.max_abs_error,
+        r.max_abs_u,
+        r.needed_u
     );
+    assert!(m.indicator_on_fraction_after_1s.unwrap() >= 0.95);
+    assert!(m.indicator_on_fraction >= 0.95);
+    assert!(m.g_hat_min_after_1s.unwrap() >= g_low);
+    assert!(r.max_abs_error < 0.05);
+    assert!((0.45..=0.55).contains(&r.needed_u), "needed {}", r.needed_u);
+    assert!(
+        r.max_abs_u <= 1.5 * r.needed_u,
+        "peak |u| after 1 s {} vs needed {}",
+        r.max_abs_u,
+        r.needed_u
+    );
+}
+
+#[test]
+fn ex_6_3_1_literal_table_freezes_the_g_net_and_u_r_carries_the_tracking() {
+    // Table 6.3.1 as printed (`g_projection = "none"`): at h = 1 ms one I = 1 step of the
+    // start-up transient drops ĝ below g_low = 1; I = 0 then freezes the g-net for good. The
+    // tracking claim still holds, through u_r. At h = 10 µs the step is 100× smaller and I = 1
+    // most of the time.
+    let literal = |h: f64| {
+        let mut s = load_scenario("ex6_3_1_van_der_pol");
+        let ControllerConfig::NnUnknownG(c) = &mut s.controller else {
+            unreachable!()
+        };
+        c.g_projection = GProjectionKind::None;
+        if h != s.run.period {
+            s.run.period = h;
+            s.run.substeps = 1;
+        }
+        s
+    };
+    let coarse = after_1s(&literal(1e-3));
+    let m = &coarse.summary;
+    eprintln!(
+        "Ex 6.3.1 literal, h = 1 ms: I=1 {:.5} of all samples, {:.5} after 1 s; min ĝ after 1 s {:.4}; max|e| {:.4}",
+        m.indicator_on_fraction,
+        m.indicator_on_fraction_after_1s.unwrap(),
+        m.g_hat_min_after_1s.unwrap(),
+        coarse.max_abs_error
+    );
+    assert!(coarse.max_abs_error < 0.05);
+    assert!(m.indicator_on_fraction < 0.01 && m.indicator_on_fraction_after_1s.unwrap() == 0.0);
+    assert!(m.g_hat_min_after_1s.unwrap() < 0.5);
+    let mut fine_s = literal(1e-5);
+    fine_s.run.duration = 5.0;
+    let fine = plant_service::simulate::simulate(&fine_s, None, |_| {})
+        .unwrap()
+        .indicator
+        .unwrap();
+    eprintln!(
+        "Ex 6.3.1 literal, h = 10 µs (5 s): I=1 {:.3} after 1 s",
+        fine.indicator_on_fraction_after_1s.unwrap()
+    );
+    assert!(fine.indicator_on_fraction_after_1s.unwrap() > 0.5);
+}
+
+#[test]
+fn summary_json_has_the_indicator_keys_for_table_6_3_1_runs_only() {
+    let mut s = load_scenario("ex6_3_2_ill_defined");
+    s.run.duration = 2.0;
+    let json =
+        serde_json::to_value(plant_service::simulate::simulate(&s, None, |_| {}).unwrap()).unwrap();
+    for key in [
+        "indicator_on_fraction",
+        "indicator_on_fraction_after_1s",
+        "g_hat_min",
+        "g_hat_min_after_1s",
+    ] {
+        assert!(json[key].is_number(), "{key}: {}", json[key]);
+    }
+    let fraction = json["indicator_on_fraction"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&fraction));
+    // Shorter than the first second: the "after 1 s" values are null, not made up.
+    s.run.duration = 0.5;
+    let json =
+        serde_json::to_value(plant_service::simulate::simulate(&s, None, |_| {}).unwrap()).unwrap();
+    assert!(json["indicator_on_fraction_after_1s"].is_null());
+    assert!(json["indicator_on_fraction"].is_number());
+    // Table 6.2.1 (known g) has no indicator.
+    let mut s = load_scenario("ex6_2_1_nn_known_g");
+    s.run.duration = 0.5;
+    let json =
+        serde_json::to_value(plant_service::simulate::simulate(&s, None, |_| {}).unwrap()).unwrap();
+    assert!(json.get("indicator_on_fraction").is_none() && json.get("g_hat_min").is_none());
 }
 
 // ---------------------------------------------------------------- Example 6.3.2
@@ -336,6 +452,19 @@ fn ex_6_3_2_control_bounded_by_g_low_and_s_and_peaks_near_n_pi() {
     assert!(max_u <= cfg.mu * max_num / cfg.g_low + bound_const);
     assert!(rms < 0.03 && max_e < 0.1, "tracking rms {rms} max {max_e}");
     assert!(peaks.len() >= 5, "peaks {peaks:?}");
+    let m = plant_service::simulate::simulate(&s, None, |_| {})
+        .unwrap()
+        .indicator
+        .unwrap();
+    eprintln!(
+        "Ex 6.3.2: I=1 {:.4} of all samples ({:.4} after 1 s), min ĝ {:.4} (g_low {})",
+        m.indicator_on_fraction,
+        m.indicator_on_fraction_after_1s.unwrap(),
+        m.g_hat_min,
+        cfg.g_low
+    );
+    // The projection keeps ĝ ≥ g_low also where g = x1² itself is 0.
+    assert!(m.g_hat_min >= cfg.g_low);
     for &tp in &peaks {
         let dist = (tp / PI - (tp / PI).round()).abs() * PI;
         assert!(dist < 0.3, "peak at t = {tp} is {dist} from the nearest nπ");
@@ -345,6 +474,9 @@ fn ex_6_3_2_control_bounded_by_g_low_and_s_and_peaks_near_n_pi() {
 // ---------------------------------------------------------------- Example 6.3.3 (CSTR)
 
 struct OpenLoopCstr {
+    t_start: f64,
+    /// max |T − T(0)| before the step (t < 40): the drift the step's effect would mix with.
+    drift_before: f64,
     t_before: f64,
     t_final: f64,
     peaks_after: usize,
@@ -353,6 +485,8 @@ struct OpenLoopCstr {
 
 fn cstr_open_loop(s: &Scenario) -> OpenLoopCstr {
     let mut r = OpenLoopCstr {
+        t_start: f64::NAN,
+        drift_before: 0.0,
         t_before: 0.0,
         t_final: 0.0,
         peaks_after: 0,
@@ -363,6 +497,12 @@ fn cstr_open_loop(s: &Scenario) -> OpenLoopCstr {
     let k40 = (40.0 / s.run.period).round() as u64;
     run(s, |v| {
         let temp = v.x[0]; // T_K
+        if v.k == 0 {
+            r.t_start = temp;
+        }
+        if v.t < 40.0 {
+            r.drift_before = r.drift_before.max((temp - r.t_start).abs());
+        }
         if v.k == k40 {
             r.t_before = temp;
         }
@@ -389,9 +529,21 @@ fn cstr_open_loop_inlet_step_response_matches_book() {
     let (d1, d2) = (c[0].t_final - c[0].t_before, c[1].t_final - c[1].t_before);
     for (i, c) in c.iter().enumerate() {
         eprintln!(
-            "CSTR open loop case {}: T(40) = {:.2} K, T(120) = {:.2} K, rise {:.2} K, peaks after step {}, peak-to-peak on [100,120] {:.3} K",
-            i + 1, c.t_before, c.t_final, c.t_final - c.t_before, c.peaks_after, c.late_amplitude
+            "CSTR open loop case {}: T(0) = {:.3} K, drift before the step {:.2e} K, T(40) = {:.2} K, T(120) = {:.2} K, rise {:.2} K, peaks after step {}, peak-to-peak on [100,120] {:.3} K",
+            i + 1, c.t_start, c.drift_before, c.t_before, c.t_final, c.t_final - c.t_before, c.peaks_after, c.late_amplitude
         );
+        // Each case starts at its steady state (the lowest equilibrium at the nominal coolant
+        // and inlet): nothing moves before the step, so the figure shows the step's effect alone.
+        assert!(
+            c.drift_before < 1e-6,
+            "case {}: drift {}",
+            i + 1,
+            c.drift_before
+        );
+    }
+    let starts: Vec<f64> = c.iter().map(|c| c.t_start).collect();
+    for (got, want) in starts.iter().zip([317.13, 313.29, 329.67]) {
+        assert!((got - want).abs() < 0.01, "steady states {starts:?}");
     }
     // "T increases by about 30 K in case one" (±30 %)
     assert!((21.0..=39.0).contains(&d1), "case 1 rise {d1}");
@@ -409,6 +561,25 @@ fn cstr_open_loop_inlet_step_response_matches_book() {
         c[2].late_amplitude
     );
     assert!(c[0].late_amplitude < 0.05 && c[1].late_amplitude < 0.05);
+}
+
+#[test]
+fn cstr_open_loop_from_x0_drifts_before_the_step() {
+    // What the steady-state start removes: from x = 0 (T = 300 K) case 1 drifts to its
+    // equilibrium, 317 K, before the inlet step at t = 40.
+    let mut s = load_scenario("ex6_3_3_cstr_open_loop_case1");
+    let PlantConfig::Cstr(p) = &mut s.plant else {
+        unreachable!()
+    };
+    p.start = CstrStart::X0;
+    p.x0 = [0.0, 0.0];
+    let c = cstr_open_loop(&s);
+    eprintln!(
+        "CSTR open loop case 1 from x0 = 0: T(0) = {:.2} K, T(40) = {:.2} K (drift {:.2} K)",
+        c.t_start, c.t_before, c.drift_before
+    );
+    assert!((c.t_start - 300.0).abs() < 1e-9);
+    assert!((c.t_before - 317.13).abs() < 0.05);
 }
 
 #[test]
@@ -460,6 +631,18 @@ fn cstr_closed_loop_holds_300_k_through_the_disturbance_all_cases() {
             "internal dynamics x1 out of [0,1]"
         );
         let sum = plant_service::simulate::simulate(&s, None, |_| {}).unwrap();
+        let m = sum
+            .indicator
+            .expect("Table 6.3.1 runs report the indicator");
+        eprintln!(
+            "CSTR closed loop case {case}: I=1 {:.5} of all samples ({:.5} after t = 1), min ĝ {:.4} (g_low {})",
+            m.indicator_on_fraction,
+            m.indicator_on_fraction_after_1s.unwrap(),
+            m.g_hat_min,
+            table_6_3_1(&s).g_low
+        );
+        assert!(m.indicator_on_fraction_after_1s.unwrap() >= 0.95);
+        assert!(m.g_hat_min >= table_6_3_1(&s).g_low);
         assert_eq!(sum.outputs, vec!["T_K".to_owned()]);
         assert!(
             sum.max_abs_error_late[0] < 1.0,

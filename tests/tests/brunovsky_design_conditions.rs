@@ -430,3 +430,36 @@ fn scenario_files_pairing_a_controller_with_the_wrong_plant_are_rejected() {
         "{err}"
     );
 }
+
+#[test]
+fn rejects_a_g_projection_margin_outside_0_to_1() {
+    use controller_service::nn_unknown_g::GProjection;
+    let b = UnknownGConfig::ex_6_3_1();
+    let with = |margin| UnknownGConfig {
+        g_projection: GProjection::Floor { margin },
+        ..b
+    };
+    rejects(
+        with(-0.01),
+        DesignError::Negative {
+            param: "g_projection_margin",
+            value: -0.01,
+        },
+    );
+    rejects(
+        with(1.5),
+        DesignError::TooLarge {
+            param: "g_projection_margin",
+            value: 1.5,
+            max: 1.0,
+        },
+    );
+    rejects(
+        with(f64::INFINITY),
+        DesignError::NotFinite {
+            param: "g_projection_margin",
+            value: f64::INFINITY,
+        },
+    );
+    assert!(C::new(with(0.0)).is_ok() && C::new(with(1.0)).is_ok());
+}

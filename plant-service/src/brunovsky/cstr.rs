@@ -4,7 +4,22 @@ use super::{rk4_interval, Dynamics};
 use crate::plant::Plant;
 use nalgebra::{SVector, Vector2};
 pub use shared_types::config::InletDisturbanceScaling;
-use shared_types::config::{CstrConfig, CSTR_LAYOUT};
+use shared_types::config::{CstrConfig, CstrStart, CSTR_LAYOUT};
+
+/// The CSTR has no steady state the solver can bracket (only for `x2c ≤ −γ`, which scenario
+/// validation refuses for `start = "steady_state"`).
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("no CSTR steady state above x2 = -gamma: (1+beta) x2 - B x1(x2) - beta x2c does not change sign (x2c = {x2c}, gamma = {gamma})")]
+pub struct NoSteadyState {
+    /// The nominal coolant temperature x2c.
+    pub x2c: f64,
+    /// γ.
+    pub gamma: f64,
+}
+
+/// Grid cells of the steady-state scan (two equilibria closer than one cell, ≈ 0.006 in x2
+/// for the book's cases, would be missed; the book's cases have none).
+const STEADY_STATE_SCAN_CELLS: usize = 4096;
 
 /// The three parameter cases of the CSTR, Example 6.3.3 (table after eq. 6.3.37).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -118,6 +133,65 @@ impl Cstr {
     }
 }
 
+impl Cstr {
+    /// The steady state `[x1, x2]` with the nominal coolant (u = 0) and the nominal inlet
+    /// temperature (d = 0): the **lowest-temperature** equilibrium, the one a cold start (x = 0)
+    /// settles at. On the CSTR's equilibria x1' = 0 gives `x1 = a/(1 + a)`,
+    /// `a = Da e^{x2/(1+x2/γ)}`, so they are the roots of the scalar
+    /// `F(x2) = (1+β) x2 − B x1(x2) − β x2c` (x2' = 0 with x1 eliminated, exactly). F < 0 just
+    /// above x2 = −γ when x2c > −γ, and F > 0 beyond `(B + β x2c)/(1+β)`, so a scan upward
+    /// finds the first sign change and bisection refines it to the last bit. Equilibria of
+    /// case 1 / 2 / 3: T = 317.13 / 313.29 (lowest of three) / 329.67 K.
+    pub fn steady_state(&self) -> Result<[f64; 2], NoSteadyState> {
+        let x1_of = |x2: f64| {
+            let a = self.da * (x2 / (1.0 + x2 / self.gamma)).exp();
+            a / (1.0 + a)
+        };
+        let residual = |x2: f64| (1.0 + self.beta) * x2 - self.b * x1_of(x2) - self.beta * self.x2c;
+        let fail = NoSteadyState {
+            x2c: self.x2c,
+            gamma: self.gamma,
+        };
+        // Just above the domain's edge x2 = −γ (T = 0 K); 1e-9 keeps (1+β)·1e-9 < 1 for every
+        // β scenario validation allows, so F(lo) < 0 whenever x2c > −γ.
+        let lo = -self.gamma * (1.0 - 1e-9);
+        let hi = lo.max((self.b + self.beta * self.x2c) / (1.0 + self.beta)) + 1.0;
+        if !(residual(lo) < 0.0) || !(residual(hi) > 0.0) {
+            return Err(fail);
+        }
+        let cell = (hi - lo) / STEADY_STATE_SCAN_CELLS as f64;
+        let mut bracket = None;
+        for i in 0..STEADY_STATE_SCAN_CELLS {
+            let (a, b) = (lo + i as f64 * cell, lo + (i + 1) as f64 * cell);
+            if residual(a) < 0.0 && residual(b) >= 0.0 {
+                bracket = Some((a, b));
+                break;
+            }
+        }
+        let (mut a, mut b) = bracket.ok_or(fail)?;
+        loop {
+            let mid = 0.5 * (a + b);
+            if mid <= a || mid >= b {
+                break;
+            }
+            if residual(mid) < 0.0 {
+                a = mid;
+            } else {
+                b = mid;
+            }
+        }
+        Ok([x1_of(b), b])
+    }
+
+    /// The initial `[x1, x2]` of a validated `[plant]` table: `x0`, or the steady state.
+    pub fn initial_state(c: &CstrConfig) -> Result<[f64; 2], NoSteadyState> {
+        match c.start {
+            CstrStart::X0 => Ok(c.x0),
+            CstrStart::SteadyState => Cstr::from_config(c).steady_state(),
+        }
+    }
+}
+
 impl Dynamics<2> for Cstr {
     #[inline]
     fn derivative(&self, t: f64, x: &SVector<f64, 2>, u: f64) -> SVector<f64, 2> {
@@ -213,5 +287,65 @@ impl Plant for CstrPlant {
     fn step(&mut self, t: f64, h: f64, u: &[f64]) {
         self.x = rk4_interval(&self.model, t, h, &self.x, u[0], self.substeps);
         self.expose();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn steady_states_are_equilibria_of_the_full_model_and_the_lowest_one() {
+        // (case, T of the lowest equilibrium in K, computed independently by a scan at 1e-3)
+        for (case, t_expected) in [
+            (CstrCase::Case1, 317.13),
+            (CstrCase::Case2, 313.29),
+            (CstrCase::Case3, 329.67),
+        ] {
+            let model = Cstr {
+                step_kelvin: 0.0,
+                ..Cstr::book(case)
+            };
+            let x = model.steady_state().unwrap();
+            let d = model.derivative(0.0, &SVector::from(x), 0.0);
+            assert!(d.norm() < 1e-12, "{case:?}: derivative {d:?} at {x:?}");
+            let t = model.temperature(x[1]);
+            assert!((t - t_expected).abs() < 0.01, "{case:?}: T = {t}");
+            // No equilibrium below it: the x2' residual stays negative from the cold start up.
+            let (b, beta, da) = case.params();
+            for i in 0..1000 {
+                let x2 = x[1] * i as f64 / 1000.0;
+                let k = da * (x2 / (1.0 + x2 / 20.0)).exp();
+                let x1 = k / (1.0 + k);
+                assert!(
+                    (1.0 + beta) * x2 - b * x1 < 0.0,
+                    "{case:?}: lower root near {x2}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn initial_state_follows_start() {
+        let mut c = CstrConfig {
+            b: 7.0,
+            beta: 0.5,
+            da: 0.11,
+            gamma: 20.0,
+            x2c: 0.0,
+            t_fd: 300.0,
+            step_time: 40.0,
+            step_kelvin: 5.0,
+            disturbance_scaling: InletDisturbanceScaling::Dimensionless,
+            x0: [0.2, 0.1],
+            start: CstrStart::X0,
+        };
+        assert_eq!(Cstr::initial_state(&c).unwrap(), [0.2, 0.1]);
+        c.start = CstrStart::SteadyState;
+        let x = Cstr::initial_state(&c).unwrap();
+        assert!((Cstr::from_config(&c).temperature(x[1]) - 317.13).abs() < 0.01);
+        // A coolant far below 0 K: no equilibrium above x2 = −γ to bracket.
+        c.x2c = -1e5;
+        assert!(Cstr::initial_state(&c).is_err());
     }
 }

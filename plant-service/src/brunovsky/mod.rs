@@ -15,7 +15,7 @@ pub mod cstr;
 pub mod three_state;
 pub mod van_der_pol;
 
-pub use cstr::{Cstr, CstrCase, CstrPlant};
+pub use cstr::{Cstr, CstrCase, CstrPlant, NoSteadyState};
 pub use three_state::ThreeStateExample;
 pub use van_der_pol::{ControlledVanDerPol, VanDerPol};
 

@@ -81,9 +81,87 @@ pub struct Summary {
     /// trajectory.csv holds every `csv_every`-th sample and the last (1: every sample).
     pub csv_every: u64,
     pub ended: String,
+    /// Table 6.3.1 runs only (the controller reports `I` and `g_hat`): how often the NN
+    /// controller u_c was in control and how low ĝ went.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub indicator: Option<IndicatorSummary>,
     /// Transport-specific additions (e.g. `latency`, `missed_deadlines`).
     #[serde(flatten)]
     pub extra: serde_json::Map<String, serde_json::Value>,
+}
+
+/// The indicator statistics of a Table 6.3.1 run (eq. 6.3.18: I = 1 when ĝ ≥ g_low and
+/// |u_c| ≤ s), over every sample like every other statistic.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct IndicatorSummary {
+    /// Fraction of all samples with I = 1.
+    pub indicator_on_fraction: f64,
+    /// Fraction of the samples with t_k ≥ 1 (s, or the model's time unit) with I = 1; `null`
+    /// for a run shorter than that.
+    pub indicator_on_fraction_after_1s: Option<f64>,
+    /// Smallest ĝ over all samples.
+    pub g_hat_min: f64,
+    /// Smallest ĝ over the samples with t_k ≥ 1; `null` for a shorter run.
+    pub g_hat_min_after_1s: Option<f64>,
+}
+
+/// Start of the "after the first second" window of [`IndicatorSummary`] (Ex 6.3.1's claim:
+/// "almost perfect tracking is obtained in less than one second").
+pub const INDICATOR_SETTLE_TIME: f64 = 1.0;
+
+/// Running sums behind [`IndicatorSummary`].
+#[derive(Debug, Clone, Copy)]
+struct IndicatorStats {
+    indicator_index: usize,
+    g_hat_index: usize,
+    on: u64,
+    on_after: u64,
+    samples_after: u64,
+    g_hat_min: f64,
+    g_hat_min_after: f64,
+}
+
+impl IndicatorStats {
+    /// Present when the controller's state values include `I` and `g_hat` (Table 6.3.1).
+    fn for_layout(names: &[&str]) -> Option<Self> {
+        let find = |name: &str| names.iter().position(|n| *n == name);
+        Some(Self {
+            indicator_index: find("I")?,
+            g_hat_index: find("g_hat")?,
+            on: 0,
+            on_after: 0,
+            samples_after: 0,
+            g_hat_min: f64::INFINITY,
+            g_hat_min_after: f64::INFINITY,
+        })
+    }
+
+    #[inline]
+    fn record(&mut self, t: f64, state: &[f64]) {
+        let (Some(&i), Some(&g)) = (state.get(self.indicator_index), state.get(self.g_hat_index))
+        else {
+            return;
+        };
+        let on = u64::from(i == 1.0);
+        self.on += on;
+        self.g_hat_min = min_nan(self.g_hat_min, g);
+        if t >= INDICATOR_SETTLE_TIME {
+            self.on_after += on;
+            self.samples_after += 1;
+            self.g_hat_min_after = min_nan(self.g_hat_min_after, g);
+        }
+    }
+
+    fn summary(&self, samples: u64) -> IndicatorSummary {
+        let fraction = |on: u64, n: u64| (n > 0).then(|| on as f64 / n as f64);
+        let after = self.samples_after > 0;
+        IndicatorSummary {
+            indicator_on_fraction: fraction(self.on, samples).unwrap_or(0.0),
+            indicator_on_fraction_after_1s: fraction(self.on_after, self.samples_after),
+            g_hat_min: self.g_hat_min,
+            g_hat_min_after_1s: after.then_some(self.g_hat_min_after),
+        }
+    }
 }
 
 /// Streams and summarises one run.
@@ -108,6 +186,17 @@ pub struct Recorder {
     expected_samples: u64,
     csv_every: u64,
     non_finite: u64,
+    indicator: Option<IndicatorStats>,
+}
+
+/// min that propagates NaN (see [`max_nan`]).
+#[inline]
+fn min_nan(m: f64, v: f64) -> f64 {
+    if m.is_nan() || v.is_nan() {
+        f64::NAN
+    } else {
+        m.min(v)
+    }
 }
 
 /// max that propagates NaN (f64::max would drop it and hide a divergence).
@@ -140,6 +229,7 @@ impl Recorder {
         let samples = steps + 1;
         let plot_every = samples.div_ceil(MAX_PLOT_POINTS as u64).max(1);
         let late_from = info.duration_s / 2.0;
+        let indicator = IndicatorStats::for_layout(layout.controller_state_names);
         Ok(Self {
             info,
             layout,
@@ -160,6 +250,7 @@ impl Recorder {
             expected_samples: samples,
             csv_every: 1,
             non_finite: 0,
+            indicator,
         })
     }
 
@@ -211,6 +302,9 @@ impl Recorder {
         }
         for (m, v) in self.max_abs_u.iter_mut().zip(s.u) {
             *m = max_nan(*m, v.abs());
+        }
+        if let Some(stats) = self.indicator.as_mut() {
+            stats.record(s.t, s.controller_state);
         }
         let n_c = s.controller_state.len();
         self.last_controller_state[..n_c].copy_from_slice(s.controller_state);
@@ -305,6 +399,7 @@ impl Recorder {
             non_finite_samples: self.non_finite,
             csv_every: self.csv_every,
             ended: ended.to_owned(),
+            indicator: self.indicator.map(|stats| stats.summary(self.samples)),
             extra,
         })
     }

@@ -146,6 +146,23 @@ pub enum SignKind {
     Sign,
 }
 
+/// What keeps the g-net estimate ĝ above g_low in Table 6.3.1 (`g_projection`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GProjectionKind {
+    /// **[rec]** (default) after each I = 1 tuning step, the smallest change of the output
+    /// weights W_g that makes ĝ(x_k) ≥ (1 + `g_projection_margin`)·g_low at the sample's x
+    /// (projection onto a half-space that holds the ideal weights when g ≥ g_low — the guard
+    /// issue 10 cites from the authors' papers, not checked against them here). I = 0 still
+    /// freezes the g-net (6.3.25).
+    #[default]
+    Floor,
+    /// Table 6.3.1 as printed: no projection; only the I = 0 freeze guards ĝ. At h = 1 ms in
+    /// Ex 6.3.1 one tuning step of the start-up transient drops ĝ below g_low and the g-net
+    /// stays frozen (I = 0) for the rest of the run.
+    None,
+}
+
 /// Hidden-layer sizes the ch. 6 controllers are compiled for (weights are statically sized).
 pub const BRUNOVSKY_HIDDEN: &[usize] = &[1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20];
 
@@ -334,6 +351,17 @@ pub struct NnUnknownGConfig {
     pub hidden: usize,
     pub f_init: NetInitConfig,
     pub g_init: NetInitConfig,
+    /// ĝ ≥ g_low projection of the g-net update (default `"floor"`).
+    #[serde(default)]
+    pub g_projection: GProjectionKind,
+    /// Relative margin of the floor: ĝ(x_k) ≥ (1 + margin)·g_low after each I = 1 step
+    /// (default 0.05; 0 ..= 1; only with `g_projection = "floor"`).
+    #[serde(default = "d_g_projection_margin")]
+    pub g_projection_margin: f64,
+}
+
+fn d_g_projection_margin() -> f64 {
+    0.05
 }
 
 /// Declares [`ControllerConfig`] (one newtype variant per config type), its kind strings and
@@ -670,6 +698,27 @@ impl NnUnknownGConfig {
                 self.g_init.w0,
                 "must be > 0 (the g-net's initial estimate ĝ = w0 Σσ of g(x) > 0 divides u_c)",
             ));
+        }
+        match self.g_projection {
+            GProjectionKind::Floor => {
+                v.nonneg("controller.g_projection_margin", self.g_projection_margin)?;
+                if self.g_projection_margin > 1.0 {
+                    return Err(v.err(
+                        "controller.g_projection_margin",
+                        self.g_projection_margin,
+                        "must be <= 1 (the floor is (1 + margin)·g_low)",
+                    ));
+                }
+            }
+            GProjectionKind::None => {
+                if self.g_projection_margin != d_g_projection_margin() {
+                    return Err(v.err(
+                        "controller.g_projection_margin",
+                        self.g_projection_margin,
+                        "is used only with g_projection = \"floor\"",
+                    ));
+                }
+            }
         }
         Ok(())
     }

@@ -31,6 +31,8 @@
 //! | `controller.init` (NN) | `"deterministic"` |
 //! | `controller.seed` / `init_scale` (NN, `init = "random"`) | 1 / 0.1 |
 //! | `controller.ideal_w_law` (Table 4.3.1) | `"sheet"` |
+//! | `controller.g_projection` / `g_projection_margin` (Table 6.3.1) | `"floor"` / 0.05 |
+//! | `plant.start` (CSTR) | `"x0"` (start from `plant.x0`) |
 
 mod controller;
 mod parse;

@@ -137,6 +137,20 @@ pub enum InletDisturbanceScaling {
     Raw,
 }
 
+/// Where a CSTR run starts (`plant.start`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CstrStart {
+    /// Default: from `plant.x0`.
+    #[default]
+    X0,
+    /// From the reactor's steady state with the nominal coolant (u = 0) and the nominal inlet
+    /// temperature (d = 0): the lowest-temperature equilibrium (the one a cold start x = 0
+    /// settles at), solved when the plant is built (`plant-service`, `Cstr::steady_state`).
+    /// `plant.x0` is then not used. Needs `x2c > −γ` (coolant above 0 K).
+    SteadyState,
+}
+
 /// The CSTR of Ex 6.3.3 in the dimensionless form (6.3.37):
 /// `x1' = −x1 + Da(1 − x1)e^{x2/(1+x2/γ)}`,
 /// `x2' = −x2 + B Da(1 − x1)e^{x2/(1+x2/γ)} − β(x2 − x2c) + d(t) + β u`.
@@ -173,6 +187,9 @@ pub struct CstrConfig {
     /// Initial [x1, x2] (default [0, 0] **[rec]**: x2 = 0 is T = T_fd).
     #[serde(default)]
     pub x0: [f64; 2],
+    /// Start from `x0` (default) or from the steady state.
+    #[serde(default)]
+    pub start: CstrStart,
 }
 
 fn d_cstr_gamma() -> f64 {
@@ -304,6 +321,15 @@ impl PlantConfig {
                         "plant.x0[1]",
                         p.x0[1],
                         "must be > -gamma (T = T_fd (1 + x2/gamma) > 0 K)",
+                    ));
+                }
+                if p.start == CstrStart::SteadyState && p.x2c <= -p.gamma {
+                    // (1+β)x2 = B x1 + β x2c has a solution above x2 = −γ only if the coolant
+                    // is above 0 K; the solver brackets the lowest one from there.
+                    return Err(v.err(
+                        "plant.x2c",
+                        p.x2c,
+                        "must be > -gamma (coolant above 0 K) for start = \"steady_state\"",
                     ));
                 }
                 Ok(())
