@@ -35,8 +35,7 @@ fn lockstep_equals_simulate(name: &str, duration: Option<f64>) {
         String::from_utf8_lossy(&result.stderr)
     );
     let in_process =
-        serde_json::to_value(plant_service::simulate::simulate(&s, None, |_| {}).unwrap())
-            .unwrap();
+        serde_json::to_value(plant_service::simulate::simulate(&s, None, |_| {}).unwrap()).unwrap();
     let expected = in_process["trajectory_digest"].as_str().unwrap().to_owned();
     let plant_side = summary(&out);
     let ctrl_side = summary(&out.join("controller"));
@@ -55,7 +54,10 @@ fn lockstep_equals_simulate(name: &str, duration: Option<f64>) {
     // Table 6.3.1's indicator statistics (absent for other controllers) agree as well.
     for key in ["indicator_on_fraction", "g_hat_min"] {
         assert_eq!(plant_side[key], in_process[key], "{name}: plant side {key}");
-        assert_eq!(ctrl_side[key], in_process[key], "{name}: controller side {key}");
+        assert_eq!(
+            ctrl_side[key], in_process[key],
+            "{name}: controller side {key}"
+        );
     }
     assert_eq!(plant_side["steps"], s.steps());
     assert_eq!(plant_side["rejected_messages"], 0);
