@@ -156,7 +156,10 @@ impl Cstr {
         // β scenario validation allows, so F(lo) < 0 whenever x2c > −γ.
         let lo = -self.gamma * (1.0 - 1e-9);
         let hi = lo.max((self.b + self.beta * self.x2c) / (1.0 + self.beta)) + 1.0;
-        if !(residual(lo) < 0.0) || !(residual(hi) > 0.0) {
+        // Both ends must have the sign the bracket needs; NaN (from a NaN parameter) has none.
+        let bracketed = residual(lo).partial_cmp(&0.0) == Some(core::cmp::Ordering::Less)
+            && residual(hi).partial_cmp(&0.0) == Some(core::cmp::Ordering::Greater);
+        if !bracketed {
             return Err(fail);
         }
         let cell = (hi - lo) / STEADY_STATE_SCAN_CELLS as f64;
