@@ -35,6 +35,8 @@
 //! | `controller.preprocessing` (partitioned NN) | `"trig"` (§4.4.2) |
 //! | `controller.hidden_m`, `hidden_v`, `hidden_g` (partitioned NN) | 6, 6, 6 |
 //! | `controller.seed` / `init_scale` (partitioned NN) | 1 / 1.0 |
+//! | `controller.g_projection` / `g_projection_margin` (Table 6.3.1) | `"floor"` / 0.05 |
+//! | `plant.start` (CSTR) | `"x0"` (start from `plant.x0`) |
 
 mod controller;
 mod parse;
