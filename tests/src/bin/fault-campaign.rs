@@ -125,7 +125,8 @@ impl Tool {
             .arg("--out")
             .arg(out)
             .args(extra)
-            .env("RUST_LOG", "error")
+            // errors, and the one line that says the pair is connected (see `warm_up`)
+            .env("RUST_LOG", "error,plant_service::serve=info")
             .stdout(Stdio::null())
             .stderr(self.stderr(run_id, "plant"))
             .spawn()
@@ -152,6 +153,27 @@ impl Tool {
         std::fs::File::create(self.tmp.join(format!("{run_id}.{side}.err")))
             .map_or_else(|_| Stdio::null(), Stdio::from)
     }
+    /// Waits until the plant of `run_id` reports the controller connected (at most 30 s; on a
+    /// loaded machine a start can take seconds), then `warmup` ms more: a fault injected before
+    /// the pair is connected would test the connect timeout, not peer-loss detection. With
+    /// --verbose the output is not captured and only the warm-up is waited.
+    fn warm_up(&self, run_id: &str, warmup: Duration) -> Result<(), String> {
+        if !self.verbose {
+            let log = self.tmp.join(format!("{run_id}.plant.err"));
+            let start = Instant::now();
+            while !std::fs::read_to_string(&log).is_ok_and(|t| t.contains("controller connected")) {
+                if start.elapsed() > Duration::from_secs(30) {
+                    return Err(format!(
+                        "{run_id}: the pair did not connect within 30 s; {}",
+                        self.errors(run_id)
+                    ));
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        }
+        std::thread::sleep(warmup);
+        Ok(())
+    }
     /// The last lines the two sides of `run_id` wrote to their error output.
     fn errors(&self, run_id: &str) -> String {
         ["plant", "controller"]
@@ -168,6 +190,14 @@ impl Tool {
             })
             .collect::<Vec<_>>()
             .join(" ")
+    }
+}
+
+/// Kills and reaps the processes of a cycle that is given up.
+fn abandon(children: &mut [&mut Child]) {
+    for c in children.iter_mut() {
+        let _ = c.kill();
+        let _ = c.wait();
     }
 }
 
@@ -284,9 +314,12 @@ fn kill_cycle(
     warmup: u64,
 ) {
     let out = tool.tmp.join(run_id);
-    let p = tool.plant(run_id, &out, &["--duration", "3600"]);
-    let c = tool.controller(run_id, &out.join("controller"), &[]);
-    std::thread::sleep(Duration::from_millis(warmup + rng.below(100)));
+    let mut p = tool.plant(run_id, &out, &["--duration", "3600"]);
+    let mut c = tool.controller(run_id, &out.join("controller"), &[]);
+    if let Err(e) = tool.warm_up(run_id, Duration::from_millis(warmup + rng.below(100))) {
+        abandon(&mut [&mut p, &mut c]);
+        return t.fail(e);
+    }
     let (victim, mut survivor, dir) = if kill_plant {
         (p, c, out.join("controller"))
     } else {
@@ -331,7 +364,10 @@ fn stop_controller_cycle(tool: &Tool, t: &mut Tally, rng: &mut Rng, run_id: &str
         &["--duration", "3600", "--peer-timeout", "0.1"],
     );
     let mut c = tool.controller(run_id, &out.join("controller"), &["--peer-timeout", "5"]);
-    std::thread::sleep(Duration::from_millis(warmup + rng.below(100)));
+    if let Err(e) = tool.warm_up(run_id, Duration::from_millis(warmup + rng.below(100))) {
+        abandon(&mut [&mut p, &mut c]);
+        return t.fail(e);
+    }
     let stopped_at = signal(&c, libc::SIGSTOP);
     let plant_end = wait_exit(&mut p);
     signal(&c, libc::SIGCONT);
@@ -403,7 +439,10 @@ fn sigint_cycle(tool: &Tool, t: &mut Tally, rng: &mut Rng, run_id: &str, warmup:
     let out = tool.tmp.join(run_id);
     let mut p = tool.plant(run_id, &out, &["--duration", "3600"]);
     let mut c = tool.controller(run_id, &out.join("controller"), &[]);
-    std::thread::sleep(Duration::from_millis(warmup + rng.below(100)));
+    if let Err(e) = tool.warm_up(run_id, Duration::from_millis(warmup + rng.below(100))) {
+        abandon(&mut [&mut p, &mut c]);
+        return t.fail(e);
+    }
     let sent = signal(&p, libc::SIGINT);
     let a = wait_exit(&mut p);
     let b = wait_exit(&mut c);
