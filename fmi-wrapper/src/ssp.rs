@@ -273,7 +273,22 @@ pub fn brunovsky_closed_loop(scenario: &Scenario) -> Result<SspSystem, PackageEr
     plant.push(substeps(scenario));
     let mut connections = wire2("plant", "controller", &["x"]);
     connections.push(("controller", "u".into(), "plant", "u".into()));
-    let controller = vec![("scenario".into(), SspValue::String(scenario.name.clone()))];
+    let kind = scenario.controller.kind();
+    let no_arm = shared_types::two_link_arm::ArmParams::default();
+    let mut controller: Vec<(String, SspValue)> = nn_brunovsky::GAINS
+        .iter()
+        .filter(|g| shared_types::config::ControllerConfig::kind_has(kind, g.key))
+        .filter_map(|g| {
+            scenario
+                .controller
+                .numeric(g.key, &no_arm)
+                .map(|v| real(g.name, v))
+        })
+        .collect();
+    if let Some(h) = scenario.controller.numeric("hidden", &no_arm) {
+        controller.push(("hidden".into(), SspValue::Integer(h as i32)));
+    }
+    controller.push(("scenario".into(), SspValue::String(scenario.name.clone())));
     Ok(closed_loop::<NnBrunovsky, VanDerPolFmu>(
         "ClosedLoopBrunovsky",
         scenario,
@@ -372,6 +387,8 @@ mod tests {
         let sys = brunovsky_closed_loop(&s).unwrap();
         let plant = &sys.components[1].parameters;
         assert!(plant.contains(&("input_gain".into(), SspValue::String("well_defined".into()))));
+        let controller = &sys.components[0].parameters;
+        assert!(controller.contains(&real("Kv", 20.0)) && controller.contains(&real("M_g", 20.0)));
         assert!(arm_closed_loop(&s).is_err());
     }
 }

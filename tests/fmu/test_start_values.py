@@ -12,7 +12,7 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from conftest import ROOT, SCENARIO, TARGET, VERSIONS, ClosedLoop, Slave, read_trajectory
+from conftest import ROOT, SCENARIO, TARGET, VERSIONS, ClosedLoop, Slave, packaged, read_trajectory
 
 H = 0.001
 WARNING = 1  # fmi2Warning / fmi3Warning
@@ -166,3 +166,20 @@ def test_a_step_other_than_the_scenario_period_is_reported_once(unzipped, versio
     s.do_step(0.0, H)
     assert not s.log.has("differs"), s.log.text()
     s.free()
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_brunovsky_gains_are_parameters(version):
+    """NnBrunovsky's gains are parameters with Ex 6.3.1's starts: setting every start changes
+    nothing, a different Kv changes the control."""
+    fmu = packaged(["NnBrunovsky"])[(version, "NnBrunovsky")]
+    starts = declared_parameter_starts(fmu)
+    assert (starts["Kv"], starts["M_g"], starts["hidden"], starts["scenario"]) == (20.0, 20.0, 10, "ex6_3_1_van_der_pol")
+    out = ["u"]
+    base = simulate_fmu(str(fmu), stop_time=0.05, step_size=H, output_interval=H, output=out)
+    every = simulate_fmu(str(fmu), stop_time=0.05, step_size=H, output_interval=H, output=out,
+                         start_values={k: v for k, v in starts.items() if not (version == 3 and k == "hidden")})
+    stiff = simulate_fmu(str(fmu), stop_time=0.05, step_size=H, output_interval=H, output=out,
+                         start_values={"Kv": 40.0})
+    assert np.array_equal(base["u"], every["u"])
+    assert not np.array_equal(base["u"], stiff["u"])

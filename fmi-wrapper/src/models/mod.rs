@@ -37,6 +37,23 @@ pub(crate) fn check_finite_state(what: &str, values: &[f64]) -> Result<(), Model
     }
 }
 
+/// Enter and exit initialization (start time 0) and return the warnings ExitInitializationMode
+/// logged: the test side of "a parameter the law does not use is ignored with a warning".
+#[cfg(test)]
+pub(crate) fn initialize_collecting_warnings<M: crate::FmuModel>(
+    m: &mut M,
+) -> Result<Vec<String>, ModelError> {
+    let warnings = std::cell::RefCell::new(Vec::new());
+    let sink = |l: crate::model::LogLevel, msg: &str| {
+        if l == crate::model::LogLevel::Warning {
+            warnings.borrow_mut().push(msg.to_owned());
+        }
+    };
+    m.enter_initialization(0.0, None, &crate::Log::discard())?;
+    m.exit_initialization(&crate::Log::from_fn(&sink))?;
+    Ok(warnings.into_inner())
+}
+
 /// Bit-exact sample times `t_k = t_anchor + k·h` under a master's communication points.
 ///
 /// `docs/semantics.md` computes sample times as `k·h`, never accumulated. The master's

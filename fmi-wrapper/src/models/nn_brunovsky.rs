@@ -21,6 +21,16 @@
 //! `r` (`nn_known_g`); `v`, `f`, `g`, `integral` (`feedback_linearization`). An output the chosen
 //! kind does not have reads 0.
 //!
+//! # Parameters
+//!
+//! `scenario`, and the gains of the chosen kind as Float64 parameters: `Kv` (k_n), `kappa`,
+//! `M_f`, `N_f` (nn_known_g, nn_unknown_g), `M_g`, `N_g`, `s`, `gamma`, `mu`, `g_low`
+//! (nn_unknown_g), `Kp`, `Kd`, `Ki` (feedback_linearization), and `hidden` (Int32, structural).
+//! FMI semantics as in `NnController`: the declared starts are Ex 6.3.1's; a parameter not set
+//! or set to its start takes the scenario's value; one the kind does not use is ignored with a
+//! warning; the result is validated like a scenario file (errors name the key and the FMU
+//! parameter).
+//!
 //! # State
 //!
 //! The FMU state holds the scenario text, the inputs, the clock, the cached outputs and the
@@ -36,7 +46,7 @@ use controller_service::brunovsky_loop::build;
 use controller_service::SavedState;
 use controller_service::{LoopController, MAX_STATE_VALUES};
 use serde::{Deserialize, Serialize};
-use shared_types::config::PlantConfig;
+use shared_types::config::{ControllerConfig, PlantConfig};
 use shared_types::Scenario;
 use std::path::{Path, PathBuf};
 
@@ -54,6 +64,79 @@ pub mod var {
     /// First of the named state values ([`super::STATE_OUTPUTS`]).
     pub const FIRST_STATE: usize = 3;
     pub const SCENARIO: usize = FIRST_STATE + super::STATE_OUTPUTS.len();
+    /// First of the Float64 gain parameters ([`super::GAINS`]).
+    pub const FIRST_GAIN: usize = SCENARIO + 1;
+    pub const HIDDEN: usize = FIRST_GAIN + super::GAINS.len();
+}
+
+/// One Float64 parameter of the controller: FMU name, the scenario key it sets, its declared
+/// start (Ex 6.3.1's value; a kind Ex 6.3.1 does not run keeps a documented default).
+#[derive(Debug, Clone, Copy)]
+pub struct GainParameter {
+    pub name: &'static str,
+    pub key: &'static str,
+    pub start: f64,
+    pub description: &'static str,
+}
+
+const fn gain(
+    name: &'static str,
+    key: &'static str,
+    start: f64,
+    description: &'static str,
+) -> GainParameter {
+    GainParameter {
+        name,
+        key,
+        start,
+        description,
+    }
+}
+
+/// The Float64 parameters, in table order (variables `FIRST_GAIN..`). Which kinds use one comes
+/// from the scenario model ([`ControllerConfig::kind_has`]).
+pub const GAINS: [GainParameter; 13] = [
+    gain("Kv", "k_n", 20.0, "Kv = k_n: gain on the filtered error r (nn_known_g, nn_unknown_g); unset or = start: the scenario's"),
+    gain("kappa", "kappa", 1.0, "kappa: e-modification gain of the tuning laws (nn_known_g, nn_unknown_g)"),
+    gain("M_f", "m_f", 20.0, "M_f: output-layer learning rate of the f-net (nn_known_g, nn_unknown_g)"),
+    gain("N_f", "n_f", 20.0, "N_f: hidden-layer learning rate of the f-net (nn_known_g, nn_unknown_g)"),
+    gain("M_g", "m_g", 20.0, "M_g: output-layer learning rate of the g-net, Table 6.3.1 (nn_unknown_g)"),
+    gain("N_g", "n_g", 20.0, "N_g: hidden-layer learning rate of the g-net, Table 6.3.1 (nn_unknown_g)"),
+    gain("s", "s", 10.0, "s: bound on |u_c| of the switching indicator (6.3.18) (nn_unknown_g)"),
+    gain("gamma", "gamma", 0.05, "gamma of the robust term u_r, < ln 2 / s (nn_unknown_g)"),
+    gain("mu", "mu", 4.0, "mu: gain of the robust term u_r (nn_unknown_g)"),
+    gain("g_low", "g_low", 1.0, "g_low: known lower bound of g(x) (nn_unknown_g)"),
+    gain("Kp", "kp", 100.0, "Kp of the outer loop (feedback_linearization)"),
+    gain("Kd", "kd", 14.14, "Kd of the outer loop (feedback_linearization)"),
+    gain("Ki", "ki", 0.0, "Ki of the outer loop, 0 = no integral action (feedback_linearization)"),
+];
+
+/// Start of `hidden` (Ex 6.3.1's L).
+pub const HIDDEN_START: i32 = 10;
+
+fn used_by(g: &GainParameter, kind: &str) -> bool {
+    ControllerConfig::kind_has(kind, g.key)
+}
+
+const fn gain_var(i: usize) -> VariableDesc {
+    let g = &GAINS[i];
+    VariableDesc {
+        description: g.description,
+        ..VariableDesc::new(
+            g.name,
+            K::Float64,
+            C::Parameter,
+            V::Fixed,
+            Start::Float64(g.start),
+        )
+    }
+}
+
+/// What the master set (a value equal to the declared start is no change, FMI semantics).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+struct Overrides {
+    gains: [Option<f64>; GAINS.len()],
+    hidden: Option<i32>,
 }
 
 /// The named state values exposed as outputs (the union over [`KINDS`]) and their descriptions.
@@ -85,7 +168,7 @@ const fn state_output(i: usize) -> VariableDesc {
 }
 
 /// The variable table.
-pub static VARIABLES: [VariableDesc; 13] = [
+pub static VARIABLES: [VariableDesc; var::HIDDEN + 1] = [
     VariableDesc {
         len: 2,
         description: "Plant state x_k = [x1, x2] at the communication point",
@@ -111,6 +194,23 @@ pub static VARIABLES: [VariableDesc; 13] = [
             V::Fixed,
             Start::String(DEFAULT_SCENARIO),
         )
+    },
+    gain_var(0),
+    gain_var(1),
+    gain_var(2),
+    gain_var(3),
+    gain_var(4),
+    gain_var(5),
+    gain_var(6),
+    gain_var(7),
+    gain_var(8),
+    gain_var(9),
+    gain_var(10),
+    gain_var(11),
+    gain_var(12),
+    VariableDesc {
+        description: "Hidden neurons L of the f-net (and g-net) (nn_known_g, nn_unknown_g; 1..=64)",
+        ..VariableDesc::new("hidden", K::Int32, C::StructuralParameter, V::Fixed, Start::Int32(HIDDEN_START))
     },
 ];
 
@@ -146,23 +246,63 @@ fn accepted(s: &Scenario) -> Result<(), ModelError> {
     Ok(())
 }
 
-/// Parses and checks a scenario text and builds its loop.
-fn build_loop(file: &str, text: &str) -> Result<Box<dyn LoopController>, ModelError> {
+/// Parses and checks a scenario text, applies the parameters the master set that its kind uses,
+/// validates the result like a scenario file and builds its loop.
+fn build_loop(
+    file: &str,
+    text: &str,
+    overrides: &Overrides,
+) -> Result<(Box<dyn LoopController>, ControllerConfig), ModelError> {
     let shown = PathBuf::from("resources").join(file);
     let stem = file.trim_end_matches(".toml");
-    let scenario =
-        Scenario::from_toml_str(text, &shown, stem).map_err(|source| ModelError::Config {
-            source,
-            hint: String::new(),
-        })?;
+    let config_error = |source| ModelError::Config {
+        source,
+        hint: String::new(),
+    };
+    let mut scenario = Scenario::from_toml_str(text, &shown, stem).map_err(config_error)?;
     accepted(&scenario)?;
-    Ok(build(&scenario)?)
+    let kind = scenario.controller.kind();
+    let unused_plant = shared_types::two_link_arm::ArmParams::default();
+    for (g, v) in GAINS.iter().zip(&overrides.gains) {
+        if let Some(v) = v.filter(|_| used_by(g, kind)) {
+            scenario
+                .controller
+                .set_numeric(g.key, v, &unused_plant)
+                .map_err(|e| ModelError::ControllerOverride(e.to_string()))?;
+        }
+    }
+    if let Some(h) = overrides
+        .hidden
+        .filter(|_| ControllerConfig::kind_has(kind, "hidden"))
+    {
+        scenario
+            .controller
+            .set_numeric("hidden", f64::from(h.max(0)), &unused_plant)
+            .map_err(|e| ModelError::ControllerOverride(e.to_string()))?;
+    }
+    scenario.validate(&shown).map_err(|source| {
+        let hint = match &source {
+            shared_types::ConfigError::InvalidValue { key, .. } => GAINS
+                .iter()
+                .find(|g| key.strip_prefix("controller.") == Some(g.key))
+                .map(|g| format!(" (FMU parameter `{}`)", g.name))
+                .or_else(|| {
+                    (key == "controller.hidden").then(|| " (FMU parameter `hidden`)".into())
+                })
+                .unwrap_or_default(),
+            _ => String::new(),
+        };
+        ModelError::Config { source, hint }
+    })?;
+    Ok((build(&scenario)?, scenario.controller))
 }
 
 struct Running {
     file: String,
     text: String,
     lp: Box<dyn LoopController>,
+    /// The effective `[controller]` after the overrides (for the parameter getters).
+    config: ControllerConfig,
 }
 
 /// What [`FmuModel::save_state`] writes (bincode).
@@ -170,6 +310,7 @@ struct Running {
 struct Snapshot {
     x: [f64; 2],
     scenario: Option<String>,
+    overrides: Overrides,
     /// (file, scenario text, the loop's saved state) once initialized.
     running: Option<(String, String, SavedState)>,
     clock: SampleClock,
@@ -183,6 +324,7 @@ struct Snapshot {
 pub struct NnBrunovsky {
     x: [f64; 2],
     scenario: Option<String>,
+    overrides: Overrides,
     resource_dir: Option<PathBuf>,
     running: Option<Running>,
     clock: SampleClock,
@@ -200,6 +342,7 @@ impl NnBrunovsky {
         NnBrunovsky {
             x: [0.0; 2],
             scenario: None,
+            overrides: Overrides::default(),
             resource_dir,
             running: None,
             clock: SampleClock::new(0.0),
@@ -228,6 +371,64 @@ impl NnBrunovsky {
         self.r_norm = run.lp.r_norm();
         run.lp.state_values(&mut self.values);
         self.is_current = true;
+    }
+
+    /// The effective value of gain parameter `i`: what the master set, else (after
+    /// ExitInitializationMode) the running scenario's, else the declared start.
+    fn gain_value(&self, i: usize) -> f64 {
+        if let Some(v) = self.overrides.gains[i] {
+            return v;
+        }
+        let g = &GAINS[i];
+        self.running
+            .as_ref()
+            .map(|r| &r.config)
+            .filter(|c| used_by(g, c.kind()))
+            .and_then(|c| c.numeric(g.key, &shared_types::two_link_arm::ArmParams::default()))
+            .unwrap_or(g.start)
+    }
+
+    fn hidden_value(&self) -> i32 {
+        if let Some(h) = self.overrides.hidden {
+            return h;
+        }
+        self.running
+            .as_ref()
+            .map(|r| &r.config)
+            .and_then(|c| c.numeric("hidden", &shared_types::two_link_arm::ArmParams::default()))
+            .map_or(HIDDEN_START, |h| h as i32)
+    }
+
+    /// "`M_g` = 3 (used by: …)" for every set parameter `kind` does not use (ignored, warned).
+    fn unused_overrides(&self, kind: &str) -> Vec<String> {
+        let users = |key: &str| {
+            KINDS
+                .iter()
+                .filter(|k| ControllerConfig::kind_has(k, key))
+                .copied()
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let mut out: Vec<String> = GAINS
+            .iter()
+            .zip(&self.overrides.gains)
+            .filter(|(g, v)| v.is_some() && !used_by(g, kind))
+            .map(|(g, v)| {
+                format!(
+                    "`{}` = {} (used by: {})",
+                    g.name,
+                    v.unwrap_or_default(),
+                    users(g.key)
+                )
+            })
+            .collect();
+        if let (Some(h), false) = (
+            self.overrides.hidden,
+            ControllerConfig::kind_has(kind, "hidden"),
+        ) {
+            out.push(format!("`hidden` = {h} (used by: {})", users("hidden")));
+        }
+        out
     }
 
     fn named_state(&mut self, name: &str) -> f64 {
@@ -270,6 +471,11 @@ impl FmuModel for NnBrunovsky {
     fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), ModelError> {
         match var {
             var::X => self.x[elem] = v,
+            g if (var::FIRST_GAIN..var::HIDDEN).contains(&g) => {
+                // FMI: setting a parameter to its start value changes nothing
+                let i = g - var::FIRST_GAIN;
+                self.overrides.gains[i] = (v != GAINS[i].start).then_some(v);
+            }
             _ => {
                 return Err(ModelError::Access {
                     var,
@@ -296,6 +502,9 @@ impl FmuModel for NnBrunovsky {
             s if (var::FIRST_STATE..var::SCENARIO).contains(&s) => {
                 self.named_state(STATE_OUTPUTS[s - var::FIRST_STATE].0)
             }
+            g if (var::FIRST_GAIN..var::HIDDEN).contains(&g) => {
+                self.gain_value(g - var::FIRST_GAIN)
+            }
             _ => {
                 return Err(ModelError::Access {
                     var,
@@ -305,10 +514,25 @@ impl FmuModel for NnBrunovsky {
         })
     }
 
+    fn set_i32(&mut self, var: usize, _elem: usize, v: i32) -> Result<(), ModelError> {
+        match var {
+            var::HIDDEN => {
+                self.overrides.hidden = (v != HIDDEN_START).then_some(v);
+                Ok(())
+            }
+            _ => Err(ModelError::Access { var, kind: "Int32" }),
+        }
+    }
+    fn get_i32(&mut self, var: usize, _elem: usize) -> Result<i32, ModelError> {
+        match var {
+            var::HIDDEN => Ok(self.hidden_value()),
+            _ => Err(ModelError::Access { var, kind: "Int32" }),
+        }
+    }
     fn set_str(&mut self, var: usize, _elem: usize, v: &str) -> Result<(), ModelError> {
         match var {
             var::SCENARIO => {
-                self.scenario = Some(v.to_owned());
+                self.scenario = (v != DEFAULT_SCENARIO).then(|| v.to_owned());
                 Ok(())
             }
             _ => Err(ModelError::Access {
@@ -340,13 +564,24 @@ impl FmuModel for NnBrunovsky {
 
     fn exit_initialization(&mut self, log: &Log) -> Result<(), ModelError> {
         let (file, text) = scenarios::read(self.scenario_name(), self.resource_dir.as_deref())?;
-        let lp = build_loop(&file, &text)?;
+        let (lp, config) = build_loop(&file, &text, &self.overrides)?;
+        for p in self.unused_overrides(lp.kind()) {
+            log.warning(&format!(
+                "NnBrunovsky: parameter {p} was set, but controller kind `{}` does not use it: ignored",
+                lp.kind()
+            ));
+        }
         log.info(&format!(
             "NnBrunovsky: scenario {file}, controller {}, state values {:?}",
             lp.kind(),
             lp.state_names()
         ));
-        self.running = Some(Running { file, text, lp });
+        self.running = Some(Running {
+            file,
+            text,
+            lp,
+            config,
+        });
         self.is_current = false;
         Ok(())
     }
@@ -379,6 +614,7 @@ impl FmuModel for NnBrunovsky {
         codec::encode(&Snapshot {
             x: self.x,
             scenario: self.scenario.clone(),
+            overrides: self.overrides.clone(),
             running,
             clock: self.clock,
             u: self.u,
@@ -403,14 +639,20 @@ impl FmuModel for NnBrunovsky {
         let running = match s.running {
             None => None,
             Some((file, text, state)) => {
-                let mut lp = build_loop(&file, &text)?;
+                let (mut lp, config) = build_loop(&file, &text, &s.overrides)?;
                 lp.restore_state(&state)?;
-                Some(Running { file, text, lp })
+                Some(Running {
+                    file,
+                    text,
+                    lp,
+                    config,
+                })
             }
         };
         // assign only once everything decoded (atomic)
         self.x = s.x;
         self.scenario = s.scenario;
+        self.overrides = s.overrides;
         self.running = running;
         self.clock = s.clock;
         self.u = s.u;
@@ -424,6 +666,102 @@ impl FmuModel for NnBrunovsky {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An initialized instance after `set`, and the warnings its ExitInitializationMode logged.
+    fn started(
+        set: impl FnOnce(&mut NnBrunovsky),
+    ) -> Result<(NnBrunovsky, Vec<String>), ModelError> {
+        let mut c = NnBrunovsky::with_resources(None);
+        set(&mut c);
+        let w = super::super::initialize_collecting_warnings(&mut c)?;
+        Ok((c, w))
+    }
+
+    fn run(c: &mut NnBrunovsky, steps: usize) -> Vec<f64> {
+        (0..steps)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                c.set_f64(var::X, 0, 1.0 + 0.1 * t.sin()).unwrap();
+                c.set_f64(var::X, 1, 0.5 * t.cos()).unwrap();
+                let u = c.get_f64(var::U, 0).unwrap();
+                c.do_step(t, 1e-3, &Log::discard()).unwrap();
+                u
+            })
+            .collect()
+    }
+
+    /// modelDescription.xml declares the table's starts; they must be Ex 6.3.1's.
+    #[test]
+    fn declared_starts_are_the_default_scenarios() {
+        let (file, text) = scenarios::read(DEFAULT_SCENARIO, None).unwrap();
+        let s = Scenario::from_toml_str(&text, Path::new(&file), DEFAULT_SCENARIO).unwrap();
+        let kind = s.controller.kind();
+        let plant = shared_types::two_link_arm::ArmParams::default();
+        let mut checked = 0;
+        for g in GAINS.iter().filter(|g| used_by(g, kind)) {
+            assert_eq!(
+                s.controller.numeric(g.key, &plant),
+                Some(g.start),
+                "{}",
+                g.name
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, 10);
+        assert_eq!(
+            s.controller.numeric("hidden", &plant),
+            Some(f64::from(HIDDEN_START))
+        );
+    }
+
+    #[test]
+    fn gains_are_parameters_and_their_starts_change_nothing() {
+        let gain =
+            |name: &str| var::FIRST_GAIN + GAINS.iter().position(|g| g.name == name).unwrap();
+        let (mut plain, _) = started(|_| {}).unwrap();
+        let (mut all, w) = started(|c| {
+            for (i, g) in GAINS.iter().enumerate() {
+                c.set_f64(var::FIRST_GAIN + i, 0, g.start).unwrap();
+            }
+            c.set_i32(var::HIDDEN, 0, HIDDEN_START).unwrap();
+            c.set_str(var::SCENARIO, 0, DEFAULT_SCENARIO).unwrap();
+        })
+        .unwrap();
+        assert!(w.is_empty(), "{w:?}");
+        assert_eq!(run(&mut plain, 50), run(&mut all, 50));
+        assert_eq!(plain.save_state().unwrap(), all.save_state().unwrap());
+        let (mut stiff, _) = started(|c| c.set_f64(gain("Kv"), 0, 40.0).unwrap()).unwrap();
+        assert_eq!(stiff.get_f64(gain("Kv"), 0).unwrap(), 40.0);
+        assert_eq!(plain.get_f64(gain("Kv"), 0).unwrap(), 20.0);
+        let (mut fresh, _) = started(|_| {}).unwrap();
+        assert_ne!(run(&mut stiff, 50), run(&mut fresh, 50));
+        // a set gain survives a state round trip (the loop is rebuilt with it)
+        let saved = stiff.save_state().unwrap();
+        let mut other = NnBrunovsky::with_resources(None);
+        other.load_state(&saved).unwrap();
+        assert_eq!(run(&mut other, 20), run(&mut stiff, 20));
+    }
+
+    #[test]
+    fn unused_gain_warns_and_bad_gain_names_the_parameter() {
+        let (mut c, w) = started(|c| c.set_f64(var::FIRST_GAIN + 10, 0, 50.0).unwrap()).unwrap();
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains("`Kp` = 50") && w[0].contains("feedback_linearization"),
+            "{w:?}"
+        );
+        let (mut plain, _) = started(|_| {}).unwrap();
+        assert_eq!(run(&mut c, 20), run(&mut plain, 20));
+        // gamma must stay below ln 2 / s
+        let e = started(|c| c.set_f64(var::FIRST_GAIN + 7, 0, 1.0).unwrap())
+            .err()
+            .expect("accepted gamma = 1")
+            .to_string();
+        assert!(
+            e.contains("controller.gamma") && e.contains("`gamma`"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn table_is_valid_and_default_scenario_is_packed() {

@@ -1113,17 +1113,10 @@ mod tests {
     fn built_with_warnings(
         set: impl FnOnce(&mut NnController),
     ) -> Result<(NnController, Vec<String>), ModelError> {
-        let warnings = std::cell::RefCell::new(Vec::new());
-        let sink = |l: crate::model::LogLevel, m: &str| {
-            if l == crate::model::LogLevel::Warning {
-                warnings.borrow_mut().push(m.to_owned());
-            }
-        };
         let mut c = NnController::with_resources(None);
         set(&mut c);
-        c.enter_initialization(0.0, None, &Log::discard())?;
-        c.exit_initialization(&Log::from_fn(&sink))?;
-        Ok((c, warnings.into_inner()))
+        let w = super::super::initialize_collecting_warnings(&mut c)?;
+        Ok((c, w))
     }
 
     #[test]

@@ -865,6 +865,19 @@ pub const ARM_NUMERIC_KEYS: &[(&str, &[&str])] = &[
     ("no_nn", &["kv", "lambda"]),
 ];
 
+/// The numeric keys of the Brunovsky-form controller kinds (chapters 2 and 6), which the
+/// NnBrunovsky FMU exposes as parameters.
+pub const BRUNOVSKY_NUMERIC_KEYS: &[(&str, &[&str])] = &[
+    ("feedback_linearization", &["kp", "kd", "ki"]),
+    ("nn_known_g", &["k_n", "kappa", "m_f", "n_f", "hidden"]),
+    (
+        "nn_unknown_g",
+        &[
+            "k_n", "kappa", "m_f", "n_f", "m_g", "n_g", "s", "gamma", "mu", "g_low", "hidden",
+        ],
+    ),
+];
+
 /// The model keys under `model`.
 pub const MODEL_KEYS: &[&str] = &["m1", "m2", "a1", "a2", "g"];
 
@@ -905,7 +918,14 @@ impl ControllerConfig {
     /// Does `kind` have the numeric parameter `key` (`model.m1` counts as `model`)?
     pub fn kind_has(kind: &str, key: &str) -> bool {
         let root = key.split('.').next().unwrap_or(key);
-        Self::arm_numeric_keys(kind).is_some_and(|keys| keys.contains(&root))
+        Self::arm_numeric_keys(kind)
+            .or_else(|| {
+                BRUNOVSKY_NUMERIC_KEYS
+                    .iter()
+                    .find(|(k, _)| *k == kind)
+                    .map(|(_, keys)| *keys)
+            })
+            .is_some_and(|keys| keys.contains(&root))
     }
 
     fn model_mut(&mut self) -> Option<&mut ModelConfig> {
@@ -956,6 +976,23 @@ impl ControllerConfig {
             (C::PartitionedNn(c), "kappa") => &mut c.kappa,
             (C::NoNn(c), "kv") => &mut c.kv,
             (C::NoNn(c), "lambda") => &mut c.lambda,
+            (C::FeedbackLinearization(c), "kp") => &mut c.kp,
+            (C::FeedbackLinearization(c), "kd") => &mut c.kd,
+            (C::FeedbackLinearization(c), "ki") => c.ki.get_or_insert(0.0),
+            (C::NnKnownG(c), "k_n") => &mut c.k_n,
+            (C::NnKnownG(c), "kappa") => &mut c.kappa,
+            (C::NnKnownG(c), "m_f") => &mut c.m_f,
+            (C::NnKnownG(c), "n_f") => &mut c.n_f,
+            (C::NnUnknownG(c), "k_n") => &mut c.k_n,
+            (C::NnUnknownG(c), "kappa") => &mut c.kappa,
+            (C::NnUnknownG(c), "m_f") => &mut c.m_f,
+            (C::NnUnknownG(c), "n_f") => &mut c.n_f,
+            (C::NnUnknownG(c), "m_g") => &mut c.m_g,
+            (C::NnUnknownG(c), "n_g") => &mut c.n_g,
+            (C::NnUnknownG(c), "s") => &mut c.s,
+            (C::NnUnknownG(c), "gamma") => &mut c.gamma,
+            (C::NnUnknownG(c), "mu") => &mut c.mu,
+            (C::NnUnknownG(c), "g_low") => &mut c.g_low,
             _ => return None,
         })
     }
@@ -967,8 +1004,14 @@ impl ControllerConfig {
             return match self {
                 ControllerConfig::TwoLayerNn(c) => Some(c.hidden as f64),
                 ControllerConfig::Flnn(c) => c.hidden.map(|h| h as f64),
+                ControllerConfig::NnKnownG(c) => Some(c.hidden as f64),
+                ControllerConfig::NnUnknownG(c) => Some(c.hidden as f64),
                 _ => None,
             };
+        }
+        if let (ControllerConfig::FeedbackLinearization(c), "ki") = (self, key) {
+            // absent = no integral action, i.e. Ki = 0
+            return Some(c.ki.unwrap_or(0.0));
         }
         let mut copy = self.clone();
         if let Some(m) = key.strip_prefix("model.") {
@@ -1006,6 +1049,14 @@ impl ControllerConfig {
                 }
                 ControllerConfig::Flnn(c) => {
                     c.hidden = Some(h);
+                    Ok(())
+                }
+                ControllerConfig::NnKnownG(c) => {
+                    c.hidden = h;
+                    Ok(())
+                }
+                ControllerConfig::NnUnknownG(c) => {
+                    c.hidden = h;
                     Ok(())
                 }
                 _ => Err(unused()),
