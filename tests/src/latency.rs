@@ -172,11 +172,14 @@ pub fn draw_cdf(path: &Path, title: &str, samples: &[u64], entry: &Value) -> Res
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
     let mut us: Vec<f64> = samples.iter().map(|&ns| ns as f64 / 1e3).collect();
     us.sort_by(|a, b| a.total_cmp(b));
-    let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1000, 1100)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
+    let (top, bottom) = root.split_vertically(560);
     let lo = us.first().copied().unwrap_or(1.0).max(0.1);
     let hi = us.last().copied().unwrap_or(10.0).max(lo * 2.0);
-    let mut chart = ChartBuilder::on(&root)
+    let n = us.len().max(1) as f64;
+    // the distribution: fraction of steps at or below x
+    let mut chart = ChartBuilder::on(&top)
         .caption(title, ("sans-serif", 22))
         .margin(15)
         .x_label_area_size(40)
@@ -189,7 +192,6 @@ pub fn draw_cdf(path: &Path, title: &str, samples: &[u64], entry: &Value) -> Res
         .y_desc("fraction of steps ≤ x")
         .draw()
         .map_err(|e| err(&e))?;
-    let n = us.len().max(1) as f64;
     chart
         .draw_series(LineSeries::new(
             us.iter()
@@ -198,29 +200,65 @@ pub fn draw_cdf(path: &Path, title: &str, samples: &[u64], entry: &Value) -> Res
             BLUE.stroke_width(2),
         ))
         .map_err(|e| err(&e))?;
-    for (key, q, color) in [
-        ("p50", 0.5, GREEN),
-        ("p99", 0.99, RED),
-        ("p999", 0.999, MAGENTA),
-    ] {
+    percentile_marks(&mut chart, entry, (lo, hi), (0.0, 1.0), false).map_err(|e| err(&e))?;
+    // the tail: fraction of steps at or above x on log-log axes, down to one step in n, so
+    // p99.9 and the maximum are visible
+    let floor = 1.0 / n;
+    let mut tail = ChartBuilder::on(&bottom)
+        .caption("tail: 1 − CDF (log–log)", ("sans-serif", 18))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d((lo..hi).log_scale(), (floor * 0.5..1.0).log_scale())
+        .map_err(|e| err(&e))?;
+    tail.configure_mesh()
+        .x_desc("round trip (µs, log scale)")
+        .y_desc("fraction of steps ≥ x")
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .draw()
+        .map_err(|e| err(&e))?;
+    tail.draw_series(LineSeries::new(
+        us.iter()
+            .enumerate()
+            .map(|(i, &v)| (v.max(lo), (n - i as f64) / n)),
+        BLUE.stroke_width(2),
+    ))
+    .map_err(|e| err(&e))?;
+    percentile_marks(&mut tail, entry, (lo, hi), (floor * 0.5, 1.0), true).map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))
+}
+
+/// Vertical lines at the report's p50, p99, p99.9 (and the maximum) with their legend.
+fn percentile_marks<'a, DB, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<LogCoord<f64>, Y>>,
+    entry: &Value,
+    (lo, hi): (f64, f64),
+    (y0, y1): (f64, f64),
+    with_max: bool,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend + 'a,
+    Y: Ranged<ValueType = f64>,
+{
+    let mut keys = vec![("p50", GREEN), ("p99", RED), ("p999", MAGENTA)];
+    if with_max {
+        keys.push(("max", BLACK));
+    }
+    for (key, color) in keys {
         if let Some(v) = entry["rtt_ns"][key].as_f64() {
             let x = (v / 1e3).clamp(lo, hi);
             chart
-                .draw_series(LineSeries::new([(x, 0.0), (x, 1.0)], color.stroke_width(1)))
-                .map_err(|e| err(&e))?
+                .draw_series(LineSeries::new([(x, y0), (x, y1)], color.stroke_width(1)))?
                 .label(format!("{key} = {:.1} µs", v / 1e3))
                 .legend(move |(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], color));
-            let _ = q;
         }
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
+        .position(SeriesLabelPosition::LowerLeft)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()
-        .map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))
 }
 
 /// The table the report prints.
