@@ -820,6 +820,7 @@ impl FmuModel for NnController {
         Ok(NnController::with_starts(ctx.resource_dir.clone(), starts))
     }
 
+    #[inline]
     fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), ModelError> {
         let i = &mut self.inputs;
         match var {
