@@ -47,7 +47,7 @@ python3 - "$work/build.json" "$work/metadata.json" >"$work/plan.tsv" <<'PY'
 import json, os, sys
 build, metadata = sys.argv[1], sys.argv[2]
 packages = {p["manifest_path"]: p for p in json.load(open(metadata))["packages"]}
-tests, bins = {}, {}
+tests, bins, examples = {}, {}, {}
 for line in open(build):
     m = json.loads(line)
     if m.get("reason") != "compiler-artifact" or not m.get("executable"):
@@ -62,10 +62,14 @@ for line in open(build):
         tests[exe] = (pkg["name"], order, m["target"]["name"], pkg["version"], pkg["manifest_path"], label)
     elif "bin" in kinds:
         bins[m["target"]["name"]] = exe
+    elif "example" in kinds:
+        examples[m["target"]["name"]] = (exe, pkg["manifest_path"])
 for exe, (name, order, target, version, manifest, label) in sorted(tests.items(), key=lambda t: t[1][:3]):
     print("\t".join(["test", exe, name, version, manifest, label]))
 for name, exe in sorted(bins.items()):
     print("\t".join(["bin", name, exe]))
+for name, (exe, manifest) in sorted(examples.items()):
+    print("\t".join(["example", name, exe, manifest]))
 PY
 
 fmu_package=$(awk -F'\t' '$1 == "bin" && $2 == "fmu-package" { print $3 }' "$work/plan.tsv")
@@ -108,6 +112,23 @@ while IFS=$'\t' read -r kind exe pkg version manifest label; do
   rc=${PIPESTATUS[0]}
   set -e
   tally "$work/one.log" "$rc" "${exe#"$root"/}"
+done <"$work/plan.tsv"
+
+# The Rust examples run as they stand (no arguments, from their package's folder): each is one
+# test that passes when it exits 0. (write_seeds is the fuzz corpus tool, not an example: it
+# would rewrite tests/fuzz/corpus.)
+while IFS=$'\t' read -r kind name exe manifest; do
+  [ "$kind" = example ] && [ "$name" != write_seeds ] || continue
+  echo
+  echo "     Running example $name (${exe#"$root"/})"
+  set +e
+  (cd "$(dirname "$manifest")" && exec "$exe") 2>&1 | tee "$work/one.log"
+  rc=${PIPESTATUS[0]}
+  set -e
+  if [ "$rc" -eq 0 ]; then passed=$((passed + 1)); else
+    echo "run-all: example $name exited with status $rc: counted as 1 failed" >&2
+    failed=$((failed + 1))
+  fi
 done <"$work/plan.tsv"
 
 # Doc-tests: rustdoc compiles each snippet against the libraries built above (same profile and

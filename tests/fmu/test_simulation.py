@@ -1,13 +1,16 @@
 """Simulation with the FMUs: fmpy simulate_fmu with an input table, the closed loop in a Python
 master (equal to `plant-service simulate`), and an fmpy container FMU of controller + plant."""
 
-import copy
+import sys
 
 import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 
-from conftest import VERSIONS, ClosedLoop
+from conftest import ROOT, VERSIONS, ClosedLoop
+
+sys.path.insert(0, str(ROOT / "fmi-wrapper" / "examples" / "python"))
+from container import build_container  # noqa: E402  (the example is the one implementation)
 
 H = 0.001
 STEPS = 10_000  # 10 s at 1 ms, as in Ex 4.3.1
@@ -82,82 +85,10 @@ def test_closed_loop_python_master_equals_simulate(unzipped, reference_trajector
     assert np.array_equal(got[:, :7], np.column_stack([ref[c] for c in columns[:7]]))
 
 
-def _container(tmp_path, controller_fmu, plant_fmu):
-    """FMI 3.0 container FMU (fmpy.container_fmu): plant.q/dq -> controller.q/dq,
-    controller.tau -> plant.tau; outputs q1, q2, tau1, tau2. The connections from the plant
-    come first so that the controller's tau is read after its inputs are set."""
-    from fmpy.container_fmu import Configuration
-    from fmpy.container_fmu.cli import create_container_fmu
-    from fmpy.container_fmu.config import Component, Connection
-    from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable, Unknown
-
-    cmd, pmd = read_model_description(str(controller_fmu)), read_model_description(str(plant_fmu))
-    assert cmd.fmiVersion == pmd.fmiVersion == "2.0"
-    ctrl = Component(name="controller", filename=controller_fmu, modelDescription=cmd)
-    plant = Component(name="plant", filename=plant_fmu, modelDescription=pmd)
-    cv = {v.name: v for v in cmd.modelVariables}
-    pv = {v.name: v for v in pmd.modelVariables}
-
-    md = ModelDescription()
-    md.fmiVersion = "3.0"
-    md.modelName = "NnArmLoop"
-    md.instantiationToken = "{6d1f3a8e-2b7c-4e0a-9c5d-1f2e3a4b5c6d}"
-    md.coSimulation = CoSimulation()
-    md.coSimulation.modelIdentifier = "container_fmu"
-    md.coSimulation.fixedInternalStepSize = H
-    md.defaultExperiment = DefaultExperiment()
-    md.defaultExperiment.startTime = "0.0"
-    md.defaultExperiment.stopTime = "10.0"
-    md.defaultExperiment.stepSize = str(H)
-
-    def output(name):
-        v = ModelVariable(type="Float64", variability="continuous", causality="output", name=name)
-        v.initial = "calculated"
-        md.modelVariables.append(v)
-        u = Unknown(variable=v)
-        u.dependencies, u.dependenciesKind = [], []
-        md.outputs.append(u)
-        md.initialUnknowns.append(Unknown(variable=v))
-        return v
-
-    md.modelVariables.append(ModelVariable(type="Float64", variability="continuous", causality="independent", name="time"))
-    outs = {n: output(n) for n in ["q1", "q2", "tau1", "tau2"]}
-
-    def f64(v):
-        # fmpy quirk: write_configuration() maps "Real" -> "Float64" for variable mappings but
-        # not for connections, and the container binary rejects "Real": pass a retyped copy.
-        c = copy.copy(v)
-        c.type = "Float64"
-        return c
-
-    connections = [
-        Connection(startElement=plant, startConnectors=[f64(pv[n])], endElement=ctrl, endConnectors=[cv[n]])
-        for n in ["q[1]", "q[2]", "dq[1]", "dq[2]"]
-    ] + [
-        Connection(startElement=ctrl, startConnectors=[f64(cv[n])], endElement=plant, endConnectors=[pv[n]])
-        for n in ["tau[1]", "tau[2]"]
-    ]
-    config = Configuration(
-        parallelDoStep=False,
-        modelDescription=md,
-        components=[ctrl, plant],
-        connections=connections,
-        variableMappings={
-            outs["q1"]: [(plant, pv["q[1]"])], outs["q2"]: [(plant, pv["q[2]"])],
-            outs["tau1"]: [(ctrl, cv["tau[1]"])], outs["tau2"]: [(ctrl, cv["tau[2]"])],
-        },
-    )
-    unzipdir = tmp_path / "container_build"
-    unzipdir.mkdir()
-    filename = tmp_path / "NnArmLoop.fmu"
-    create_container_fmu(config, unzipdir, filename)
-    return filename
-
-
 def test_container_fmu_tracks(fmus, tmp_path, reference_trajectory):
     """NnController + TwoLinkArm in an fmpy container FMU, run by simulate_fmu: Ex 4.3.1 tracks
     (max |e| over the second half < 0.05 rad on both joints)."""
-    filename = _container(tmp_path, fmus[(2, "NnController")], fmus[(2, "TwoLinkArm")])
+    filename = build_container(fmus[(2, "NnController")], fmus[(2, "TwoLinkArm")], tmp_path)
     res = simulate_fmu(str(filename), output=["q1", "q2", "tau1", "tau2"], stop_time=10.0, step_size=H, output_interval=0.01)
     t = res["time"]
     assert t[-1] == pytest.approx(10.0)
