@@ -248,7 +248,8 @@ fn kill_one_side(kill_plant: bool) {
     );
     let ctrl_out = out.join("controller");
     // Let it run until both sides have done real work.
-    std::thread::sleep(Duration::from_millis(800));
+    // (not a fixed sleep: a slow start on a loaded machine would turn this into a connect-timeout test)
+    wait_until_recording(&out, 4 << 16, &mut p);
     let (victim, survivor, survivor_out) = if kill_plant {
         (&mut p, c, ctrl_out.clone())
     } else {
@@ -317,7 +318,8 @@ fn silent_controller_is_noticed_within_the_peer_timeout() {
         &["--duration", "3600", "--peer-timeout", "0.1"],
         &["--peer-timeout", "5"],
     );
-    std::thread::sleep(Duration::from_millis(800));
+    // (not a fixed sleep: a slow start on a loaded machine would turn this into a connect-timeout test)
+    wait_until_recording(&out, 4 << 16, &mut p);
     // SAFETY: stops our own child process (it stays alive but silent).
     unsafe { libc::kill(c.id() as i32, libc::SIGSTOP) };
     let (status, took) = wait_within(&mut p, Duration::from_secs(5), "plant");
@@ -451,7 +453,7 @@ fn non_finite_torques_are_rejected_and_counted() {
 fn sigint_ends_both_sides_cleanly_with_outputs() {
     let id = run_id("sigint");
     let out = temp_dir("sigint");
-    let (p, c) = start_pair(
+    let (mut p, c) = start_pair(
         &id,
         "ex4_3_1_two_layer_nn",
         &out,
@@ -459,7 +461,8 @@ fn sigint_ends_both_sides_cleanly_with_outputs() {
         &["--peer-timeout", "5"],
     );
     let ctrl_out = out.join("controller");
-    std::thread::sleep(Duration::from_millis(800));
+    // (not a fixed sleep: a slow start on a loaded machine would turn this into a connect-timeout test)
+    wait_until_recording(&out, 4 << 16, &mut p);
     // SAFETY: sends SIGINT to our own child process.
     unsafe { libc::kill(p.id() as i32, libc::SIGINT) };
     let end = finish_pair(p, c, Duration::from_secs(5), "the interrupted run");
