@@ -1,7 +1,7 @@
 //! The controllers of Lewis, Jagannathan & Yeşildirek (1999) — the robot-arm controllers of
 //! chapters 3 and 4 and the nonlinear-system controllers of chapters 2 and 6 ([`brunovsky`],
 //! [`feedback_linearization`], [`nn_known_g`], [`nn_unknown_g`], [`cstr_nn`], [`open_loop`],
-//! run by [`brunovsky_loop`]) — as pure code: no I/O, no clocks, no globals, no heap allocation per step.
+//! run by [`brunovsky_loop`]; the §5.4 RLED arm's [`rled_backstepping`]) — as pure code: no I/O, no clocks, no globals, no heap allocation per step.
 //!
 //! Every controller follows the sampled-data contract of `docs/semantics.md`:
 //! [`ArmControlLaw::torque`] takes the sample at t_k (measured q_k, q̇_k and the reference at
@@ -37,6 +37,7 @@ pub mod partitioned_nn;
 pub mod pd_gravity;
 #[cfg(feature = "process")]
 pub mod process;
+pub mod rled_backstepping;
 pub mod robust_saturation;
 pub mod saved_state;
 #[cfg(feature = "process")]
@@ -211,7 +212,8 @@ impl ArmController {
             ControllerConfig::OpenLoop(_)
             | ControllerConfig::FeedbackLinearization(_)
             | ControllerConfig::NnKnownG(_)
-            | ControllerConfig::NnUnknownG(_) => {
+            | ControllerConfig::NnUnknownG(_)
+            | ControllerConfig::RledBackstepping(_) => {
                 return Err(BuildError::WrongPlant {
                     controller: cfg.kind(),
                     plant: "two_link_arm",

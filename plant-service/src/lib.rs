@@ -3,6 +3,7 @@
 //! * [`plant`]: the [`Plant`] abstraction; [`two_link_arm`]: the arm of chapter 3; [`rk4`].
 //! * [`brunovsky`]: the nonlinear plants of chapters 2 and 6 (Van der Pol, the §2.4.1 example,
 //!   the CSTR).
+//! * [`rled_arm`]: the rigid-link electrically driven arm of §5.2.3 (input: motor voltages).
 //! * [`closed_loop`]: the in-process runner, the reference implementation of the sampled-data
 //!   contract (docs/semantics.md).
 //! * [`recorder`] and [`plot`] (re-exported from shared-types, shared by both processes):
@@ -20,6 +21,7 @@ pub mod brunovsky;
 pub mod closed_loop;
 pub mod plant;
 pub mod rk4;
+pub mod rled_arm;
 #[cfg(feature = "process")]
 pub mod serve;
 pub mod setup;

@@ -2,6 +2,7 @@
 
 use crate::brunovsky::{BrunovskyPlant, ControlledVanDerPol, Cstr, CstrPlant, ThreeStateExample};
 use crate::plant::Plant;
+use crate::rled_arm::RledArm;
 use crate::two_link_arm::TwoLinkArm;
 use controller_service::{BuildError, LoopController};
 use shared_types::config::{PlantConfig, Scenario, THREE_STATE_LAYOUT, VAN_DER_POL_LAYOUT};
@@ -26,6 +27,7 @@ pub fn build_plant(s: &Scenario) -> Box<dyn Plant> {
             "three_state",
             THREE_STATE_LAYOUT,
         )),
+        PlantConfig::RledArm(cfg) => Box::new(RledArm::from_config(cfg, s.run.substeps)),
         PlantConfig::Cstr(cfg) => Box::new(CstrPlant::new(
             Cstr::from_config(cfg),
             // Scenario validation refuses the only configs without a steady state (x2c ≤ −γ

@@ -70,6 +70,9 @@ pub fn simulate(
         source,
     })?
     .with_csv_every(out.map_or(1, |o| o.record_every));
+    // The RLED arm's currents (§5.2.3), under summary.json's `max_abs_current(_late)`.
+    let mut currents = (plant.kind() == "rled_arm").then(crate::rled_arm::CurrentFigures::default);
+    let late_from = 0.5 * steps as f64 * scenario.run.period;
     let end = run_in_process(
         plant.as_mut(),
         controller.as_mut(),
@@ -77,6 +80,9 @@ pub fn simulate(
         steps,
         |s| {
             rec.record(s);
+            if let Some(c) = currents.as_mut() {
+                c.record(s.t, late_from, s.x);
+            }
             if s.k % 1024 == 0 {
                 on_progress(s.k);
             }
@@ -87,8 +93,19 @@ pub fn simulate(
     if let LoopEnd::Diverged(d) = &end {
         tracing::warn!(k = d.k, "stopping: {d}");
     }
+    let mut extra = serde_json::Map::new();
+    if let Some(c) = currents {
+        extra.insert(
+            "max_abs_current".into(),
+            serde_json::json!(c.max_abs_current),
+        );
+        extra.insert(
+            "max_abs_current_late".into(),
+            serde_json::json!(c.max_abs_current_late),
+        );
+    }
     let summary = rec
-        .finish(&ended, serde_json::Map::new())
+        .finish(&ended, extra)
         .map_err(|source| OutputError::Io {
             path: csv.clone().unwrap_or_default(),
             source,

@@ -3,6 +3,7 @@
 //! `TryFrom` impls. Gains are scalars multiplying the identity.
 
 use super::plant::PlantConfig;
+use super::rled::RledBacksteppingConfig;
 use super::validate::Validator;
 use crate::error::ConfigError;
 use crate::two_link_arm::ArmParams;
@@ -495,6 +496,8 @@ controller_kinds! {
     NnKnownG(NnKnownGConfig) = "nn_known_g" on &["van_der_pol"];
     /// Table 6.3.1.
     NnUnknownG(NnUnknownGConfig) = "nn_unknown_g" on &["van_der_pol", "cstr"];
+    /// Table 5.4.1 NN backstepping / the Fig. 5.4.3 PD-only baseline (RLED arm).
+    RledBackstepping(RledBacksteppingConfig) = "rled_backstepping" on &["rled_arm"];
 }
 
 impl ControllerConfig {
@@ -532,6 +535,7 @@ impl ControllerConfig {
             ControllerConfig::FeedbackLinearization(c) => c.validate(v),
             ControllerConfig::NnKnownG(c) => c.validate(v, ctx),
             ControllerConfig::NnUnknownG(c) => c.validate(v, ctx),
+            ControllerConfig::RledBackstepping(c) => c.validate(v),
         }
     }
 }

@@ -42,12 +42,14 @@ mod controller;
 mod parse;
 mod plant;
 mod reference;
+mod rled;
 mod run;
 mod validate;
 
 pub use controller::*;
 pub use plant::*;
 pub use reference::*;
+pub use rled::*;
 pub use run::*;
 pub use validate::{GRAVITY_RANGE, LENGTH_RANGE, MASS_RANGE, MAX_MAGNITUDE, PERIOD_RANGE};
 

@@ -87,6 +87,8 @@ pub enum PlantConfig {
     ThreeState(ThreeStateConfig),
     /// The continuous stirred-tank reactor of Ex 6.3.3, dimensionless model (6.3.37).
     Cstr(CstrConfig),
+    /// The rigid-link electrically driven two-link arm of §5.2.3 (input: motor voltages).
+    RledArm(super::rled::RledArmConfig),
 }
 
 /// Input gain g(x) of the Van der Pol plant `x1' = x2`, `x2' = (1 − x1²) x2 − x1 + g(x) u`.
@@ -255,6 +257,7 @@ impl PlantConfig {
             PlantConfig::VanDerPol(_) => "van_der_pol",
             PlantConfig::ThreeState(_) => "three_state",
             PlantConfig::Cstr(_) => "cstr",
+            PlantConfig::RledArm(_) => "rled_arm",
         }
     }
 
@@ -265,14 +268,20 @@ impl PlantConfig {
             PlantConfig::VanDerPol(_) => VAN_DER_POL_LAYOUT,
             PlantConfig::ThreeState(_) => THREE_STATE_LAYOUT,
             PlantConfig::Cstr(_) => CSTR_LAYOUT,
+            PlantConfig::RledArm(_) => super::rled::RLED_ARM_LAYOUT,
         }
     }
 }
 
 impl PlantConfig {
     /// Every `kind` string.
-    pub const KINDS: &'static [&'static str] =
-        &["two_link_arm", "van_der_pol", "three_state", "cstr"];
+    pub const KINDS: &'static [&'static str] = &[
+        "two_link_arm",
+        "van_der_pol",
+        "three_state",
+        "cstr",
+        "rled_arm",
+    ];
 
     /// Reads the `[plant]` table of kind `kind` from `text`.
     pub(crate) fn parse(kind: &str, text: &str) -> Result<Self, toml::de::Error> {
@@ -282,6 +291,7 @@ impl PlantConfig {
             "van_der_pol" => PlantConfig::VanDerPol(section::<Tagged<_>>(text, "plant")?.0),
             "three_state" => PlantConfig::ThreeState(section::<Tagged<_>>(text, "plant")?.0),
             "cstr" => PlantConfig::Cstr(section::<Tagged<_>>(text, "plant")?.0),
+            "rled_arm" => PlantConfig::RledArm(section::<Tagged<_>>(text, "plant")?.0),
             other => unreachable!("kind {other:?} was checked against KINDS"),
         })
     }
@@ -306,6 +316,7 @@ impl PlantConfig {
             }
             PlantConfig::VanDerPol(p) => v.finite_arr("plant.x0", &p.x0),
             PlantConfig::ThreeState(p) => v.finite_arr("plant.x0", &p.x0),
+            PlantConfig::RledArm(p) => p.validate(v),
             PlantConfig::Cstr(p) => {
                 v.positive("plant.b", p.b)?;
                 v.positive("plant.beta", p.beta)?;
