@@ -187,6 +187,34 @@ fn lockstep_matches_in_process_digest() {
     }
 }
 
+/// §5.4: the RLED arm (state 6, input 2: inside the message layout's MAX_DIM = 8) under
+/// Table 5.4.1, 50 000 lockstep periods of 0.2 ms, equal to `simulate` bit for bit.
+#[test]
+fn lockstep_rled_backstepping_matches_in_process_digest() {
+    let name = "ex5_4_1_rled_backstepping_nn";
+    let out = temp_dir("lockstep-rled");
+    let id = run_id("ls-rled");
+    let result = plant("launch", &id, name, &out, &["--peer-timeout", "5"])
+        .output()
+        .unwrap();
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let plant_side = summary(&out);
+    let ctrl_side = summary(&out.join("controller"));
+    let expected = simulate_digest(name);
+    assert_eq!(plant_side["transport"], "iceoryx2");
+    assert_eq!(plant_side["ended"], "completed");
+    assert_eq!(plant_side["trajectory_digest"], expected.as_str());
+    assert_eq!(ctrl_side["trajectory_digest"], expected.as_str());
+    assert_eq!(plant_side["steps"], 50_000);
+    assert_eq!(plant_side["rejected_messages"], 0);
+    assert_eq!(ctrl_side["seq_gaps"], 0);
+    std::fs::remove_dir_all(&out).ok();
+}
+
 #[test]
 fn either_start_order_works() {
     for plant_first in [true, false] {
