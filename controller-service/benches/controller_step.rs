@@ -36,7 +36,40 @@ fn bench_controller(c: &mut Criterion, label: &str, name: &str) {
     });
 }
 
+/// Table 5.4.1 (two nets of 10 sigmoids, both tuned) or its PD-only baseline: u_e from
+/// x = [q, q̇, i] and the reference at t, then the weight update.
+fn bench_rled(c: &mut Criterion, label: &str, name: &str) {
+    use controller_service::rled_backstepping::RledLoop;
+    use controller_service::LoopController;
+    let mut ctrl = RledLoop::from_scenario(&scenario(name)).unwrap();
+    let mut k = 0u64;
+    let mut u = [0.0; 2];
+    c.bench_function(label, |b| {
+        b.iter(|| {
+            let t = k as f64 * 2e-4;
+            k += 1;
+            let x = [
+                0.9 * t.sin(),
+                0.9 * t.cos(),
+                0.9 * t.cos(),
+                -0.9 * t.sin(),
+                5.0 * t.cos(),
+                3.0 * t.sin(),
+            ];
+            ctrl.control(t, black_box(&x), &mut u);
+            ctrl.advance(2e-4);
+            black_box(u)
+        })
+    });
+}
+
 fn benches(c: &mut Criterion) {
+    bench_rled(
+        c,
+        "rled_backstepping_nn_step (ex5_4_1, 2 nets x 10)",
+        "ex5_4_1_rled_backstepping_nn",
+    );
+    bench_rled(c, "rled_pd_step (ex5_4_1)", "ex5_4_1_rled_pd");
     bench_controller(c, "two_layer_nn_step_L10 (ex4_3_1)", "ex4_3_1_two_layer_nn");
     bench_controller(c, "flnn_step (ex4_2_1)", "ex4_2_1_flnn");
     bench_controller(

@@ -108,43 +108,44 @@ impl<const NI: usize> TunedNet<NI> {
         (self.w.norm_squared() + self.v.norm_squared()).sqrt()
     }
 
-    /// (Ẇ, V̇) of Table 4.3.2 driven by the error `err` (r for NN1, η for NN2).
+    /// One forward-Euler step Θ ← Θ + h Θ̇ of Table 4.3.2 driven by the error `err` (r for NN1,
+    /// η for NN2), in place: Ẇ = F σ̄ εᵀ − F σ̂'V̂ᵀx εᵀ − κF‖ε‖Ŵ, V̇ = G x (σ̂'ᵀŴε)ᵀ − κG‖ε‖V̂.
+    /// Both rates use Θ_k: σ̂'ᵀŴ_k ε is formed before Ŵ moves.
     #[inline]
-    pub fn rates(
-        &self,
+    pub fn tune(
+        &mut self,
         x: &SVector<f64, NI>,
         layer: &HiddenLayer,
         err: &Vec2,
-        f: f64,
-        g: f64,
-        kappa: f64,
-    ) -> (OutputWeights, SMatrix<f64, NI, RLED_HIDDEN>) {
-        let err_norm = err.norm();
-        let mut dw = OutputWeights::zeros();
+        gains: &RledGains,
+        h: f64,
+    ) {
+        let decay = gains.kappa * err.norm();
+        let (hf, hg) = (h * gains.f, h * gains.g);
         let mut back = Hidden::zeros();
-        for c in 0..2 {
-            dw[(0, c)] = f * (err[c] - kappa * err_norm * self.w[(0, c)]);
-        }
         for j in 0..RLED_HIDDEN {
             let s = layer.sigma[j];
             let ds = s * (1.0 - s);
-            // σ̄ − σ̂'V̂ᵀx, row j+1
+            // (σ̂'ᵀŴ_k ε)_j
+            back[j] = ds * (self.w[(j + 1, 0)] * err[0] + self.w[(j + 1, 1)] * err[1]);
+            // (σ̄ − σ̂'V̂ᵀx), row j + 1
             let a = s - ds * layer.z[j];
             for c in 0..2 {
-                dw[(j + 1, c)] = f * (a * err[c] - kappa * err_norm * self.w[(j + 1, c)]);
+                let w = self.w[(j + 1, c)];
+                self.w[(j + 1, c)] = w + hf * (a * err[c] - decay * w);
             }
-            // (σ̂'ᵀŴε)_j
-            back[j] = ds * (self.w[(j + 1, 0)] * err[0] + self.w[(j + 1, 1)] * err[1]);
         }
-        let dv = (x * back.transpose() - self.v * (kappa * err_norm)) * g;
-        (dw, dv)
-    }
-
-    /// Forward Euler Θ ← Θ + h Θ̇ with the rates at t_k.
-    #[inline]
-    pub fn euler(&mut self, h: f64, dw: &OutputWeights, dv: &SMatrix<f64, NI, RLED_HIDDEN>) {
-        self.w += dw * h;
-        self.v += dv * h;
+        for c in 0..2 {
+            let w = self.w[(0, c)];
+            self.w[(0, c)] = w + hf * (err[c] - decay * w);
+        }
+        for j in 0..RLED_HIDDEN {
+            let bj = back[j];
+            for i in 0..NI {
+                let v = self.v[(i, j)];
+                self.v[(i, j)] = v + hg * (x[i] * bj - decay * v);
+            }
+        }
     }
 }
 
@@ -332,12 +333,9 @@ impl RledBackstepping {
         if self.networks == RledNetworks::Off {
             return;
         }
-        let g = self.gains;
         let c = &self.cache;
-        let (dw1, dv1) = self.net1.rates(&c.x1, &c.layer1, &c.r, g.f, g.g, g.kappa);
-        let (dw2, dv2) = self.net2.rates(&c.x2, &c.layer2, &c.eta, g.f, g.g, g.kappa);
-        self.net1.euler(h, &dw1, &dv1);
-        self.net2.euler(h, &dw2, &dv2);
+        self.net1.tune(&c.x1, &c.layer1, &c.r, &self.gains, h);
+        self.net2.tune(&c.x2, &c.layer2, &c.eta, &self.gains, h);
     }
 
     /// r of the last sample.

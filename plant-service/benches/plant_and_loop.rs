@@ -21,6 +21,22 @@ fn benches(c: &mut Criterion) {
             black_box(arm.state()[0])
         })
     });
+    // The RLED arm (§5.2.3): one whole 0.2 ms period of the scenario (2 RK4 sub-steps).
+    let rled = Scenario::load(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../scenarios/ex5_4_1_rled_backstepping_nn.toml"),
+    )
+    .expect("scenario loads");
+    let mut rled_arm = plant_service::setup::build_plant(&rled);
+    let mut k = 0u64;
+    c.bench_function("rled_arm_period_0.2ms_2_substeps", |b| {
+        b.iter(|| {
+            let t = k as f64 * 2e-4;
+            k += 1;
+            rled_arm.step(t, 2e-4, black_box(&[20.0 * t.sin(), 10.0 * t.cos()]));
+            black_box(rled_arm.state()[0])
+        })
+    });
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/ex4_3_1_two_layer_nn.toml");
     let s = Scenario::load(p).expect("scenario loads");
     let mut group = c.benchmark_group("simulation");
