@@ -96,3 +96,45 @@ fn torque_constant_unknown_reading_tracks() {
         );
     }
 }
+
+/// Bad RLED tables are refused at load, naming the key; an arm controller on the RLED arm and
+/// the RLED controller on the torque-driven arm are refused too.
+#[test]
+fn rled_config_errors_name_the_key() {
+    let path = tests::scenario_path("ex5_4_1_rled_backstepping_nn");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let load = |t: &str| Scenario::from_toml_str(t, &path, "x");
+    assert!(load(&text).is_ok());
+    for (from, to, key) in [
+        (
+            "voltage_limit = 100.0",
+            "voltage_limit = -1.0",
+            "controller.voltage_limit",
+        ),
+        ("k_eta = 20.0", "k_eta = nan", "controller.k_eta"),
+        (
+            "inductance = [0.01, 0.01]",
+            "inductance = [0.01, 0.0]",
+            "plant.inductance[2]",
+        ),
+        ("i0 = [0.0, 0.0]", "i0 = [inf, 0.0]", "plant.i0"),
+        (
+            "back_emf = [0.5, 0.5]",
+            "back_emf = [-0.5, 0.5]",
+            "plant.back_emf",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let err = load(&text.replace(from, to)).expect_err(to).to_string();
+        assert!(err.contains(key), "{to}: {err}");
+    }
+    let head = &text[..text.find("[controller]").unwrap()];
+    let arm_law = format!("{head}[controller]\nkind = \"no_nn\"\nkv = 20.0\nlambda = 5.0\n");
+    let err = load(&arm_law).expect_err("no_nn on rled_arm").to_string();
+    assert!(
+        err.contains("controller.kind") && err.contains("rled_backstepping"),
+        "{err}"
+    );
+    let torque_arm = text.replace("kind = \"rled_arm\"", "kind = \"two_link_arm\"");
+    assert!(load(&torque_arm).is_err());
+}

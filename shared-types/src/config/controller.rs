@@ -510,7 +510,10 @@ impl ControllerConfig {
         let allowed = self.plant_kinds();
         let plant_kind = ctx.plant.kind();
         if !allowed.contains(&plant_kind) {
-            let reason = if allowed == ARM {
+            let reason = if plant_kind == "rled_arm" {
+                "is not available for plant.kind = \"rled_arm\" (voltage input: use rled_backstepping)"
+                    .to_owned()
+            } else if allowed == ARM {
                 format!(
                     "is a robot-arm controller (ch. 3-4); plant.kind = {plant_kind:?} takes open_loop, \
                      feedback_linearization, nn_known_g or nn_unknown_g"

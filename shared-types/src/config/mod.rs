@@ -37,6 +37,9 @@
 //! | `controller.seed` / `init_scale` (partitioned NN) | 1 / 1.0 |
 //! | `controller.g_projection` / `g_projection_margin` (Table 6.3.1) | `"floor"` / 0.05 |
 //! | `plant.start` (CSTR) | `"x0"` (start from `plant.x0`) |
+//! | `plant.i0`, `inductance`, `resistance`, `back_emf`, `torque_constant` (RLED arm) | `[0, 0]`, 0.01 H, 1 Ω, 0.5 V·s/rad, 2 N·m/A per joint |
+//! | `controller.networks` / `torque_knowledge` / `k_r` (Table 5.4.1) | `"tuned"` / `"known"` / 4 |
+//! | `controller.torque_constant` / `voltage_limit` / `kz`, `zb` (Table 5.4.1) | the plant's / none (unlimited) / 0, 0 |
 
 mod controller;
 mod parse;
