@@ -3,6 +3,7 @@
 //! `TryFrom` impls. Gains are scalars multiplying the identity.
 
 use super::plant::PlantConfig;
+use super::rled::RledBacksteppingConfig;
 use super::validate::Validator;
 use crate::error::ConfigError;
 use crate::two_link_arm::ArmParams;
@@ -495,6 +496,8 @@ controller_kinds! {
     NnKnownG(NnKnownGConfig) = "nn_known_g" on &["van_der_pol"];
     /// Table 6.3.1.
     NnUnknownG(NnUnknownGConfig) = "nn_unknown_g" on &["van_der_pol", "cstr"];
+    /// Table 5.4.1 NN backstepping / the Fig. 5.4.3 PD-only baseline (RLED arm).
+    RledBackstepping(RledBacksteppingConfig) = "rled_backstepping" on &["rled_arm"];
 }
 
 impl ControllerConfig {
@@ -507,7 +510,10 @@ impl ControllerConfig {
         let allowed = self.plant_kinds();
         let plant_kind = ctx.plant.kind();
         if !allowed.contains(&plant_kind) {
-            let reason = if allowed == ARM {
+            let reason = if plant_kind == "rled_arm" {
+                "is not available for plant.kind = \"rled_arm\" (voltage input: use rled_backstepping)"
+                    .to_owned()
+            } else if allowed == ARM {
                 format!(
                     "is a robot-arm controller (ch. 3-4); plant.kind = {plant_kind:?} takes open_loop, \
                      feedback_linearization, nn_known_g or nn_unknown_g"
@@ -532,6 +538,7 @@ impl ControllerConfig {
             ControllerConfig::FeedbackLinearization(c) => c.validate(v),
             ControllerConfig::NnKnownG(c) => c.validate(v, ctx),
             ControllerConfig::NnUnknownG(c) => c.validate(v, ctx),
+            ControllerConfig::RledBackstepping(c) => c.validate(v),
         }
     }
 }
