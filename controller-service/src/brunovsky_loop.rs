@@ -6,6 +6,7 @@
 //! |---|---|---|---|
 //! | `van_der_pol` | `open_loop`, `feedback_linearization` (2.4.24), `nn_known_g` (Table 6.2.1), `nn_unknown_g` (Table 6.3.1) | [x1, x2] | y_d = x1_d |
 //! | `three_state` | `open_loop`, `feedback_linearization` (2.4.14 / 2.4.19) | [x1, x2, x3] | y_d = x1_d |
+//! | `flexible_link`, `dc_motor` | `open_loop` (constant or scheduled) | the plant state | none (y_d only recorded) |
 //! | `cstr` | `open_loop`, `nn_unknown_g` | [x1, x2] (plant state `[T_K, x1, x2]` minus T_K) | T_d in K, converted to x2_d = γ(T_d/T_fd − 1) |
 //!
 //! The NN sizes are compile-time constants; `hidden` in a scenario selects one of the compiled
@@ -364,6 +365,7 @@ pub fn build(s: &Scenario) -> Result<Box<dyn LoopController>, BuildError> {
             let n = p.layout().state_names.len();
             let law = OpenLoop {
                 u: c.u.as_ref().and_then(|u| u.first().copied()).unwrap_or(0.0),
+                schedule: c.schedule,
             };
             boxed(law, s, id, 0, 0, n)
         }

@@ -111,8 +111,10 @@ impl LoopController for ReferencedArmController {
 pub fn build_loop_controller(s: &Scenario) -> Result<Box<dyn LoopController>, BuildError> {
     match &s.plant {
         PlantConfig::TwoLinkArm(_) => Ok(Box::new(ReferencedArmController::from_scenario(s)?)),
-        PlantConfig::VanDerPol(_) | PlantConfig::ThreeState(_) | PlantConfig::Cstr(_) => {
-            crate::brunovsky_loop::build(s)
-        }
+        PlantConfig::VanDerPol(_)
+        | PlantConfig::ThreeState(_)
+        | PlantConfig::Cstr(_)
+        | PlantConfig::FlexibleLink(_)
+        | PlantConfig::DcMotor(_) => crate::brunovsky_loop::build(s),
     }
 }

@@ -1,6 +1,8 @@
 //! Plant and controller of a validated scenario.
 
 use crate::brunovsky::{BrunovskyPlant, ControlledVanDerPol, Cstr, CstrPlant, ThreeStateExample};
+use crate::dc_motor::DcMotorPlant;
+use crate::flexible_link::FlexibleLinkPlant;
 use crate::plant::Plant;
 use crate::two_link_arm::TwoLinkArm;
 use controller_service::{BuildError, LoopController};
@@ -33,6 +35,10 @@ pub fn build_plant(s: &Scenario) -> Box<dyn Plant> {
             Cstr::initial_state(cfg).unwrap_or(cfg.x0),
             s.run.substeps,
         )),
+        PlantConfig::FlexibleLink(cfg) => {
+            Box::new(FlexibleLinkPlant::from_config(cfg, s.run.substeps))
+        }
+        PlantConfig::DcMotor(cfg) => Box::new(DcMotorPlant::from_config(cfg, s.run.substeps)),
     }
 }
 

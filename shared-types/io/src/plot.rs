@@ -112,6 +112,99 @@ pub fn draw_tracking(
     Ok(())
 }
 
+/// One panel of a book-figure layout: the outputs it shows (indices into the layout's output
+/// names), or the control inputs.
+#[derive(Debug, Clone, Copy)]
+pub enum FigurePanel {
+    /// Outputs `indices` on one axis.
+    Outputs(&'static str, &'static [usize]),
+    /// Every control input.
+    Inputs(&'static str),
+}
+
+/// The panels of the book's figure for the open-loop plants whose figures are not tracking
+/// plots (§5.2: tip motion and modes, Figs. 5.2.1–5.2.3; motor and load speed, Figs. 5.2.6,
+/// 5.2.7), by plant kind; `None`: the four tracking panels of [`draw_tracking`].
+pub fn book_figure(plant_kind: &str) -> Option<&'static [FigurePanel]> {
+    match plant_kind {
+        "flexible_link" => Some(&[
+            FigurePanel::Outputs(
+                "tip angle y = q_r + q_f1 + q_f2 and rigid angle q_r (rad)",
+                &[0, 1],
+            ),
+            FigurePanel::Outputs("first flexible mode q_f1", &[2]),
+            FigurePanel::Outputs("second flexible mode q_f2", &[3]),
+            FigurePanel::Inputs("hub torque tau (N m)"),
+        ]),
+        "dc_motor" => Some(&[
+            FigurePanel::Outputs(
+                "load speed omega_l and motor speed omega_m (rad/s)",
+                &[0, 1],
+            ),
+            FigurePanel::Inputs("armature voltage u (V)"),
+        ]),
+        _ => None,
+    }
+}
+
+/// Draws the panels of a book figure ([`book_figure`]) into `path`: the actual signals only
+/// (these runs have no tracking task).
+pub fn draw_figure(
+    path: &Path,
+    title: &str,
+    panels: &[FigurePanel],
+    layout: &Layout,
+    points: &[PlotPoint],
+) -> Result<(), PlotError> {
+    let wrap = |e: &dyn std::fmt::Display| PlotError {
+        file: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let height = 350 * panels.len().max(1) as u32;
+    let root = BitMapBackend::new(path, (1200, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| wrap(&e))?;
+    let root = root
+        .titled(title, ("sans-serif", 26))
+        .map_err(|e| wrap(&e))?;
+    let areas = root.split_evenly((panels.len().max(1), 1));
+    for (area, panel) in areas.iter().zip(panels) {
+        let (caption, series): (&str, Vec<Series>) = match panel {
+            FigurePanel::Outputs(caption, indices) => (
+                caption,
+                indices
+                    .iter()
+                    .filter(|&&i| i < layout.output_names.len())
+                    .enumerate()
+                    .map(|(colour, &i)| {
+                        (
+                            layout.output_names[i].to_string(),
+                            points.iter().map(|p| (p.t, p.y[i])).collect(),
+                            false,
+                            colour,
+                        )
+                    })
+                    .collect(),
+            ),
+            FigurePanel::Inputs(caption) => (
+                caption,
+                (0..layout.input_names.len())
+                    .map(|i| {
+                        (
+                            layout.input_names[i].to_string(),
+                            points.iter().map(|p| (p.t, p.u[i])).collect(),
+                            false,
+                            i,
+                        )
+                    })
+                    .collect(),
+            ),
+        };
+        draw_panel(area, caption, &series).map_err(|e| wrap(&e))?;
+    }
+    root.present().map_err(|e| wrap(&e))?;
+    Ok(())
+}
+
 /// Largest magnitude an axis reaches: data beyond it is drawn clipped at the border. Ranges near
 /// f64::MAX overflow in plotters' key-point computation (which then never ends).
 pub const AXIS_LIMIT: f64 = 1e100;

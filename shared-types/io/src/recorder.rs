@@ -11,7 +11,7 @@
 //! and `non_finite_samples` counts the samples that had one (the runners stop before recording
 //! such a sample, so it is 0 for every run they produce).
 
-use crate::plot::{draw_tracking, PlotError};
+use crate::plot::{book_figure, draw_figure, draw_tracking, PlotError};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 use shared_types::reference::Reference;
@@ -522,7 +522,8 @@ impl OutputPaths {
     }
 }
 
-/// Writes summary.json and tracking.png of a finished recorder.
+/// Writes summary.json and tracking.png of a finished recorder (the book's figure layout for the
+/// plants [`book_figure`] names, the four tracking panels otherwise).
 pub fn write_outputs(
     out: &OutputPaths,
     summary: &Summary,
@@ -534,7 +535,10 @@ pub fn write_outputs(
         "{} — {} on {} ({})",
         summary.scenario, summary.controller, summary.plant, summary.transport
     );
-    draw_tracking(&out.plot(), &title, rec.layout(), rec.plot_points())?;
+    match book_figure(&summary.plant) {
+        Some(panels) => draw_figure(&out.plot(), &title, panels, rec.layout(), rec.plot_points())?,
+        None => draw_tracking(&out.plot(), &title, rec.layout(), rec.plot_points())?,
+    }
     Ok(())
 }
 

@@ -359,6 +359,24 @@ pub struct NoNnConfig {
 pub struct OpenLoopConfig {
     #[serde(default)]
     pub u: Option<Vec<f64>>,
+    /// A scheduled input instead of the constant `u` (the §5.2 open-loop tests).
+    #[serde(default)]
+    pub schedule: Option<OpenLoopSchedule>,
+}
+
+/// A scheduled open-loop input u(t_k), evaluated at the sample times (then held by the plant).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum OpenLoopSchedule {
+    /// Bang–bang (Figs. 5.2.1–5.2.3 **[rec]**): +amplitude on [0, switch_time),
+    /// −amplitude on [switch_time, 2·switch_time), 0 after.
+    BangBang { amplitude: f64, switch_time: f64 },
+    /// A step: 0 before `time`, `amplitude` from `time` on (§5.2.2's 1 V step at t = 0).
+    Step {
+        amplitude: f64,
+        #[serde(default)]
+        time: f64,
+    },
 }
 
 /// Input–output feedback linearization (§2.4.1): u = (−f + y_d'' + Kd ė + Kp e [+ Ki ∫e])/g,
@@ -488,7 +506,7 @@ controller_kinds! {
     /// The ch. 4 baseline τ = Kv r.
     NoNn(NoNnConfig) = "no_nn" on ARM;
     /// Open loop (ch. 2/6 plants).
-    OpenLoop(OpenLoopConfig) = "open_loop" on &["van_der_pol", "three_state", "cstr"];
+    OpenLoop(OpenLoopConfig) = "open_loop" on &["van_der_pol", "three_state", "cstr", "flexible_link", "dc_motor"];
     /// §2.4.1.
     FeedbackLinearization(FeedbackLinearizationConfig) = "feedback_linearization" on &["three_state", "van_der_pol"];
     /// Table 6.2.1.
@@ -707,6 +725,20 @@ impl OpenLoopConfig {
                 ctx.plant.layout().input_names.len(),
                 "plant input",
             )?;
+        }
+        match self.schedule {
+            Some(OpenLoopSchedule::BangBang {
+                amplitude,
+                switch_time,
+            }) => {
+                v.finite("controller.schedule.amplitude", amplitude)?;
+                v.positive("controller.schedule.switch_time", switch_time)?;
+            }
+            Some(OpenLoopSchedule::Step { amplitude, time }) => {
+                v.finite("controller.schedule.amplitude", amplitude)?;
+                v.nonneg("controller.schedule.time", time)?;
+            }
+            None => {}
         }
         Ok(())
     }

@@ -87,6 +87,10 @@ pub enum PlantConfig {
     ThreeState(ThreeStateConfig),
     /// The continuous stirred-tank reactor of Ex 6.3.3, dimensionless model (6.3.37).
     Cstr(CstrConfig),
+    /// The one-link flexible arm of §5.2.1 (two clamped–free modes).
+    FlexibleLink(FlexibleLinkConfig),
+    /// The DC motor driving a load through a compliant shaft, §5.2.2 (Fig. 5.2.5).
+    DcMotor(DcMotorConfig),
 }
 
 /// Input gain g(x) of the Van der Pol plant `x1' = x2`, `x2' = (1 − x1²) x2 − x1 + g(x) u`.
@@ -205,6 +209,86 @@ fn d_cstr_step_kelvin() -> f64 {
     5.0
 }
 
+/// The flexible link of §5.2.1 **[rec]**: a horizontal uniform Euler–Bernoulli beam (ℓ = 1 m,
+/// ρ = 1 kg/m, hub J_h = 0.1 kg·m², no tip mass, no gravity) with two clamped–free assumed
+/// modes normalised to φ_i(ℓ) = 1, so `M q̈ + D q̇ + K q = B τ` with the sheet's constant M,
+/// K = EI·diag(0, 3.0906, 121.3797), B = [1, 0, 0]ᵀ and D = 2ζ√(K_ff M_ff) on the modes.
+/// Only the stiffness EI and the modal damping ζ are parameters; the beam's M is fixed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlexibleLinkConfig {
+    /// Flexural rigidity EI in N·m² (default 4.786 ⇔ the book's ε = 0.26 with ε² = 1/k_min,
+    /// k_min = 3.0906·EI; ε = 0.1 ⇔ EI = 32.36).
+    #[serde(default = "d_flex_ei")]
+    pub ei: f64,
+    /// Modal damping ratio ζ of both modes (default 0: the undamped beam of the sheet).
+    #[serde(default)]
+    pub zeta: f64,
+    /// Initial [q_r, q_f1, q_f2] (default 0).
+    #[serde(default)]
+    pub q0: [f64; 3],
+    /// Initial [q̇_r, q̇_f1, q̇_f2] (default 0).
+    #[serde(default)]
+    pub dq0: [f64; 3],
+}
+
+fn d_flex_ei() -> f64 {
+    4.786
+}
+
+/// The DC motor with shaft compliance of §5.2.2 (Fig. 5.2.5), the sheet's parameters **[rec]**:
+/// `L di/dt + R i + K_b θ̇_m = u`, `J_m θ̈_m + B_m θ̇_m + k (θ_m − θ_L) = K_T i`,
+/// `J_L θ̈_L + B_L θ̇_L − k (θ_m − θ_L) = 0`. Starts at rest with no current.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DcMotorConfig {
+    /// Armature inductance L in H (default 0.01).
+    #[serde(default = "d_motor_inductance")]
+    pub inductance: f64,
+    /// Armature resistance R in Ω (default 1).
+    #[serde(default = "d_one")]
+    pub resistance: f64,
+    /// Back-EMF constant K_b in V·s/rad (default 0.5).
+    #[serde(default = "d_half")]
+    pub k_b: f64,
+    /// Torque constant K_T in N·m/A (default 0.5).
+    #[serde(default = "d_half")]
+    pub k_t: f64,
+    /// Motor inertia J_m in kg·m² (default 0.01).
+    #[serde(default = "d_motor_inertia")]
+    pub j_m: f64,
+    /// Load inertia J_L in kg·m² (default 0.05).
+    #[serde(default = "d_load_inertia")]
+    pub j_l: f64,
+    /// Motor viscous friction B_m in N·m·s/rad (default 0.001).
+    #[serde(default = "d_motor_friction")]
+    pub b_m: f64,
+    /// Load viscous friction B_L in N·m·s/rad (default 0.001).
+    #[serde(default = "d_motor_friction")]
+    pub b_l: f64,
+    /// Shaft stiffness k in N·m/rad (the sheet: 1000 rigid-like, 1 very flexible).
+    pub k: f64,
+}
+
+fn d_motor_inductance() -> f64 {
+    0.01
+}
+fn d_one() -> f64 {
+    1.0
+}
+fn d_half() -> f64 {
+    0.5
+}
+fn d_motor_inertia() -> f64 {
+    0.01
+}
+fn d_load_inertia() -> f64 {
+    0.05
+}
+fn d_motor_friction() -> f64 {
+    0.001
+}
+
 /// Names of a plant's signals: CSV columns, and the dimensions every transport uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PlantLayout {
@@ -248,6 +332,26 @@ pub const CSTR_LAYOUT: PlantLayout = PlantLayout {
     input_names: &["u"],
 };
 
+/// The flexible link's signals. The tip angle y = q_r + q_f1 + q_f2 is not a state; so that
+/// the recorder's rule "the first `output_names.len()` states are the outputs" holds, the state
+/// vector as transports see it starts with it (as the CSTR's starts with T_K), followed by the
+/// integrated state [q_r, q_f1, q_f2, q̇_r, q̇_f1, q̇_f2]. The outputs are the tip, the rigid
+/// coordinate and the two modes: the panels of Figs. 5.2.1–5.2.3 (tip motion and modes).
+pub const FLEXIBLE_LINK_LAYOUT: PlantLayout = PlantLayout {
+    state_names: &["y_tip", "q_r", "q_f1", "q_f2", "dq_r", "dq_f1", "dq_f2"],
+    output_names: &["y_tip", "q_r", "q_f1", "q_f2"],
+    input_names: &["tau"],
+};
+
+/// The DC motor's signals. The integrated state is [i, θ_m, θ̇_m, θ_L, θ̇_L]; the transports
+/// see it reordered with the outputs first: the load and motor speeds (Figs. 5.2.6, 5.2.7),
+/// then the load angle, the current and the motor angle.
+pub const DC_MOTOR_LAYOUT: PlantLayout = PlantLayout {
+    state_names: &["omega_l", "omega_m", "theta_l", "i", "theta_m"],
+    output_names: &["omega_l", "omega_m"],
+    input_names: &["u"],
+};
+
 impl PlantConfig {
     pub fn kind(&self) -> &'static str {
         match self {
@@ -255,6 +359,8 @@ impl PlantConfig {
             PlantConfig::VanDerPol(_) => "van_der_pol",
             PlantConfig::ThreeState(_) => "three_state",
             PlantConfig::Cstr(_) => "cstr",
+            PlantConfig::FlexibleLink(_) => "flexible_link",
+            PlantConfig::DcMotor(_) => "dc_motor",
         }
     }
 
@@ -265,14 +371,22 @@ impl PlantConfig {
             PlantConfig::VanDerPol(_) => VAN_DER_POL_LAYOUT,
             PlantConfig::ThreeState(_) => THREE_STATE_LAYOUT,
             PlantConfig::Cstr(_) => CSTR_LAYOUT,
+            PlantConfig::FlexibleLink(_) => FLEXIBLE_LINK_LAYOUT,
+            PlantConfig::DcMotor(_) => DC_MOTOR_LAYOUT,
         }
     }
 }
 
 impl PlantConfig {
     /// Every `kind` string.
-    pub const KINDS: &'static [&'static str] =
-        &["two_link_arm", "van_der_pol", "three_state", "cstr"];
+    pub const KINDS: &'static [&'static str] = &[
+        "two_link_arm",
+        "van_der_pol",
+        "three_state",
+        "cstr",
+        "flexible_link",
+        "dc_motor",
+    ];
 
     /// Reads the `[plant]` table of kind `kind` from `text`.
     pub(crate) fn parse(kind: &str, text: &str) -> Result<Self, toml::de::Error> {
@@ -282,6 +396,8 @@ impl PlantConfig {
             "van_der_pol" => PlantConfig::VanDerPol(section::<Tagged<_>>(text, "plant")?.0),
             "three_state" => PlantConfig::ThreeState(section::<Tagged<_>>(text, "plant")?.0),
             "cstr" => PlantConfig::Cstr(section::<Tagged<_>>(text, "plant")?.0),
+            "flexible_link" => PlantConfig::FlexibleLink(section::<Tagged<_>>(text, "plant")?.0),
+            "dc_motor" => PlantConfig::DcMotor(section::<Tagged<_>>(text, "plant")?.0),
             other => unreachable!("kind {other:?} was checked against KINDS"),
         })
     }
@@ -333,6 +449,23 @@ impl PlantConfig {
                     ));
                 }
                 Ok(())
+            }
+            PlantConfig::FlexibleLink(p) => {
+                v.positive("plant.ei", p.ei)?;
+                v.nonneg("plant.zeta", p.zeta)?;
+                v.finite_arr("plant.q0", &p.q0)?;
+                v.finite_arr("plant.dq0", &p.dq0)
+            }
+            PlantConfig::DcMotor(p) => {
+                v.positive("plant.inductance", p.inductance)?;
+                v.positive("plant.resistance", p.resistance)?;
+                v.positive("plant.k_b", p.k_b)?;
+                v.positive("plant.k_t", p.k_t)?;
+                v.positive("plant.j_m", p.j_m)?;
+                v.positive("plant.j_l", p.j_l)?;
+                v.nonneg("plant.b_m", p.b_m)?;
+                v.nonneg("plant.b_l", p.b_l)?;
+                v.positive("plant.k", p.k)
             }
         }
     }

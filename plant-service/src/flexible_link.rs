@@ -1,0 +1,203 @@
+//! The one-link flexible arm of §5.2.1 (Figs. 5.2.1–5.2.3), assumed-modes model
+//! `[M_rr M_rf; M_fr M_ff] [q̈_r; q̈_f] + [0; K q_f] = [1; 0] τ` (the book's general form with
+//! V = F = G = 0), the sheet's reconstruction **[rec]**: a horizontal uniform Euler–Bernoulli
+//! beam (ℓ = 1 m, ρ = 1 kg/m, hub J_h = 0.1 kg·m², no tip mass) with two clamped–free modes
+//! normalised to φ_i(ℓ) = 1 (β_iℓ = 1.8751, 4.6941). For a horizontal slewing beam without
+//! centrifugal stiffening M is constant, so the model is linear and exact.
+//!
+//! State `[q_r, q_f1, q_f2, q̇_r, q̇_f1, q̇_f2]`; the transports see it with the tip angle
+//! `y = q_r + q_f1 + q_f2` (tip displacement / ℓ) first ([`FLEXIBLE_LINK_LAYOUT`]).
+
+use crate::brunovsky::{rk4_interval, Dynamics};
+use crate::plant::Plant;
+use nalgebra::{Matrix3, SVector, Vector3};
+use shared_types::config::{FlexibleLinkConfig, FLEXIBLE_LINK_LAYOUT};
+use shared_types::saved_state::{self, SavedState, StateError};
+
+/// The beam's mass matrix (§5.2.1, sheet): `M_rr = J_h + ρℓ³/3 = 0.43333`, `M_rf = ρ∫xφ_i`,
+/// `M_ff = ρ∫φ_i² = ℓ/4` for φ_i(ℓ) = 1, the modes orthogonal.
+pub const BEAM_MASS: [[f64; 3]; 3] = [
+    [0.43333, 0.28441, -0.04538],
+    [0.28441, 0.25, 0.0],
+    [-0.04538, 0.0, 0.25],
+];
+
+/// Modal stiffness per unit EI, `∫φ_i''² = (β_iℓ)⁴/4` for φ_i(ℓ) = 1: K = EI·diag(0, 3.0906,
+/// 121.3797).
+pub const MODAL_STIFFNESS_PER_EI: [f64; 2] = [3.0906, 121.3797];
+
+/// The book's ε of EI **[rec]**: ε² = 1/k_min with k_min = 3.0906·EI.
+pub fn epsilon_of_ei(ei: f64) -> f64 {
+    (1.0 / (MODAL_STIFFNESS_PER_EI[0] * ei)).sqrt()
+}
+
+/// The beam's parameters and its precomputed M⁻¹ (pure, immutable).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlexibleLink {
+    /// Mass matrix M.
+    pub mass: Matrix3<f64>,
+    /// Stiffness K = EI·diag(0, 3.0906, 121.3797).
+    pub stiffness: Matrix3<f64>,
+    /// Modal damping D = diag(0, 2ζ√(K_1 M_11), 2ζ√(K_2 M_22)).
+    pub damping: Matrix3<f64>,
+    mass_inverse: Matrix3<f64>,
+}
+
+impl FlexibleLink {
+    /// The beam of stiffness `ei` (N·m²) with modal damping ratio `zeta`.
+    pub fn new(ei: f64, zeta: f64) -> Self {
+        let mass = Matrix3::from_fn(|r, c| BEAM_MASS[r][c]);
+        let k1 = MODAL_STIFFNESS_PER_EI[0] * ei;
+        let k2 = MODAL_STIFFNESS_PER_EI[1] * ei;
+        let stiffness = Matrix3::from_diagonal(&Vector3::new(0.0, k1, k2));
+        let damping = Matrix3::from_diagonal(&Vector3::new(
+            0.0,
+            2.0 * zeta * (k1 * mass[(1, 1)]).sqrt(),
+            2.0 * zeta * (k2 * mass[(2, 2)]).sqrt(),
+        ));
+        // M is the constant symmetric positive-definite matrix above (det ≈ 0.0074): the
+        // inverse exists; the identity fallback is never taken (unit test `mass_inverse`).
+        let mass_inverse = mass.try_inverse().unwrap_or_else(Matrix3::identity);
+        Self {
+            mass,
+            stiffness,
+            damping,
+            mass_inverse,
+        }
+    }
+
+    /// The configured beam.
+    pub fn from_config(c: &FlexibleLinkConfig) -> Self {
+        Self::new(c.ei, c.zeta)
+    }
+
+    /// Mechanical energy `½q̇ᵀMq̇ + ½qᵀKq` of the state `[q, q̇]`.
+    pub fn energy(&self, x: &SVector<f64, 6>) -> f64 {
+        let q = x.fixed_rows::<3>(0);
+        let dq = x.fixed_rows::<3>(3);
+        0.5 * (dq.transpose() * self.mass * dq)[0] + 0.5 * (q.transpose() * self.stiffness * q)[0]
+    }
+
+    /// Total angular momentum about the hub, the first row of M q̇: it changes only by τ
+    /// (d/dt (M q̇)_r = τ), so after the bang–bang torque it is back to zero.
+    pub fn hub_momentum(&self, x: &SVector<f64, 6>) -> f64 {
+        (self.mass.row(0) * x.fixed_rows::<3>(3))[0]
+    }
+}
+
+impl Dynamics<6> for FlexibleLink {
+    #[inline]
+    fn derivative(&self, _t: f64, x: &SVector<f64, 6>, tau: f64) -> SVector<f64, 6> {
+        let q = x.fixed_rows::<3>(0);
+        let dq = x.fixed_rows::<3>(3);
+        // M q̈ = B τ − D q̇ − K q, B = [1, 0, 0]ᵀ (hub-clamped input)
+        let mut rhs = -(self.stiffness * q) - self.damping * dq;
+        rhs[0] += tau;
+        let ddq = self.mass_inverse * rhs;
+        let mut dx = SVector::<f64, 6>::zeros();
+        dx.fixed_rows_mut::<3>(0).copy_from(&dq);
+        dx.fixed_rows_mut::<3>(3).copy_from(&ddq);
+        dx
+    }
+
+    fn output(&self, x: &SVector<f64, 6>) -> f64 {
+        x[0] + x[1] + x[2]
+    }
+}
+
+/// The flexible link as a [`Plant`] (kind `flexible_link`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlexibleLinkPlant {
+    /// The beam.
+    pub model: FlexibleLink,
+    /// RK4 sub-steps per control period (≥ 1).
+    pub substeps: u32,
+    x: SVector<f64, 6>,
+    exposed: [f64; 7],
+}
+
+impl FlexibleLinkPlant {
+    /// The beam `model` in state `x0 = [q_r, q_f1, q_f2, q̇_r, q̇_f1, q̇_f2]`.
+    pub fn new(model: FlexibleLink, x0: [f64; 6], substeps: u32) -> Self {
+        let mut p = Self {
+            model,
+            substeps: substeps.max(1),
+            x: SVector::from(x0),
+            exposed: [0.0; 7],
+        };
+        p.expose();
+        p
+    }
+
+    /// The configured plant.
+    pub fn from_config(c: &FlexibleLinkConfig, substeps: u32) -> Self {
+        let [a, b, d] = c.q0;
+        let [e, f, g] = c.dq0;
+        Self::new(FlexibleLink::from_config(c), [a, b, d, e, f, g], substeps)
+    }
+
+    fn expose(&mut self) {
+        self.exposed[0] = self.model.output(&self.x);
+        self.exposed[1..].copy_from_slice(self.x.as_slice());
+    }
+
+    /// The integrated state `[q_r, q_f1, q_f2, q̇_r, q̇_f1, q̇_f2]`.
+    pub fn x(&self) -> &SVector<f64, 6> {
+        &self.x
+    }
+}
+
+impl Plant for FlexibleLinkPlant {
+    fn kind(&self) -> &'static str {
+        "flexible_link"
+    }
+    fn state_names(&self) -> &'static [&'static str] {
+        FLEXIBLE_LINK_LAYOUT.state_names
+    }
+    fn input_names(&self) -> &'static [&'static str] {
+        FLEXIBLE_LINK_LAYOUT.input_names
+    }
+    fn output_names(&self) -> &'static [&'static str] {
+        FLEXIBLE_LINK_LAYOUT.output_names
+    }
+    fn state(&self) -> &[f64] {
+        &self.exposed
+    }
+    fn outputs(&self, out: &mut [f64]) {
+        let n = FLEXIBLE_LINK_LAYOUT.output_names.len();
+        out[..n].copy_from_slice(&self.exposed[..n]);
+    }
+    #[inline]
+    fn step(&mut self, t: f64, h: f64, u: &[f64]) {
+        self.x = rk4_interval(&self.model, t, h, &self.x, u[0], self.substeps);
+        self.expose();
+    }
+    /// The integrated state (the exposed tip angle follows from it).
+    fn save_state(&self) -> SavedState {
+        saved_state::save_state_vector(self.kind(), self.x.as_slice())
+    }
+    fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError> {
+        let x: [f64; 6] = saved_state::restore_state_vector(self.kind(), s)?;
+        self.x = SVector::from(x);
+        self.expose();
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mass_inverse() {
+        let b = FlexibleLink::new(1.0, 0.0);
+        let err = (b.mass * b.mass_inverse - Matrix3::identity()).abs().max();
+        assert!(err < 1e-12, "M M^-1 - I = {err}");
+    }
+
+    #[test]
+    fn epsilon_readings_of_the_sheet() {
+        assert!((epsilon_of_ei(4.786) - 0.26).abs() < 1e-4);
+        assert!((epsilon_of_ei(32.36) - 0.1).abs() < 1e-4);
+    }
+}
