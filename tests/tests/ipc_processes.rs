@@ -148,11 +148,13 @@ fn assert_valid_csv(dir: &Path, rows: u64) {
 
 #[test]
 fn lockstep_matches_in_process_digest() {
-    // Each scenario on its own run id (§4.4's partitioned NN included).
+    // Each scenario on its own run id (§4.4's partitioned NN and the §5.2.1 flexible link
+    // under its scheduled open-loop torque included).
     for name in [
         "ex4_3_1_two_layer_nn",
         "ex3_4_1_adaptive",
         "ex4_4_partitioned_nn",
+        "ex5_2_1_flexible_link_open_loop",
     ] {
         let out = temp_dir(&format!("lockstep-{name}"));
         let id = run_id(&format!("ls-{name}"));
