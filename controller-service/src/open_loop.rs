@@ -33,13 +33,8 @@ impl OpenLoop {
                     0.0
                 }
             }
-            Some(OpenLoopSchedule::Step { amplitude, time }) => {
-                if t >= time {
-                    amplitude
-                } else {
-                    0.0
-                }
-            }
+            Some(OpenLoopSchedule::Step { amplitude, time }) if t >= time => amplitude,
+            Some(OpenLoopSchedule::Step { .. }) => 0.0,
         };
         self.u + scheduled
     }
