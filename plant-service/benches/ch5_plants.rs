@@ -18,18 +18,7 @@ fn benches(c: &mut Criterion) {
             black_box(flex.state()[0])
         })
     });
-    let sheet = DcMotor {
-        inductance: 0.01,
-        resistance: 1.0,
-        k_b: 0.5,
-        k_t: 0.5,
-        j_m: 0.01,
-        j_l: 0.05,
-        b_m: 0.001,
-        b_l: 0.001,
-        k: 1000.0,
-    };
-    let mut motor = DcMotorPlant::new(sheet, [0.0; 5], 4);
+    let mut motor = DcMotorPlant::new(DcMotor::sheet(1000.0), [0.0; 5], 4);
     let mut k = 0u64;
     c.bench_function("dc_motor_period_1ms_4_substeps", |b| {
         b.iter(|| {

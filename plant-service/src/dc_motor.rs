@@ -8,11 +8,10 @@
 //! Integrated state `[i, θ_m, θ̇_m, θ_L, θ̇_L]`; the transports see it reordered with the
 //! outputs first, `[θ̇_L, θ̇_m, θ_L, i, θ_m]` ([`DC_MOTOR_LAYOUT`]).
 
-use crate::brunovsky::{rk4_interval, Dynamics};
-use crate::plant::Plant;
+use crate::brunovsky::Dynamics;
+use crate::exposed_plant::{ExposedModel, ExposedPlant};
 use nalgebra::SVector;
-use shared_types::config::{DcMotorConfig, DC_MOTOR_LAYOUT};
-use shared_types::saved_state::{self, SavedState, StateError};
+use shared_types::config::{DcMotorConfig, PlantLayout, DC_MOTOR_LAYOUT};
 
 /// Index of i, θ_m, θ̇_m, θ_L, θ̇_L in the integrated state.
 pub const CURRENT: usize = 0;
@@ -37,6 +36,22 @@ pub struct DcMotor {
 }
 
 impl DcMotor {
+    /// The sheet's drive (§5.2.2 [rec]: L = 0.01 H, R = 1 Ω, K_b = K_T = 0.5, J_m = 0.01,
+    /// J_L = 0.05, B_m = B_L = 0.001) with shaft stiffness `k`.
+    pub fn sheet(k: f64) -> Self {
+        Self {
+            inductance: 0.01,
+            resistance: 1.0,
+            k_b: 0.5,
+            k_t: 0.5,
+            j_m: 0.01,
+            j_l: 0.05,
+            b_m: 0.001,
+            b_l: 0.001,
+            k,
+        }
+    }
+
     /// The configured drive.
     pub fn from_config(c: &DcMotorConfig) -> Self {
         Self {
@@ -91,85 +106,27 @@ impl Dynamics<5> for DcMotor {
     }
 }
 
-/// The drive as a [`Plant`] (kind `dc_motor`), starting at rest with no current.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DcMotorPlant {
-    /// The model.
-    pub model: DcMotor,
-    /// RK4 sub-steps per control period (≥ 1).
-    pub substeps: u32,
-    x: SVector<f64, 5>,
-    exposed: [f64; 5],
-}
-
-impl DcMotorPlant {
-    /// The drive `model` in the integrated state `x0 = [i, θ_m, θ̇_m, θ_L, θ̇_L]`.
-    pub fn new(model: DcMotor, x0: [f64; 5], substeps: u32) -> Self {
-        let mut p = Self {
-            model,
-            substeps: substeps.max(1),
-            x: SVector::from(x0),
-            exposed: [0.0; 5],
-        };
-        p.expose();
-        p
-    }
-
-    /// The configured plant at rest.
-    pub fn from_config(c: &DcMotorConfig, substeps: u32) -> Self {
-        Self::new(DcMotor::from_config(c), [0.0; 5], substeps)
-    }
-
-    fn expose(&mut self) {
-        let x = &self.x;
-        self.exposed = [
+impl ExposedModel<5, 5> for DcMotor {
+    const KIND: &'static str = "dc_motor";
+    const LAYOUT: PlantLayout = DC_MOTOR_LAYOUT;
+    /// `[θ̇_L, θ̇_m, θ_L, i, θ_m]`: the outputs (load and motor speeds) first.
+    fn expose(&self, x: &SVector<f64, 5>) -> [f64; 5] {
+        [
             x[LOAD_SPEED],
             x[MOTOR_SPEED],
             x[LOAD_ANGLE],
             x[CURRENT],
             x[MOTOR_ANGLE],
-        ];
-    }
-
-    /// The integrated state `[i, θ_m, θ̇_m, θ_L, θ̇_L]`.
-    pub fn x(&self) -> &SVector<f64, 5> {
-        &self.x
+        ]
     }
 }
 
-impl Plant for DcMotorPlant {
-    fn kind(&self) -> &'static str {
-        "dc_motor"
-    }
-    fn state_names(&self) -> &'static [&'static str] {
-        DC_MOTOR_LAYOUT.state_names
-    }
-    fn input_names(&self) -> &'static [&'static str] {
-        DC_MOTOR_LAYOUT.input_names
-    }
-    fn output_names(&self) -> &'static [&'static str] {
-        DC_MOTOR_LAYOUT.output_names
-    }
-    fn state(&self) -> &[f64] {
-        &self.exposed
-    }
-    fn outputs(&self, out: &mut [f64]) {
-        let n = DC_MOTOR_LAYOUT.output_names.len();
-        out[..n].copy_from_slice(&self.exposed[..n]);
-    }
-    #[inline]
-    fn step(&mut self, t: f64, h: f64, u: &[f64]) {
-        self.x = rk4_interval(&self.model, t, h, &self.x, u[0], self.substeps);
-        self.expose();
-    }
-    /// The integrated state in its own order `[i, θ_m, θ̇_m, θ_L, θ̇_L]`.
-    fn save_state(&self) -> SavedState {
-        saved_state::save_state_vector(self.kind(), self.x.as_slice())
-    }
-    fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError> {
-        let x: [f64; 5] = saved_state::restore_state_vector(self.kind(), s)?;
-        self.x = SVector::from(x);
-        self.expose();
-        Ok(())
+/// The drive as a [`crate::Plant`] (kind `dc_motor`), integrated state `[i, θ_m, θ̇_m, θ_L, θ̇_L]`.
+pub type DcMotorPlant = ExposedPlant<DcMotor, 5, 5>;
+
+impl DcMotorPlant {
+    /// The configured plant at rest with no current.
+    pub fn from_config(c: &DcMotorConfig, substeps: u32) -> Self {
+        Self::new(DcMotor::from_config(c), [0.0; 5], substeps)
     }
 }

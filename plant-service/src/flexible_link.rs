@@ -8,11 +8,10 @@
 //! State `[q_r, q_f1, q_f2, q̇_r, q̇_f1, q̇_f2]`; the transports see it with the tip angle
 //! `y = q_r + q_f1 + q_f2` (tip displacement / ℓ) first ([`FLEXIBLE_LINK_LAYOUT`]).
 
-use crate::brunovsky::{rk4_interval, Dynamics};
-use crate::plant::Plant;
+use crate::brunovsky::Dynamics;
+use crate::exposed_plant::{ExposedModel, ExposedPlant};
 use nalgebra::{Matrix3, SVector, Vector3};
-use shared_types::config::{FlexibleLinkConfig, FLEXIBLE_LINK_LAYOUT};
-use shared_types::saved_state::{self, SavedState, StateError};
+use shared_types::config::{FlexibleLinkConfig, PlantLayout, FLEXIBLE_LINK_LAYOUT};
 
 /// The beam's mass matrix (§5.2.1, sheet): `M_rr = J_h + ρℓ³/3 = 0.43333`, `M_rf = ρ∫xφ_i`,
 /// `M_ff = ρ∫φ_i² = ℓ/4` for φ_i(ℓ) = 1, the modes orthogonal.
@@ -105,82 +104,28 @@ impl Dynamics<6> for FlexibleLink {
     }
 }
 
-/// The flexible link as a [`Plant`] (kind `flexible_link`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct FlexibleLinkPlant {
-    /// The beam.
-    pub model: FlexibleLink,
-    /// RK4 sub-steps per control period (≥ 1).
-    pub substeps: u32,
-    x: SVector<f64, 6>,
-    exposed: [f64; 7],
+impl ExposedModel<6, 7> for FlexibleLink {
+    const KIND: &'static str = "flexible_link";
+    const LAYOUT: PlantLayout = FLEXIBLE_LINK_LAYOUT;
+    /// `[y_tip, q_r, q_f1, q_f2, q̇_r, q̇_f1, q̇_f2]`.
+    fn expose(&self, x: &SVector<f64, 6>) -> [f64; 7] {
+        let mut exposed = [0.0; 7];
+        exposed[0] = self.output(x);
+        exposed[1..].copy_from_slice(x.as_slice());
+        exposed
+    }
 }
 
-impl FlexibleLinkPlant {
-    /// The beam `model` in state `x0 = [q_r, q_f1, q_f2, q̇_r, q̇_f1, q̇_f2]`.
-    pub fn new(model: FlexibleLink, x0: [f64; 6], substeps: u32) -> Self {
-        let mut p = Self {
-            model,
-            substeps: substeps.max(1),
-            x: SVector::from(x0),
-            exposed: [0.0; 7],
-        };
-        p.expose();
-        p
-    }
+/// The flexible link as a [`crate::Plant`] (kind `flexible_link`), integrated state
+/// `[q_r, q_f1, q_f2, q̇_r, q̇_f1, q̇_f2]`.
+pub type FlexibleLinkPlant = ExposedPlant<FlexibleLink, 6, 7>;
 
+impl FlexibleLinkPlant {
     /// The configured plant.
     pub fn from_config(c: &FlexibleLinkConfig, substeps: u32) -> Self {
         let [a, b, d] = c.q0;
         let [e, f, g] = c.dq0;
         Self::new(FlexibleLink::from_config(c), [a, b, d, e, f, g], substeps)
-    }
-
-    fn expose(&mut self) {
-        self.exposed[0] = self.model.output(&self.x);
-        self.exposed[1..].copy_from_slice(self.x.as_slice());
-    }
-
-    /// The integrated state `[q_r, q_f1, q_f2, q̇_r, q̇_f1, q̇_f2]`.
-    pub fn x(&self) -> &SVector<f64, 6> {
-        &self.x
-    }
-}
-
-impl Plant for FlexibleLinkPlant {
-    fn kind(&self) -> &'static str {
-        "flexible_link"
-    }
-    fn state_names(&self) -> &'static [&'static str] {
-        FLEXIBLE_LINK_LAYOUT.state_names
-    }
-    fn input_names(&self) -> &'static [&'static str] {
-        FLEXIBLE_LINK_LAYOUT.input_names
-    }
-    fn output_names(&self) -> &'static [&'static str] {
-        FLEXIBLE_LINK_LAYOUT.output_names
-    }
-    fn state(&self) -> &[f64] {
-        &self.exposed
-    }
-    fn outputs(&self, out: &mut [f64]) {
-        let n = FLEXIBLE_LINK_LAYOUT.output_names.len();
-        out[..n].copy_from_slice(&self.exposed[..n]);
-    }
-    #[inline]
-    fn step(&mut self, t: f64, h: f64, u: &[f64]) {
-        self.x = rk4_interval(&self.model, t, h, &self.x, u[0], self.substeps);
-        self.expose();
-    }
-    /// The integrated state (the exposed tip angle follows from it).
-    fn save_state(&self) -> SavedState {
-        saved_state::save_state_vector(self.kind(), self.x.as_slice())
-    }
-    fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError> {
-        let x: [f64; 6] = saved_state::restore_state_vector(self.kind(), s)?;
-        self.x = SVector::from(x);
-        self.expose();
-        Ok(())
     }
 }
 

@@ -3,7 +3,8 @@
 //! * [`plant`]: the [`Plant`] abstraction; [`two_link_arm`]: the arm of chapter 3; [`rk4`].
 //! * [`brunovsky`]: the nonlinear plants of chapters 2 and 6 (Van der Pol, the §2.4.1 example,
 //!   the CSTR).
-//! * [`flexible_link`], [`dc_motor`]: the §5.2 plants (flexible link, compliant drive).
+//! * [`flexible_link`], [`dc_motor`]: the §5.2 plants (flexible link, compliant drive), as
+//!   [`exposed_plant`]s (outputs first in the state the transports see).
 //! * [`closed_loop`]: the in-process runner, the reference implementation of the sampled-data
 //!   contract (docs/semantics.md).
 //! * [`recorder`] and [`plot`] (re-exported from shared-types, shared by both processes):
@@ -20,6 +21,7 @@
 pub mod brunovsky;
 pub mod closed_loop;
 pub mod dc_motor;
+pub mod exposed_plant;
 pub mod flexible_link;
 pub mod plant;
 pub mod rk4;

@@ -21,20 +21,6 @@ fn random_state<const N: usize>(rng: &mut SplitMix64, scale: f64) -> SVector<f64
     SVector::from_fn(|_, _| rng.uniform(-scale, scale))
 }
 
-fn sheet_dc_motor(k: f64) -> DcMotor {
-    DcMotor {
-        inductance: 0.01,
-        resistance: 1.0,
-        k_b: 0.5,
-        k_t: 0.5,
-        j_m: 0.01,
-        j_l: 0.05,
-        b_m: 0.001,
-        b_l: 0.001,
-        k,
-    }
-}
-
 #[test]
 fn flexible_link_derivative_solves_the_modal_equations() {
     // The sheet's numbers, written out independently of the module's constants.
@@ -142,7 +128,7 @@ fn flexible_link_hub_momentum_changes_only_by_the_torque() {
 fn dc_motor_derivative_solves_the_three_equations_and_balances_power() {
     let mut rng = SplitMix64::new(11);
     for &k in &[1000.0, 1.0] {
-        let motor = sheet_dc_motor(k);
+        let motor = DcMotor::sheet(k);
         for _ in 0..200 {
             let x = random_state::<5>(&mut rng, 3.0);
             let u = rng.uniform(-10.0, 10.0);
@@ -171,7 +157,7 @@ fn dc_motor_derivative_solves_the_three_equations_and_balances_power() {
 
 #[test]
 fn dc_motor_steady_speed_is_a_fixed_point() {
-    let motor = sheet_dc_motor(1000.0);
+    let motor = DcMotor::sheet(1000.0);
     let w = motor.steady_speed(1.0);
     assert!((w - 0.5 / 0.252).abs() < 1e-12);
     let i = (1.0 - 0.5 * w) / 1.0;
@@ -188,7 +174,7 @@ fn dc_motor_steady_speed_is_a_fixed_point() {
 #[test]
 fn exposed_states_and_saved_states_round_trip() {
     let mut flex = FlexibleLinkPlant::new(FlexibleLink::new(4.786, 0.0), [0.0; 6], 2);
-    let mut motor = DcMotorPlant::new(sheet_dc_motor(1.0), [0.0; 5], 4);
+    let mut motor = DcMotorPlant::new(DcMotor::sheet(1.0), [0.0; 5], 4);
     for k in 0..300 {
         let t = k as f64 * 1e-3;
         flex.step(t, 1e-3, &[1.0]);

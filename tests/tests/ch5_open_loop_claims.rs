@@ -178,6 +178,8 @@ fn dc_motor(name: &str) -> (DcMotor, Vec<(f64, Vec<f64>)>) {
 #[test]
 fn dc_motor_rigid_shaft_speed_rises_like_a_first_order_system() {
     let (motor, traj) = dc_motor("ex5_2_2_dc_motor_rigid");
+    // the scenario's defaults are the sheet's drive
+    assert_eq!(motor, DcMotor::sheet(1000.0));
     let w_ss = motor.steady_speed(1.0);
     // exposed state [omega_l, omega_m, theta_l, i, theta_m]
     let peak = traj.iter().map(|(_, x)| x[0]).fold(f64::MIN, f64::max);
