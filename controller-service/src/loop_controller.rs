@@ -114,8 +114,10 @@ pub fn build_loop_controller(s: &Scenario) -> Result<Box<dyn LoopController>, Bu
         PlantConfig::RledArm(_) => Ok(Box::new(crate::rled_backstepping::RledLoop::from_scenario(
             s,
         )?)),
-        PlantConfig::VanDerPol(_) | PlantConfig::ThreeState(_) | PlantConfig::Cstr(_) => {
-            crate::brunovsky_loop::build(s)
-        }
+        PlantConfig::VanDerPol(_)
+        | PlantConfig::ThreeState(_)
+        | PlantConfig::Cstr(_)
+        | PlantConfig::FlexibleLink(_)
+        | PlantConfig::DcMotor(_) => crate::brunovsky_loop::build(s),
     }
 }

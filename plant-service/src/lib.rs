@@ -4,6 +4,8 @@
 //! * [`brunovsky`]: the nonlinear plants of chapters 2 and 6 (Van der Pol, the §2.4.1 example,
 //!   the CSTR).
 //! * [`rled_arm`]: the rigid-link electrically driven arm of §5.2.3 (input: motor voltages).
+//! * [`flexible_link`], [`dc_motor`]: the §5.2 plants (flexible link, compliant drive), as
+//!   [`exposed_plant`]s (outputs first in the state the transports see).
 //! * [`closed_loop`]: the in-process runner, the reference implementation of the sampled-data
 //!   contract (docs/semantics.md).
 //! * [`recorder`] and [`plot`] (re-exported from shared-types, shared by both processes):
@@ -19,6 +21,9 @@
 
 pub mod brunovsky;
 pub mod closed_loop;
+pub mod dc_motor;
+pub mod exposed_plant;
+pub mod flexible_link;
 pub mod plant;
 pub mod rk4;
 pub mod rled_arm;
