@@ -233,6 +233,25 @@ pub fn axis_range(lo: f64, hi: f64, pad: f64) -> (f64, f64) {
     (lo, hi)
 }
 
+/// An axis label for `v` on an axis `span` wide: two significant digits of the span, no
+/// trailing noise, and never `-0` (a tick at −1e-17 reads `0`).
+pub fn tick_label(v: f64, span: f64) -> String {
+    let decimals = if span.is_finite() && span > 0.0 {
+        (2 - span.log10().floor() as i32).clamp(0, 10) as usize
+    } else {
+        2
+    };
+    let s = format!("{v:.decimals$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        "0".to_owned()
+    } else {
+        s
+    }
+}
+
 /// (label, points, dashed, colour index).
 type Series = (String, Vec<(f64, f64)>, bool, usize);
 
@@ -260,9 +279,12 @@ fn draw_panel<DB: DrawingBackend>(
         .x_label_area_size(35)
         .y_label_area_size(70)
         .build_cartesian_2d(t0..t1, lo..hi)?;
+    let (x_span, y_span) = (t1 - t0, hi - lo);
     chart
         .configure_mesh()
         .x_desc("t (s)")
+        .x_label_formatter(&|v| tick_label(*v, x_span))
+        .y_label_formatter(&|v| tick_label(*v, y_span))
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
     for (name, pts, dashed, color_idx) in series.iter() {
@@ -272,7 +294,12 @@ fn draw_panel<DB: DrawingBackend>(
             chart
                 .draw_series(DashedLineSeries::new(finite, 6, 4, color.stroke_width(2)))?
                 .label(name.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+                // the legend shows the dash too, so "desired" reads as the dashed curve
+                .legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (7, 0)], color.stroke_width(2))
+                        + PathElement::new(vec![(12, 0), (20, 0)], color.stroke_width(2))
+                });
         } else {
             chart
                 .draw_series(LineSeries::new(finite, color.stroke_width(2)))?
@@ -298,4 +325,19 @@ pub fn warm_up_fonts() {
         .spawn(|| {
             let _ = ("sans-serif", 12).into_font().box_size("0");
         });
+}
+
+#[cfg(test)]
+mod tick_tests {
+    use super::tick_label;
+
+    #[test]
+    fn ticks_never_read_minus_zero_and_follow_the_span() {
+        assert_eq!(tick_label(-1e-17, 2.0), "0");
+        assert_eq!(tick_label(-0.0, 0.5), "0");
+        assert_eq!(tick_label(-0.5, 2.0), "-0.50");
+        assert_eq!(tick_label(12_000.0, 1e4), "12000");
+        assert_eq!(tick_label(0.0125, 0.01), "0.0125");
+        assert_eq!(tick_label(3.0, f64::NAN), "3.00");
+    }
 }
