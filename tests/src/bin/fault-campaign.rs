@@ -258,7 +258,28 @@ fn pct(v: &[f64]) -> Value {
     json!({"p50": q(0.5), "p90": q(0.9), "p99": q(0.99), "max": s[s.len() - 1], "count": s.len()})
 }
 
+/// How both sides ended, for a failure message: `plant Some(1), controller None` (None: hung).
+fn ends(a: &Option<(ExitStatus, u64)>, b: &Option<(ExitStatus, u64)>) -> String {
+    format!(
+        "plant {:?}, controller {:?}",
+        a.map(|x| x.0.code()),
+        b.map(|x| x.0.code())
+    )
+}
+
 impl Tally {
+    /// A fault injected at `from_ns` and detected: the survivor recorded when it stopped in its
+    /// `dir/summary.json` (else the cycle fails naming `who`) and exited at `exited_ns`.
+    fn detected(&mut self, run_id: &str, who: &str, dir: &Path, from_ns: u64, exited_ns: u64) {
+        match summary(dir).and_then(|s| s["stopped_at_ns"].as_u64()) {
+            Some(ns) => {
+                self.stopped_ms.push(ms(from_ns, ns));
+                self.exit_ms.push(ms(from_ns, exited_ns));
+                self.ok += 1;
+            }
+            None => self.fail(format!("{run_id}: {who} wrote no summary.json")),
+        }
+    }
     fn fail(&mut self, why: String) {
         if self.failures.len() < 20 {
             self.failures.push(why);
@@ -297,9 +318,8 @@ fn restart_completes(tool: &Tool, run_id: &str, out: &Path) -> Result<(), String
     match (a, b) {
         (Some((a, _)), Some((b, _))) if a.success() && b.success() => Ok(()),
         (a, b) => Err(format!(
-            "restart of {run_id}: plant {:?}, controller {:?}; {}",
-            a.map(|x| x.0.code()),
-            b.map(|x| x.0.code()),
+            "restart of {run_id}: {}; {}",
+            ends(&a, &b),
             tool.errors(run_id)
         )),
     }
@@ -329,17 +349,7 @@ fn kill_cycle(
     let killed = signal(&victim, libc::SIGKILL);
     let _ = victim.wait();
     match wait_exit(&mut survivor) {
-        Some((st, exited)) if !st.success() => {
-            let stopped = summary(&dir).and_then(|s| s["stopped_at_ns"].as_u64());
-            match stopped {
-                Some(ns) => {
-                    t.stopped_ms.push(ms(killed, ns));
-                    t.exit_ms.push(ms(killed, exited));
-                    t.ok += 1;
-                }
-                None => t.fail(format!("{run_id}: survivor wrote no summary.json")),
-            }
-        }
+        Some((st, exited)) if !st.success() => t.detected(run_id, "survivor", &dir, killed, exited),
         Some((st, _)) => t.fail(format!(
             "{run_id}: survivor exited {st}; {}",
             tool.errors(run_id)
@@ -374,19 +384,11 @@ fn stop_controller_cycle(tool: &Tool, t: &mut Tally, rng: &mut Rng, run_id: &str
     let ctrl_end = wait_exit(&mut c);
     match (plant_end, ctrl_end) {
         (Some((ps, exited)), Some((cs, _))) if ps.code() == Some(1) && !cs.success() => {
-            match summary(&out).and_then(|s| s["stopped_at_ns"].as_u64()) {
-                Some(ns) => {
-                    t.stopped_ms.push(ms(stopped_at, ns));
-                    t.exit_ms.push(ms(stopped_at, exited));
-                    t.ok += 1;
-                }
-                None => t.fail(format!("{run_id}: plant wrote no summary.json")),
-            }
+            t.detected(run_id, "plant", &out, stopped_at, exited)
         }
         (a, b) => t.fail(format!(
-            "{run_id}: plant {:?}, controller {:?}; {}",
-            a.map(|x| x.0.code()),
-            b.map(|x| x.0.code()),
+            "{run_id}: {}; {}",
+            ends(&a, &b),
             tool.errors(run_id)
         )),
     }
@@ -424,9 +426,8 @@ fn stop_both_cycle(
             t.ok += 1
         }
         (a, b) => t.fail(format!(
-            "{run_id}: plant {:?}, controller {:?}, ended {:?}, digest matches: {}; {}",
-            a.map(|x| x.0.code()),
-            b.map(|x| x.0.code()),
+            "{run_id}: {}, ended {:?}, digest matches: {}; {}",
+            ends(&a, &b),
             s.as_ref().map(|s| s["ended"].clone()),
             got.as_deref() == Some(digest),
             tool.errors(run_id)
@@ -448,19 +449,11 @@ fn sigint_cycle(tool: &Tool, t: &mut Tally, rng: &mut Rng, run_id: &str, warmup:
     let b = wait_exit(&mut c);
     match (a, b) {
         (Some((ps, pe)), Some((cs, ce))) if ps.code() == Some(130) && !cs.success() => {
-            match summary(&out).and_then(|s| s["stopped_at_ns"].as_u64()) {
-                Some(ns) => {
-                    t.stopped_ms.push(ms(sent, ns));
-                    t.exit_ms.push(ms(sent, pe.max(ce)));
-                    t.ok += 1;
-                }
-                None => t.fail(format!("{run_id}: plant wrote no summary.json")),
-            }
+            t.detected(run_id, "plant", &out, sent, pe.max(ce))
         }
         (a, b) => t.fail(format!(
-            "{run_id}: plant {:?}, controller {:?}; {}",
-            a.map(|x| x.0.code()),
-            b.map(|x| x.0.code()),
+            "{run_id}: {}; {}",
+            ends(&a, &b),
             tool.errors(run_id)
         )),
     }
