@@ -146,56 +146,11 @@ fn assert_valid_csv(dir: &Path, rows: u64) {
     assert_eq!(n, rows, "rows in {}", dir.display());
 }
 
-#[test]
-fn lockstep_matches_in_process_digest() {
-    // Each scenario on its own run id (§4.4's partitioned NN and the §5.2.1 flexible link
-    // under its scheduled open-loop torque included).
-    for name in [
-        "ex4_3_1_two_layer_nn",
-        "ex3_4_1_adaptive",
-        "ex4_4_partitioned_nn",
-        "ex5_2_1_flexible_link_open_loop",
-    ] {
-        let out = temp_dir(&format!("lockstep-{name}"));
-        let id = run_id(&format!("ls-{name}"));
-        let result = plant("launch", &id, name, &out, &["--peer-timeout", "5"])
-            .output()
-            .unwrap();
-        assert!(
-            result.status.success(),
-            "{}",
-            String::from_utf8_lossy(&result.stderr)
-        );
-        let plant_side = summary(&out);
-        let ctrl_side = summary(&out.join("controller"));
-        let expected = simulate_digest(name);
-        assert_eq!(plant_side["transport"], "iceoryx2");
-        assert_eq!(plant_side["ended"], "completed");
-        assert_eq!(
-            plant_side["trajectory_digest"],
-            expected.as_str(),
-            "{name}: plant side"
-        );
-        assert_eq!(
-            ctrl_side["trajectory_digest"],
-            expected.as_str(),
-            "{name}: controller side"
-        );
-        assert_eq!(plant_side["steps"], 10_000);
-        assert_eq!(plant_side["rejected_messages"], 0);
-        assert_eq!(ctrl_side["seq_gaps"], 0);
-        assert!(out.join("tracking.png").exists());
-        std::fs::remove_dir_all(&out).ok();
-    }
-}
-
-/// §5.4: the RLED arm (state 6, input 2: inside the message layout's MAX_DIM = 8) under
-/// Table 5.4.1, 50 000 lockstep periods of 0.2 ms, equal to `simulate` bit for bit.
-#[test]
-fn lockstep_rled_backstepping_matches_in_process_digest() {
-    let name = "ex5_4_1_rled_backstepping_nn";
-    let out = temp_dir("lockstep-rled");
-    let id = run_id("ls-rled");
+/// `launch` of scenario `name` over iceoryx2 on its own run id: completes with `steps` steps,
+/// both sides' trajectory digests equal `simulate`'s, no rejected command, no sequence gap.
+fn assert_launch_matches_simulate(name: &str, steps: u64) {
+    let out = temp_dir(&format!("lockstep-{name}"));
+    let id = run_id(&format!("ls-{name}"));
     let result = plant("launch", &id, name, &out, &["--peer-timeout", "5"])
         .output()
         .unwrap();
@@ -209,12 +164,42 @@ fn lockstep_rled_backstepping_matches_in_process_digest() {
     let expected = simulate_digest(name);
     assert_eq!(plant_side["transport"], "iceoryx2");
     assert_eq!(plant_side["ended"], "completed");
-    assert_eq!(plant_side["trajectory_digest"], expected.as_str());
-    assert_eq!(ctrl_side["trajectory_digest"], expected.as_str());
-    assert_eq!(plant_side["steps"], 50_000);
+    assert_eq!(
+        plant_side["trajectory_digest"],
+        expected.as_str(),
+        "{name}: plant side"
+    );
+    assert_eq!(
+        ctrl_side["trajectory_digest"],
+        expected.as_str(),
+        "{name}: controller side"
+    );
+    assert_eq!(plant_side["steps"], steps);
     assert_eq!(plant_side["rejected_messages"], 0);
     assert_eq!(ctrl_side["seq_gaps"], 0);
+    assert!(out.join("tracking.png").exists());
     std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn lockstep_matches_in_process_digest() {
+    // Each scenario on its own run id (§4.4's partitioned NN and the §5.2.1 flexible link
+    // under its scheduled open-loop torque included).
+    for name in [
+        "ex4_3_1_two_layer_nn",
+        "ex3_4_1_adaptive",
+        "ex4_4_partitioned_nn",
+        "ex5_2_1_flexible_link_open_loop",
+    ] {
+        assert_launch_matches_simulate(name, 10_000);
+    }
+}
+
+/// §5.4: the RLED arm (state 6, input 2: inside the message layout's MAX_DIM = 8) under
+/// Table 5.4.1, 50 000 lockstep periods of 0.2 ms, equal to `simulate` bit for bit.
+#[test]
+fn lockstep_rled_backstepping_matches_in_process_digest() {
+    assert_launch_matches_simulate("ex5_4_1_rled_backstepping_nn", 50_000);
 }
 
 #[test]
