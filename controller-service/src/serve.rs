@@ -10,8 +10,8 @@
 use crate::{build_loop_controller, LoopController, MAX_STATE_VALUES};
 use serde_json::{json, Map};
 use shared_io::ipc::{
-    create_node, new_waitset, quiet_iceoryx2_logging, termination_requested, ControllerEndpoint,
-    IpcError, WaitOutcome, WaitStrategy,
+    create_node, new_waitset, node_label, quiet_iceoryx2_logging, termination_requested,
+    ControllerEndpoint, IpcError, WaitOutcome, WaitStrategy,
 };
 use shared_io::messages::{
     monotonic_ns, reason, CommandMsg, StateMsg, ABORT, COMMAND_REJECTED_STATE, MAX_INPUT_DIM,
@@ -108,7 +108,7 @@ pub fn run_controller(
     match opts.transport {
         TransportKind::Iceoryx2 => {
             quiet_iceoryx2_logging();
-            let node = create_node(&format!("controller-{}", std::process::id()))?;
+            let node = create_node(&node_label("controller", scenario, &opts.run_id))?;
             let ep = ControllerEndpoint::controller(&node, &opts.run_id, opts.wait)?;
             let waitset = new_waitset()?;
             let link = IceoryxLink {

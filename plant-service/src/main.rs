@@ -45,6 +45,16 @@ enum Command {
     /// binary with it, so the controller is always built from the same sources as the plant.
     #[command(hide = true)]
     Controller(controller_service::process::ControllerCli),
+    /// The co-simulations running on this host over iceoryx2: run ids, scenario, which sides
+    /// are up, mode (from iceoryx2's node discovery; socket transports are not listed).
+    List(ListArgs),
+}
+
+#[derive(Args, Debug)]
+struct ListArgs {
+    /// Also show the nodes of processes that died without removing them.
+    #[arg(long)]
+    all: bool,
 }
 
 #[derive(Args, Debug)]
@@ -130,12 +140,80 @@ fn main() -> ExitCode {
         Command::Simulate(args) => run_simulate(args),
         Command::Serve(args) => run_serve(args, false),
         Command::Launch(args) => run_serve(args, true),
+        Command::List(args) => run_list(&args),
         Command::Controller(args) => {
             // Spawned by `launch`: end with the parent even if it is killed with SIGKILL.
             shared_io::rt::exit_with_parent(PARENT_PID_ENV);
             controller_service::process::run(args)
         }
     }
+}
+
+/// `plant-service list`: one line per run id with the plant's and controller's pids (or `-`).
+fn run_list(args: &ListArgs) -> ExitCode {
+    let nodes = match shared_io::ipc::list_nodes() {
+        Ok(n) => n,
+        Err(e) => {
+            eprintln!("error: cannot list this host's iceoryx2 nodes: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    print!("{}", format_run_list(&nodes, args.all));
+    ExitCode::SUCCESS
+}
+
+/// The table `list` prints: a run whose processes are all dead is shown only with `all`.
+fn format_run_list(nodes: &[shared_io::ipc::ListedNode], all: bool) -> String {
+    use std::collections::BTreeMap;
+    use std::fmt::Write;
+    #[derive(Default)]
+    struct Run<'a> {
+        scenario: &'a str,
+        mode: &'a str,
+        plant: Vec<String>,
+        controller: Vec<String>,
+    }
+    let mut runs: BTreeMap<&str, Run> = BTreeMap::new();
+    for n in nodes.iter().filter(|n| all || n.alive) {
+        let run = runs.entry(&n.label.run_id).or_default();
+        run.scenario = &n.label.scenario;
+        run.mode = &n.label.mode;
+        let pid = if n.alive {
+            n.label.pid.to_string()
+        } else {
+            format!("{} (dead)", n.label.pid)
+        };
+        match n.label.role.as_str() {
+            "plant" => run.plant.push(pid),
+            _ => run.controller.push(pid),
+        }
+    }
+    if runs.is_empty() {
+        return "no co-simulation is running on this host (over iceoryx2)\n".to_owned();
+    }
+    let side = |v: &[String]| {
+        if v.is_empty() {
+            "-".to_owned()
+        } else {
+            v.join(",")
+        }
+    };
+    let mut out = format!(
+        "{:<24} {:<36} {:<9} {:<14} {:<14}\n",
+        "RUN ID", "SCENARIO", "MODE", "PLANT", "CONTROLLER"
+    );
+    for (id, r) in &runs {
+        let _ = writeln!(
+            out,
+            "{:<24} {:<36} {:<9} {:<14} {:<14}",
+            id,
+            r.scenario,
+            r.mode,
+            side(&r.plant),
+            side(&r.controller)
+        );
+    }
+    out
 }
 
 /// Environment variable through which `launch` tells its controller child the parent's pid.

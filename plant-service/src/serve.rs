@@ -20,7 +20,7 @@ use crate::simulate::{run_info, write_outputs, OutputError, OutputPaths};
 use hdrhistogram::Histogram;
 use serde_json::{json, Map, Value};
 use shared_io::ipc::{
-    create_node, new_waitset, quiet_iceoryx2_logging, termination_requested, IpcError,
+    create_node, new_waitset, node_label, quiet_iceoryx2_logging, termination_requested, IpcError,
     PlantEndpoint, WaitOutcome, WaitStrategy,
 };
 use shared_io::messages::{
@@ -213,7 +213,7 @@ pub fn serve(scenario: &Scenario, opts: &ServeOptions) -> Result<ServeReport, Se
     match opts.transport {
         TransportKind::Iceoryx2 => {
             quiet_iceoryx2_logging();
-            let node = create_node(&format!("plant-{}", std::process::id()))?;
+            let node = create_node(&node_label("plant", scenario, &opts.run_id))?;
             let ep = PlantEndpoint::plant(&node, &opts.run_id, opts.wait)?;
             let waitset = new_waitset()?;
             let link = IceoryxLink {

@@ -684,19 +684,25 @@ fn both_sides_frozen_for_300ms_complete_with_the_same_digest() {
     }
 }
 
+/// A pair on `run_id` with an hour to run and 5 s peer timeouts, returned once it records.
+fn start_hour_long_pair(run_id: &str, scenario: &str, out: &Path) -> (Child, Child) {
+    let (mut p, c) = start_pair(
+        run_id,
+        scenario,
+        out,
+        &["--duration", "3600", "--peer-timeout", "5"],
+        &["--peer-timeout", "5"],
+    );
+    wait_until_recording(out, 64 * 1024, &mut p);
+    (p, c)
+}
+
 #[test]
 fn second_controller_on_a_run_id_is_refused() {
     let id = run_id("second-ctrl");
     let out = temp_dir("second-ctrl");
     let name = "ex4_3_1_two_layer_nn";
-    let (mut p, c) = start_pair(
-        &id,
-        name,
-        &out,
-        &["--duration", "3600", "--peer-timeout", "5"],
-        &["--peer-timeout", "5"],
-    );
-    wait_until_recording(&out, 64 * 1024, &mut p);
+    let (p, c) = start_hour_long_pair(&id, name, &out);
     let second = controller(&id, name, &out.join("second"), &["--connect-timeout", "2"])
         .output()
         .unwrap();
@@ -706,7 +712,10 @@ fn second_controller_on_a_run_id_is_refused() {
         err.contains(&format!("run id {id} already has a controller")),
         "{err}"
     );
-    assert!(err.contains(&format!("controller-{}", c.id())), "{err}");
+    assert!(
+        err.contains(&format!("controller process {}", c.id())),
+        "{err}"
+    );
     // The first pair is unaffected and ends cleanly.
     // SAFETY: sends SIGINT to our own child process.
     unsafe { libc::kill(p.id() as i32, libc::SIGINT) };
@@ -758,9 +767,57 @@ fn second_plant_on_a_run_id_is_refused() {
         err.contains(&format!("run id {id} already has a plant")),
         "{err}"
     );
-    assert!(err.contains(&format!("plant-{}", first.id())), "{err}");
+    assert!(
+        err.contains(&format!("plant process {}", first.id())),
+        "{err}"
+    );
     unsafe { libc::kill(first.id() as i32, libc::SIGINT) };
     let (s, _) = wait_within(&mut first, Duration::from_secs(10), "first plant");
     assert_eq!(s.code(), Some(130));
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn list_shows_a_running_pair_with_both_pids_and_its_scenario() {
+    let id = run_id("list");
+    let out = temp_dir("list");
+    let name = "ex4_3_1_two_layer_nn";
+    let (p, c) = start_hour_long_pair(&id, name, &out);
+    let listed = Command::new(binary("plant-service"))
+        .arg("list")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&listed.stdout).into_owned();
+    assert!(listed.status.success(), "{text}");
+    let line = text
+        .lines()
+        .find(|l| l.split_whitespace().next() == Some(id.as_str()))
+        .unwrap_or_else(|| panic!("run id {id} not listed:\n{text}"));
+    let cols: Vec<&str> = line.split_whitespace().collect();
+    assert_eq!(
+        cols,
+        [
+            id.as_str(),
+            name,
+            "lockstep",
+            &p.id().to_string(),
+            &c.id().to_string()
+        ],
+        "{text}"
+    );
+    // SAFETY: sends SIGINT to our own child process.
+    unsafe { libc::kill(p.id() as i32, libc::SIGINT) };
+    let end = finish_pair(p, c, Duration::from_secs(10), "the listed pair");
+    assert_eq!(end.plant.code(), Some(130), "{end}");
+    // Gone once both have exited.
+    let after = Command::new(binary("plant-service"))
+        .arg("list")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&after.stdout);
+    assert!(
+        !text.lines().any(|l| l.starts_with(&format!("{id} "))),
+        "{text}"
+    );
     std::fs::remove_dir_all(&out).ok();
 }

@@ -256,6 +256,122 @@ pub fn create_node(name: &str) -> Result<Node<Svc>, IpcError> {
     Ok(node)
 }
 
+/// What a plant or controller process tells the host about itself through its iceoryx2 node
+/// name, so that `plant-service list` can show the co-simulations running here from iceoryx2's
+/// own discovery (no registry file to go stale: a node of a killed process shows as dead).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NodeLabel {
+    /// `plant` or `controller`.
+    pub role: String,
+    pub pid: u32,
+    pub run_id: String,
+    /// `lockstep` or `realtime`.
+    pub mode: String,
+    /// The scenario's name (cut to fit iceoryx2's 128-byte node names).
+    pub scenario: String,
+}
+
+impl NodeLabel {
+    const PREFIX: &'static str = "nncontrol ";
+
+    /// The node name: `nncontrol <role> pid=<pid> run=<run id> mode=<mode> scenario=<name>`.
+    pub fn node_name(&self) -> String {
+        let mut s = format!(
+            "{}{} pid={} run={} mode={} scenario={}",
+            Self::PREFIX,
+            self.role,
+            self.pid,
+            self.run_id,
+            self.mode,
+            self.scenario
+        );
+        let max = iceoryx2::prelude::NodeName::max_len();
+        if s.len() > max {
+            let mut cut = max;
+            while !s.is_char_boundary(cut) {
+                cut -= 1;
+            }
+            s.truncate(cut);
+        }
+        s
+    }
+
+    /// Reads a name [`NodeLabel::node_name`] wrote; `None` for any other node.
+    pub fn parse(name: &str) -> Option<Self> {
+        let rest = name.strip_prefix(Self::PREFIX)?;
+        let (role, rest) = rest.split_once(' ')?;
+        fn field<'a>(rest: &'a str, key: &str) -> Option<(&'a str, &'a str)> {
+            let rest = rest.strip_prefix(key)?.strip_prefix('=')?;
+            Some(rest.split_once(' ').unwrap_or((rest, "")))
+        }
+        let (pid, rest) = field(rest, "pid")?;
+        let (run_id, rest) = field(rest, "run")?;
+        let (mode, rest) = field(rest, "mode")?;
+        let scenario = rest.strip_prefix("scenario=")?.to_owned();
+        Some(NodeLabel {
+            role: role.to_owned(),
+            pid: pid.parse().ok()?,
+            run_id: run_id.to_owned(),
+            mode: mode.to_owned(),
+            scenario,
+        })
+    }
+}
+
+/// The node name of this process's `role` in `run_id` (see [`NodeLabel`]).
+pub fn node_label(role: &str, scenario: &shared_types::config::Scenario, run_id: &str) -> String {
+    let mode = match scenario.run.mode {
+        shared_types::config::TimingMode::Lockstep => "lockstep",
+        shared_types::config::TimingMode::Realtime => "realtime",
+    };
+    NodeLabel {
+        role: role.to_owned(),
+        pid: std::process::id(),
+        run_id: run_id.to_owned(),
+        mode: mode.to_owned(),
+        scenario: scenario.name.clone(),
+    }
+    .node_name()
+}
+
+/// One process of a co-simulation found on this host.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ListedNode {
+    pub label: NodeLabel,
+    /// False for the node of a process that died without removing it.
+    pub alive: bool,
+}
+
+/// The plant and controller processes of this host's co-simulations over iceoryx2, from
+/// iceoryx2's node discovery, sorted by run id and role.
+pub fn list_nodes() -> Result<Vec<ListedNode>, IpcError> {
+    use iceoryx2::node::NodeView;
+    let mut found = Vec::new();
+    Node::<Svc>::list(Config::global_config(), |state| {
+        let (details, alive) = match &state {
+            NodeState::Alive(v) => (v.details(), true),
+            NodeState::Dead(v) => (v.details(), false),
+            _ => return CallbackProgression::Continue,
+        };
+        if let Some(label) = details
+            .as_ref()
+            .and_then(|d| NodeLabel::parse(d.name().as_str()))
+        {
+            found.push(ListedNode { label, alive });
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| iox("list the nodes", e))?;
+    found.sort_by(|a, b| {
+        (&a.label.run_id, &a.label.role, a.label.pid).cmp(&(
+            &b.label.run_id,
+            &b.label.role,
+            b.label.pid,
+        ))
+    });
+    Ok(found)
+}
+
 /// How long opening a run waits for a dead-node cleanup before going on without it.
 const CLEANUP_WAIT: Duration = Duration::from_millis(300);
 
@@ -387,8 +503,10 @@ fn holders(
                     .details()
                     .as_ref()
                     .map_or_else(|| "?".to_owned(), |d| d.name().as_str().to_owned());
-                let pid = name.rsplit('-').next().unwrap_or("?").to_owned();
-                found.push(format!("process {name} (pid {pid})"));
+                found.push(match NodeLabel::parse(&name) {
+                    Some(l) => format!("{} process {} (scenario {})", l.role, l.pid, l.scenario),
+                    None => format!("process {name}"),
+                });
             }
         }
         CallbackProgression::Continue
@@ -850,6 +968,39 @@ pub fn quiet_iceoryx2_logging() {
 
 #[cfg(test)]
 mod tests {
+    use super::NodeLabel;
+
+    fn label(scenario: &str) -> NodeLabel {
+        NodeLabel {
+            role: "plant".into(),
+            pid: 4242,
+            run_id: "lab-1".into(),
+            mode: "realtime".into(),
+            scenario: scenario.into(),
+        }
+    }
+
+    #[test]
+    fn node_label_reads_back_what_it_wrote() {
+        let l = label("ex4_3_1_two_layer_nn");
+        assert_eq!(NodeLabel::parse(&l.node_name()), Some(l));
+        assert_eq!(NodeLabel::parse("plant-4242"), None);
+        assert_eq!(
+            NodeLabel::parse("nncontrol plant pid=x run=a mode=b scenario=c"),
+            None
+        );
+    }
+
+    #[test]
+    fn node_label_cuts_a_long_scenario_name_to_the_node_name_limit() {
+        let l = label(&"é".repeat(100));
+        let name = l.node_name();
+        assert!(name.len() <= iceoryx2::prelude::NodeName::max_len());
+        let back = NodeLabel::parse(&name).unwrap();
+        assert_eq!((back.pid, back.run_id.as_str()), (4242, "lab-1"));
+        assert!(l.scenario.starts_with(&back.scenario));
+    }
+
     use super::*;
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::{mpsc, Arc};

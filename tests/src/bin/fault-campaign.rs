@@ -71,15 +71,16 @@ struct Cli {
     /// Scenario name in scenarios/ or a path.
     #[arg(long, default_value = "ex4_3_1_two_layer_nn")]
     scenario: String,
-    /// Milliseconds a run goes on before the fault (plus a random 0..100 ms), 50..=10000.
-    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u64).range(50..=10_000))]
-    warmup_ms: u64,
-    /// Start-up kills happen at a random instant of this many first milliseconds (1..=1000).
-    #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u64).range(1..=1000))]
-    startup_window_ms: u64,
-    /// How long `stop-both` freezes both processes (ms, 1..=5000).
-    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u64).range(1..=5000))]
-    freeze_ms: u64,
+    /// How long a run goes on before the fault (plus a random 0..100 ms), 50ms..=10s
+    /// (`300ms`, `1s`, plain seconds).
+    #[arg(long, default_value = "300ms", value_parser = time_in(50, 10_000))]
+    warmup: Duration,
+    /// Start-up kills happen at a random instant of this first part of start-up, 1ms..=1s.
+    #[arg(long, default_value = "60ms", value_parser = time_in(1, 1000))]
+    startup_window: Duration,
+    /// How long `stop-both` freezes both processes, 1ms..=5s.
+    #[arg(long, default_value = "300ms", value_parser = time_in(1, 5000))]
+    freeze: Duration,
     /// Simulated seconds of a `stop-both` run (lockstep; long enough to be frozen mid-run).
     #[arg(long, default_value = "100s", value_parser = shared_io::cli::parse_time)]
     stop_both_duration: f64,
@@ -92,6 +93,24 @@ struct Cli {
     /// Show the processes' error output (otherwise discarded).
     #[arg(long)]
     verbose: bool,
+}
+
+/// A clap parser for a time flag (`300ms`, `1s`, plain seconds; [`shared_io::cli::parse_time`])
+/// that must lie within `lo_ms..=hi_ms`, whole milliseconds.
+fn time_in(lo_ms: u64, hi_ms: u64) -> impl Fn(&str) -> Result<Duration, String> + Clone {
+    move |s| {
+        let secs = shared_io::cli::parse_time(s)?;
+        let d = Duration::from_secs_f64(secs.max(0.0)).min(Duration::from_secs(1 << 20));
+        if secs * 1e3 < lo_ms as f64 || secs * 1e3 > hi_ms as f64 {
+            return Err(format!("{s}: must be between {lo_ms} ms and {hi_ms} ms"));
+        }
+        Ok(d)
+    }
+}
+
+/// Whole milliseconds of a validated flag.
+fn millis(d: Duration) -> u64 {
+    d.as_millis() as u64
 }
 
 /// xorshift64*: reproducible instants without a dependency.
@@ -410,7 +429,7 @@ fn stop_both_cycle(
     std::thread::sleep(Duration::from_millis(60 + rng.below(150)));
     signal(&p, libc::SIGSTOP);
     signal(&c, libc::SIGSTOP);
-    std::thread::sleep(Duration::from_millis(args.freeze_ms));
+    std::thread::sleep(args.freeze);
     signal(&p, libc::SIGCONT);
     signal(&c, libc::SIGCONT);
     let a = wait_exit(&mut p);
@@ -565,23 +584,28 @@ fn main() -> ExitCode {
             t.cycles += 1;
             match fault {
                 Fault::KillController => {
-                    kill_cycle(&tool, &mut t, &mut rng, &run_id, false, args.warmup_ms)
+                    kill_cycle(&tool, &mut t, &mut rng, &run_id, false, millis(args.warmup))
                 }
                 Fault::KillPlant => {
-                    kill_cycle(&tool, &mut t, &mut rng, &run_id, true, args.warmup_ms)
+                    kill_cycle(&tool, &mut t, &mut rng, &run_id, true, millis(args.warmup))
                 }
                 Fault::StopController => {
-                    stop_controller_cycle(&tool, &mut t, &mut rng, &run_id, args.warmup_ms)
+                    stop_controller_cycle(&tool, &mut t, &mut rng, &run_id, millis(args.warmup))
                 }
                 Fault::StopBoth => {
                     stop_both_cycle(&tool, &mut t, &mut rng, &run_id, &args, &digest)
                 }
                 Fault::SigintPlant => {
-                    sigint_cycle(&tool, &mut t, &mut rng, &run_id, args.warmup_ms)
+                    sigint_cycle(&tool, &mut t, &mut rng, &run_id, millis(args.warmup))
                 }
-                Fault::StartupKill => {
-                    startup_kill_cycle(&tool, &mut t, &mut rng, &run_id, i, args.startup_window_ms)
-                }
+                Fault::StartupKill => startup_kill_cycle(
+                    &tool,
+                    &mut t,
+                    &mut rng,
+                    &run_id,
+                    i,
+                    millis(args.startup_window),
+                ),
             }
         }
         let fmt = |v: &Value| {
@@ -619,9 +643,9 @@ fn main() -> ExitCode {
         let doc = json!({
             "scenario": loaded.name,
             "cycles_per_fault": args.cycles,
-            "warmup_ms": args.warmup_ms,
-            "startup_window_ms": args.startup_window_ms,
-            "freeze_ms": args.freeze_ms,
+            "warmup_ms": millis(args.warmup),
+            "startup_window_ms": millis(args.startup_window),
+            "freeze_ms": millis(args.freeze),
             "seed": args.seed,
             "results": results,
         });
