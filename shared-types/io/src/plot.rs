@@ -22,23 +22,51 @@ const COLORS: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
-/// Draws the four panels into `path`.
+/// What the tracking figure of a run shows besides its data.
+#[derive(Debug, Clone, Copy)]
+pub struct TrackingFigure<'a> {
+    /// The time axis' label (`t (s)`; the CSTR's time is dimensionless).
+    pub time_label: &'a str,
+    /// An open-loop run has no tracking task: only its outputs and inputs are drawn.
+    pub open_loop: bool,
+}
+
+impl TrackingFigure<'static> {
+    /// The figure of a run of `plant_kind` under `controller_kind`.
+    pub fn of(plant_kind: &str, controller_kind: &str) -> Self {
+        TrackingFigure {
+            time_label: match plant_kind {
+                // Eqs. 6.3.x use the dimensionless time of the CSTR model (Fig. 6.3.9).
+                "cstr" => "t (dimensionless time)",
+                _ => "t (s)",
+            },
+            open_loop: controller_kind == "open_loop",
+        }
+    }
+}
+
+impl Default for TrackingFigure<'static> {
+    fn default() -> Self {
+        TrackingFigure::of("", "")
+    }
+}
+
+/// Draws the book's tracking panels into `path`: outputs (desired dashed), tracking errors,
+/// control inputs, the controller's state (if it has any) and ‖r‖ on its own axis; an
+/// open-loop run only its outputs and inputs. The inputs', state's and ‖r‖'s axes follow the
+/// run after its start-up, so a start-up peak does not flatten the rest (the clipped peak is
+/// named in the caption; see [`settled_range`]).
 pub fn draw_tracking(
     path: &Path,
     title: &str,
     layout: &Layout,
     points: &[PlotPoint],
+    figure: TrackingFigure,
 ) -> Result<(), PlotError> {
     let wrap = |e: &dyn std::fmt::Display| PlotError {
         file: path.display().to_string(),
         message: e.to_string(),
     };
-    let root = BitMapBackend::new(path, (1200, 1400)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| wrap(&e))?;
-    let root = root
-        .titled(title, ("sans-serif", 26))
-        .map_err(|e| wrap(&e))?;
-    let panels = root.split_evenly((4, 1));
     let n_y = layout.output_names.len();
     let n_u = layout.input_names.len();
     let n_c = layout.controller_state_names.len();
@@ -46,12 +74,14 @@ pub fn draw_tracking(
     let mut series_y: Vec<Series> = Vec::new();
     for i in 0..n_y {
         let name = layout.output_names[i];
-        series_y.push((
-            format!("{name} desired"),
-            points.iter().map(|p| (p.t, p.yd[i])).collect(),
-            true,
-            i,
-        ));
+        if !figure.open_loop {
+            series_y.push((
+                format!("{name} desired"),
+                points.iter().map(|p| (p.t, p.yd[i])).collect(),
+                true,
+                i,
+            ));
+        }
         series_y.push((
             name.to_string(),
             points.iter().map(|p| (p.t, p.y[i])).collect(),
@@ -59,16 +89,6 @@ pub fn draw_tracking(
             i,
         ));
     }
-    let series_e: Vec<Series> = (0..n_y)
-        .map(|i| {
-            (
-                format!("e_{}", layout.output_names[i]),
-                points.iter().map(|p| (p.t, p.yd[i] - p.y[i])).collect(),
-                false,
-                i,
-            )
-        })
-        .collect();
     let series_u: Vec<Series> = (0..n_u)
         .map(|i| {
             (
@@ -79,37 +99,96 @@ pub fn draw_tracking(
             )
         })
         .collect();
-    let mut series_c: Vec<Series> = (0..n_c)
-        .map(|i| {
-            (
-                layout.controller_state_names[i].to_string(),
-                points
-                    .iter()
-                    .map(|p| (p.t, p.controller_state[i]))
-                    .collect(),
-                false,
-                i,
-            )
-        })
-        .collect();
-    series_c.push((
-        "|r|".to_string(),
-        points.iter().map(|p| (p.t, p.r_norm)).collect(),
-        true,
-        n_c,
-    ));
-
-    let specs = [
-        ("outputs: desired (dashed) and actual", series_y),
-        ("tracking errors e = y_d - y", series_e),
-        ("control inputs", series_u),
-        ("controller state and |r|", series_c),
-    ];
-    for (area, (caption, series)) in panels.iter().zip(specs.iter()) {
-        draw_panel(area, caption, series).map_err(|e| wrap(&e))?;
+    let mut specs: Vec<(&str, Vec<Series>, bool)> = Vec::new();
+    if figure.open_loop {
+        specs.push(("outputs", series_y, false));
+        specs.push(("control inputs (open loop)", series_u, false));
+    } else {
+        let series_e: Vec<Series> = (0..n_y)
+            .map(|i| {
+                (
+                    format!("e_{}", layout.output_names[i]),
+                    points.iter().map(|p| (p.t, p.yd[i] - p.y[i])).collect(),
+                    false,
+                    i,
+                )
+            })
+            .collect();
+        specs.push(("outputs: desired (dashed) and actual", series_y, false));
+        specs.push(("tracking errors e = y_d - y", series_e, false));
+        specs.push(("control inputs", series_u, true));
+        if n_c > 0 {
+            let series_c: Vec<Series> = (0..n_c)
+                .map(|i| {
+                    (
+                        layout.controller_state_names[i].to_string(),
+                        points
+                            .iter()
+                            .map(|p| (p.t, p.controller_state[i]))
+                            .collect(),
+                        false,
+                        i,
+                    )
+                })
+                .collect();
+            specs.push(("controller state", series_c, true));
+        }
+        let series_r = vec![(
+            "|r|".to_string(),
+            points.iter().map(|p| (p.t, p.r_norm)).collect(),
+            false,
+            0,
+        )];
+        specs.push(("filtered error |r|", series_r, false));
+    }
+    let root = BitMapBackend::new(path, (1200, 300 * specs.len() as u32 + 60)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| wrap(&e))?;
+    let root = root
+        .titled(title, ("sans-serif", 26))
+        .map_err(|e| wrap(&e))?;
+    let panels = root.split_evenly((specs.len(), 1));
+    for (area, (caption, series, settled)) in panels.iter().zip(specs.iter()) {
+        draw_panel(area, caption, series, figure.time_label, *settled).map_err(|e| wrap(&e))?;
     }
     root.present().map_err(|e| wrap(&e))?;
     Ok(())
+}
+
+/// A value axis that follows the run after its start-up: when the samples before
+/// `t0 + min(1 s, 10 % of the run)` reach more than 4× the range of all later samples, the axis
+/// spans the later samples only and the clipped start-up peak (value, time) is returned for the
+/// caption. Otherwise (or with too few late samples) the full range, and `None`.
+pub fn settled_range(series: &[Series]) -> (f64, f64, Option<(f64, f64)>) {
+    let finite = || {
+        series
+            .iter()
+            .flat_map(|(_, pts, _, _)| pts.iter())
+            .filter(|p| p.1.is_finite())
+    };
+    let (mut t0, mut t1, mut lo, mut hi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(t, v) in finite() {
+        t0 = t0.min(t);
+        t1 = t1.max(t);
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    let settle = t0 + (0.1 * (t1 - t0)).min(1.0);
+    let (mut llo, mut lhi, mut late) = (f64::MAX, f64::MIN, 0usize);
+    for &(_, v) in finite().filter(|p| p.0 >= settle) {
+        llo = llo.min(v);
+        lhi = lhi.max(v);
+        late += 1;
+    }
+    let (width, late_width) = (hi - lo, lhi - llo);
+    if late < 10 || late_width <= 0.0 || width <= 4.0 * late_width {
+        return (lo, hi, None);
+    }
+    let mid = llo / 2.0 + lhi / 2.0;
+    let peak = finite()
+        .filter(|p| p.0 < settle)
+        .max_by(|a, b| (a.1 - mid).abs().total_cmp(&(b.1 - mid).abs()))
+        .copied();
+    (llo, lhi, peak.map(|(t, v)| (v, t)))
 }
 
 /// One panel of a book-figure layout: the outputs it shows (indices into the layout's output
@@ -199,7 +278,7 @@ pub fn draw_figure(
                     .collect(),
             ),
         };
-        draw_panel(area, caption, &series).map_err(|e| wrap(&e))?;
+        draw_panel(area, caption, &series, "t (s)", false).map_err(|e| wrap(&e))?;
     }
     root.present().map_err(|e| wrap(&e))?;
     Ok(())
@@ -211,8 +290,8 @@ pub const AXIS_LIMIT: f64 = 1e100;
 
 /// A drawable axis range for data in `lo..=hi`, padded by `pad` of its width on each side:
 /// always finite, `lo < hi`, magnitudes at most [`AXIS_LIMIT`], and at least 1e-9 of its own
-/// magnitude (and 1e-12) wide, so plotters can place its key points. Data that is empty
-/// (`lo > hi`) or non-finite gives -1..1.
+/// magnitude (and 1e-12) wide, so plotters can place its key points; constant data gets ±10 %
+/// of its value (±1 around 0). Data that is empty (`lo > hi`) or non-finite gives -1..1.
 pub fn axis_range(lo: f64, hi: f64, pad: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) || lo > hi {
         return (-1.0, 1.0);
@@ -226,9 +305,16 @@ pub fn axis_range(lo: f64, hi: f64, pad: f64) -> (f64, f64) {
     let (mut lo, mut hi) = (lo - padded, hi + padded);
     let min_width = (lo.abs().max(hi.abs()) * 1e-9).max(1e-12);
     if hi - lo < min_width {
+        // A constant signal: an axis ±10 % of its value (±1 around 0), so the ticks read
+        // distinct values instead of one number repeated.
         let mid = lo / 2.0 + hi / 2.0;
-        lo = mid - min_width;
-        hi = mid + min_width;
+        let half = if mid == 0.0 {
+            1.0
+        } else {
+            (mid.abs() * 0.1).min(AXIS_LIMIT)
+        };
+        lo = mid - half;
+        hi = mid + half;
     }
     (lo, hi)
 }
@@ -253,26 +339,78 @@ pub fn tick_label(v: f64, span: f64) -> String {
 }
 
 /// (label, points, dashed, colour index).
-type Series = (String, Vec<(f64, f64)>, bool, usize);
+pub type Series = (String, Vec<(f64, f64)>, bool, usize);
 
-fn draw_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, plotters::coord::Shift>,
-    caption: &str,
-    series: &[Series],
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let (mut t0, mut t1, mut lo, mut hi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+/// `v` with at most 4 significant digits, in e-notation only beyond 1e-3..1e6.
+pub fn short_number(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e6).contains(&a) {
+        return format!("{v:.2e}");
+    }
+    let decimals = if a == 0.0 {
+        0
+    } else {
+        (3 - a.log10().floor() as i32).clamp(0, 6) as usize
+    };
+    let s = format!("{v:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".to_owned()
+    } else {
+        s
+    }
+}
+
+/// The range of every finite value of `series` (no clipping).
+fn full_range(series: &[Series]) -> (f64, f64, Option<(f64, f64)>) {
+    let (mut lo, mut hi) = (f64::MAX, f64::MIN);
     for (_, pts, _, _) in series {
-        for &(t, v) in pts {
+        for &(_, v) in pts {
             if v.is_finite() {
-                t0 = t0.min(t);
-                t1 = t1.max(t);
                 lo = lo.min(v);
                 hi = hi.max(v);
             }
         }
     }
+    (lo, hi, None)
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    caption: &str,
+    series: &[Series],
+    time_label: &str,
+    settled: bool,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (mut t0, mut t1) = (f64::MAX, f64::MIN);
+    for (_, pts, _, _) in series {
+        for &(t, v) in pts {
+            if v.is_finite() {
+                t0 = t0.min(t);
+                t1 = t1.max(t);
+            }
+        }
+    }
+    let (lo, hi, clipped) = if settled {
+        settled_range(series)
+    } else {
+        full_range(series)
+    };
+    let caption = match clipped {
+        Some((v, t)) => format!(
+            "{caption} (start-up peak {} at t = {} clipped)",
+            short_number(v),
+            short_number(t)
+        ),
+        None => caption.to_owned(),
+    };
+    let caption = caption.as_str();
     let (t0, t1) = axis_range(t0, t1, 0.0);
-    let (lo, hi) = axis_range(lo, hi, 0.05);
+    let (lo, hi) = axis_range(lo, hi, if clipped.is_some() { 0.1 } else { 0.05 });
     let mut chart = ChartBuilder::on(area)
         .caption(caption, ("sans-serif", 20))
         .margin(10)
@@ -282,7 +420,7 @@ fn draw_panel<DB: DrawingBackend>(
     let (x_span, y_span) = (t1 - t0, hi - lo);
     chart
         .configure_mesh()
-        .x_desc("t (s)")
+        .x_desc(time_label)
         .x_label_formatter(&|v| tick_label(*v, x_span))
         .y_label_formatter(&|v| tick_label(*v, y_span))
         .light_line_style(WHITE.mix(0.0))
@@ -329,7 +467,37 @@ pub fn warm_up_fonts() {
 
 #[cfg(test)]
 mod tick_tests {
-    use super::tick_label;
+    use super::{settled_range, short_number, tick_label, Series};
+
+    fn series(points: Vec<(f64, f64)>) -> Vec<Series> {
+        vec![("u".to_owned(), points, false, 0)]
+    }
+
+    #[test]
+    fn a_start_up_peak_is_clipped_and_named_but_a_steady_signal_is_not() {
+        // -380 at t = 0, then a ±0.5 sine for 20 s: the axis follows the sine.
+        let mut pts = vec![(0.0, -380.0)];
+        pts.extend((1..2000).map(|k| (k as f64 * 0.01, 0.5 * (k as f64 * 0.01).sin())));
+        let (lo, hi, peak) = settled_range(&series(pts.clone()));
+        assert!(lo >= -0.5 && hi <= 0.5, "{lo}..{hi}");
+        assert_eq!(peak, Some((-380.0, 0.0)));
+        // The same sine alone: its full range, nothing clipped.
+        let (lo, hi, peak) = settled_range(&series(pts[1..].to_vec()));
+        assert_eq!(peak, None);
+        assert!(lo < -0.49 && hi > 0.49);
+        // A peak within 4x the late range is not clipped either.
+        pts[0].1 = -1.5;
+        assert_eq!(settled_range(&series(pts)).2, None);
+    }
+
+    #[test]
+    fn short_numbers_read_like_a_person_wrote_them() {
+        assert_eq!(short_number(-380.0), "-380");
+        assert_eq!(short_number(0.0), "0");
+        assert_eq!(short_number(0.012345), "0.01235");
+        assert_eq!(short_number(2.5e7), "2.50e7");
+        assert_eq!(short_number(-1e-5), "-1.00e-5");
+    }
 
     #[test]
     fn ticks_never_read_minus_zero_and_follow_the_span() {

@@ -2,7 +2,7 @@
 //! the plot survives any data range, and the output size guard refuses what it should
 //! (issue 11, items 4, 5 and 6).
 
-use shared_io::plot::{axis_range, draw_tracking, AXIS_LIMIT};
+use shared_io::plot::{axis_range, draw_tracking, TrackingFigure, AXIS_LIMIT};
 use shared_io::recorder::{
     available_bytes, check_output_size, estimate_csv_bytes, Layout, OutputSizeError, PlotPoint,
     Recorder, RunInfo, SampleView,
@@ -134,6 +134,13 @@ fn axis_ranges_are_finite_ordered_and_wide_enough() {
         }
     }
     assert_eq!(axis_range(-1.0, 2.0, 0.0), (-1.0, 2.0));
+    // A constant signal gets an axis its ticks can tell apart.
+    assert_eq!(axis_range(0.0, 0.0, 0.05), (-1.0, 1.0));
+    let (a, b) = axis_range(300.0, 300.0, 0.05);
+    assert!(
+        (a - 270.0).abs() < 1e-9 && (b - 330.0).abs() < 1e-9,
+        "{a}..{b}"
+    );
 }
 
 /// `reference.amplitude = 1e308` hung forever in plotters' key points; any data must plot.
@@ -170,7 +177,7 @@ fn the_plot_draws_extreme_and_degenerate_data() {
     ];
     for (i, pts) in series.iter().enumerate() {
         let png = dir.join(format!("p{i}.png"));
-        draw_tracking(&png, "extreme", &LAYOUT, pts).unwrap();
+        draw_tracking(&png, "extreme", &LAYOUT, pts, TrackingFigure::default()).unwrap();
         assert!(std::fs::metadata(&png).unwrap().len() > 1000);
     }
     std::fs::remove_dir_all(&dir).ok();
