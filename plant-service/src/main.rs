@@ -78,6 +78,10 @@ struct CommonArgs {
     /// checked).
     #[arg(long)]
     allow_large_output: bool,
+    /// Also write the run as an MCAP file (Foxglove and other robotics viewers): the
+    /// trajectory, the controller state and, in realtime mode, the latency samples.
+    #[arg(long, value_name = "FILE")]
+    mcap: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -301,7 +305,8 @@ fn run_simulate(args: CommonArgs) -> ExitCode {
             .clone()
             .unwrap_or_else(|| PathBuf::from("results").join(&scenario.name)),
     )
-    .with_record_every(args.record_every);
+    .with_record_every(args.record_every)
+    .with_mcap(args.mcap.clone());
     if let Err(code) = check_output(&scenario, &out.dir, &args, 1, false) {
         return code;
     }
@@ -409,7 +414,9 @@ fn run_serve(args: ServeArgs, launch: bool) -> ExitCode {
         },
         mode,
         wait: args.wait,
-        out: OutputPaths::new(&out_dir).with_record_every(args.common.record_every),
+        out: OutputPaths::new(&out_dir)
+            .with_record_every(args.common.record_every)
+            .with_mcap(args.common.mcap.clone()),
         connect_timeout: args.connect_timeout,
         peer_timeout,
         warmup_steps: args.warmup_steps,

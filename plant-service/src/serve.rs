@@ -257,7 +257,9 @@ fn serve_over(
         path: csv.clone(),
         source,
     })?
-    .with_csv_every(opts.out.record_every);
+    .with_csv_every(opts.out.record_every)
+    .with_mcap(opts.out.mcap.as_deref(), opts.mode == TimingMode::Realtime)
+    .map_err(OutputError::from)?;
     let mut stats = LinkStats::new(if opts.mode == TimingMode::Realtime {
         opts.warmup_steps.min(steps)
     } else {
@@ -457,6 +459,7 @@ fn run_loop(
                 }
                 if let Some(w) = stats.per_step.as_mut() {
                     let _ = writeln!(w, "{k},{rtt},{compute},{}", stats.last_lateness);
+                    rec.record_latency(k, Some(rtt), Some(compute), stats.last_lateness);
                 }
                 if c.flags & COMMAND_REJECTED_STATE != 0 || !c.is_finite() || c.dim as usize != n_u
                 {
@@ -474,6 +477,7 @@ fn run_loop(
                 }
                 if let Some(w) = stats.per_step.as_mut() {
                     let _ = writeln!(w, "{k},,,{}", stats.last_lateness);
+                    rec.record_latency(k, None, None, stats.last_lateness);
                 }
                 let silent = silence
                     .get_or_insert_with(|| SilenceClock::new(max_step))

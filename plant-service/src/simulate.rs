@@ -69,7 +69,9 @@ pub fn simulate(
         path: csv.clone().unwrap_or_default(),
         source,
     })?
-    .with_csv_every(out.map_or(1, |o| o.record_every));
+    .with_csv_every(out.map_or(1, |o| o.record_every))
+    .with_mcap(out.and_then(|o| o.mcap.as_deref()), false)
+    .map_err(OutputError::from)?;
     // The RLED arm's currents (§5.2.3), under summary.json's `max_abs_current(_late)`.
     let mut currents = (plant.kind() == "rled_arm").then(crate::rled_arm::CurrentFigures::default);
     let late_from = 0.5 * steps as f64 * scenario.run.period;

@@ -51,3 +51,73 @@ pub fn temp_dir(tag: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).expect("create temp dir");
     dir
 }
+
+/// The messages of an MCAP log (`--mcap FILE`) by topic, in file order, parsed as JSON, with each
+/// message's log time (ns). Panics on a malformed file (tests only).
+pub fn read_mcap(
+    path: &std::path::Path,
+) -> std::collections::BTreeMap<String, Vec<(u64, serde_json::Value)>> {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut topics: std::collections::BTreeMap<String, Vec<(u64, serde_json::Value)>> =
+        Default::default();
+    for m in mcap::MessageStream::new(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    {
+        let m = m.unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_eq!(m.channel.message_encoding, "json");
+        let schema = m
+            .channel
+            .schema
+            .as_ref()
+            .expect("every channel has a schema");
+        assert_eq!(schema.encoding, "jsonschema");
+        let value = serde_json::from_slice(&m.data).expect("a JSON message");
+        topics
+            .entry(m.channel.topic.clone())
+            .or_default()
+            .push((m.log_time, value));
+    }
+    topics
+}
+
+/// Asserts that an MCAP log's `/trajectory` and `/controller` messages hold exactly the rows of
+/// trajectory.csv (same columns, same bits), one message pair per row, stamped t_k.
+pub fn assert_mcap_matches_csv(mcap: &std::path::Path, csv: &std::path::Path) {
+    let topics = read_mcap(mcap);
+    let text = std::fs::read_to_string(csv).unwrap_or_else(|e| panic!("{}: {e}", csv.display()));
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().expect("a number")).collect())
+        .collect();
+    let trajectory = &topics["/trajectory"];
+    let controller = &topics["/controller"];
+    assert_eq!(
+        trajectory.len(),
+        rows.len(),
+        "one /trajectory message per CSV row"
+    );
+    assert_eq!(
+        controller.len(),
+        rows.len(),
+        "one /controller message per CSV row"
+    );
+    for (row, ((t_ns, traj), (c_ns, ctrl))) in rows.iter().zip(trajectory.iter().zip(controller)) {
+        assert_eq!(t_ns, c_ns);
+        assert_eq!(*t_ns, (row[0] * 1e9).round() as u64);
+        for (name, v) in header.iter().zip(row) {
+            let got = traj
+                .get(*name)
+                .or_else(|| ctrl.get(*name))
+                .unwrap_or_else(|| panic!("column {name} missing from the MCAP messages"));
+            match got.as_f64() {
+                Some(g) => assert_eq!(g.to_bits(), v.to_bits(), "column {name}: {g} vs CSV {v}"),
+                // JSON has no NaN: a value not yet known (realtime's first ‖r‖) is null.
+                None => assert!(
+                    got.is_null() && !v.is_finite(),
+                    "column {name}: {got} vs CSV {v}"
+                ),
+            }
+        }
+        assert_eq!(traj["k"], ctrl["k"]);
+    }
+}

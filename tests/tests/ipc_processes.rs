@@ -513,6 +513,8 @@ fn realtime_run_completes_and_reports_latency() {
             "2",
             "--peer-timeout",
             "2",
+            "--mcap",
+            out.join("run.mcap").to_str().unwrap(),
         ],
     )
     .output()
@@ -522,6 +524,23 @@ fn realtime_run_completes_and_reports_latency() {
         "{}",
         String::from_utf8_lossy(&result.stderr)
     );
+    // The MCAP log holds the trajectory and every latency.csv row.
+    tests::assert_mcap_matches_csv(&out.join("run.mcap"), &out.join("trajectory.csv"));
+    let latency = &tests::read_mcap(&out.join("run.mcap"))["/latency"];
+    let rows = std::fs::read_to_string(out.join("latency.csv")).unwrap();
+    let rows: Vec<&str> = rows.lines().skip(1).collect();
+    assert_eq!(latency.len(), rows.len());
+    for ((_, m), row) in latency.iter().zip(&rows) {
+        let field = |v: &Value| v.as_u64().map_or(String::new(), |n| n.to_string());
+        let text = format!(
+            "{},{},{},{}",
+            m["k"],
+            field(&m["rtt_ns"]),
+            field(&m["compute_ns"]),
+            m["lateness_ns"]
+        );
+        assert_eq!(&text, row);
+    }
     let s = summary(&out);
     assert_eq!(s["ended"], "completed");
     assert_eq!(s["mode"], "realtime");

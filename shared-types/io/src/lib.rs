@@ -7,10 +7,12 @@
 //! * [`transport`]: the [`transport::Link`] trait over iceoryx2 and the socket baselines.
 //! * [`rt`]: real-time settings (CPU pinning, SCHED_FIFO, mlockall).
 //! * [`recorder`] and [`plot`]: trajectory.csv, summary.json, the digest, tracking.png.
+//! * [`mcap_log`]: the same run as an MCAP file (`--mcap FILE`) for robotics viewers.
 //! * [`cli`]: what both binaries' command lines share.
 
 pub mod cli;
 pub mod ipc;
+pub mod mcap_log;
 pub mod messages;
 pub mod plot;
 pub mod recorder;

@@ -187,6 +187,8 @@ pub struct Recorder {
     csv_every: u64,
     non_finite: u64,
     indicator: Option<IndicatorStats>,
+    /// `--mcap FILE`: the recorded samples (and latency rows) as an MCAP log as well.
+    mcap: Option<crate::mcap_log::McapLog>,
 }
 
 /// min that propagates NaN (see [`max_nan`]).
@@ -251,7 +253,63 @@ impl Recorder {
             csv_every: 1,
             non_finite: 0,
             indicator,
+            mcap: None,
         })
+    }
+
+    /// Also writes every sample trajectory.csv gets to an MCAP log at `path`
+    /// ([`crate::mcap_log`]); `latency` adds the realtime latency channel.
+    pub fn with_mcap(
+        mut self,
+        path: Option<&Path>,
+        latency: bool,
+    ) -> Result<Self, crate::mcap_log::McapError> {
+        let Some(path) = path else {
+            return Ok(self);
+        };
+        let l = &self.layout;
+        let mut trajectory = vec!["t".to_owned()];
+        trajectory.extend(l.state_names.iter().map(|n| (*n).to_owned()));
+        trajectory.extend(l.output_names.iter().map(|n| format!("{n}_d")));
+        trajectory.extend(l.output_names.iter().map(|n| format!("e_{n}")));
+        trajectory.extend(l.input_names.iter().map(|n| (*n).to_owned()));
+        let columns = crate::mcap_log::McapColumns {
+            trajectory,
+            controller: l
+                .controller_state_names
+                .iter()
+                .map(|n| (*n).to_owned())
+                .collect(),
+        };
+        let i = &self.info;
+        let run = [
+            ("scenario", i.scenario.clone()),
+            ("plant", i.plant.clone()),
+            ("controller", i.controller.clone()),
+            ("transport", i.transport.clone()),
+            ("period_s", format!("{:?}", i.period_s)),
+            ("duration_s", format!("{:?}", i.duration_s)),
+        ];
+        self.mcap = Some(crate::mcap_log::McapLog::create(
+            path, columns, latency, &run,
+        )?);
+        Ok(self)
+    }
+
+    /// Writes latency.csv's row of step `k` to the MCAP log's `/latency` channel (if any).
+    pub fn record_latency(
+        &mut self,
+        k: u64,
+        rtt_ns: Option<u64>,
+        compute_ns: Option<u64>,
+        lateness_ns: u64,
+    ) {
+        let t = k as f64 * self.info.period_s;
+        if let (Some(m), None) = (self.mcap.as_mut(), self.io_error.as_ref()) {
+            if let Err(e) = m.write_latency(k, t, rtt_ns, compute_ns, lateness_ns) {
+                self.io_error = Some(std::io::Error::other(e));
+            }
+        }
     }
 
     /// Writes only every `n`-th sample (and the last) to trajectory.csv; the digest and the
@@ -331,6 +389,16 @@ impl Recorder {
                 }
             }
         }
+        if let (true, Some(m)) = (write, self.mcap.as_mut()) {
+            if self.io_error.is_none() {
+                let values = s.x.iter().chain(&yd[..n_y]).chain(&e[..n_y]).chain(s.u);
+                if let Err(err) =
+                    m.write_sample(index, s.t, values.copied(), s.r_norm, s.controller_state)
+                {
+                    self.io_error = Some(std::io::Error::other(err));
+                }
+            }
+        }
     }
 
     /// Samples recorded so far.
@@ -358,6 +426,9 @@ impl Recorder {
         }
         if let Some(w) = self.csv.as_mut() {
             w.flush()?;
+        }
+        if let Some(m) = self.mcap.as_mut() {
+            m.finish().map_err(std::io::Error::other)?;
         }
         let n_y = self.layout.output_names.len();
         let n_u = self.layout.input_names.len();
@@ -482,6 +553,8 @@ pub enum OutputError {
     },
     #[error(transparent)]
     Plot(#[from] PlotError),
+    #[error(transparent)]
+    Mcap(#[from] crate::mcap_log::McapError),
 }
 
 /// Where a run writes: trajectory.csv, summary.json, tracking.png.
@@ -490,6 +563,8 @@ pub struct OutputPaths {
     pub dir: PathBuf,
     /// trajectory.csv keeps every `record_every`-th sample and the last (default 1: all).
     pub record_every: u64,
+    /// `--mcap FILE`: the same samples as an MCAP log ([`crate::mcap_log`]).
+    pub mcap: Option<PathBuf>,
 }
 
 impl OutputPaths {
@@ -497,7 +572,13 @@ impl OutputPaths {
         Self {
             dir: dir.into(),
             record_every: 1,
+            mcap: None,
         }
+    }
+    /// Also writes the run as an MCAP log to `path` (see [`Recorder::with_mcap`]).
+    pub fn with_mcap(mut self, path: Option<PathBuf>) -> Self {
+        self.mcap = path;
+        self
     }
     /// Decimates trajectory.csv to every `n`-th sample (and the last); see [`Recorder::with_csv_every`].
     pub fn with_record_every(mut self, n: u64) -> Self {
