@@ -43,6 +43,7 @@ pub mod saved_state;
 #[cfg(feature = "process")]
 pub mod serve;
 pub mod sigmoid_net;
+pub mod singular_perturbation_nn;
 pub mod two_layer_nn;
 
 pub use build_error::BuildError;
@@ -213,7 +214,8 @@ impl ArmController {
             | ControllerConfig::FeedbackLinearization(_)
             | ControllerConfig::NnKnownG(_)
             | ControllerConfig::NnUnknownG(_)
-            | ControllerConfig::RledBackstepping(_) => {
+            | ControllerConfig::RledBackstepping(_)
+            | ControllerConfig::SingularPerturbationNn(_) => {
                 return Err(BuildError::WrongPlant {
                     controller: cfg.kind(),
                     plant: "two_link_arm",

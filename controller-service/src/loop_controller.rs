@@ -114,6 +114,16 @@ pub fn build_loop_controller(s: &Scenario) -> Result<Box<dyn LoopController>, Bu
         PlantConfig::RledArm(_) => Ok(Box::new(crate::rled_backstepping::RledLoop::from_scenario(
             s,
         )?)),
+        PlantConfig::FlexibleLink(_)
+            if matches!(
+                s.controller,
+                shared_types::config::ControllerConfig::SingularPerturbationNn(_)
+            ) =>
+        {
+            Ok(Box::new(
+                crate::singular_perturbation_nn::SingularPerturbationLoop::from_scenario(s)?,
+            ))
+        }
         PlantConfig::VanDerPol(_)
         | PlantConfig::ThreeState(_)
         | PlantConfig::Cstr(_)

@@ -13,22 +13,7 @@ use crate::exposed_plant::{ExposedModel, ExposedPlant};
 use nalgebra::{Matrix3, SVector, Vector3};
 use shared_types::config::{FlexibleLinkConfig, PlantLayout, FLEXIBLE_LINK_LAYOUT};
 
-/// The beam's mass matrix (§5.2.1, sheet): `M_rr = J_h + ρℓ³/3 = 0.43333`, `M_rf = ρ∫xφ_i`,
-/// `M_ff = ρ∫φ_i² = ℓ/4` for φ_i(ℓ) = 1, the modes orthogonal.
-pub const BEAM_MASS: [[f64; 3]; 3] = [
-    [0.43333, 0.28441, -0.04538],
-    [0.28441, 0.25, 0.0],
-    [-0.04538, 0.0, 0.25],
-];
-
-/// Modal stiffness per unit EI, `∫φ_i''² = (β_iℓ)⁴/4` for φ_i(ℓ) = 1: K = EI·diag(0, 3.0906,
-/// 121.3797).
-pub const MODAL_STIFFNESS_PER_EI: [f64; 2] = [3.0906, 121.3797];
-
-/// The book's ε of EI **[rec]**: ε² = 1/k_min with k_min = 3.0906·EI.
-pub fn epsilon_of_ei(ei: f64) -> f64 {
-    (1.0 / (MODAL_STIFFNESS_PER_EI[0] * ei)).sqrt()
-}
+pub use shared_types::flexible_beam::{epsilon_of_ei, BEAM_MASS, MODAL_STIFFNESS_PER_EI};
 
 /// The beam's parameters and its precomputed M⁻¹ (pure, immutable).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,6 +111,51 @@ impl FlexibleLinkPlant {
         let [a, b, d] = c.q0;
         let [e, f, g] = c.dq0;
         Self::new(FlexibleLink::from_config(c), [a, b, d, e, f, g], substeps)
+    }
+}
+
+/// The tip and mode figures summary.json reports for a Table 5.3.1 run (§5.3, Figs.
+/// 5.3.2–5.3.5): the tip error y_d − y (y_d the reference's tip channel) over the whole run and
+/// late (t_k ≥ T/2, like the error statistics), and the residual mode amplitudes late,
+/// max |q_f1|, max |q_f2| over t_k ≥ T/2.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TipFigures {
+    pub max_abs_tip_error: f64,
+    pub max_abs_tip_error_late: f64,
+    pub residual_mode_amplitude_late: [f64; 2],
+    sum_sq: f64,
+    sum_sq_late: f64,
+    samples: u64,
+    samples_late: u64,
+}
+
+impl TipFigures {
+    /// Takes the sample's exposed state x = [y_tip, q_r, q_f1, q_f2, …] and the desired tip
+    /// angle at `t`; `late_from` = T/2.
+    #[inline]
+    pub fn record(&mut self, t: f64, late_from: f64, x: &[f64], tip_desired: f64) {
+        let e = tip_desired - x[0];
+        self.max_abs_tip_error = self.max_abs_tip_error.max(e.abs());
+        self.sum_sq += e * e;
+        self.samples += 1;
+        if t >= late_from {
+            self.max_abs_tip_error_late = self.max_abs_tip_error_late.max(e.abs());
+            self.sum_sq_late += e * e;
+            self.samples_late += 1;
+            for (amplitude, q) in self.residual_mode_amplitude_late.iter_mut().zip(&x[2..4]) {
+                *amplitude = amplitude.max(q.abs());
+            }
+        }
+    }
+
+    /// rms of the tip error over every sample.
+    pub fn rms_tip_error(&self) -> f64 {
+        (self.sum_sq / self.samples.max(1) as f64).sqrt()
+    }
+
+    /// rms of the tip error over t_k ≥ T/2.
+    pub fn rms_tip_error_late(&self) -> f64 {
+        (self.sum_sq_late / self.samples_late.max(1) as f64).sqrt()
     }
 }
 

@@ -72,6 +72,10 @@ pub fn simulate(
     .with_csv_every(out.map_or(1, |o| o.record_every));
     // The RLED arm's currents (§5.2.3), under summary.json's `max_abs_current(_late)`.
     let mut currents = (plant.kind() == "rled_arm").then(crate::rled_arm::CurrentFigures::default);
+    // Table 5.3.1's tip and mode figures (§5.3), under summary.json's tip/mode keys.
+    let mut tip = (scenario.controller.kind() == "singular_perturbation_nn")
+        .then(crate::flexible_link::TipFigures::default);
+    let reference = Reference::from_config(&scenario.reference);
     let late_from = 0.5 * steps as f64 * scenario.run.period;
     let end = run_in_process(
         plant.as_mut(),
@@ -82,6 +86,9 @@ pub fn simulate(
             rec.record(s);
             if let Some(c) = currents.as_mut() {
                 c.record(s.t, late_from, s.x);
+            }
+            if let Some(f) = tip.as_mut() {
+                f.record(s.t, late_from, s.x, reference.value(0, 0, s.t));
             }
             if s.k % 1024 == 0 {
                 on_progress(s.k);
@@ -103,6 +110,26 @@ pub fn simulate(
             "max_abs_current_late".into(),
             serde_json::json!(c.max_abs_current_late),
         );
+    }
+    if let Some(f) = tip {
+        for (key, value) in [
+            ("max_abs_tip_error", serde_json::json!(f.max_abs_tip_error)),
+            ("rms_tip_error", serde_json::json!(f.rms_tip_error())),
+            (
+                "max_abs_tip_error_late",
+                serde_json::json!(f.max_abs_tip_error_late),
+            ),
+            (
+                "rms_tip_error_late",
+                serde_json::json!(f.rms_tip_error_late()),
+            ),
+            (
+                "residual_mode_amplitude_late",
+                serde_json::json!(f.residual_mode_amplitude_late),
+            ),
+        ] {
+            extra.insert(key.into(), value);
+        }
     }
     let summary = rec
         .finish(&ended, extra)

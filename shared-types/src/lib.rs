@@ -16,6 +16,7 @@
 
 pub mod config;
 pub mod error;
+pub mod flexible_beam;
 pub mod nonlinear_models;
 pub mod reference;
 pub mod rng;

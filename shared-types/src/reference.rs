@@ -56,6 +56,51 @@ impl SineChannel {
     }
 }
 
+/// The rest-to-rest quintic `p(s) = 10s³ − 15s⁴ + 6s⁵` on s ∈ [0, 1] and its derivatives
+/// d^n p/ds^n (order ≤ [`MAX_DERIVATIVE`]): p(0) = 0, p(1) = 1, p' = p'' = 0 at both ends.
+#[inline]
+fn quintic_shape(order: usize, s: f64) -> f64 {
+    match order {
+        0 => s * s * s * (10.0 + s * (-15.0 + 6.0 * s)),
+        1 => 30.0 * s * s * (1.0 + s * (-2.0 + s)),
+        2 => 60.0 * s * (1.0 + s * (-3.0 + 2.0 * s)),
+        3 => 60.0 + s * (-360.0 + 360.0 * s),
+        _ => -360.0 + 720.0 * s,
+    }
+}
+
+/// One quintic channel: `start` before `t0`, `end` after `t0 + duration`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuinticChannel {
+    pub start: f64,
+    pub end: f64,
+    pub t0: f64,
+    pub duration: f64,
+}
+
+impl QuinticChannel {
+    /// The `order`-th time derivative at `t`: (end − start)·p⁽ⁿ⁾(s)/durationⁿ inside the move,
+    /// the held end point (derivatives 0) outside it.
+    #[inline]
+    pub fn derivative(&self, order: usize, t: f64) -> f64 {
+        let s = (t - self.t0) / self.duration;
+        if s <= 0.0 || s >= 1.0 {
+            return match order {
+                0 if s <= 0.0 => self.start,
+                0 => self.end,
+                _ => 0.0,
+            };
+        }
+        let scale = (0..order).fold(self.end - self.start, |acc, _| acc / self.duration);
+        let shape = quintic_shape(order, s);
+        if order == 0 {
+            self.start + scale * shape
+        } else {
+            scale * shape
+        }
+    }
+}
+
 /// A reference trajectory with up to [`MAX_CHANNELS`] channels.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Reference {
@@ -67,6 +112,11 @@ pub enum Reference {
     /// Constant set point per channel (all derivatives zero).
     Constant {
         value: [f64; MAX_CHANNELS],
+        len: usize,
+    },
+    /// Rest-to-rest quintic per channel.
+    Quintic {
+        channels: [QuinticChannel; MAX_CHANNELS],
         len: usize,
     },
 }
@@ -106,13 +156,36 @@ impl Reference {
                     len: value.len(),
                 }
             }
+            ReferenceConfig::Quintic {
+                start,
+                end,
+                duration,
+                start_time,
+            } => {
+                let mut channels = [QuinticChannel {
+                    start: 0.0,
+                    end: 0.0,
+                    t0: *start_time,
+                    duration: *duration,
+                }; MAX_CHANNELS];
+                for (i, ch) in channels.iter_mut().enumerate().take(start.len()) {
+                    ch.start = start[i];
+                    ch.end = end.get(i).copied().unwrap_or(start[i]);
+                }
+                Reference::Quintic {
+                    channels,
+                    len: start.len(),
+                }
+            }
         }
     }
 
     /// Number of channels.
     pub fn len(&self) -> usize {
         match self {
-            Reference::Sinusoid { len, .. } | Reference::Constant { len, .. } => *len,
+            Reference::Sinusoid { len, .. }
+            | Reference::Constant { len, .. }
+            | Reference::Quintic { len, .. } => *len,
         }
     }
 
@@ -133,6 +206,7 @@ impl Reference {
                     0.0
                 }
             }
+            Reference::Quintic { channels, .. } => channels[channel].derivative(order, t),
         }
     }
 
@@ -145,6 +219,13 @@ impl Reference {
                 let mut out = [0.0; K];
                 if let Some(v) = out.first_mut() {
                     *v = value[channel];
+                }
+                out
+            }
+            Reference::Quintic { channels, .. } => {
+                let mut out = [0.0; K];
+                for (order, v) in out.iter_mut().enumerate() {
+                    *v = channels[channel].derivative(order, t);
                 }
                 out
             }
@@ -194,5 +275,39 @@ mod tests {
             len: 2,
         };
         assert_eq!(c.derivatives::<3>(1, 3.0), [-1.0, 0.0, 0.0]);
+    }
+
+    /// The quintic rests at both ends, passes the midpoint at half time, and each derivative is
+    /// the central difference of the one below it.
+    #[test]
+    fn quintic_is_rest_to_rest_with_consistent_derivatives() {
+        let ch = QuinticChannel {
+            start: 0.2,
+            end: 1.2,
+            t0: 0.5,
+            duration: 2.0,
+        };
+        assert_eq!(ch.derivative(0, 0.0), 0.2);
+        assert_eq!(ch.derivative(0, 3.0), 1.2);
+        assert!((ch.derivative(0, 1.5) - 0.7).abs() < 1e-15);
+        for order in 1..3 {
+            for t in [0.5, 2.5] {
+                assert!(
+                    ch.derivative(order, t).abs() < 1e-12,
+                    "order {order} at {t}"
+                );
+            }
+        }
+        let d = 1e-6;
+        for order in 0..MAX_DERIVATIVE {
+            for t in [0.7, 1.1, 1.9, 2.3] {
+                let fd = (ch.derivative(order, t + d) - ch.derivative(order, t - d)) / (2.0 * d);
+                let exact = ch.derivative(order + 1, t);
+                assert!(
+                    (fd - exact).abs() < 1e-5 * (1.0 + exact.abs()),
+                    "order {order} at {t}: {fd} vs {exact}"
+                );
+            }
+        }
     }
 }

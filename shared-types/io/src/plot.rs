@@ -118,6 +118,9 @@ pub fn draw_tracking(
 pub enum FigurePanel {
     /// Outputs `indices` on one axis.
     Outputs(&'static str, &'static [usize]),
+    /// Outputs `indices` with their desired values dashed (omitted for a run whose reference
+    /// is identically zero, i.e. without a tracking task: the §5.2 open loops).
+    Tracked(&'static str, &'static [usize]),
     /// Every control input.
     Inputs(&'static str),
 }
@@ -128,7 +131,7 @@ pub enum FigurePanel {
 pub fn book_figure(plant_kind: &str) -> Option<&'static [FigurePanel]> {
     match plant_kind {
         "flexible_link" => Some(&[
-            FigurePanel::Outputs(
+            FigurePanel::Tracked(
                 "tip angle y = q_r + q_f1 + q_f2 and rigid angle q_r (rad)",
                 &[0, 1],
             ),
@@ -185,6 +188,31 @@ pub fn draw_figure(
                     })
                     .collect(),
             ),
+            FigurePanel::Tracked(caption, indices) => {
+                let mut series: Vec<Series> = Vec::new();
+                for (colour, &i) in indices
+                    .iter()
+                    .filter(|&&i| i < layout.output_names.len())
+                    .enumerate()
+                {
+                    let name = layout.output_names[i];
+                    series.push((
+                        name.to_string(),
+                        points.iter().map(|p| (p.t, p.y[i])).collect(),
+                        false,
+                        colour,
+                    ));
+                    if points.iter().any(|p| p.yd[i] != 0.0) {
+                        series.push((
+                            format!("{name} desired"),
+                            points.iter().map(|p| (p.t, p.yd[i])).collect(),
+                            true,
+                            colour,
+                        ));
+                    }
+                }
+                (caption, series)
+            }
             FigurePanel::Inputs(caption) => (
                 caption,
                 (0..layout.input_names.len())

@@ -4,6 +4,7 @@
 
 use super::plant::PlantConfig;
 use super::rled::RledBacksteppingConfig;
+use super::singular_perturbation::SingularPerturbationNnConfig;
 use super::validate::Validator;
 use crate::error::ConfigError;
 use crate::two_link_arm::ArmParams;
@@ -516,6 +517,8 @@ controller_kinds! {
     NnUnknownG(NnUnknownGConfig) = "nn_unknown_g" on &["van_der_pol", "cstr"];
     /// Table 5.4.1 NN backstepping / the Fig. 5.4.3 PD-only baseline (RLED arm).
     RledBackstepping(RledBacksteppingConfig) = "rled_backstepping" on &["rled_arm"];
+    /// Table 5.3.1 NN slow controller + boundary-layer correction (flexible link).
+    SingularPerturbationNn(SingularPerturbationNnConfig) = "singular_perturbation_nn" on &["flexible_link"];
 }
 
 impl ControllerConfig {
@@ -557,6 +560,7 @@ impl ControllerConfig {
             ControllerConfig::NnKnownG(c) => c.validate(v, ctx),
             ControllerConfig::NnUnknownG(c) => c.validate(v, ctx),
             ControllerConfig::RledBackstepping(c) => c.validate(v),
+            ControllerConfig::SingularPerturbationNn(c) => c.validate(v),
         }
     }
 }

@@ -40,6 +40,8 @@
 //! | `plant.i0`, `inductance`, `resistance`, `back_emf`, `torque_constant` (RLED arm) | `[0, 0]`, 0.01 H, 1 Ω, 0.5 V·s/rad, 2 N·m/A per joint |
 //! | `controller.networks` / `torque_knowledge` / `k_r` (Table 5.4.1) | `"tuned"` / `"known"` / 4 |
 //! | `controller.torque_constant` / `voltage_limit` / `kz`, `zb` (Table 5.4.1) | the plant's / none (unlimited) / 0, 0 |
+//! | `controller.correction` / `fast_poles` / `kz`, `zb` (Table 5.3.1) | `"boundary_layer"` / `[[-4, 6.928], [-9, 15.588]]` / 0, 0 |
+//! | `reference.start_time` (quintic) | 0 |
 
 mod controller;
 mod parse;
@@ -47,6 +49,7 @@ mod plant;
 mod reference;
 mod rled;
 mod run;
+mod singular_perturbation;
 mod validate;
 
 pub use controller::*;
@@ -54,6 +57,7 @@ pub use plant::*;
 pub use reference::*;
 pub use rled::*;
 pub use run::*;
+pub use singular_perturbation::*;
 pub use validate::{GRAVITY_RANGE, LENGTH_RANGE, MASS_RANGE, MAX_MAGNITUDE, PERIOD_RANGE};
 
 use crate::error::ConfigError;

@@ -17,6 +17,19 @@ pub enum ReferenceConfig {
     },
     /// Constant set point.
     Constant { value: Vec<f64> },
+    /// Rest-to-rest quintic per channel: `start` until `start_time`, then
+    /// `start + (end − start)·(10s³ − 15s⁴ + 6s⁵)` with `s = (t − start_time)/duration`, `end`
+    /// after `start_time + duration` (zero velocity and acceleration at both ends; §5.3's smooth
+    /// slew **[rec]**).
+    Quintic {
+        start: Vec<f64>,
+        end: Vec<f64>,
+        /// Length of the move (s), > 0.
+        duration: f64,
+        /// When the move starts (s), default 0.
+        #[serde(default)]
+        start_time: f64,
+    },
 }
 
 impl ReferenceConfig {
@@ -34,6 +47,11 @@ impl ReferenceConfig {
                 o - amplitude.get(i).copied().unwrap_or(0.0).abs()
             }
             ReferenceConfig::Constant { value } => value.get(i).copied().unwrap_or(0.0),
+            // The quintic stays between its end points.
+            ReferenceConfig::Quintic { start, end, .. } => {
+                let a = start.get(i).copied().unwrap_or(0.0);
+                a.min(end.get(i).copied().unwrap_or(0.0))
+            }
         }
     }
 
@@ -42,6 +60,7 @@ impl ReferenceConfig {
         match self {
             ReferenceConfig::Sinusoid { .. } => "reference.offset",
             ReferenceConfig::Constant { .. } => "reference.value",
+            ReferenceConfig::Quintic { .. } => "reference.start",
         }
     }
 
@@ -68,6 +87,17 @@ impl ReferenceConfig {
                 Ok(())
             }
             ReferenceConfig::Constant { value } => v.channels("reference.value", value, channels),
+            ReferenceConfig::Quintic {
+                start,
+                end,
+                duration,
+                start_time,
+            } => {
+                v.channels("reference.start", start, channels)?;
+                v.channels("reference.end", end, channels)?;
+                v.positive("reference.duration", *duration)?;
+                v.nonneg("reference.start_time", *start_time)
+            }
         }
     }
 }
