@@ -183,13 +183,14 @@ fn assert_launch_matches_simulate(name: &str, steps: u64) {
 
 #[test]
 fn lockstep_matches_in_process_digest() {
-    // Each scenario on its own run id (§4.4's partitioned NN and the §5.2.1 flexible link
-    // under its scheduled open-loop torque included).
+    // Each scenario on its own run id (§4.4's partitioned NN, the §5.2.1 flexible link under
+    // its scheduled open-loop torque and under Table 5.3.1 included).
     for name in [
         "ex4_3_1_two_layer_nn",
         "ex3_4_1_adaptive",
         "ex4_4_partitioned_nn",
         "ex5_2_1_flexible_link_open_loop",
+        "ex5_3_1_flexible_link_eps026",
     ] {
         assert_launch_matches_simulate(name, 10_000);
     }

@@ -1,0 +1,172 @@
+//! §5.3 claims on the flexible link (Table 5.3.1, Figs. 5.3.2–5.3.5), checked on `simulate` and
+//! on the scenario's closed loop (the same plant, controller and contract).
+//!
+//! What holds in this reconstruction (README, "Choices"): the tip error is smaller at ε = 0.1
+//! than at ε = 0.26; without the correction the first mode still rings late in the run at
+//! ε = 0.26; with the correction the modes decay at both ε and vanish at ε = 0.1. What does
+//! not: at ε = 0.26 the correction does not make the residual vibration smaller than the slow
+//! controller alone (the hub PD of the slow loop is collocated and already damps the modes), and
+//! the sheet's fast poles near −1 ± 1j make the composite loop diverge.
+
+use plant_service::closed_loop::{run_in_process, SampleView};
+use plant_service::recorder::Summary;
+use plant_service::setup::{build_controller, build_plant};
+use plant_service::simulate::simulate;
+use shared_types::config::{ControllerConfig, FastCorrection, PlantConfig};
+use shared_types::Scenario;
+use std::ops::ControlFlow;
+use tests::load_scenario;
+
+fn run(s: &Scenario) -> Summary {
+    simulate(s, None, |_| {}).expect("simulation runs")
+}
+
+fn number(s: &Summary, key: &str) -> f64 {
+    s.extra[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} missing"))
+}
+
+fn residual(s: &Summary) -> [f64; 2] {
+    let a = s.extra["residual_mode_amplitude_late"]
+        .as_array()
+        .expect("residual_mode_amplitude_late");
+    [a[0].as_f64().unwrap(), a[1].as_f64().unwrap()]
+}
+
+/// max |q_f1| over [5, 7.5) s and over [7.5, 10] s: whether the first mode still decays.
+fn mode_1_windows(s: &Scenario) -> (f64, f64) {
+    let mut plant = build_plant(s);
+    let mut ctrl = build_controller(s).expect("builds");
+    let (mut early, mut late) = (0.0f64, 0.0f64);
+    let end = run_in_process(
+        plant.as_mut(),
+        ctrl.as_mut(),
+        s.run.period,
+        s.steps(),
+        |v: &SampleView<'_>| {
+            let q_f1 = v.x[2].abs();
+            if (5.0..7.5).contains(&v.t) {
+                early = early.max(q_f1);
+            } else if v.t >= 7.5 {
+                late = late.max(q_f1);
+            }
+            ControlFlow::Continue(())
+        },
+    );
+    assert_eq!(end.describe(), "completed");
+    (early, late)
+}
+
+fn with_correction(mut s: Scenario, correction: FastCorrection) -> Scenario {
+    let ControllerConfig::SingularPerturbationNn(c) = &mut s.controller else {
+        panic!("not a Table 5.3.1 scenario");
+    };
+    c.correction = correction;
+    s
+}
+
+/// Without the fast correction (ε = 0.26) the first mode still rings in the second half of
+/// the run (measured max |q_f1| 0.0124 rad for t ≥ 5 s, the tip error 0.0145 rad), decaying
+/// only slowly (closed-loop pair ≈ −0.68 ± 7.2j rad/s, ζ ≈ 0.09).
+#[test]
+fn without_the_correction_the_first_mode_rings_late() {
+    let s = run(&load_scenario("ex5_3_1_flexible_link_no_correction"));
+    assert_eq!(s.ended, "completed");
+    let [m1, m2] = residual(&s);
+    assert!(m1 > 5e-3, "residual q_f1 {m1}");
+    assert!(m2 < m1, "the second mode is barely excited: {m2}");
+    assert!(number(&s, "max_abs_tip_error_late") > 5e-3);
+}
+
+/// With the correction the modes decay at both ε; at ε = 0.1 they are gone by the second half
+/// (measured 3.6e-8 rad, against the ε = 0.26 baseline's 0.0124).
+#[test]
+fn with_the_correction_the_modes_decay() {
+    let stiff = run(&load_scenario("ex5_3_1_flexible_link_eps01"));
+    let baseline = run(&load_scenario("ex5_3_1_flexible_link_no_correction"));
+    let [m1, m2] = residual(&stiff);
+    assert!(m1 < 1e-5 && m2 < 1e-5, "ε = 0.1 residual {m1} / {m2}");
+    assert!(m1 < 1e-3 * residual(&baseline)[0]);
+    // At ε = 0.26 the first mode decays through the late window too (measured 0.025 → 0.019).
+    let (early, late) = mode_1_windows(&load_scenario("ex5_3_1_flexible_link_eps026"));
+    assert!(late < 0.9 * early, "ε = 0.26: {early} then {late}");
+}
+
+/// ε = 0.26 with and without the correction: in this reconstruction the correction does not
+/// reduce the late vibration (measured 0.0250 against 0.0124 rad) — pinned so that a change
+/// that reverses it is noticed and the README updated.
+#[test]
+fn at_eps_026_the_correction_does_not_reduce_the_residual_vibration() {
+    let corrected = run(&load_scenario("ex5_3_1_flexible_link_eps026"));
+    let alone = run(&load_scenario("ex5_3_1_flexible_link_no_correction"));
+    assert!(
+        residual(&corrected)[0] > residual(&alone)[0],
+        "{:?} vs {:?}",
+        residual(&corrected),
+        residual(&alone)
+    );
+}
+
+/// Singular-perturbation theory: tracking error and vibration O(ε). The tip error (whole run
+/// and late, max and rms) is smaller at ε = 0.1 than at ε = 0.26, with and without the
+/// correction.
+#[test]
+fn tip_error_is_smaller_for_eps_01_than_for_eps_026() {
+    for correction in [FastCorrection::BoundaryLayer, FastCorrection::Off] {
+        let soft = run(&with_correction(
+            load_scenario("ex5_3_1_flexible_link_eps026"),
+            correction,
+        ));
+        let stiff = run(&with_correction(
+            load_scenario("ex5_3_1_flexible_link_eps01"),
+            correction,
+        ));
+        for key in [
+            "max_abs_tip_error",
+            "rms_tip_error",
+            "max_abs_tip_error_late",
+            "rms_tip_error_late",
+        ] {
+            let (a, b) = (number(&stiff, key), number(&soft, key));
+            assert!(
+                a < 0.5 * b,
+                "{correction:?} {key}: ε = 0.1 {a}, ε = 0.26 {b}"
+            );
+        }
+    }
+}
+
+/// The sheet's literal fast poles (−1 ± 1j, −1.5 ± 1.5j in T) make the fast subsystem Hurwitz
+/// (unit test `singular_perturbation_design.rs`) but the composite loop diverges at both ε.
+#[test]
+fn the_sheets_fast_poles_diverge_at_both_eps() {
+    for name in [
+        "ex5_3_1_flexible_link_eps026",
+        "ex5_3_1_flexible_link_eps01",
+    ] {
+        let mut s = load_scenario(name);
+        let ControllerConfig::SingularPerturbationNn(c) = &mut s.controller else {
+            panic!("not a Table 5.3.1 scenario");
+        };
+        c.fast_poles = [[-1.0, 1.0], [-1.5, 1.5]];
+        let ended = run(&s).ended;
+        assert!(ended.starts_with("diverged at t = "), "{name}: {ended}");
+    }
+}
+
+/// summary.json's tip and mode keys come with Table 5.3.1 runs only; the open loop has none.
+#[test]
+fn tip_figures_are_reported_for_table_5_3_1_runs() {
+    let s = run(&load_scenario("ex5_3_1_flexible_link_eps026"));
+    // The tip error statistics agree with the recorder's own per-output ones (channel 0 = tip).
+    assert!((number(&s, "max_abs_tip_error_late") - s.max_abs_error_late[0]).abs() < 1e-15);
+    assert!(number(&s, "rms_tip_error") > 0.0);
+    assert!(number(&s, "max_abs_tip_error") >= number(&s, "max_abs_tip_error_late"));
+    let open = run(&load_scenario("ex5_2_1_flexible_link_open_loop"));
+    assert!(open.extra.get("residual_mode_amplitude_late").is_none());
+    let PlantConfig::FlexibleLink(p) = &load_scenario("ex5_3_1_flexible_link_eps01").plant else {
+        panic!("flexible link expected");
+    };
+    assert_eq!(p.ei, 32.36);
+}
