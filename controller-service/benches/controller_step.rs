@@ -63,7 +63,52 @@ fn bench_rled(c: &mut Criterion, label: &str, name: &str) {
     });
 }
 
+/// Table 5.3.1 (the slow NN of 10 sigmoids with the Table 4.3.2 update, plus the boundary-layer
+/// correction) or the slow controller alone: τ from the flexible link's exposed state
+/// x = [y_tip, q_r, q_f1, q_f2, q̇_r, q̇_f1, q̇_f2] and the quintic reference at t.
+fn bench_flexible(c: &mut Criterion, label: &str, name: &str) {
+    use controller_service::singular_perturbation_nn::SingularPerturbationLoop;
+    use controller_service::LoopController;
+    let mut ctrl = SingularPerturbationLoop::from_scenario(&scenario(name)).unwrap();
+    let mut k = 0u64;
+    let mut u = [0.0; 1];
+    c.bench_function(label, |b| {
+        b.iter(|| {
+            // t sweeps the 2 s move and the rest after it.
+            let t = (k % 4000) as f64 * 1e-3;
+            k += 1;
+            let (q_r, q_f1, q_f2) = (
+                0.5 * t.sin(),
+                0.03 * (7.0 * t).sin(),
+                1e-4 * (50.0 * t).cos(),
+            );
+            let x = [
+                q_r + q_f1 + q_f2,
+                q_r,
+                q_f1,
+                q_f2,
+                0.5 * t.cos(),
+                0.21 * (7.0 * t).cos(),
+                -5e-3 * (50.0 * t).sin(),
+            ];
+            ctrl.control(t, black_box(&x), &mut u);
+            ctrl.advance(1e-3);
+            black_box(u)
+        })
+    });
+}
+
 fn benches(c: &mut Criterion) {
+    bench_flexible(
+        c,
+        "singular_perturbation_nn_step (ex5_3_1, slow NN x 10 + fast correction)",
+        "ex5_3_1_flexible_link_eps026",
+    );
+    bench_flexible(
+        c,
+        "singular_perturbation_nn_no_correction_step (ex5_3_1)",
+        "ex5_3_1_flexible_link_no_correction",
+    );
     bench_rled(
         c,
         "rled_backstepping_nn_step (ex5_4_1, 2 nets x 10)",
