@@ -386,3 +386,55 @@ fn cstr_steady_state_start_needs_a_coolant_above_zero_kelvin() {
     let wrong = base.replace("start = \"steady_state\"", "start = \"equilibrium\"");
     assert!(parse(&wrong).is_err());
 }
+
+/// Table 5.3.1 on the flexible link: a fast pole outside the open left half-plane, a quintic
+/// without positive duration or with the wrong channel count, and the controller on another
+/// plant are refused, naming the key.
+#[test]
+fn table_5_3_1_and_quintic_reference_are_validated() {
+    let flexible = |controller_extra: &str, reference: &str| {
+        format!(
+            "[run]\nperiod = 0.001\nduration = 1.0\n\n[plant]\nkind = \"flexible_link\"\n\n\
+             [reference]\n{reference}\n\n[controller]\nkind = \"singular_perturbation_nn\"\n\
+             lambda = 5.0\nkv = 10.0\nf = 10.0\ng = 10.0\nkappa = 0.1\n{controller_extra}\n"
+        )
+    };
+    let quintic = "kind = \"quintic\"\nstart = [0.0, 0.0, 0.0, 0.0]\nend = [1.0, 1.0, 0.0, 0.0]\nduration = 2.0";
+    let good = parse(&flexible("", quintic)).unwrap();
+    let ControllerConfig::SingularPerturbationNn(c) = &good.controller else {
+        panic!("kind");
+    };
+    assert_eq!(c.fast_poles, [[-4.0, 6.928], [-9.0, 15.588]]);
+    let (key, value, _) = invalid(&flexible("fast_poles = [[0.0, 1.0], [-1.0, 1.0]]", quintic));
+    assert_eq!(
+        (key.as_str(), value.as_str()),
+        ("controller.fast_poles[0][0]", "0")
+    );
+    let (key, _, _) = invalid(&flexible(
+        "fast_poles = [[-1.0, -1.0], [-1.0, 1.0]]",
+        quintic,
+    ));
+    assert_eq!(key, "controller.fast_poles[0][1]");
+    let (key, _, _) = invalid(&flexible(
+        "",
+        &quintic.replace("duration = 2.0", "duration = 0.0"),
+    ));
+    assert_eq!(key, "reference.duration");
+    let (key, _, _) = invalid(&flexible(
+        "",
+        &quintic.replace("end = [1.0, 1.0, 0.0, 0.0]", "end = [1.0]"),
+    ));
+    assert_eq!(key, "reference.end");
+    let (key, _, _) = invalid(&flexible("", &format!("{quintic}\nstart_time = -1.0")));
+    assert_eq!(key, "reference.start_time");
+    let on_arm = GOOD.replace(
+        "kind = \"two_layer_nn\"",
+        "kind = \"singular_perturbation_nn\"\ncorrection = \"off\"",
+    );
+    let (key, _, _) = invalid(
+        &on_arm
+            .replace("hidden = 10\n", "")
+            .replace("kz = 0.1\nzb = 10.0\n", ""),
+    );
+    assert_eq!(key, "controller.kind");
+}
