@@ -40,6 +40,7 @@
 use crate::loop_controller::LoopController;
 use crate::saved_state::{self, SavedState, StateError};
 use crate::sigmoid_net::{NetEval, TwoLayerNet};
+pub use crate::two_layer_nn::TwoLayerGains;
 use crate::BuildError;
 use nalgebra::{Matrix2, Matrix3, Matrix4, RowVector4, SMatrix, SVector, Vector2, Vector4};
 use serde::{Deserialize, Serialize};
@@ -153,18 +154,6 @@ pub fn fast_gains(
     })
 }
 
-/// Scalar gains of the slow controller (Table 4.3.2 on r).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct SlowGains {
-    pub lambda: f64,
-    pub kv: f64,
-    pub f: f64,
-    pub g: f64,
-    pub kappa: f64,
-    pub kz: f64,
-    pub zb: f64,
-}
-
 /// The correction's constants in physical units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Correction {
@@ -219,7 +208,7 @@ struct Cache {
 /// The law of Table 5.3.1 (or the slow controller alone).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SingularPerturbationNn {
-    pub gains: SlowGains,
+    pub gains: TwoLayerGains,
     /// `None`: the baseline without the fast correction.
     pub correction: Option<Correction>,
     /// The sigmoid part of the slow net.
@@ -231,7 +220,7 @@ pub struct SingularPerturbationNn {
 
 impl SingularPerturbationNn {
     /// W(0) = 0 (ŵ₀ = 0 too), V(0)[i][j] = 0.1·sin(1 + i + n_in·j) (the ch. 4 nets' start).
-    pub fn new(gains: SlowGains, correction: Option<Correction>) -> Self {
+    pub fn new(gains: TwoLayerGains, correction: Option<Correction>) -> Self {
         let v = SMatrix::<f64, SLOW_INPUTS, SLOW_NN_HIDDEN>::from_fn(|i, j| {
             0.1 * (1.0 + i as f64 + (SLOW_INPUTS * j) as f64).sin()
         });
@@ -266,7 +255,7 @@ impl SingularPerturbationNn {
             FastCorrection::Off => None,
         };
         Ok(Self::new(
-            SlowGains {
+            TwoLayerGains {
                 lambda: c.lambda,
                 kv: c.kv,
                 f: c.f,

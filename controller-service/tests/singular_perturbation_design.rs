@@ -5,7 +5,7 @@
 
 use controller_service::sigmoid_net::SplitMix64;
 use controller_service::singular_perturbation_nn::{
-    fast_gains, Correction, FastDesignError, FastSubsystem, SingularPerturbationNn, SlowGains,
+    fast_gains, Correction, FastDesignError, FastSubsystem, SingularPerturbationNn, TwoLayerGains,
     SLOW_INPUTS,
 };
 use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, Vector2};
@@ -17,8 +17,8 @@ const SHEET: [[f64; 2]; 2] = [[-1.0, 1.0], [-1.5, 1.5]];
 /// EI for ε = 0.26 and ε = 0.1.
 const EIS: [f64; 2] = [4.786, 32.36];
 
-fn sheet_gains() -> SlowGains {
-    SlowGains {
+fn sheet_gains() -> TwoLayerGains {
+    TwoLayerGains {
         lambda: 5.0,
         kv: 10.0,
         f: 10.0,
@@ -174,7 +174,7 @@ fn sheet_poles_destabilise_the_composite_loop_and_the_shipped_ones_do_not() {
 #[test]
 fn torque_and_rates_follow_table_5_3_1_and_table_4_3_2() {
     let mut rng = SplitMix64(9);
-    let gains = SlowGains {
+    let gains = TwoLayerGains {
         kz: 0.05,
         zb: 3.0,
         ..sheet_gains()
