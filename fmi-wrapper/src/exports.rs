@@ -11,15 +11,37 @@
 /// ```
 /// Invoke exactly once, in the crate that is built as `cdylib`. The model is
 /// selected at instantiation by the instantiation token (GUID).
+///
+/// Models whose variable table is built from their packaged resources
+/// ([`crate::FmuModel::TABLE_FROM_RESOURCES`]) follow `; generic:`. They can be instantiated
+/// like the others but are not in [`fmi_models`] nor in the manifest: their FMUs are written
+/// per scenario (`fmu-package --generic`), never from a static table.
+///
+/// ```ignore
+/// fmi_wrapper::export_fmus!(Gain, Integrator; generic: ScenarioGain);
+/// ```
 #[macro_export]
 macro_rules! export_fmus {
-    ($($model:ty),+ $(,)?) => {
+    ($($model:ty),+ $(,)? $(; generic: $($generic:ty),+ $(,)?)?) => {
+        /// Every model the library instantiates: the static ones, then the generic ones.
         #[doc(hidden)]
-        pub static __FMIW_MODELS: &[$crate::ModelEntry] = &[$($crate::ModelEntry::of::<$model>()),+];
+        pub const __FMIW_ALL: &[$crate::ModelEntry] = &[
+            $($crate::ModelEntry::of::<$model>(),)+
+            $($($crate::ModelEntry::of::<$generic>(),)+)?
+        ];
+        #[doc(hidden)]
+        pub const __FMIW_N_STATIC: usize = [$(stringify!($model)),+].len();
+        #[doc(hidden)]
+        pub static __FMIW_MODELS: &[$crate::ModelEntry] = __FMIW_ALL.split_at(__FMIW_N_STATIC).0;
 
-        /// The models registered in this library.
+        /// The models registered in this library with a static variable table.
         pub fn fmi_models() -> &'static [$crate::ModelEntry] {
             __FMIW_MODELS
+        }
+
+        /// The models whose variable table is built from their packaged scenario.
+        pub fn fmi_generic_models() -> &'static [$crate::ModelEntry] {
+            __FMIW_ALL.split_at(__FMIW_N_STATIC).1
         }
 
         /// The exported C API. Every function has the contract of its
@@ -69,7 +91,7 @@ macro_rules! __fmi_export {
         #[no_mangle]
         pub unsafe extern "C" fn $name($($a: $t),*) -> $ret {
             // SAFETY: forwarded unchanged (plus this library's models).
-            unsafe { $crate::$v::imp::$name(super::__FMIW_MODELS, $($a),*) }
+            unsafe { $crate::$v::imp::$name(super::__FMIW_ALL, $($a),*) }
         }
     };
     (@one $v:ident unsupported ($why:expr) $name:ident ($inst:ident : $it:ty $(, $a:ident : $t:ty)*) -> $ret:ty) => {

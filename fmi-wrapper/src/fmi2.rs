@@ -329,7 +329,7 @@ pub mod imp {
                 resource_dir,
                 fmi_version: 2,
             };
-            match Core::new(2, &name, entry, ctx, sink, loggingOn != fmi2False) {
+            match Core::new(2, &name, entry, guid, ctx, sink, loggingOn != fmi2False) {
                 Some(core) => Box::into_raw(Box::new(core)) as fmi2Component,
                 None => std::ptr::null_mut(),
             }

@@ -361,6 +361,7 @@ pub mod imp {
                 3,
                 &name,
                 entry,
+                token,
                 ctx,
                 make_sink(logMessage, instanceEnvironment),
                 loggingOn,

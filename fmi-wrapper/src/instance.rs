@@ -207,6 +207,9 @@ pub struct Core {
     pub fmi: u8,
     pub name: String,
     pub entry: &'static ModelEntry,
+    /// The instantiation token: the entry's, or for a model whose table comes from its
+    /// resources the [`generic_token`] its modelDescription.xml declares.
+    pub token: String,
     pub layout: Layout,
     pub ctx: InstanceContext,
     model: Box<dyn DynModel>,
@@ -223,11 +226,13 @@ pub struct Core {
 }
 
 impl Core {
-    /// Create an instance. Errors are logged through `sink`.
+    /// Create an instance. Errors are logged through `sink`. `token` is the instantiation
+    /// token that selected `entry` ([`find_model`]).
     pub fn new(
         fmi: u8,
         name: &str,
         entry: &'static ModelEntry,
+        token: &str,
         ctx: InstanceContext,
         sink: Sink,
         logging_on: bool,
@@ -238,40 +243,46 @@ impl Core {
             cats: [true; LOG_CATEGORIES.len()],
             categories_chosen: false,
         };
-        let problems: Vec<String> = validate_model(entry)
+        let refuse = |msg: String| {
+            logger.log(Status::Error, CAT_ERROR, &msg);
+            None
+        };
+        let model = match (entry.create)(&ctx) {
+            Ok(m) => m,
+            Err(e) => return refuse(format!("model {} could not be created: {e}", entry.name)),
+        };
+        let table = model.table();
+        let problems: Vec<String> = validate_table(entry, &table)
             .iter()
             .map(ToString::to_string)
             .collect();
         if !problems.is_empty() {
-            logger.log(
-                Status::Error,
-                CAT_ERROR,
-                &format!(
-                    "model {} has an invalid variable table: {}",
-                    entry.name,
-                    problems.join("; ")
-                ),
-            );
-            return None;
+            return refuse(format!(
+                "model {} has an invalid variable table: {}",
+                entry.name,
+                problems.join("; ")
+            ));
         }
-        let model = match (entry.create)(&ctx) {
-            Ok(m) => m,
-            Err(e) => {
-                logger.log(
-                    Status::Error,
-                    CAT_ERROR,
-                    &format!("model {} could not be created: {e}", entry.name),
-                );
-                return None;
+        // A generic model's table is built from its resources: it must be the table its
+        // modelDescription.xml was written from (the bare base token, which no packaged
+        // modelDescription.xml declares, is the library's own tools' way in).
+        if entry.table_from_resources && token != entry.token {
+            let expected = generic_token(entry.token, &table);
+            if token != expected {
+                return refuse(format!(
+                    "model {}: the instantiation token {token:?} of the modelDescription.xml does not match the variable table built from this FMU's resources/ ({expected:?}): the resources were changed after packaging; re-package the FMU",
+                    entry.name
+                ));
             }
-        };
+        }
         let de = (entry.default_experiment)();
         Some(Core {
             magic: INSTANCE_MAGIC,
             fmi,
             name: name.to_string(),
             entry,
-            layout: Layout::new((entry.variables)()),
+            token: token.to_owned(),
+            layout: Layout::from_table(table),
             ctx,
             model,
             st: St::Instantiated,
@@ -974,7 +985,7 @@ impl Core {
         };
         Ok(SavedState {
             fmi: self.fmi,
-            token: self.entry.token.to_string(),
+            token: self.token.clone(),
             st: self.st,
             time: self.time,
             start_time: self.start_time,
@@ -984,7 +995,7 @@ impl Core {
     }
 
     fn restore(&mut self, fname: &str, s: &SavedState) -> R {
-        if s.token != self.entry.token || s.fmi != self.fmi {
+        if s.token != self.token || s.fmi != self.fmi {
             return Err(self.fail(
                 fname,
                 "the FMU state belongs to a different model or FMI version",
@@ -1130,12 +1141,12 @@ impl Core {
     fn decode_state(&self, fname: &str, bytes: &[u8]) -> R<SavedState> {
         let s = state_blob::decode(bytes)
             .map_err(|e| self.fail(fname, format!("invalid serialized FMU state: {e}")))?;
-        if s.token != self.entry.token {
+        if s.token != self.token {
             return Err(self.fail(
                 fname,
                 format!(
                     "serialized FMU state is for instantiation token {:?}, not {:?}",
-                    s.token, self.entry.token
+                    s.token, self.token
                 ),
             ));
         }

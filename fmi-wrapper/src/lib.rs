@@ -84,11 +84,15 @@ pub mod units;
 pub mod xml;
 
 pub use model::*;
-pub use registry::{validate_model, Layout, ModelEntry, TableProblem, LOG_CATEGORIES};
+pub use registry::{
+    generic_token, validate_model, validate_table, Layout, ModelEntry, TableProblem, VariableTable,
+    LOG_CATEGORIES,
+};
 
 crate::export_fmus!(
     models::NnController,
     models::TwoLinkArmFmu,
     models::NnBrunovsky,
-    models::VanDerPolFmu
+    models::VanDerPolFmu;
+    generic: models::ScenarioController, models::ScenarioPlant
 );

@@ -54,6 +54,9 @@ pub enum Start {
     Int32(i32),
     Boolean(bool),
     String(&'static str),
+    /// A String start known only at run time, held by the variable table that declares it:
+    /// [`crate::registry::VariableTable::strings`]`[i]` (a generic FMU's packaged scenario name).
+    TableString(usize),
 }
 
 /// One row of the variable table.
@@ -236,6 +239,19 @@ pub trait FmuModel: Send + 'static {
     /// Files packed under `resources/` of the FMU: (relative path, bytes).
     fn resource_files() -> Vec<(String, Vec<u8>)> {
         Vec::new()
+    }
+
+    /// `true` for a model whose variable table is built at run time from the scenario packed in
+    /// its FMU's `resources/` ([`FmuModel::table`]; the generic scenario models). Its
+    /// modelDescription.xml is written by `fmu-package --generic` with the same builder, and its
+    /// instantiation token is [`crate::registry::generic_token`]: the model's
+    /// `INSTANTIATION_TOKEN`, `/` and a fingerprint of that table, checked at instantiation.
+    const TABLE_FROM_RESOURCES: bool = false;
+
+    /// This instance's variable table: the generic layer takes the value references, kinds,
+    /// causalities and lengths from it. Default: the static [`FmuModel::variables`].
+    fn table(&self) -> crate::registry::VariableTable {
+        crate::registry::VariableTable::of_static(Self::variables())
     }
 
     /// Create an instance with all start values applied.

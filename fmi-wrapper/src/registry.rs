@@ -3,6 +3,7 @@
 
 use crate::model::*;
 use crate::units::find_unit;
+use std::borrow::Cow;
 
 /// Object-safe mirror of [`FmuModel`] (instance methods only). Implemented
 /// automatically for every `FmuModel`.
@@ -26,6 +27,8 @@ pub trait DynModel: Send {
     fn terminate(&mut self, log: &Log) -> Result<(), ModelError>;
     fn save_state(&self) -> Result<Vec<u8>, ModelError>;
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), ModelError>;
+    /// [`FmuModel::table`].
+    fn table(&self) -> VariableTable;
 
     /// FMI 2.0 GetReal in one virtual call (the per-step path): `out[i]` is the
     /// scalar `scalars[vrs[i] - 1]`, or `time` for VR 0. The VRs have been checked.
@@ -93,6 +96,9 @@ impl<M: FmuModel> DynModel for M {
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
         FmuModel::load_state(self, bytes)
     }
+    fn table(&self) -> VariableTable {
+        FmuModel::table(self)
+    }
     #[inline]
     fn get_f64_vrs(
         &mut self,
@@ -137,6 +143,8 @@ pub struct ModelEntry {
     pub default_experiment: fn() -> DefaultExperiment,
     pub resource_files: fn() -> Vec<(String, Vec<u8>)>,
     pub create: fn(&InstanceContext) -> Result<Box<dyn DynModel>, ModelError>,
+    /// [`FmuModel::TABLE_FROM_RESOURCES`]: the table is the instance's, not `variables`.
+    pub table_from_resources: bool,
 }
 
 fn create_boxed<M: FmuModel>(ctx: &InstanceContext) -> Result<Box<dyn DynModel>, ModelError> {
@@ -154,13 +162,71 @@ impl ModelEntry {
             default_experiment: M::default_experiment,
             resource_files: M::resource_files,
             create: create_boxed::<M>,
+            table_from_resources: M::TABLE_FROM_RESOURCES,
         }
     }
 }
 
-/// Select a model by instantiation token (GUID).
+/// Select a model by instantiation token (GUID): its own, or for a model whose table comes
+/// from its resources, [`generic_token`] of it (`<token>/<fingerprint>`; the fingerprint is
+/// checked against the instance's table when it is created).
 pub fn find_model<'a>(models: &'a [ModelEntry], token: &str) -> Option<&'a ModelEntry> {
-    models.iter().find(|m| m.token == token)
+    models.iter().find(|m| {
+        m.token == token
+            || (m.table_from_resources
+                && token
+                    .strip_prefix(m.token)
+                    .is_some_and(|rest| rest.starts_with('/')))
+    })
+}
+
+/// The instantiation token of a model whose variable table is built from its resources:
+/// `<base>/<16 hex digits>`, the FNV-1a 64 hash of everything modelDescription.xml says about
+/// each variable. Two FMUs of one generic model with different tables therefore have different
+/// tokens, and an instance refuses resources whose table is not the one its
+/// modelDescription.xml was written from (or an FMU state of another table).
+pub fn generic_token(base: &str, table: &VariableTable) -> String {
+    let text = format!("{:?}{:?}", table.vars, table.strings);
+    let hash = text.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    });
+    format!("{base}/{hash:016x}")
+}
+
+/// A variable table: a model's static one, or one built at run time (a generic FMU's, from its
+/// packaged scenario) that owns its rows and the text of its [`Start::TableString`] starts.
+#[derive(Debug, Clone)]
+pub struct VariableTable {
+    pub vars: Cow<'static, [VariableDesc]>,
+    /// The String starts the rows refer to with [`Start::TableString`].
+    pub strings: Vec<String>,
+}
+
+impl VariableTable {
+    /// A model's static table (no allocation).
+    pub fn of_static(vars: &'static [VariableDesc]) -> VariableTable {
+        VariableTable {
+            vars: Cow::Borrowed(vars),
+            strings: Vec::new(),
+        }
+    }
+
+    /// A table built at run time.
+    pub fn owned(vars: Vec<VariableDesc>, strings: Vec<String>) -> VariableTable {
+        VariableTable {
+            vars: Cow::Owned(vars),
+            strings,
+        }
+    }
+
+    /// The String start of variable `var` (its own or the table's), if it has one.
+    pub fn string_start(&self, var: usize) -> Option<&str> {
+        match self.vars.get(var)?.start {
+            Start::String(s) => Some(s),
+            Start::TableString(i) => self.strings.get(i).map(String::as_str),
+            _ => None,
+        }
+    }
 }
 
 /// Log categories declared in every modelDescription.xml, in order.
@@ -196,7 +262,9 @@ pub const VR_TIME: u32 = 0;
 ///   variable `i` element `j` = `1 + offset[i] + j`.
 #[derive(Debug, Clone)]
 pub struct Layout {
-    pub vars: &'static [VariableDesc],
+    pub vars: Cow<'static, [VariableDesc]>,
+    /// The text of the rows' [`Start::TableString`] starts.
+    pub strings: Vec<String>,
     /// Cumulative element offsets, `offsets[i]` = first FMI 2.0 scalar of var i (without the +1).
     pub offsets: Vec<usize>,
     pub n_scalars: usize,
@@ -205,7 +273,14 @@ pub struct Layout {
 }
 
 impl Layout {
+    /// The layout of a static table.
     pub fn new(vars: &'static [VariableDesc]) -> Layout {
+        Layout::from_table(VariableTable::of_static(vars))
+    }
+
+    /// The layout of any table, static or built at run time.
+    pub fn from_table(table: VariableTable) -> Layout {
+        let VariableTable { vars, strings } = table;
         let mut offsets = Vec::with_capacity(vars.len());
         let mut scalars = Vec::new();
         let mut n = 0;
@@ -216,9 +291,18 @@ impl Layout {
         }
         Layout {
             vars,
+            strings,
             offsets,
             n_scalars: n,
             scalars,
+        }
+    }
+
+    /// The table this layout was built from.
+    pub fn table(&self) -> VariableTable {
+        VariableTable {
+            vars: self.vars.clone(),
+            strings: self.strings.clone(),
         }
     }
     pub fn fmi2_vr(&self, var: usize, elem: usize) -> u32 {
@@ -323,6 +407,12 @@ pub enum TableProblem {
 /// fmpy's validator checks). Returns a list of problems; empty = OK.
 /// Instantiation refuses models whose table has problems.
 pub fn validate_model(m: &ModelEntry) -> Vec<TableProblem> {
+    validate_table(m, &VariableTable::of_static((m.variables)()))
+}
+
+/// [`validate_model`] with `table` in place of the entry's static one (an instance's table,
+/// [`FmuModel::table`]).
+pub fn validate_table(m: &ModelEntry, table: &VariableTable) -> Vec<TableProblem> {
     use TableProblem as P;
     let mut p = Vec::new();
     if !valid_identifier(m.name) {
@@ -331,7 +421,7 @@ pub fn validate_model(m: &ModelEntry) -> Vec<TableProblem> {
     if m.token.is_empty() {
         p.push(P::EmptyToken);
     }
-    let vars = (m.variables)();
+    let vars = &table.vars[..];
     let units = (m.units)();
     for (i, v) in vars.iter().enumerate() {
         let at = || VarAt {
@@ -357,7 +447,8 @@ pub fn validate_model(m: &ModelEntry) -> Vec<TableProblem> {
                 | (VarKind::Int32, Start::Int32(_))
                 | (VarKind::Boolean, Start::Boolean(_))
                 | (VarKind::String, Start::String(_))
-        );
+        ) || (v.kind == VarKind::String
+            && matches!(v.start, Start::TableString(k) if k < table.strings.len()));
         if !start_ok {
             p.push(P::StartKind(at(), v.kind));
         }

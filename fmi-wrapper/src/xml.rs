@@ -2,24 +2,54 @@
 //! variable table and [`Layout`] the C API uses.
 
 use crate::model::*;
-use crate::registry::{Layout, ModelEntry, LOG_CATEGORIES};
+use crate::registry::{Layout, ModelEntry, VariableTable, LOG_CATEGORIES};
 use crate::units::find_unit;
 use std::fmt::Write;
 
 pub const GENERATION_TOOL: &str = concat!("fmi-wrapper ", env!("CARGO_PKG_VERSION"));
 
-/// What a modelDescription.xml describes: a model's own tables ([`Description::of`]), or a
+/// What a modelDescription.xml describes: a model's own tables ([`Description::of`]), a
 /// dedicated variant of them (other start values, name and default experiment: `fmu-package
-/// --scenario`) with the same value references.
+/// --scenario`) with the same value references, or a table built from a scenario (`fmu-package
+/// --generic`, [`Description::of_table`]).
 #[derive(Debug, Clone, Copy)]
 pub struct Description<'a> {
     /// modelName and modelIdentifier.
     pub name: &'a str,
     pub token: &'a str,
     pub description: &'a str,
-    pub variables: &'static [VariableDesc],
+    pub variables: &'a [VariableDesc],
+    /// The text of the variables' [`Start::TableString`] starts.
+    pub strings: &'a [String],
     pub units: &'static [UnitDef],
     pub default_experiment: DefaultExperiment,
+}
+
+impl<'a> Description<'a> {
+    /// A model entry described with `table` (built at run time) in place of its static one.
+    pub fn of_table(m: &ModelEntry, table: &'a VariableTable) -> Description<'a> {
+        Description {
+            variables: &table.vars,
+            strings: &table.strings,
+            ..Description::of(m)
+        }
+    }
+
+    /// The layout of the described table.
+    fn layout(&self) -> Layout {
+        Layout::from_table(VariableTable::owned(
+            self.variables.to_vec(),
+            self.strings.to_vec(),
+        ))
+    }
+
+    /// The start of `v` as the XML writes it.
+    fn start_of(&self, v: &VariableDesc) -> Option<String> {
+        match v.start {
+            Start::TableString(i) => self.strings.get(i).cloned(),
+            ref s => start_scalar(s),
+        }
+    }
 }
 
 impl Description<'static> {
@@ -30,6 +60,7 @@ impl Description<'static> {
             token: m.token,
             description: m.description,
             variables: (m.variables)(),
+            strings: &[],
             units: (m.units)(),
             default_experiment: (m.default_experiment)(),
         }
@@ -112,6 +143,8 @@ fn start_scalar(s: &Start) -> Option<String> {
         Start::Int32(x) => Some(x.to_string()),
         Start::Boolean(b) => Some(if *b { "true" } else { "false" }.into()),
         Start::String(s) => Some((*s).to_string()),
+        // resolved by the table that holds it (Description::start_of)
+        Start::TableString(_) => None,
     }
 }
 
@@ -198,7 +231,7 @@ fn desc_attr(d: &str) -> String {
 /// FMI 2.0 modelDescription.xml (Co-Simulation only).
 pub fn fmi2_model_description(m: &Description) -> String {
     let vars = m.variables;
-    let layout = Layout::new(vars);
+    let layout = m.layout();
     let mut x = String::new();
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let _ = writeln!(
@@ -245,7 +278,7 @@ pub fn fmi2_model_description(m: &Description) -> String {
             if let Some(u) = v.unit {
                 let _ = write!(x, " unit=\"{}\"", esc(u));
             }
-            if let Some(s) = start_scalar(&v.start) {
+            if let Some(s) = m.start_of(v) {
                 let _ = write!(x, " start=\"{}\"", esc(&s));
             }
             x.push_str("/>\n    </ScalarVariable>\n");
@@ -313,7 +346,7 @@ pub fn fmi2_model_description(m: &Description) -> String {
 /// FMI 3.0 modelDescription.xml (Co-Simulation only).
 pub fn fmi3_model_description(m: &Description) -> String {
     let vars = m.variables;
-    let layout = Layout::new(vars);
+    let layout = m.layout();
     let mut x = String::new();
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let _ = writeln!(
@@ -356,7 +389,7 @@ pub fn fmi3_model_description(m: &Description) -> String {
         if let Some(u) = v.unit {
             let _ = write!(x, " unit=\"{}\"", esc(u));
         }
-        let start = start_scalar(&v.start);
+        let start = m.start_of(v);
         if v.kind != VarKind::String {
             if let Some(s) = &start {
                 let list = vec![s.as_str(); v.len].join(" ");

@@ -6,7 +6,10 @@
 //!   `plant-service`;
 //! * [`NnBrunovsky`] (`NnBrunovsky.fmu`): the chapter 2/6 controllers of the Van der Pol system
 //!   — by default the NN with unknown f and g of Table 6.3.1 (Ex 6.3.1);
-//! * [`VanDerPolFmu`] (`VanDerPol.fmu`): the controlled Van der Pol plant from `plant-service`.
+//! * [`VanDerPolFmu`] (`VanDerPol.fmu`): the controlled Van der Pol plant from `plant-service`;
+//! * [`ScenarioController`] and [`ScenarioPlant`] (`fmu-package --scenario FILE --generic`): the
+//!   controller and the plant of any scenario, with a variable table computed from it
+//!   ([`scenario_table`]).
 //!
 //! Both call exactly the code `plant-service simulate` runs (`ArmControlLaw::torque` /
 //! `advance`, `TwoLinkArm::step_torque`), so a master that follows the sampled-data contract of
@@ -15,6 +18,8 @@
 pub mod error;
 pub mod nn_brunovsky;
 pub mod nn_controller;
+pub mod scenario_fmus;
+pub mod scenario_table;
 pub mod scenarios;
 pub mod two_link_arm;
 pub mod van_der_pol;
@@ -22,6 +27,7 @@ pub mod van_der_pol;
 pub use error::ModelError;
 pub use nn_brunovsky::NnBrunovsky;
 pub use nn_controller::NnController;
+pub use scenario_fmus::{ScenarioController, ScenarioPlant};
 pub use two_link_arm::TwoLinkArmFmu;
 pub use van_der_pol::VanDerPolFmu;
 

@@ -1157,7 +1157,7 @@ mod tests {
                     Start::Int32(x) => c.set_i32(i, 0, x).unwrap(),
                     Start::Boolean(x) => c.set_bool(i, 0, x).unwrap(),
                     Start::String(x) => c.set_str(i, 0, x).unwrap(),
-                    Start::None => {}
+                    Start::None | Start::TableString(_) => {}
                 }
             }
         };
