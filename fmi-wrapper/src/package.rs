@@ -401,6 +401,197 @@ fn dedicated_name(name: Option<&str>, stem: &str) -> Result<String, PackageError
     }
 }
 
+/// The library's NnController, checked to be the one this packager was built with (its
+/// modelDescription.xml equals the one this build writes): the dedicated and generic FMUs are
+/// written from this build's tables and pack that library.
+fn same_build<'a>(
+    models: &'a [PackagedModel],
+    lib: &Path,
+) -> Result<&'a PackagedModel, PackageError> {
+    use crate::models::NnController;
+    use crate::xml::{fmi2_model_description, Description};
+    let entry = crate::ModelEntry::of::<NnController>();
+    let Some(packaged) = models.iter().find(|m| m.token == entry.token) else {
+        return Err(PackageError::NoSuchModel(vec![entry.name.to_owned()]));
+    };
+    if packaged.fmi2_xml != fmi2_model_description(&Description::of(&entry)) {
+        return Err(PackageError::LibraryMismatch {
+            path: lib.to_path_buf(),
+            model: entry.name,
+        });
+    }
+    Ok(packaged)
+}
+
+/// The scenarios the default `fmu-package` run also writes generic FMU pairs of (their stems
+/// and the FMUs' base names): the chapter 4.4 and 5 plants and controllers that have no
+/// hand-written model.
+pub const DEFAULT_GENERIC_SCENARIOS: &[(&str, &str)] = &[
+    ("ex5_4_1_rled_backstepping_nn", "RledBackstepping"),
+    ("ex5_2_1_flexible_link_open_loop", "FlexibleLinkOpenLoop"),
+    ("ex4_4_partitioned_nn", "PartitionedNn"),
+];
+
+/// The default base name of a generic pair: the stem in UpperCamelCase
+/// (`ex5_4_1_rled_backstepping_nn` → `Ex541RledBacksteppingNn`).
+pub fn generic_base_name(stem: &str) -> String {
+    stem.split(['_', '-'])
+        .filter(|w| !w.is_empty())
+        .map(|w| {
+            let mut c = w.chars();
+            c.next()
+                .map(|f| f.to_ascii_uppercase().to_string() + c.as_str())
+                .unwrap_or_default()
+        })
+        .collect()
+}
+
+/// `fmu-package --scenario FILE --generic [--name NAME]`: the generic FMU pair of one scenario
+/// file, `<NAME>Controller` and `<NAME>Plant` (default NAME: [`generic_base_name`] of the stem).
+pub fn write_generic_fmus(
+    models: &[PackagedModel],
+    lib: &Path,
+    scenario_file: &Path,
+    name: Option<&str>,
+    out: &Path,
+    versions: &[u8],
+) -> Result<Vec<PathBuf>, PackageError> {
+    // the same checks and messages as a scenario file anywhere else
+    shared_types::Scenario::load(scenario_file).map_err(PackageError::Scenario)?;
+    let stem = scenario_file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let text = std::fs::read_to_string(scenario_file).map_err(io_err("read", scenario_file))?;
+    let base = name.map_or_else(|| generic_base_name(&stem), str::to_owned);
+    write_generic_pair(models, lib, &stem, &text, &base, out, versions).map_err(|e| match e {
+        PackageError::UnsupportedScenario { reason, .. } => PackageError::UnsupportedScenario {
+            file: scenario_file.to_path_buf(),
+            reason,
+        },
+        e => e,
+    })
+}
+
+/// The generic pair of the scenario `text` (file stem `stem`): `<base>Controller` and
+/// `<base>Plant`, FMI `versions`. Each packs `resources/<stem>.toml` and the marker
+/// [`GENERIC_SCENARIO_FILE`]; its modelDescription.xml is written from the table
+/// [`ScenarioSource::controller_table`] / [`ScenarioSource::plant_table`] computes — the code
+/// the instance runs on the same resources — and its instantiation token is
+/// [`crate::generic_token`] of that table.
+///
+/// [`GENERIC_SCENARIO_FILE`]: crate::models::scenario_fmus::GENERIC_SCENARIO_FILE
+/// [`ScenarioSource::controller_table`]: crate::models::scenario_fmus::ScenarioSource::controller_table
+/// [`ScenarioSource::plant_table`]: crate::models::scenario_fmus::ScenarioSource::plant_table
+pub fn write_generic_pair(
+    models: &[PackagedModel],
+    lib: &Path,
+    stem: &str,
+    text: &str,
+    base: &str,
+    out: &Path,
+    versions: &[u8],
+) -> Result<Vec<PathBuf>, PackageError> {
+    use crate::models::scenario_fmus::{ScenarioSource, GENERIC_SCENARIO_FILE};
+    use crate::models::{ScenarioController, ScenarioPlant};
+    use crate::xml::{fmi2_model_description, fmi3_model_description, Description};
+
+    let file = format!("{stem}.toml");
+    let unsupported = |reason: String| PackageError::UnsupportedScenario {
+        file: PathBuf::from(&file),
+        reason,
+    };
+    crate::models::scenarios::file_name(stem).map_err(|_| {
+        unsupported(format!(
+            "the file stem {stem:?} is not a plain scenario name (letters, digits, `_`, `-`)"
+        ))
+    })?;
+    same_build(models, lib)?;
+    let source = ScenarioSource::parse(&file, text).map_err(|e| unsupported(e.to_string()))?;
+    let pairs = [
+        (
+            crate::ModelEntry::of::<ScenarioController>(),
+            source.controller_table(),
+            "Controller",
+        ),
+        (
+            crate::ModelEntry::of::<ScenarioPlant>(),
+            source.plant_table(),
+            "Plant",
+        ),
+    ];
+    let so = std::fs::read(lib).map_err(io_err("read", lib))?;
+    let mut written = Vec::new();
+    for (entry, table, suffix) in pairs {
+        let table = table.map_err(|e| unsupported(e.to_string()))?.table;
+        let name = dedicated_name(Some(&format!("{base}{suffix}")), stem)?;
+        let problems: Vec<String> = crate::validate_table(&entry, &table)
+            .iter()
+            .map(ToString::to_string)
+            .collect();
+        let token = crate::generic_token(entry.token, &table);
+        let description = format!(
+            "{} — scenario {stem} (plant {}, controller {})",
+            entry.description,
+            source.scenario.plant.kind(),
+            source.scenario.controller.kind()
+        );
+        let d = Description {
+            name: &name,
+            token: &token,
+            description: &description,
+            default_experiment: crate::DefaultExperiment {
+                start_time: 0.0,
+                stop_time: source.scenario.run.duration,
+                step_size: source.scenario.run.period,
+                tolerance: None,
+            },
+            ..Description::of_table(&entry, &table)
+        };
+        let model = PackagedModel {
+            name: name.clone(),
+            token: token.clone(),
+            fmi2_xml: fmi2_model_description(&d),
+            fmi3_xml: fmi3_model_description(&d),
+            problems,
+            resources: vec![
+                (file.clone(), text.as_bytes().to_vec()),
+                (
+                    GENERIC_SCENARIO_FILE.to_owned(),
+                    format!("{stem}\n").into_bytes(),
+                ),
+            ],
+        };
+        for &v in versions {
+            written.push(write_fmu(&model, &so, out, v)?);
+        }
+    }
+    Ok(written)
+}
+
+/// The generic pairs of [`DEFAULT_GENERIC_SCENARIOS`], from the scenario files embedded in
+/// this build.
+pub fn write_default_generic_fmus(
+    models: &[PackagedModel],
+    lib: &Path,
+    out: &Path,
+    versions: &[u8],
+) -> Result<Vec<PathBuf>, PackageError> {
+    let mut written = Vec::new();
+    for &(stem, base) in DEFAULT_GENERIC_SCENARIOS {
+        let (_, text) = crate::models::scenarios::read(stem, None).map_err(|e| {
+            PackageError::UnsupportedScenario {
+                file: PathBuf::from(format!("{stem}.toml")),
+                reason: e.to_string(),
+            }
+        })?;
+        written.extend(write_generic_pair(
+            models, lib, stem, &text, base, out, versions,
+        )?);
+    }
+    Ok(written)
+}
+
 /// `fmu-package --scenario FILE [--name NAME]`: an NnController FMU dedicated to one scenario.
 /// Its declared start values, `scenario` start and DefaultExperiment (stop = `run.duration`,
 /// step = `run.period`) are the scenario's; it packs the scenario as `resources/<stem>.toml`
@@ -441,15 +632,7 @@ pub fn write_dedicated_fmus(
     })?;
     let entry = crate::ModelEntry::of::<NnController>();
     let standard = Description::of(&entry);
-    let Some(packaged) = models.iter().find(|m| m.token == entry.token) else {
-        return Err(PackageError::NoSuchModel(vec![entry.name.to_owned()]));
-    };
-    if packaged.fmi2_xml != fmi2_model_description(&standard) {
-        return Err(PackageError::LibraryMismatch {
-            path: lib.to_path_buf(),
-            model: entry.name,
-        });
-    }
+    let packaged = same_build(models, lib)?;
     let name = dedicated_name(name, &stem)?;
     // The XML generator takes 'static tables (as the library's own); this one-shot tool
     // leaks the two small ones it builds.
@@ -585,6 +768,15 @@ mod tests {
             cdylib_in_messages("not json", "fmi-wrapper"),
             Err(PackageError::CargoJson { .. })
         ));
+    }
+
+    #[test]
+    fn generic_base_names_are_upper_camel_case() {
+        assert_eq!(
+            generic_base_name("ex5_4_1_rled_backstepping_nn"),
+            "Ex541RledBacksteppingNn"
+        );
+        assert_eq!(generic_base_name("my-arm"), "MyArm");
     }
 
     #[test]

@@ -13,6 +13,13 @@
 //! `--scenario FILE [--name NAME]` writes instead `NnController_<stem>.fmu` (and `_fmi3`): the
 //! NnController FMU dedicated to that scenario, whose declared start values are the scenario's.
 //!
+//! `--scenario FILE --generic [--name NAME]` writes the generic pair of ANY scenario,
+//! `<NAME>Controller.fmu` and `<NAME>Plant.fmu` (and `_fmi3`; NAME defaults to the stem in
+//! UpperCamelCase): the scenario's controller (inputs: the plant state; outputs: u, `r_norm` and
+//! the controller's state values) and its plant (input u, outputs the state), with variables
+//! computed from the scenario. The default run also writes the generic pairs of
+//! `fmi_wrapper::package::DEFAULT_GENERIC_SCENARIOS`.
+//!
 //! modelDescription.xml, the resources and the symbol check all come from the library itself
 //! (its `fmiw_manifest` export), so the FMU describes exactly the binary it contains.
 //! Exit status: 0 on success, 1 when packaging fails, 2 on a command-line error.
@@ -56,9 +63,15 @@ struct Cli {
     /// declared start values, `scenario` start and DefaultExperiment are the scenario's.
     #[arg(long, value_name = "FILE.toml", conflicts_with_all = ["models", "list"])]
     scenario: Option<PathBuf>,
-    /// With --scenario: the FMU's model identifier and file name [default: NnController_<stem>].
+    /// With --scenario: the FMU's model identifier and file name [default: NnController_<stem>];
+    /// with --generic: the pair's base name, <NAME>Controller and <NAME>Plant [default: the stem
+    /// in UpperCamelCase].
     #[arg(long, value_name = "NAME", requires = "scenario")]
     name: Option<String>,
+    /// With --scenario: write the generic controller and plant FMUs of that scenario (any plant
+    /// and controller) instead of an NnController FMU.
+    #[arg(long, requires = "scenario")]
+    generic: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -108,10 +121,24 @@ fn run(cli: Cli) -> Result<(), PackageError> {
         for m in &models {
             println!("{}\t{}", m.name, m.token);
         }
+        for m in fmi_wrapper::fmi_generic_models() {
+            println!(
+                "{}\t{}/<table fingerprint>\t(generic: --scenario FILE --generic)",
+                m.name, m.token
+            );
+        }
         return Ok(());
     }
     let out = cli.out.unwrap_or_else(default_out_dir);
     let written = match &cli.scenario {
+        Some(file) if cli.generic => write_generic_fmus(
+            &models,
+            &lib,
+            file,
+            cli.name.as_deref(),
+            &out,
+            cli.fmi.versions(),
+        )?,
         Some(file) => write_dedicated_fmus(
             &models,
             &lib,
@@ -125,6 +152,14 @@ fn run(cli: Cli) -> Result<(), PackageError> {
             // the closed loops as SSPs, from the FMI 2.0 FMUs just written
             if cli.models.is_empty() && cli.fmi.versions().contains(&2) {
                 written.extend(fmi_wrapper::ssp::write_default_ssps(&out)?);
+            }
+            if cli.models.is_empty() {
+                written.extend(write_default_generic_fmus(
+                    &models,
+                    &lib,
+                    &out,
+                    cli.fmi.versions(),
+                )?);
             }
             written
         }
