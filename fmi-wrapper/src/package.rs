@@ -425,11 +425,13 @@ fn same_build<'a>(
 
 /// The scenarios the default `fmu-package` run also writes generic FMU pairs of (their stems
 /// and the FMUs' base names): the chapter 4.4 and 5 plants and controllers that have no
-/// hand-written model.
+/// hand-written model, and Ex 4.3.1.
 pub const DEFAULT_GENERIC_SCENARIOS: &[(&str, &str)] = &[
     ("ex5_4_1_rled_backstepping_nn", "RledBackstepping"),
     ("ex5_2_1_flexible_link_open_loop", "FlexibleLinkOpenLoop"),
     ("ex4_4_partitioned_nn", "PartitionedNn"),
+    // the default scenario's controller without NnController's reference inputs
+    ("ex4_3_1_two_layer_nn", "TwoLayerNn"),
 ];
 
 /// The default base name of a generic pair: the stem in UpperCamelCase

@@ -38,6 +38,8 @@ fn help_lists_every_option_and_exits_0() {
         "--fmi",
         "--model",
         "--list",
+        "--scenario",
+        "--generic",
     ] {
         assert!(help.contains(opt), "{opt} missing from\n{help}");
     }
@@ -86,7 +88,7 @@ fn an_unknown_model_fails_with_exit_1() {
 }
 
 #[test]
-fn list_names_the_four_models() {
+fn list_names_the_four_models_and_the_two_generic_ones() {
     let o = run(&["--list"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let names: Vec<String> = text(&o.stdout)
@@ -95,7 +97,69 @@ fn list_names_the_four_models() {
         .collect();
     assert_eq!(
         names,
-        ["NnController", "TwoLinkArm", "NnBrunovsky", "VanDerPol"]
+        [
+            "NnController",
+            "TwoLinkArm",
+            "NnBrunovsky",
+            "VanDerPol",
+            "ScenarioController",
+            "ScenarioPlant"
+        ]
+    );
+    assert!(text(&o.stdout).contains("--scenario FILE --generic"));
+}
+
+#[test]
+fn generic_needs_a_scenario_and_a_plain_stem() {
+    let o = run(&["--generic"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("--scenario"),
+        "{}",
+        text(&o.stderr)
+    );
+    let out = fresh_dir("generic-name");
+    let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+    let o = run(&[
+        "--scenario",
+        scenarios
+            .join("ex5_2_2_dc_motor_rigid.toml")
+            .to_str()
+            .unwrap(),
+        "--generic",
+        "--name",
+        "1bad",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("--name \"1badController\""),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = run(&[
+        "--scenario",
+        scenarios
+            .join("ex5_2_2_dc_motor_rigid.toml")
+            .to_str()
+            .unwrap(),
+        "--generic",
+        "--fmi",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let written: Vec<String> = text(&o.stdout).lines().map(str::to_owned).collect();
+    assert_eq!(
+        written,
+        [
+            out.join("Ex522DcMotorRigidController.fmu")
+                .display()
+                .to_string(),
+            out.join("Ex522DcMotorRigidPlant.fmu").display().to_string()
+        ]
     );
 }
 

@@ -25,6 +25,7 @@ PAIRS = [
     ("ex5_4_1_rled_backstepping_nn", "RledBackstepping", 0.6),
     ("ex5_2_1_flexible_link_open_loop", "FlexibleLinkOpenLoop", 2.5),
     ("ex4_4_partitioned_nn", "PartitionedNn", 2.0),
+    ("ex4_3_1_two_layer_nn", "TwoLayerNn", 2.0),
 ]
 PAIR_IDS = [p[1] for p in PAIRS]
 
