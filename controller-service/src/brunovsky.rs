@@ -31,6 +31,14 @@ pub trait Controller {
     /// Advances the internal state by forward Euler over `h`, using the derivatives stored by the
     /// last [`Controller::control`] call.
     fn advance(&mut self, h: f64);
+
+    /// Names of the learned-weight norms [`Controller::weight_norms`] reports (issue 14: ‖W‖,
+    /// ‖V‖ of each net); default none.
+    const WEIGHT_NORM_NAMES: &'static [&'static str] = &[];
+
+    /// The Frobenius norms of the learned weights at t_k into
+    /// `out[..WEIGHT_NORM_NAMES.len()]`; default nothing.
+    fn weight_norms(&self, _out: &mut [f64]) {}
 }
 
 /// The mutable state of a [`Controller`] — everything that changes after construction (NN

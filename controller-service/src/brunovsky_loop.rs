@@ -153,6 +153,12 @@ where
     fn r_norm(&self) -> f64 {
         self.last.map_or(0.0, |d| d.r_abs())
     }
+    fn weight_norm_names(&self) -> &'static [&'static str] {
+        C::WEIGHT_NORM_NAMES
+    }
+    fn weight_norms(&self, out: &mut [f64]) {
+        self.law.weight_norms(out)
+    }
     fn state_names(&self) -> &'static [&'static str] {
         C::Diagnostics::NAMES
     }

@@ -23,6 +23,15 @@ pub trait LoopController: Send {
     fn state_names(&self) -> &'static [&'static str];
     /// Current internal state values.
     fn state_values(&self, out: &mut [f64]);
+    /// Names of the learned-weight norms reported besides the state values (‖W‖, ‖V‖ of the
+    /// chapter 6 nets, whose state values are f̂, ĝ, …); default none. The arm NNs report theirs
+    /// as state values (`W_norm`, `V_norm`).
+    fn weight_norm_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+    /// The norms named by [`LoopController::weight_norm_names`] at t_k, into
+    /// `out[..weight_norm_names().len()]`.
+    fn weight_norms(&self, _out: &mut [f64]) {}
     /// The scenario `kind` of the controller.
     fn kind(&self) -> &'static str;
     /// The mutable state (weights, estimates, integrals, the last sample's diagnostics) — the

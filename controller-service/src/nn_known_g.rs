@@ -113,6 +113,13 @@ impl<G: Fn(&[f64]) -> f64, const N: usize, const NA: usize, const L: usize> Cont
         }
     }
 
+    const WEIGHT_NORM_NAMES: &'static [&'static str] = &["W_norm", "V_norm"];
+
+    fn weight_norms(&self, out: &mut [f64]) {
+        out[0] = self.f_net.w.norm();
+        out[1] = self.f_net.v.norm();
+    }
+
     fn advance(&mut self, h: f64) {
         let Some((xa, ef, r)) = self.pending.take() else {
             return;

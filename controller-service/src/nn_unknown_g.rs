@@ -416,6 +416,16 @@ impl<const N: usize, const NA: usize, const L: usize> Controller for NnUnknownG<
         }
     }
 
+    const WEIGHT_NORM_NAMES: &'static [&'static str] =
+        &["W_f_norm", "V_f_norm", "W_g_norm", "V_g_norm"];
+
+    fn weight_norms(&self, out: &mut [f64]) {
+        out[0] = self.f_net.w.norm();
+        out[1] = self.f_net.v.norm();
+        out[2] = self.g_net.w.norm();
+        out[3] = self.g_net.v.norm();
+    }
+
     fn advance(&mut self, h: f64) {
         let Some(p) = self.pending.take() else { return };
         let c = self.cfg;

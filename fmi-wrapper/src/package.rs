@@ -432,6 +432,8 @@ pub const DEFAULT_GENERIC_SCENARIOS: &[(&str, &str)] = &[
     ("ex4_4_partitioned_nn", "PartitionedNn"),
     // the default scenario's controller without NnController's reference inputs
     ("ex4_3_1_two_layer_nn", "TwoLayerNn"),
+    // Table 6.3.1 with its nets' weight norms (issue 14)
+    ("ex6_3_1_van_der_pol", "VanDerPolNn"),
 ];
 
 /// The default base name of a generic pair: the stem in UpperCamelCase

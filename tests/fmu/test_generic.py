@@ -26,7 +26,10 @@ PAIRS = [
     ("ex5_2_1_flexible_link_open_loop", "FlexibleLinkOpenLoop", 2.5),
     ("ex4_4_partitioned_nn", "PartitionedNn", 2.0),
     ("ex4_3_1_two_layer_nn", "TwoLayerNn", 2.0),
+    ("ex6_3_1_van_der_pol", "VanDerPolNn", 2.0),
 ]
+# learned-weight norms the generic controller outputs but trajectory.csv has no column for
+WEIGHT_NORMS = {"W_f_norm", "V_f_norm", "W_g_norm", "V_g_norm"}
 PAIR_IDS = [p[1] for p in PAIRS]
 
 
@@ -161,8 +164,13 @@ def test_closed_loop_equals_simulate(generic_dirs, simulated, pair, version):
     ref = simulated[stem]
     assert len(ref["t"]) == steps + 1
     assert np.array_equal(rows[:, 0], ref["t"])
+    missing = {c for c in loop.columns if c not in ref}
+    assert missing <= WEIGHT_NORMS, f"{missing} not in trajectory.csv"
     for j, col in enumerate(loop.columns, start=1):
-        assert col in ref, f"{col} not in trajectory.csv"
+        if col in missing:
+            # ‖W‖, ‖V‖ of the nets: finite, and the weights learn
+            assert np.all(np.isfinite(rows[:, j])) and np.ptp(rows[:, j]) > 0, col
+            continue
         err = np.max(np.abs(rows[:, j] - ref[col]))
         assert err <= 1e-12 * max(1.0, np.max(np.abs(ref[col]))), f"{stem} {col}: max |FMU - simulate| = {err}"
 

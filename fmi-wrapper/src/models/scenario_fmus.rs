@@ -13,7 +13,8 @@
 //!
 //! * **Controller**: inputs x (the plant's state names), outputs u (the plant's input names;
 //!   direct feed-through), `r_norm` and the controller's named state values
-//!   (`LoopController::state_names`, e.g. `W_norm`, `V_norm`, `f_hat`, `g_hat`). It owns its
+//!   (`LoopController::state_names`, e.g. `W_norm`, `V_norm`, `f_hat`, `g_hat`) and learned-weight
+//!   norms (`LoopController::weight_norm_names`: `W_f_norm` … of Table 6.3.1). It owns its
 //!   scenario's reference: there are no reference inputs. After the master sets x at t_k,
 //!   reading u returns `LoopController::control(t_k, x_k)` (once per step); `DoStep(t_k, h)`
 //!   computes it if never read, refuses a non-finite u or ‖r‖ without advancing, then calls
@@ -39,7 +40,7 @@
 //! controller's or plant's own `SavedState`; restoring rebuilds the law or the plant from the
 //! text (refused unless it has the packaged signals) and then restores its mutable state.
 
-use super::scenario_table::{controller_table, plant_table, Role, ScenarioTable};
+use super::scenario_table::{controller_table, plant_table, Role, ScenarioTable, MAX_WEIGHT_NORMS};
 use super::{scenarios, ModelError, SampleClock};
 use crate::model::{codec, FmuModel, InstanceContext, Log, VariableDesc};
 use crate::registry::VariableTable;
@@ -361,6 +362,13 @@ impl FmuModel for ScenarioController {
             Some(Role::PlantInput { first }) => self.u[first + elem],
             Some(Role::RNorm) => self.r_norm,
             Some(Role::ControllerState { first }) => self.values[first + elem],
+            Some(Role::WeightNorm { first }) => {
+                let mut norms = [0.0; MAX_WEIGHT_NORMS];
+                if let Some(run) = self.running.as_ref() {
+                    run.lp.weight_norms(&mut norms);
+                }
+                norms[first + elem]
+            }
             _ => return Err(float_access(var)),
         })
     }

@@ -31,6 +31,8 @@ pub enum Role {
     RNorm,
     /// One of the controller's named state values (weight norms, estimates, indicators).
     ControllerState { first: usize },
+    /// One of the controller's learned-weight norms (`LoopController::weight_norm_names`).
+    WeightNorm { first: usize },
     /// The `scenario` String parameter.
     Scenario,
 }
@@ -47,7 +49,11 @@ pub struct ScenarioTable {
     pub n_input: usize,
     pub n_output: usize,
     pub n_controller_state: usize,
+    pub n_weight_norms: usize,
 }
+
+/// At most this many learned-weight norms are exported.
+pub const MAX_WEIGHT_NORMS: usize = 8;
 
 /// `[0, 1, 2, …]`: the `depends_on` of a controller output is a prefix (the inputs are the
 /// table's first rows), so a table built at run time still has `'static` dependencies.
@@ -173,7 +179,7 @@ impl Rows<'_> {
         Ok(())
     }
 
-    fn finish(self, stem: &str, n: [usize; 4]) -> ScenarioTable {
+    fn finish(self, stem: &str, n: [usize; 5]) -> ScenarioTable {
         ScenarioTable {
             table: VariableTable::owned(self.vars, vec![stem.to_owned()]),
             roles: self.roles,
@@ -181,6 +187,7 @@ impl Rows<'_> {
             n_input: n[1],
             n_output: n[2],
             n_controller_state: n[3],
+            n_weight_norms: n[4],
         }
     }
 }
@@ -256,12 +263,29 @@ pub fn controller_table(
             Role::ControllerState { first },
         )?;
     }
+    // ‖W‖, ‖V‖ at t_k: the weights do not depend on x_k
+    let n_w = controller.weight_norm_names().len().min(MAX_WEIGHT_NORMS);
+    for (name, first, len) in
+        group_names(stem, "weight norm", &controller.weight_norm_names()[..n_w])?
+    {
+        rows.push(
+            float_row(
+                name,
+                len,
+                Causality::Output,
+                "Frobenius norm of learned weights at t_k (LoopController::weight_norm_names)",
+                &[],
+            ),
+            Role::WeightNorm { first },
+        )?;
+    }
     rows.push(scenario_row(), Role::Scenario)?;
     let n = [
         plant.state_names().len(),
         plant.input_names().len(),
         plant.output_names().len(),
         n_cs,
+        n_w,
     ];
     Ok(rows.finish(stem, n))
 }
@@ -315,7 +339,7 @@ pub fn plant_table(stem: &str, plant: &dyn Plant) -> Result<ScenarioTable, Model
         }
     }
     rows.push(scenario_row(), Role::Scenario)?;
-    let n = [states.len(), plant.input_names().len(), outputs.len(), 0];
+    let n = [states.len(), plant.input_names().len(), outputs.len(), 0, 0];
     Ok(rows.finish(stem, n))
 }
 
@@ -432,6 +456,23 @@ mod tests {
         );
         assert_eq!(p.table.vars[0].causality, Causality::Input);
         assert_eq!(p.table.vars[2].causality, Causality::Output);
+    }
+
+    /// Issue 14: the chapter 6 nets' ‖W‖, ‖V‖ are outputs of the generic controller.
+    #[test]
+    fn the_table_6_3_1_controller_exports_its_weight_norms() {
+        let (file, text) = super::super::scenarios::read("ex6_3_1_van_der_pol", None).unwrap();
+        let s = Scenario::from_toml_str(&text, std::path::Path::new(&file), "x").unwrap();
+        let (c, _) = tables_of("ex6_3_1_van_der_pol", &s).unwrap();
+        let names: Vec<&str> = c.table.vars.iter().map(|v| v.name).collect();
+        assert_eq!(
+            names,
+            [
+                "x1", "x2", "u", "r_norm", "f_hat", "g_hat", "I", "u_c", "W_f_norm", "V_f_norm",
+                "W_g_norm", "V_g_norm", "scenario"
+            ]
+        );
+        assert_eq!(c.n_weight_norms, 4);
     }
 
     #[test]
