@@ -7,7 +7,9 @@
 //! * the project's models, [`models::NnController`] (`NnController.fmu`),
 //!   [`models::TwoLinkArmFmu`] (`TwoLinkArm.fmu`), [`models::NnBrunovsky`] (`NnBrunovsky.fmu`)
 //!   and [`models::VanDerPolFmu`] (`VanDerPol.fmu`), which call exactly the code of
-//!   `controller-service` and `plant-service` that `plant-service simulate` runs;
+//!   `controller-service` and `plant-service` that `plant-service simulate` runs, and the
+//!   generic [`models::ScenarioController`] / [`models::ScenarioPlant`] of any scenario, whose
+//!   variable table is built from the scenario packed in their FMU ([`registry::VariableTable`]);
 //! * the `fmu-package` tool that writes `target/fmu/*.fmu` from the built library.
 //!
 //! ## FMI header versions

@@ -131,22 +131,21 @@ fn run(cli: Cli) -> Result<(), PackageError> {
     }
     let out = cli.out.unwrap_or_else(default_out_dir);
     let written = match &cli.scenario {
-        Some(file) if cli.generic => write_generic_fmus(
-            &models,
-            &lib,
-            file,
-            cli.name.as_deref(),
-            &out,
-            cli.fmi.versions(),
-        )?,
-        Some(file) => write_dedicated_fmus(
-            &models,
-            &lib,
-            file,
-            cli.name.as_deref(),
-            &out,
-            cli.fmi.versions(),
-        )?,
+        Some(file) => {
+            let write = if cli.generic {
+                write_generic_fmus
+            } else {
+                write_dedicated_fmus
+            };
+            write(
+                &models,
+                &lib,
+                file,
+                cli.name.as_deref(),
+                &out,
+                cli.fmi.versions(),
+            )?
+        }
         None => {
             let mut written = write_fmus(&models, &lib, &out, cli.fmi.versions(), &cli.models)?;
             // the closed loops as SSPs, from the FMI 2.0 FMUs just written

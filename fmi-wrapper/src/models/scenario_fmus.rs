@@ -246,6 +246,27 @@ fn float_access(var: usize) -> ModelError {
     }
 }
 
+/// The part of [`FmuModel`] both generic models share: no static table, the instance's table
+/// (`self.packaging`), creation from the packaged resources (`Self::of`).
+macro_rules! table_from_packaged_scenario {
+    () => {
+        const TABLE_FROM_RESOURCES: bool = true;
+
+        /// No static table: every instance's comes from its packaged scenario
+        /// ([`FmuModel::table`]).
+        fn variables() -> &'static [VariableDesc] {
+            &[]
+        }
+        fn table(&self) -> VariableTable {
+            self.packaging.table.table.clone()
+        }
+        fn new(ctx: &InstanceContext) -> Result<Self, ModelError> {
+            let source = ScenarioSource::packaged(ctx.resource_dir.as_deref())?;
+            Self::of(source, ctx.resource_dir.clone())
+        }
+    };
+}
+
 // ---- the controller -----------------------------------------------------------------------
 
 struct RunningController {
@@ -328,19 +349,7 @@ impl FmuModel for ScenarioController {
     const MODEL_NAME: &'static str = "ScenarioController";
     const INSTANTIATION_TOKEN: &'static str = "{8d3f1a62-5c47-4e19-a0b2-7f6e94c1d835}";
     const DESCRIPTION: &'static str = "The controller of a scenario of Lewis, Jagannathan & Yesildirek (1999), with inputs, outputs and diagnostics computed from the scenario's plant and controller";
-    const TABLE_FROM_RESOURCES: bool = true;
-
-    /// No static table: every instance's comes from its packaged scenario ([`FmuModel::table`]).
-    fn variables() -> &'static [VariableDesc] {
-        &[]
-    }
-    fn table(&self) -> VariableTable {
-        self.packaging.table.table.clone()
-    }
-    fn new(ctx: &InstanceContext) -> Result<Self, ModelError> {
-        let source = ScenarioSource::packaged(ctx.resource_dir.as_deref())?;
-        Self::of(source, ctx.resource_dir.clone())
-    }
+    table_from_packaged_scenario!();
 
     fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), ModelError> {
         match self.packaging.role(var) {
@@ -567,19 +576,7 @@ impl FmuModel for ScenarioPlant {
     const MODEL_NAME: &'static str = "ScenarioPlant";
     const INSTANTIATION_TOKEN: &'static str = "{2b7e9c04-d18a-4f63-95e1-c4a0f3b86d27}";
     const DESCRIPTION: &'static str = "The plant of a scenario of Lewis, Jagannathan & Yesildirek (1999), with inputs and outputs computed from the scenario's plant: RK4 with u held over each step (one sample for a discrete-time plant)";
-    const TABLE_FROM_RESOURCES: bool = true;
-
-    /// No static table: every instance's comes from its packaged scenario ([`FmuModel::table`]).
-    fn variables() -> &'static [VariableDesc] {
-        &[]
-    }
-    fn table(&self) -> VariableTable {
-        self.packaging.table.table.clone()
-    }
-    fn new(ctx: &InstanceContext) -> Result<Self, ModelError> {
-        let source = ScenarioSource::packaged(ctx.resource_dir.as_deref())?;
-        Self::of(source, ctx.resource_dir.clone())
-    }
+    table_from_packaged_scenario!();
 
     fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), ModelError> {
         match self.packaging.role(var) {
