@@ -14,7 +14,7 @@
 ///
 /// Models whose variable table is built from their packaged resources
 /// ([`crate::FmuModel::TABLE_FROM_RESOURCES`]) follow `; generic:`. They can be instantiated
-/// like the others but are not in [`fmi_models`] nor in the manifest: their FMUs are written
+/// like the others but are not in `fmi_models()` nor in the manifest: their FMUs are written
 /// per scenario (`fmu-package --generic`), never from a static table.
 ///
 /// ```ignore

@@ -63,9 +63,9 @@ struct Cli {
     /// declared start values, `scenario` start and DefaultExperiment are the scenario's.
     #[arg(long, value_name = "FILE.toml", conflicts_with_all = ["models", "list"])]
     scenario: Option<PathBuf>,
-    /// With --scenario: the FMU's model identifier and file name [default: NnController_<stem>];
-    /// with --generic: the pair's base name, <NAME>Controller and <NAME>Plant [default: the stem
-    /// in UpperCamelCase].
+    /// With --scenario: the FMU's model identifier and file name [default: NnController_STEM].
+    /// With --generic: the pair's base name, NAMEController and NAMEPlant [default: the stem in
+    /// UpperCamelCase].
     #[arg(long, value_name = "NAME", requires = "scenario")]
     name: Option<String>,
     /// With --scenario: write the generic controller and plant FMUs of that scenario (any plant
