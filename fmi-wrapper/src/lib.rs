@@ -7,7 +7,9 @@
 //! * the project's models, [`models::NnController`] (`NnController.fmu`),
 //!   [`models::TwoLinkArmFmu`] (`TwoLinkArm.fmu`), [`models::NnBrunovsky`] (`NnBrunovsky.fmu`)
 //!   and [`models::VanDerPolFmu`] (`VanDerPol.fmu`), which call exactly the code of
-//!   `controller-service` and `plant-service` that `plant-service simulate` runs;
+//!   `controller-service` and `plant-service` that `plant-service simulate` runs, and the
+//!   generic [`models::ScenarioController`] / [`models::ScenarioPlant`] of any scenario, whose
+//!   variable table is built from the scenario packed in their FMU ([`registry::VariableTable`]);
 //! * the `fmu-package` tool that writes `target/fmu/*.fmu` from the built library.
 //!
 //! ## FMI header versions
@@ -84,11 +86,15 @@ pub mod units;
 pub mod xml;
 
 pub use model::*;
-pub use registry::{validate_model, Layout, ModelEntry, TableProblem, LOG_CATEGORIES};
+pub use registry::{
+    generic_token, validate_model, validate_table, Layout, ModelEntry, TableProblem, VariableTable,
+    LOG_CATEGORIES,
+};
 
 crate::export_fmus!(
     models::NnController,
     models::TwoLinkArmFmu,
     models::NnBrunovsky,
-    models::VanDerPolFmu
+    models::VanDerPolFmu;
+    generic: models::ScenarioController, models::ScenarioPlant
 );
