@@ -24,6 +24,7 @@ pub mod build_error;
 pub mod computed_torque;
 pub mod cstr_nn;
 pub mod design_error;
+pub mod discrete_switching;
 pub mod feedback_linearization;
 pub mod filtered_error;
 pub mod functional_link_nn;
