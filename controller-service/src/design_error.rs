@@ -62,6 +62,16 @@ pub enum DesignError {
         value: f64,
     },
     /// A state index is inconsistent with the chosen dimensions.
+    /// A statically sized net whose bias-augmented size is not its inner size + 1.
+    #[error("net size `{param}`: expected {expected} rows (units + bias), got {got}")]
+    Dimension {
+        /// Parameter name.
+        param: &'static str,
+        /// The size it must have.
+        expected: usize,
+        /// The size it has.
+        got: usize,
+    },
     #[error("design parameter `{param}` = {value} is out of range")]
     IndexOutOfRange {
         /// Parameter name.

@@ -1,7 +1,9 @@
 //! The controllers of Lewis, Jagannathan & Yeşildirek (1999) — the robot-arm controllers of
 //! chapters 3 and 4 and the nonlinear-system controllers of chapters 2 and 6 ([`brunovsky`],
 //! [`feedback_linearization`], [`nn_known_g`], [`nn_unknown_g`], [`cstr_nn`], [`open_loop`],
-//! run by [`brunovsky_loop`]; the §5.4 RLED arm's [`rled_backstepping`]) — as pure code: no I/O, no clocks, no globals, no heap allocation per step.
+//! run by [`brunovsky_loop`]; the §5.4 RLED arm's [`rled_backstepping`]; the discrete-time
+//! controllers of chapter 7, [`discrete_pd`], [`discrete_one_layer`], [`discrete_three_layer`]
+//! on the blocks of [`discrete_nn`], run by [`discrete_loop`]) — as pure code: no I/O, no clocks, no globals, no heap allocation per step.
 //!
 //! Every controller follows the sampled-data contract of `docs/semantics.md`:
 //! [`ArmControlLaw::torque`] takes the sample at t_k (measured q_k, q̇_k and the reference at
@@ -24,6 +26,11 @@ pub mod build_error;
 pub mod computed_torque;
 pub mod cstr_nn;
 pub mod design_error;
+pub mod discrete_loop;
+pub mod discrete_nn;
+pub mod discrete_one_layer;
+pub mod discrete_pd;
+pub mod discrete_three_layer;
 pub mod feedback_linearization;
 pub mod filtered_error;
 pub mod functional_link_nn;
@@ -213,7 +220,12 @@ impl ArmController {
             | ControllerConfig::FeedbackLinearization(_)
             | ControllerConfig::NnKnownG(_)
             | ControllerConfig::NnUnknownG(_)
-            | ControllerConfig::RledBackstepping(_) => {
+            | ControllerConfig::RledBackstepping(_)
+            | ControllerConfig::DiscretePd(_)
+            | ControllerConfig::DiscreteOneLayerPe(_)
+            | ControllerConfig::DiscreteOneLayer(_)
+            | ControllerConfig::DiscreteThreeLayerPe(_)
+            | ControllerConfig::DiscreteThreeLayer(_) => {
                 return Err(BuildError::WrongPlant {
                     controller: cfg.kind(),
                     plant: "two_link_arm",

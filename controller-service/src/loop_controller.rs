@@ -119,5 +119,6 @@ pub fn build_loop_controller(s: &Scenario) -> Result<Box<dyn LoopController>, Bu
         | PlantConfig::Cstr(_)
         | PlantConfig::FlexibleLink(_)
         | PlantConfig::DcMotor(_) => crate::brunovsky_loop::build(s),
+        PlantConfig::DiscreteBrunovsky(_) => crate::discrete_loop::build(s),
     }
 }

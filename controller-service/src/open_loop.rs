@@ -35,6 +35,11 @@ impl OpenLoop {
             }
             Some(OpenLoopSchedule::Step { amplitude, time }) if t >= time => amplitude,
             Some(OpenLoopSchedule::Step { .. }) => 0.0,
+            Some(OpenLoopSchedule::Sine {
+                amplitude,
+                period,
+                phase,
+            }) => amplitude * (std::f64::consts::TAU * t / period + phase).sin(),
         };
         self.u + scheduled
     }
@@ -83,5 +88,21 @@ mod tests {
         };
         assert_eq!(c.input_at(0.49), 0.25);
         assert_eq!(c.input_at(0.5), 1.25);
+    }
+
+    #[test]
+    fn sine_is_the_ch9_exogenous_input() {
+        let c = OpenLoop {
+            u: 0.0,
+            schedule: Some(OpenLoopSchedule::Sine {
+                amplitude: 1.0,
+                period: 25.0,
+                phase: 0.0,
+            }),
+        };
+        // u(k) = sin(2πk/25) at h = 1: a quarter period is the peak, half a period a zero.
+        assert!((c.input_at(6.25) - 1.0).abs() < 1e-15);
+        assert!(c.input_at(12.5).abs() < 1e-14);
+        assert!((c.input_at(3.0) - (std::f64::consts::TAU * 3.0 / 25.0).sin()).abs() < 1e-15);
     }
 }

@@ -6,6 +6,7 @@
 //! * [`rled_arm`]: the rigid-link electrically driven arm of §5.2.3 (input: motor voltages).
 //! * [`flexible_link`], [`dc_motor`]: the §5.2 plants (flexible link, compliant drive), as
 //!   [`exposed_plant`]s (outputs first in the state the transports see).
+//! * [`discrete_brunovsky`]: the discrete-time plant of chapters 7–9 (one map step per period).
 //! * [`closed_loop`]: the in-process runner, the reference implementation of the sampled-data
 //!   contract (docs/semantics.md).
 //! * [`recorder`] and [`plot`] (re-exported from shared-types, shared by both processes):
@@ -22,6 +23,7 @@
 pub mod brunovsky;
 pub mod closed_loop;
 pub mod dc_motor;
+pub mod discrete_brunovsky;
 pub mod exposed_plant;
 pub mod flexible_link;
 pub mod plant;

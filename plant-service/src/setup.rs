@@ -41,6 +41,9 @@ pub fn build_plant(s: &Scenario) -> Box<dyn Plant> {
             Box::new(FlexibleLinkPlant::from_config(cfg, s.run.substeps))
         }
         PlantConfig::DcMotor(cfg) => Box::new(DcMotorPlant::from_config(cfg, s.run.substeps)),
+        PlantConfig::DiscreteBrunovsky(cfg) => {
+            Box::new(crate::discrete_brunovsky::DiscreteBrunovskyPlant::from_config(cfg))
+        }
     }
 }
 

@@ -69,6 +69,11 @@ pub enum Reference {
         value: [f64; MAX_CHANNELS],
         len: usize,
     },
+    /// One channel, the sum of `terms` sines (omega = 2π / period).
+    SumOfSines {
+        terms: [SineChannel; MAX_CHANNELS],
+        len: usize,
+    },
 }
 
 impl Reference {
@@ -98,6 +103,28 @@ impl Reference {
                 }
                 Reference::Sinusoid { channels, len }
             }
+            ReferenceConfig::SumOfSines {
+                amplitude,
+                period,
+                phase,
+            } => {
+                let mut terms = [SineChannel {
+                    amplitude: 0.0,
+                    omega: 0.0,
+                    phase: 0.0,
+                    offset: 0.0,
+                }; MAX_CHANNELS];
+                let len = amplitude.len().min(MAX_CHANNELS);
+                for (i, term) in terms.iter_mut().enumerate().take(len) {
+                    *term = SineChannel {
+                        amplitude: amplitude[i],
+                        omega: std::f64::consts::TAU / period[i],
+                        phase: phase.as_ref().map_or(0.0, |p| p[i]),
+                        offset: 0.0,
+                    };
+                }
+                Reference::SumOfSines { terms, len }
+            }
             ReferenceConfig::Constant { value } => {
                 let mut v = [0.0; MAX_CHANNELS];
                 v[..value.len()].copy_from_slice(value);
@@ -113,6 +140,7 @@ impl Reference {
     pub fn len(&self) -> usize {
         match self {
             Reference::Sinusoid { len, .. } | Reference::Constant { len, .. } => *len,
+            Reference::SumOfSines { .. } => 1,
         }
     }
 
@@ -126,6 +154,10 @@ impl Reference {
     pub fn value(&self, channel: usize, order: usize, t: f64) -> f64 {
         match self {
             Reference::Sinusoid { channels, .. } => channels[channel].derivative(order, t),
+            Reference::SumOfSines { terms, len } => terms[..*len]
+                .iter()
+                .map(|term| term.derivative(order, t))
+                .sum(),
             Reference::Constant { value, .. } => {
                 if order == 0 {
                     value[channel]
@@ -141,6 +173,15 @@ impl Reference {
     pub fn derivatives<const K: usize>(&self, channel: usize, t: f64) -> [f64; K] {
         match self {
             Reference::Sinusoid { channels, .. } => channels[channel].derivatives(t),
+            Reference::SumOfSines { terms, len } => {
+                let mut out = [0.0; K];
+                for term in &terms[..*len] {
+                    for (o, d) in out.iter_mut().zip(term.derivatives::<K>(t)) {
+                        *o += d;
+                    }
+                }
+                out
+            }
             Reference::Constant { value, .. } => {
                 let mut out = [0.0; K];
                 if let Some(v) = out.first_mut() {
@@ -194,5 +235,25 @@ mod tests {
             len: 2,
         };
         assert_eq!(c.derivatives::<3>(1, 3.0), [-1.0, 0.0, 0.0]);
+    }
+
+    /// The chapter 7 reference y_d(k) = sin(2πk/100) + 0.5 sin(2πk/37) at h = 1.
+    #[test]
+    fn sum_of_sines_is_the_chapter_7_reference() {
+        let r = Reference::from_config(&ReferenceConfig::SumOfSines {
+            amplitude: vec![1.0, 0.5],
+            period: vec![100.0, 37.0],
+            phase: None,
+        });
+        assert_eq!(r.len(), 1);
+        for k in [0.0, 1.0, 25.0, 37.0, 1234.0] {
+            let expected = (std::f64::consts::TAU * k / 100.0).sin()
+                + 0.5 * (std::f64::consts::TAU * k / 37.0).sin();
+            assert!((r.value(0, 0, k) - expected).abs() < 1e-12, "k = {k}");
+            assert_eq!(
+                r.value(0, 0, k).to_bits(),
+                r.derivatives::<3>(0, k)[0].to_bits()
+            );
+        }
     }
 }

@@ -2,6 +2,9 @@
 //! ([`ControllerConfig::validate`]) and turned into its controller by the controller crate's
 //! `TryFrom` impls. Gains are scalars multiplying the identity.
 
+use super::discrete::{
+    DiscreteOneLayerConfig, DiscreteOneLayerPeConfig, DiscretePdConfig, DiscreteThreeLayerConfig,
+};
 use super::plant::PlantConfig;
 use super::rled::RledBacksteppingConfig;
 use super::validate::Validator;
@@ -378,6 +381,14 @@ pub enum OpenLoopSchedule {
         #[serde(default)]
         time: f64,
     },
+    /// amplitude · sin(2π t / period + phase): the exogenous input of the ch. 9 identifier
+    /// example, u(k) = sin(2πk/25) (period in units of t: samples with h = 1).
+    Sine {
+        amplitude: f64,
+        period: f64,
+        #[serde(default)]
+        phase: f64,
+    },
 }
 
 /// Input–output feedback linearization (§2.4.1): u = (−f + y_d'' + Kd ė + Kp e [+ Ki ∫e])/g,
@@ -484,6 +495,7 @@ macro_rules! controller_kinds {
 }
 
 const ARM: &[&str] = &["two_link_arm"];
+const DISCRETE: &[&str] = &["discrete_brunovsky"];
 
 controller_kinds! {
     /// Ex 3.3.1.
@@ -507,7 +519,7 @@ controller_kinds! {
     /// The ch. 4 baseline τ = Kv r.
     NoNn(NoNnConfig) = "no_nn" on ARM;
     /// Open loop (ch. 2/6 plants).
-    OpenLoop(OpenLoopConfig) = "open_loop" on &["van_der_pol", "three_state", "cstr", "flexible_link", "dc_motor"];
+    OpenLoop(OpenLoopConfig) = "open_loop" on &["van_der_pol", "three_state", "cstr", "flexible_link", "dc_motor", "discrete_brunovsky"];
     /// §2.4.1.
     FeedbackLinearization(FeedbackLinearizationConfig) = "feedback_linearization" on &["three_state", "van_der_pol"];
     /// Table 6.2.1.
@@ -516,6 +528,16 @@ controller_kinds! {
     NnUnknownG(NnUnknownGConfig) = "nn_unknown_g" on &["van_der_pol", "cstr"];
     /// Table 5.4.1 NN backstepping / the Fig. 5.4.3 PD-only baseline (RLED arm).
     RledBackstepping(RledBacksteppingConfig) = "rled_backstepping" on &["rled_arm"];
+    /// The PD-only discrete baseline of chapter 7.
+    DiscretePd(DiscretePdConfig) = "discrete_pd" on DISCRETE;
+    /// Table 7.2.1 (and its projection variant).
+    DiscreteOneLayerPe(DiscreteOneLayerPeConfig) = "discrete_one_layer_pe" on DISCRETE;
+    /// Table 7.2.2.
+    DiscreteOneLayer(DiscreteOneLayerConfig) = "discrete_one_layer" on DISCRETE;
+    /// Table 7.3.1.
+    DiscreteThreeLayerPe(DiscreteThreeLayerConfig) = "discrete_three_layer_pe" on DISCRETE;
+    /// Table 7.3.2.
+    DiscreteThreeLayer(DiscreteThreeLayerConfig) = "discrete_three_layer" on DISCRETE;
 }
 
 impl ControllerConfig {
@@ -557,6 +579,11 @@ impl ControllerConfig {
             ControllerConfig::NnKnownG(c) => c.validate(v, ctx),
             ControllerConfig::NnUnknownG(c) => c.validate(v, ctx),
             ControllerConfig::RledBackstepping(c) => c.validate(v),
+            ControllerConfig::DiscretePd(c) => c.validate(v),
+            ControllerConfig::DiscreteOneLayerPe(c) => c.validate(v),
+            ControllerConfig::DiscreteOneLayer(c) => c.validate(v),
+            ControllerConfig::DiscreteThreeLayerPe(c) => c.validate(v, false),
+            ControllerConfig::DiscreteThreeLayer(c) => c.validate(v, true),
         }
     }
 }
@@ -744,6 +771,15 @@ impl OpenLoopConfig {
             Some(OpenLoopSchedule::Step { amplitude, time }) => {
                 v.finite("controller.schedule.amplitude", amplitude)?;
                 v.nonneg("controller.schedule.time", time)?;
+            }
+            Some(OpenLoopSchedule::Sine {
+                amplitude,
+                period,
+                phase,
+            }) => {
+                v.finite("controller.schedule.amplitude", amplitude)?;
+                v.positive("controller.schedule.period", period)?;
+                v.finite("controller.schedule.phase", phase)?;
             }
             None => {}
         }

@@ -42,6 +42,7 @@
 //! | `controller.torque_constant` / `voltage_limit` / `kz`, `zb` (Table 5.4.1) | the plant's / none (unlimited) / 0, 0 |
 
 mod controller;
+mod discrete;
 mod parse;
 mod plant;
 mod reference;
@@ -50,6 +51,7 @@ mod run;
 mod validate;
 
 pub use controller::*;
+pub use discrete::*;
 pub use plant::*;
 pub use reference::*;
 pub use rled::*;

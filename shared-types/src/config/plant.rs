@@ -93,6 +93,8 @@ pub enum PlantConfig {
     FlexibleLink(FlexibleLinkConfig),
     /// The DC motor driving a load through a compliant shaft, §5.2.2 (Fig. 5.2.5).
     DcMotor(DcMotorConfig),
+    /// The discrete-time Brunovsky plant of §7.1.3 (chapters 7–9): one step per period.
+    DiscreteBrunovsky(super::discrete::DiscreteBrunovskyConfig),
 }
 
 /// Input gain g(x) of the Van der Pol plant `x1' = x2`, `x2' = (1 − x1²) x2 − x1 + g(x) u`.
@@ -364,6 +366,7 @@ impl PlantConfig {
             PlantConfig::RledArm(_) => "rled_arm",
             PlantConfig::FlexibleLink(_) => "flexible_link",
             PlantConfig::DcMotor(_) => "dc_motor",
+            PlantConfig::DiscreteBrunovsky(_) => "discrete_brunovsky",
         }
     }
 
@@ -377,6 +380,7 @@ impl PlantConfig {
             PlantConfig::RledArm(_) => super::rled::RLED_ARM_LAYOUT,
             PlantConfig::FlexibleLink(_) => FLEXIBLE_LINK_LAYOUT,
             PlantConfig::DcMotor(_) => DC_MOTOR_LAYOUT,
+            PlantConfig::DiscreteBrunovsky(_) => super::discrete::DISCRETE_BRUNOVSKY_LAYOUT,
         }
     }
 }
@@ -391,6 +395,7 @@ impl PlantConfig {
         "rled_arm",
         "flexible_link",
         "dc_motor",
+        "discrete_brunovsky",
     ];
 
     /// Reads the `[plant]` table of kind `kind` from `text`.
@@ -404,6 +409,9 @@ impl PlantConfig {
             "rled_arm" => PlantConfig::RledArm(section::<Tagged<_>>(text, "plant")?.0),
             "flexible_link" => PlantConfig::FlexibleLink(section::<Tagged<_>>(text, "plant")?.0),
             "dc_motor" => PlantConfig::DcMotor(section::<Tagged<_>>(text, "plant")?.0),
+            "discrete_brunovsky" => {
+                PlantConfig::DiscreteBrunovsky(section::<Tagged<_>>(text, "plant")?.0)
+            }
             other => unreachable!("kind {other:?} was checked against KINDS"),
         })
     }
@@ -474,6 +482,7 @@ impl PlantConfig {
                 v.nonneg("plant.b_l", p.b_l)?;
                 v.positive("plant.k", p.k)
             }
+            PlantConfig::DiscreteBrunovsky(p) => p.validate(v),
         }
     }
 }

@@ -17,6 +17,14 @@ pub enum ReferenceConfig {
     },
     /// Constant set point.
     Constant { value: Vec<f64> },
+    /// One channel, a sum of sines: `Σ_i amplitude[i] · sin(2π t / period[i] + phase[i])`
+    /// (at most [`crate::reference::MAX_CHANNELS`] terms), periods in units of t — samples
+    /// with `run.period = 1`: the chapter 7–8 reference y_d(k) = sin(2πk/100) + 0.5 sin(2πk/37).
+    SumOfSines {
+        amplitude: Vec<f64>,
+        period: Vec<f64>,
+        phase: Option<Vec<f64>>,
+    },
 }
 
 impl ReferenceConfig {
@@ -34,6 +42,9 @@ impl ReferenceConfig {
                 o - amplitude.get(i).copied().unwrap_or(0.0).abs()
             }
             ReferenceConfig::Constant { value } => value.get(i).copied().unwrap_or(0.0),
+            ReferenceConfig::SumOfSines { amplitude, .. } => {
+                -amplitude.iter().map(|a| a.abs()).sum::<f64>()
+            }
         }
     }
 
@@ -42,6 +53,7 @@ impl ReferenceConfig {
         match self {
             ReferenceConfig::Sinusoid { .. } => "reference.offset",
             ReferenceConfig::Constant { .. } => "reference.value",
+            ReferenceConfig::SumOfSines { .. } => "reference.amplitude",
         }
     }
 
@@ -68,6 +80,37 @@ impl ReferenceConfig {
                 Ok(())
             }
             ReferenceConfig::Constant { value } => v.channels("reference.value", value, channels),
+            ReferenceConfig::SumOfSines {
+                amplitude,
+                period,
+                phase,
+            } => {
+                if channels != 1 {
+                    return Err(v.err(
+                        "reference.kind",
+                        "\"sum_of_sines\"",
+                        &format!("has one channel; this plant has {channels} outputs"),
+                    ));
+                }
+                let terms = amplitude.len();
+                if terms == 0 || terms > crate::reference::MAX_CHANNELS {
+                    return Err(v.err(
+                        "reference.amplitude",
+                        format!("{amplitude:?}"),
+                        &format!("must have 1..={} terms", crate::reference::MAX_CHANNELS),
+                    ));
+                }
+                v.finite_arr("reference.amplitude", amplitude)?;
+                v.channels_named("reference.period", period, terms, "term")?;
+                for (i, p) in period.iter().enumerate() {
+                    v.positive(&format!("reference.period[{i}]"), *p)?;
+                }
+                if let Some(p) = phase {
+                    v.channels_named("reference.phase", p, terms, "term")?;
+                    v.finite_arr("reference.phase", p)?;
+                }
+                Ok(())
+            }
         }
     }
 }

@@ -1,0 +1,297 @@
+//! The discrete-time tracking loop of chapters 7–8 as a [`LoopController`]: the reference,
+//! the errors and the filtered error of §7.1.3, and the timing of the discrete tuning laws.
+//!
+//! For the discrete Brunovsky plant with n = 2 (state as transports see it `[y, x1, x2]`):
+//!
+//! ```text
+//! x_d(k) = [y_d(k−1), y_d(k)],   e_i(k) = x_i(k) − x_id(k),   r(k) = e2(k) + λ1 e1(k)
+//! v(k) = x_2d(k+1) + k_v r(k) − λ1 e2(k)          (u = v − f̂ in Tables 7.2.x / 7.3.x)
+//! ⇒ r(k+1) = k_v r(k) + f̃(x(k)) + d(k)
+//! ```
+//!
+//! **The reference one step ahead.** The discrete law needs x_nd(k+1) = y_d(k+1) at step k.
+//! The controller owns its reference (a function of t, [`Reference`]) and the sample time h
+//! (`run.period`, given at build), and evaluates y_d at t_{k−1}, t_k and t_{k+1} = (k ± 1)·h
+//! (computed from k, never accumulated): the book's assumption that the desired trajectory is
+//! known one step ahead.
+//!
+//! **Timing** (docs/semantics.md, "Discrete plants"): [`LoopController::control`] at step k
+//! first lets the law finish the update of step k − 1, which needed r(k) (now known), then
+//! computes u(k) and stores φ(k) & co. for the next step. [`LoopController::advance`] does
+//! nothing: the weights Ŵ(k+1) need r(k+1), i.e. x(k+1), which the controller only sees at the
+//! next sample. The pending quantities are part of the saved state.
+
+use crate::saved_state::{self, SavedState, StateError};
+use crate::{BuildError, LoopController};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use shared_types::config::{ControllerConfig, Scenario};
+use shared_types::reference::Reference;
+
+/// The signals of one sample k the discrete laws use.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TrackingSample {
+    /// The plant state x(k) = [x1, x2].
+    pub x: [f64; 2],
+    /// x_d(k) = [y_d(k−1), y_d(k)].
+    pub xd: [f64; 2],
+    /// x_2d(k+1) = y_d(k+1).
+    pub xd_next: f64,
+    /// e(k) = x(k) − x_d(k).
+    pub e: [f64; 2],
+    /// r(k) = e2 + λ1 e1.
+    pub r: f64,
+    /// The PD part v(k) = x_2d(k+1) + k_v r(k) − λ1 e2(k).
+    pub v: f64,
+}
+
+/// λ1 and k_v of §7.1.3 (validated: |λ1| < 1, |k_v| < 1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackingGains {
+    pub lambda1: f64,
+    pub kv: f64,
+}
+
+impl TrackingGains {
+    /// The sample's errors and v from x(k), y_d(k−1), y_d(k), y_d(k+1).
+    #[inline]
+    pub fn sample(&self, x: [f64; 2], yd_prev: f64, yd: f64, yd_next: f64) -> TrackingSample {
+        let xd = [yd_prev, yd];
+        let e = [x[0] - xd[0], x[1] - xd[1]];
+        let r = e[1] + self.lambda1 * e[0];
+        TrackingSample {
+            x,
+            xd,
+            xd_next: yd_next,
+            e,
+            r,
+            v: yd_next + self.kv * r - self.lambda1 * e[1],
+        }
+    }
+}
+
+/// A discrete control law under [`DiscreteLoop`].
+pub trait DiscreteLaw: Send {
+    /// The mutable state (weights, the pending update, counters).
+    type Learned: Clone + core::fmt::Debug + Serialize + DeserializeOwned;
+    /// Names of the values [`DiscreteLaw::values`] writes (at most
+    /// [`crate::MAX_STATE_VALUES`]).
+    const NAMES: &'static [&'static str];
+    /// u(k): first the update pending from step k − 1 with r(k) = `s.r`, then the control from
+    /// the sample; stores what the next update needs.
+    fn control(&mut self, s: &TrackingSample) -> f64;
+    /// Writes the current named values.
+    fn values(&self, out: &mut [f64]);
+    /// A copy of the mutable state.
+    fn learned(&self) -> Self::Learned;
+    /// Restores a state taken with [`DiscreteLaw::learned`] from a law built from the same
+    /// configuration.
+    fn set_learned(&mut self, l: Self::Learned);
+}
+
+/// A [`DiscreteLaw`] with its reference, as a [`LoopController`].
+#[derive(Debug, Clone)]
+pub struct DiscreteLoop<L> {
+    pub law: L,
+    pub gains: TrackingGains,
+    reference: Reference,
+    /// The sample time h (`run.period`).
+    period: f64,
+    kind: &'static str,
+    last: TrackingSample,
+}
+
+/// The saved state of a [`DiscreteLoop`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DiscreteLoopState<S> {
+    pub law: S,
+    /// r(k) of the last sample.
+    pub r: f64,
+}
+
+impl<L: DiscreteLaw> DiscreteLoop<L> {
+    /// `law` tracking `reference` (channel 0) with sample time `period`.
+    pub fn new(
+        law: L,
+        gains: TrackingGains,
+        reference: Reference,
+        period: f64,
+        kind: &'static str,
+    ) -> Self {
+        Self {
+            law,
+            gains,
+            reference,
+            period,
+            kind,
+            last: TrackingSample::default(),
+        }
+    }
+
+    /// The last sample's signals.
+    pub fn last_sample(&self) -> &TrackingSample {
+        &self.last
+    }
+
+    /// The tracking sample of plant state `x` (`[y, x1, x2]`) at t.
+    #[inline]
+    pub fn sample(&self, t: f64, x: &[f64]) -> TrackingSample {
+        // k from t_k = k·h (exact for the runners' computed t_k), then t_{k±1} = (k ± 1)·h.
+        let k = (t / self.period).round();
+        let yd = |j: f64| self.reference.value(0, 0, j * self.period);
+        self.gains
+            .sample([x[1], x[2]], yd(k - 1.0), yd(k), yd(k + 1.0))
+    }
+}
+
+impl<L: DiscreteLaw> LoopController for DiscreteLoop<L> {
+    #[inline]
+    fn control(&mut self, t: f64, x: &[f64], u: &mut [f64]) {
+        let s = self.sample(t, x);
+        u[0] = self.law.control(&s);
+        self.last = s;
+    }
+    /// Nothing: see the module's timing note.
+    #[inline]
+    fn advance(&mut self, _h: f64) {}
+    fn r_norm(&self) -> f64 {
+        self.last.r.abs()
+    }
+    fn state_names(&self) -> &'static [&'static str] {
+        L::NAMES
+    }
+    fn state_values(&self, out: &mut [f64]) {
+        self.law.values(out)
+    }
+    fn kind(&self) -> &'static str {
+        self.kind
+    }
+    fn save_state(&self) -> Result<SavedState, StateError> {
+        saved_state::encode(
+            self.kind,
+            &DiscreteLoopState {
+                law: self.law.learned(),
+                r: self.last.r,
+            },
+        )
+    }
+    fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError> {
+        let state: DiscreteLoopState<L::Learned> = saved_state::decode(self.kind, s)?;
+        self.law.set_learned(state.law);
+        self.last.r = state.r;
+        Ok(())
+    }
+}
+
+/// λ1 and k_v of a validated discrete config.
+pub fn tracking_gains(lambda: &[f64], kv: f64) -> Result<TrackingGains, BuildError> {
+    match lambda {
+        [lambda1] => Ok(TrackingGains {
+            lambda1: *lambda1,
+            kv,
+        }),
+        _ => Err(BuildError::Invalid(format!(
+            "`lambda` has {} entries; the discrete Brunovsky plant (n = 2) needs 1",
+            lambda.len()
+        ))),
+    }
+}
+
+/// Expands `$body` with `$nh`, `$np` bound to the compiled hidden size `$h` and `$h + 1`
+/// (`$h` one of the listed sizes; another is [`BuildError::Hidden`]).
+macro_rules! with_sizes {
+    ($h:expr, $nh:ident, $np:ident, [$($n:literal => $p:literal),*] => $body:expr) => {
+        match $h {
+            $($n => {
+                const $nh: usize = $n;
+                const $np: usize = $p;
+                $body
+            })*
+            h => Err(BuildError::Hidden {
+                hidden: h,
+                supported: format!("{:?}", [$($n),*]),
+            }),
+        }
+    };
+}
+
+fn boxed<L: DiscreteLaw + 'static>(
+    law: L,
+    gains: TrackingGains,
+    s: &Scenario,
+) -> Box<dyn LoopController> {
+    Box::new(DiscreteLoop::new(
+        law,
+        gains,
+        Reference::from_config(&s.reference),
+        s.run.period,
+        s.controller.kind(),
+    ))
+}
+
+/// The controller of a validated scenario with the discrete Brunovsky plant. A new discrete
+/// controller kind (ch. 8) adds one arm here.
+pub fn build(s: &Scenario) -> Result<Box<dyn LoopController>, BuildError> {
+    use crate::discrete_one_layer::OneLayerNn;
+    use crate::discrete_three_layer::ThreeLayerNn;
+    use ControllerConfig as C;
+    match &s.controller {
+        C::OpenLoop(_) => crate::brunovsky_loop::build(s),
+        C::DiscretePd(c) => Ok(boxed(
+            crate::discrete_pd::DiscretePd,
+            tracking_gains(&c.lambda, c.kv)?,
+            s,
+        )),
+        C::DiscreteOneLayerPe(c) => {
+            let gains = tracking_gains(&c.lambda, c.kv)?;
+            with_sizes!(c.hidden, NH, NP, [10 => 11, 20 => 21, 40 => 41] => {
+                Ok(boxed(OneLayerNn::<NH, NP>::table_7_2_1(c)?, gains, s))
+            })
+        }
+        C::DiscreteOneLayer(c) => {
+            let gains = tracking_gains(&c.lambda, c.kv)?;
+            with_sizes!(c.hidden, NH, NP, [10 => 11, 20 => 21, 40 => 41] => {
+                Ok(boxed(OneLayerNn::<NH, NP>::table_7_2_2(c)?, gains, s))
+            })
+        }
+        C::DiscreteThreeLayerPe(c) | C::DiscreteThreeLayer(c) => {
+            let gains = tracking_gains(&c.lambda, c.kv)?;
+            with_sizes!(c.hidden, N, P, [10 => 11, 20 => 21] => {
+                Ok(boxed(ThreeLayerNn::<N, P>::from_config(c)?, gains, s))
+            })
+        }
+        other => Err(BuildError::WrongPlant {
+            controller: other.kind(),
+            plant: s.plant.kind(),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// r(k+1) = k_v r(k) + f̃ + d: with the exact f (f̃ = 0) and no d, u = v − f gives
+    /// r(k+1) = k_v r(k) on the ch. 7 plant, step by step.
+    #[test]
+    fn error_dynamics_of_7_1_3_by_hand() {
+        let g = TrackingGains {
+            lambda1: 0.2,
+            kv: 0.2,
+        };
+        let yd = |k: f64| (std::f64::consts::TAU * k / 100.0).sin();
+        let f = |x: [f64; 2]| x[0] * x[1] * (x[1] + 2.5) / (1.0 + x[0] * x[0] + x[1] * x[1]);
+        let mut x = [0.5, -0.5];
+        let mut r_prev: Option<f64> = None;
+        for k in 0..50 {
+            let kf = k as f64;
+            let s = g.sample(x, yd(kf - 1.0), yd(kf), yd(kf + 1.0));
+            if let Some(rp) = r_prev {
+                assert!((s.r - 0.2 * rp).abs() < 1e-12, "k = {k}: {} vs {}", s.r, rp);
+            }
+            let u = s.v - f(x);
+            x = [x[1], f(x) + u];
+            r_prev = Some(s.r);
+        }
+    }
+}
