@@ -1,5 +1,5 @@
 //! One controller step (torque + weight/estimate update) for the default scenario's two-layer
-//! NN (Table 4.3.2, L = 10) and the other ch. 3–4 controllers.
+//! NN (Table 4.3.2, L = 10), the other ch. 3–4 controllers and the ch. 8–9 discrete ones.
 
 use controller_service::{ArmControlLaw, ArmController, ArmSample, Vec2};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -63,7 +63,43 @@ fn bench_rled(c: &mut Criterion, label: &str, name: &str) {
     });
 }
 
+/// A chapter 8 / 9 discrete controller (Tables 8.3.x, 8.4.x: the pending weight update with
+/// r(k), then u(k) with the switching; Table 9.3.1: the identifier's update and prediction): one
+/// `control` of the `LoopController` at t = k on the plant state `[y, x1, x2]`.
+fn bench_discrete(c: &mut Criterion, label: &str, name: &str) {
+    use controller_service::{build_loop_controller, LoopController};
+    let mut ctrl = build_loop_controller(&scenario(name)).unwrap();
+    let mut k = 0u64;
+    let mut u = [0.0; 1];
+    c.bench_function(label, |b| {
+        b.iter(|| {
+            let t = k as f64;
+            k += 1;
+            let x1 = 0.9 * (std::f64::consts::TAU * (t - 1.0) / 100.0).sin();
+            let x2 = 0.9 * (std::f64::consts::TAU * t / 100.0).sin();
+            ctrl.control(t, black_box(&[x2, x1, x2]), &mut u);
+            ctrl.advance(1.0);
+            black_box(u)
+        })
+    });
+}
+
 fn benches(c: &mut Criterion) {
+    bench_discrete(
+        c,
+        "discrete_fb_one_layer_step (ex8_3_2, f and g nets on 40 sigmoids)",
+        "ex8_3_2_one_layer",
+    );
+    bench_discrete(
+        c,
+        "discrete_fb_multilayer_step (ex8_4_2, f and g nets 2-20-20-1)",
+        "ex8_4_2_multilayer",
+    );
+    bench_discrete(
+        c,
+        "discrete_identifier_step (ex9_3_1, 4-20-20-2)",
+        "ex9_3_1_identifier",
+    );
     bench_rled(
         c,
         "rled_backstepping_nn_step (ex5_4_1, 2 nets x 10)",

@@ -87,6 +87,8 @@ pub trait DiscreteLaw: Send {
     /// Restores a state taken with [`DiscreteLaw::learned`] from a law built from the same
     /// configuration.
     fn set_learned(&mut self, l: Self::Learned);
+    /// Whole-run figures for summary.json ([`LoopController::run_figures`]); none by default.
+    fn run_figures(&self, _out: &mut dyn FnMut(&'static str, f64)) {}
 }
 
 /// A [`DiscreteLaw`] with its reference, as a [`LoopController`].
@@ -181,6 +183,9 @@ impl<L: DiscreteLaw> LoopController for DiscreteLoop<L> {
         self.last.r = state.r;
         Ok(())
     }
+    fn run_figures(&self, out: &mut dyn FnMut(&'static str, f64)) {
+        self.law.run_figures(out)
+    }
 }
 
 /// λ1 and k_v of a validated discrete config.
@@ -215,7 +220,10 @@ macro_rules! with_sizes {
     };
 }
 
-fn boxed<L: DiscreteLaw + 'static>(
+pub(crate) use with_sizes;
+
+/// `law` with the scenario's reference and period as a [`LoopController`].
+pub(crate) fn boxed<L: DiscreteLaw + 'static>(
     law: L,
     gains: TrackingGains,
     s: &Scenario,
@@ -260,6 +268,13 @@ pub fn build(s: &Scenario) -> Result<Box<dyn LoopController>, BuildError> {
                 Ok(boxed(ThreeLayerNn::<N, P>::from_config(c)?, gains, s))
             })
         }
+        // Chapters 8 and 9.
+        C::DiscreteFbPd(_)
+        | C::DiscreteFbOneLayerPe(_)
+        | C::DiscreteFbOneLayer(_)
+        | C::DiscreteFbMultilayerPe(_)
+        | C::DiscreteFbMultilayer(_)
+        | C::DiscreteIdentifier(_) => crate::discrete_fb::build(s),
         other => Err(BuildError::WrongPlant {
             controller: other.kind(),
             plant: s.plant.kind(),

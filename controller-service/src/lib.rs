@@ -26,12 +26,16 @@ pub mod build_error;
 pub mod computed_torque;
 pub mod cstr_nn;
 pub mod design_error;
+pub mod discrete_fb;
+pub mod discrete_fb_multilayer;
+pub mod discrete_fb_one_layer;
+pub mod discrete_identifier;
 pub mod discrete_loop;
 pub mod discrete_nn;
 pub mod discrete_one_layer;
 pub mod discrete_pd;
-pub mod discrete_three_layer;
 pub mod discrete_switching;
+pub mod discrete_three_layer;
 pub mod feedback_linearization;
 pub mod filtered_error;
 pub mod functional_link_nn;
@@ -226,7 +230,13 @@ impl ArmController {
             | ControllerConfig::DiscreteOneLayerPe(_)
             | ControllerConfig::DiscreteOneLayer(_)
             | ControllerConfig::DiscreteThreeLayerPe(_)
-            | ControllerConfig::DiscreteThreeLayer(_) => {
+            | ControllerConfig::DiscreteThreeLayer(_)
+            | ControllerConfig::DiscreteFbPd(_)
+            | ControllerConfig::DiscreteFbOneLayerPe(_)
+            | ControllerConfig::DiscreteFbOneLayer(_)
+            | ControllerConfig::DiscreteFbMultilayerPe(_)
+            | ControllerConfig::DiscreteFbMultilayer(_)
+            | ControllerConfig::DiscreteIdentifier(_) => {
                 return Err(BuildError::WrongPlant {
                     controller: cfg.kind(),
                     plant: "two_link_arm",

@@ -32,6 +32,11 @@ pub trait LoopController: Send {
     /// another kind, a corrupted one or one with a non-finite number is refused and leaves the
     /// controller unchanged.
     fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError>;
+    /// Whole-run figures for summary.json that are not per-sample values — e.g. counts of the
+    /// samples that violated a state-dependent design condition (Theorem 8.3.2), an
+    /// identifier's late relative error — as `(name, value)` pairs; none by default. Called
+    /// once after the run (no allocation in the controller).
+    fn run_figures(&self, _out: &mut dyn FnMut(&'static str, f64)) {}
 }
 
 /// An arm controller that evaluates its own reference q_d(t), q̇_d(t), q̈_d(t).

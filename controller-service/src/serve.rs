@@ -361,6 +361,9 @@ fn control_over(
             extra.insert("wait".into(), json!(opts.wait.name()));
             extra.insert("rejected_messages".into(), json!(r.rejected));
             extra.insert("seq_gaps".into(), json!(r.seq_gaps));
+            ctrl.run_figures(&mut |name, value| {
+                extra.insert(name.into(), json!(value));
+            });
             let summary =
                 r.rec
                     .finish(&end.describe(), extra)

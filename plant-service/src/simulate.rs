@@ -104,6 +104,10 @@ pub fn simulate(
             serde_json::json!(c.max_abs_current_late),
         );
     }
+    // The controller's whole-run figures (e.g. Theorem 8.3.2's condition counts).
+    controller.run_figures(&mut |name, value| {
+        extra.insert(name.into(), serde_json::json!(value));
+    });
     let summary = rec
         .finish(&ended, extra)
         .map_err(|source| OutputError::Io {

@@ -195,6 +195,16 @@ fn lockstep_matches_in_process_digest() {
     }
 }
 
+/// Chapters 8 and 9 (issue 10, Part B) over iceoryx2 in lockstep, equal to `simulate` bit for
+/// bit: Table 8.3.1 (the u_c/u_r switching, the g-net tuned only when I = 1) and the Table 9.3.1
+/// identifier, a controller that drives the plant with its exogenous input and identifies it.
+#[test]
+fn lockstep_discrete_ch8_and_ch9_match_in_process_digest() {
+    for name in ["ex8_3_1_one_layer_pe", "ex9_3_1_identifier"] {
+        assert_launch_matches_simulate(name, 5_000);
+    }
+}
+
 /// §5.4: the RLED arm (state 6, input 2: inside the message layout's MAX_DIM = 8) under
 /// Table 5.4.1, 50 000 lockstep periods of 0.2 ms, equal to `simulate` bit for bit.
 #[test]

@@ -52,6 +52,7 @@ fn closed_loop_steps_do_not_allocate() {
     );
     let dir = tests::workspace_root().join("scenarios");
     let mut checked = 0;
+    let mut names = Vec::new();
     let mut paths: Vec<_> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -84,6 +85,18 @@ fn closed_loop_steps_do_not_allocate() {
             after - before
         );
         checked += 1;
+        names.push(s.name.clone());
     }
     assert!(checked >= 10);
+    // Chapters 8 and 9 (the switching, both nets' updates, the floor projection, the identifier).
+    for name in [
+        "ex8_pd_only",
+        "ex8_3_1_one_layer_pe",
+        "ex8_3_2_one_layer",
+        "ex8_4_1_multilayer_pe",
+        "ex8_4_2_multilayer",
+        "ex9_3_1_identifier",
+    ] {
+        assert!(names.iter().any(|n| n == name), "{name} not checked");
+    }
 }

@@ -205,6 +205,91 @@ pub fn draw_figure(
     Ok(())
 }
 
+/// The figure of an identifier run (Table 9.3.1, controller kind `discrete_identifier`): the
+/// plant state x (solid) against the identifier's x̂ (dashed) per component, the error
+/// x̃ = x − x̂, and the exogenous input. The controller's state values are x̂1, x̂2, x̃1, x̃2, so
+/// x = x̂ + x̃ needs no other column.
+pub fn draw_identifier(
+    path: &Path,
+    title: &str,
+    layout: &Layout,
+    points: &[PlotPoint],
+) -> Result<(), PlotError> {
+    let wrap = |e: &dyn std::fmt::Display| PlotError {
+        file: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let root = BitMapBackend::new(path, (1200, 1400)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| wrap(&e))?;
+    let root = root
+        .titled(title, ("sans-serif", 26))
+        .map_err(|e| wrap(&e))?;
+    let panels = root.split_evenly((4, 1));
+    let state = |i: usize| -> Series {
+        (
+            format!("x{}", i + 1),
+            points
+                .iter()
+                .map(|p| (p.t, p.controller_state[i] + p.controller_state[i + 2]))
+                .collect(),
+            false,
+            i,
+        )
+    };
+    let estimate = |i: usize| -> Series {
+        (
+            format!("x_hat{}", i + 1),
+            points
+                .iter()
+                .map(|p| (p.t, p.controller_state[i]))
+                .collect(),
+            true,
+            i + 2,
+        )
+    };
+    let error = |i: usize| -> Series {
+        (
+            format!("x_tilde{}", i + 1),
+            points
+                .iter()
+                .map(|p| (p.t, p.controller_state[i + 2]))
+                .collect(),
+            false,
+            i,
+        )
+    };
+    let inputs: Vec<Series> = (0..layout.input_names.len())
+        .map(|i| {
+            (
+                layout.input_names[i].to_string(),
+                points.iter().map(|p| (p.t, p.u[i])).collect(),
+                false,
+                i,
+            )
+        })
+        .collect();
+    let specs = [
+        (
+            "x1 (solid) and identifier x_hat1 (dashed)",
+            vec![state(0), estimate(0)],
+        ),
+        (
+            "x2 (solid) and identifier x_hat2 (dashed)",
+            vec![state(1), estimate(1)],
+        ),
+        (
+            "identification error x_tilde = x - x_hat",
+            vec![error(0), error(1)],
+        ),
+        ("exogenous input u(k)", inputs),
+    ];
+    for (area, (caption, series)) in panels.iter().zip(specs.iter()) {
+        draw_panel(area, caption, series).map_err(|e| wrap(&e))?;
+    }
+    root.present().map_err(|e| wrap(&e))?;
+    Ok(())
+}
+
 /// Largest magnitude an axis reaches: data beyond it is drawn clipped at the border. Ranges near
 /// f64::MAX overflow in plotters' key-point computation (which then never ends).
 pub const AXIS_LIMIT: f64 = 1e100;

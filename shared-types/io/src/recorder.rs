@@ -11,7 +11,7 @@
 //! and `non_finite_samples` counts the samples that had one (the runners stop before recording
 //! such a sample, so it is 0 for every run they produce).
 
-use crate::plot::{book_figure, draw_figure, draw_tracking, PlotError};
+use crate::plot::{book_figure, draw_figure, draw_identifier, draw_tracking, PlotError};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 use shared_types::reference::Reference;
@@ -537,6 +537,10 @@ pub fn write_outputs(
     );
     match book_figure(&summary.plant) {
         Some(panels) => draw_figure(&out.plot(), &title, panels, rec.layout(), rec.plot_points())?,
+        // Table 9.3.1: x against x̂ and x̃ (nothing is tracked).
+        None if summary.controller == "discrete_identifier" => {
+            draw_identifier(&out.plot(), &title, rec.layout(), rec.plot_points())?
+        }
         None => draw_tracking(&out.plot(), &title, rec.layout(), rec.plot_points())?,
     }
     Ok(())

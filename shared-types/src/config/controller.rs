@@ -5,6 +5,10 @@
 use super::discrete::{
     DiscreteOneLayerConfig, DiscreteOneLayerPeConfig, DiscretePdConfig, DiscreteThreeLayerConfig,
 };
+use super::discrete_fb::{
+    DiscreteFbMultilayerConfig, DiscreteFbOneLayerConfig, DiscreteFbPdConfig,
+    DiscreteIdentifierConfig,
+};
 use super::plant::PlantConfig;
 use super::rled::RledBacksteppingConfig;
 use super::validate::Validator;
@@ -538,6 +542,18 @@ controller_kinds! {
     DiscreteThreeLayerPe(DiscreteThreeLayerConfig) = "discrete_three_layer_pe" on DISCRETE;
     /// Table 7.3.2.
     DiscreteThreeLayer(DiscreteThreeLayerConfig) = "discrete_three_layer" on DISCRETE;
+    /// The PD-only baseline of chapter 8 (u = v/g_nominal).
+    DiscreteFbPd(DiscreteFbPdConfig) = "discrete_fb_pd" on DISCRETE;
+    /// Table 8.3.1.
+    DiscreteFbOneLayerPe(DiscreteFbOneLayerConfig) = "discrete_fb_one_layer_pe" on DISCRETE;
+    /// Table 8.3.2.
+    DiscreteFbOneLayer(DiscreteFbOneLayerConfig) = "discrete_fb_one_layer" on DISCRETE;
+    /// Table 8.4.1.
+    DiscreteFbMultilayerPe(DiscreteFbMultilayerConfig) = "discrete_fb_multilayer_pe" on DISCRETE;
+    /// Table 8.4.2.
+    DiscreteFbMultilayer(DiscreteFbMultilayerConfig) = "discrete_fb_multilayer" on DISCRETE;
+    /// Table 9.3.1 identifier (drives the plant with its exogenous input).
+    DiscreteIdentifier(DiscreteIdentifierConfig) = "discrete_identifier" on DISCRETE;
 }
 
 impl ControllerConfig {
@@ -584,6 +600,12 @@ impl ControllerConfig {
             ControllerConfig::DiscreteOneLayer(c) => c.validate(v),
             ControllerConfig::DiscreteThreeLayerPe(c) => c.validate(v, false),
             ControllerConfig::DiscreteThreeLayer(c) => c.validate(v, true),
+            ControllerConfig::DiscreteFbPd(c) => c.validate(v),
+            ControllerConfig::DiscreteFbOneLayerPe(c) => c.validate(v, false),
+            ControllerConfig::DiscreteFbOneLayer(c) => c.validate(v, true),
+            ControllerConfig::DiscreteFbMultilayerPe(c) => c.validate(v, false),
+            ControllerConfig::DiscreteFbMultilayer(c) => c.validate(v, true),
+            ControllerConfig::DiscreteIdentifier(c) => c.validate(v),
         }
     }
 }

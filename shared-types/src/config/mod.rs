@@ -43,6 +43,7 @@
 
 mod controller;
 mod discrete;
+mod discrete_fb;
 mod parse;
 mod plant;
 mod reference;
@@ -52,6 +53,7 @@ mod validate;
 
 pub use controller::*;
 pub use discrete::*;
+pub use discrete_fb::*;
 pub use plant::*;
 pub use reference::*;
 pub use rled::*;

@@ -1,0 +1,192 @@
+//! Tables 8.3.1 (PE, δ = ρ = 0) and 8.3.2 (no PE): one-layer f- and g-nets for the
+//! chapter 8 controller ([`crate::discrete_fb`]), on one fixed random sigmoid basis
+//! φ = φ_f = φ_g = [1; σ(V0ᵀ[1, x])] (the sheet's "ch. 7 fixed 40-unit random sigmoid basis").
+//!
+//! ```text
+//! f̂ = Ŵ_fᵀφ(x(k)),   ĝ = Ŵ_gᵀφ(x(k))
+//! Ŵ_f(k+1) = Ŵ_f + α φ(k) r(k+1)        − δ ‖I − α φφᵀ‖ Ŵ_f
+//! Ŵ_g(k+1) = Ŵ_g + β φ(k) u_c(k) r(k+1) − ρ ‖I − β φφᵀ‖ Ŵ_g     if I(k) = 1,   Ŵ_g   if I(k) = 0
+//! α = ξ_f/(ζ_f + ‖φ‖²),   β = ξ_g/(ζ_g + ‖φ‖² u_c²)                             [book: 8.3.2; rec: rates]
+//! ```
+//!
+//! Initial weights **\[rec\]**: Ŵ_f(0) = 0, Ŵ_g(0) = [g_init, 0, …, 0] (the bias weight, so
+//! ĝ(x) = g_init ≥ g_low everywhere at k = 0; the sheet's 1.5).
+
+use crate::design_error::DesignError;
+use crate::discrete_fb::{FbLeakage, FbNets, NetOutputs};
+use crate::discrete_nn::{Leakage, OneLayerNet, RandomSigmoidBasis, Rate};
+use crate::discrete_switching::{project_floor, UpdateConditions};
+use nalgebra::{SVector, Vector1, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// φ(k) with f̂ and ĝ.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OneLayerEval<const NP: usize> {
+    pub phi: SVector<f64, NP>,
+    pub f_hat: f64,
+    pub g_hat: f64,
+}
+
+/// The tuned weights Ŵ_f, Ŵ_g.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OneLayerWeights<const NP: usize> {
+    pub f: OneLayerNet<NP, 1>,
+    pub g: OneLayerNet<NP, 1>,
+}
+
+/// The one-layer f- and g-nets of Tables 8.3.1/8.3.2 (`NH` hidden units, `NP = NH + 1`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OneLayerFbNets<const NH: usize, const NP: usize> {
+    /// The fixed basis (never tuned).
+    pub basis: RandomSigmoidBasis<3, NH, NP>,
+    pub weights: OneLayerWeights<NP>,
+    /// α (projection).
+    pub rate_f: Rate,
+    /// β (projection on ‖φ u_c‖²).
+    pub rate_g: Rate,
+}
+
+impl<const NH: usize, const NP: usize> OneLayerFbNets<NH, NP> {
+    /// V0 ~ U(±`v0_half_width`) from `seed`, Ŵ_f(0) = 0, ĝ(0) = `g_init`.
+    pub fn new(
+        v0_half_width: f64,
+        seed: u64,
+        g_init: f64,
+        rate_f: Rate,
+        rate_g: Rate,
+    ) -> Result<Self, DesignError> {
+        let basis = RandomSigmoidBasis::new(v0_half_width, seed)?;
+        let mut g = OneLayerNet::zero();
+        g.w[0] = g_init;
+        Ok(Self {
+            basis,
+            weights: OneLayerWeights {
+                f: OneLayerNet::zero(),
+                g,
+            },
+            rate_f,
+            rate_g,
+        })
+    }
+}
+
+/// The leakage of one net, if the table has it.
+fn leak(l: Option<&FbLeakage>, of_g: bool) -> Option<Leakage> {
+    l.map(|l| Leakage {
+        gamma: if of_g { l.rho[2] } else { l.delta[2] },
+        norm: l.norm,
+    })
+}
+
+impl<const NH: usize, const NP: usize> FbNets for OneLayerFbNets<NH, NP> {
+    type Eval = OneLayerEval<NP>;
+    type Weights = OneLayerWeights<NP>;
+
+    #[inline]
+    fn forward(&self, x: [f64; 2]) -> OneLayerEval<NP> {
+        let phi = self.basis.eval(&Vector3::new(1.0, x[0], x[1]));
+        OneLayerEval {
+            phi,
+            f_hat: self.weights.f.output(&phi)[0],
+            g_hat: self.weights.g.output(&phi)[0],
+        }
+    }
+
+    #[inline]
+    fn outputs(e: &OneLayerEval<NP>) -> NetOutputs {
+        NetOutputs {
+            f_hat: e.f_hat,
+            g_hat: e.g_hat,
+        }
+    }
+
+    #[inline]
+    fn project_g_floor(&mut self, e: &mut OneLayerEval<NP>, floor: f64) {
+        if project_floor(self.weights.g.w.as_mut_slice(), e.phi.as_slice(), floor) {
+            e.g_hat = self.weights.g.output(&e.phi)[0];
+        }
+    }
+
+    #[inline]
+    fn rates(&self, e: &OneLayerEval<NP>, u_c: f64) -> ([f64; 3], [f64; 3]) {
+        let phi_sq = e.phi.norm_squared();
+        let alpha = self.rate_f.alpha(phi_sq);
+        // ĝ = 0 exactly (u_c = ±∞) happens only with I = 0, when the g-net is not updated.
+        let beta = if u_c.is_finite() {
+            self.rate_g.alpha(phi_sq * u_c * u_c)
+        } else {
+            0.0
+        };
+        ([0.0, 0.0, alpha], [0.0, 0.0, beta])
+    }
+
+    #[inline]
+    fn conditions(
+        &self,
+        e: &OneLayerEval<NP>,
+        rates: &([f64; 3], [f64; 3]),
+        u_c: f64,
+        indicator: bool,
+        leakage: Option<&FbLeakage>,
+    ) -> (UpdateConditions, [f64; 4]) {
+        let phi_sq = e.phi.norm_squared();
+        let (alpha, beta) = (rates.0[2], rates.1[2]);
+        let (delta, rho, norm) = leakage.map_or((0.0, 0.0, Default::default()), |l| {
+            (l.delta[2], l.rho[2], l.norm)
+        });
+        let c = UpdateConditions {
+            alpha_phi_f: alpha * phi_sq,
+            beta_phi_g_uc: if indicator {
+                beta * phi_sq * u_c * u_c
+            } else {
+                0.0
+            },
+            delta_term: delta * norm.of(alpha * phi_sq, NP),
+            rho_term: if indicator {
+                rho * norm.of(beta * phi_sq, NP)
+            } else {
+                0.0
+            },
+        };
+        (c, [0.0; 4])
+    }
+
+    #[inline]
+    fn update(
+        &mut self,
+        e: &OneLayerEval<NP>,
+        rates: &([f64; 3], [f64; 3]),
+        _r_k: f64,
+        r_next: f64,
+        u_c: f64,
+        indicator: bool,
+        leakage: Option<&FbLeakage>,
+    ) {
+        self.weights.f.delta_update(
+            &e.phi,
+            &Vector1::new(r_next),
+            rates.0[2],
+            leak(leakage, false),
+        );
+        if indicator {
+            self.weights.g.delta_update(
+                &e.phi,
+                &Vector1::new(u_c * r_next),
+                rates.1[2],
+                leak(leakage, true),
+            );
+        }
+    }
+
+    fn norms(&self) -> (f64, f64) {
+        (self.weights.f.w.norm(), self.weights.g.w.norm())
+    }
+
+    fn weights(&self) -> OneLayerWeights<NP> {
+        self.weights
+    }
+
+    fn set_weights(&mut self, w: OneLayerWeights<NP>) {
+        self.weights = w;
+    }
+}
