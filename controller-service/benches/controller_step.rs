@@ -67,7 +67,7 @@ fn bench_rled(c: &mut Criterion, label: &str, name: &str) {
 /// r(k), then u(k) with the switching; Table 9.3.1: the identifier's update and prediction): one
 /// `control` of the `LoopController` at t = k on the plant state `[y, x1, x2]`.
 fn bench_discrete(c: &mut Criterion, label: &str, name: &str) {
-    use controller_service::{build_loop_controller, LoopController};
+    use controller_service::build_loop_controller;
     let mut ctrl = build_loop_controller(&scenario(name)).unwrap();
     let mut k = 0u64;
     let mut u = [0.0; 1];

@@ -23,6 +23,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OneLayerEval<const NP: usize> {
     pub phi: SVector<f64, NP>,
+    /// ‖φ‖² (used by the rates, the conditions and the floor).
+    pub phi_sq: f64,
     pub f_hat: f64,
     pub g_hat: f64,
 }
@@ -87,6 +89,7 @@ impl<const NH: usize, const NP: usize> FbNets for OneLayerFbNets<NH, NP> {
         let phi = self.basis.eval(&Vector3::new(1.0, x[0], x[1]));
         OneLayerEval {
             phi,
+            phi_sq: phi.norm_squared(),
             f_hat: self.weights.f.output(&phi)[0],
             g_hat: self.weights.g.output(&phi)[0],
         }
@@ -109,7 +112,7 @@ impl<const NH: usize, const NP: usize> FbNets for OneLayerFbNets<NH, NP> {
 
     #[inline]
     fn rates(&self, e: &OneLayerEval<NP>, u_c: f64) -> ([f64; 3], [f64; 3]) {
-        let phi_sq = e.phi.norm_squared();
+        let phi_sq = e.phi_sq;
         let alpha = self.rate_f.alpha(phi_sq);
         // ĝ = 0 exactly (u_c = ±∞) happens only with I = 0, when the g-net is not updated.
         let beta = if u_c.is_finite() {
@@ -129,7 +132,7 @@ impl<const NH: usize, const NP: usize> FbNets for OneLayerFbNets<NH, NP> {
         indicator: bool,
         leakage: Option<&FbLeakage>,
     ) -> (UpdateConditions, [f64; 4]) {
-        let phi_sq = e.phi.norm_squared();
+        let phi_sq = e.phi_sq;
         let (alpha, beta) = (rates.0[2], rates.1[2]);
         let (delta, rho, norm) = leakage.map_or((0.0, 0.0, Default::default()), |l| {
             (l.delta[2], l.rho[2], l.norm)

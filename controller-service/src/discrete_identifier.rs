@@ -29,6 +29,7 @@ use crate::discrete_loop::with_sizes;
 use crate::discrete_nn::{
     InnerLayerGains, LayerRates, LeakageNorm, Rate, ThreeLayerEval, ThreeLayerNet,
 };
+use crate::discrete_switching::not_below;
 use crate::saved_state::{self, SavedState, StateError};
 use crate::{BuildError, LoopController};
 use nalgebra::{Vector2, Vector4};
@@ -190,8 +191,9 @@ impl<const NH: usize, const NP: usize> LoopController for IdentifierLoop<NH, NP>
             d.rates[2].alpha(sq[2]),
         ];
         let fig = &mut st.figures;
-        fig.violations_alpha3 += u64::from(!(rates[2] * sq[2] < 1.0));
-        fig.violations_inner += u64::from(!(rates[0] * sq[0] < 2.0 && rates[1] * sq[1] < 2.0));
+        fig.violations_alpha3 += u64::from(not_below(rates[2] * sq[2], 1.0));
+        fig.violations_inner +=
+            u64::from(not_below(rates[0] * sq[0], 2.0) || not_below(rates[1] * sq[1], 2.0));
         let err_sq = x_tilde[0] * x_tilde[0] + x_tilde[1] * x_tilde[1];
         let x_sq = xk[0] * xk[0] + xk[1] * xk[1];
         fig.sum_err_sq += err_sq;

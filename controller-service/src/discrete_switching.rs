@@ -190,17 +190,23 @@ impl ConditionCounts {
     /// Counts the violated conditions of one update (a NaN counts as violated).
     #[inline]
     pub fn record(&mut self, c: &UpdateConditions) {
-        self.beta_phi_g_uc += u64::from(!(c.beta_phi_g_uc < 1.0));
-        self.alpha_phi_f += u64::from(!(c.alpha_phi_f < 1.0));
-        self.eta_p += u64::from(!(c.eta_plus_p() < 1.0));
+        self.beta_phi_g_uc += u64::from(not_below(c.beta_phi_g_uc, 1.0));
+        self.alpha_phi_f += u64::from(not_below(c.alpha_phi_f, 1.0));
+        self.eta_p += u64::from(not_below(c.eta_plus_p(), 1.0));
     }
 
     /// Counts one update whose inner-layer rates `alpha_phi_sq` (α_i‖φ̂_i‖², i = 1, 2 of both
     /// nets) are not all < 2.
     #[inline]
     pub fn record_inner(&mut self, alpha_phi_sq: &[f64]) {
-        self.inner_layers += u64::from(alpha_phi_sq.iter().any(|v| !(*v < 2.0)));
+        self.inner_layers += u64::from(alpha_phi_sq.iter().any(|v| not_below(*v, 2.0)));
     }
+}
+
+/// `value` violates `value < bound` (NaN violates it too).
+#[inline]
+pub fn not_below(value: f64, bound: f64) -> bool {
+    value.partial_cmp(&bound) != Some(core::cmp::Ordering::Less)
 }
 
 /// Indicator statistics kept by the controller: the fraction of samples with I = 1 after a
@@ -251,7 +257,7 @@ pub fn project_floor(w: &mut [f64], phi: &[f64], floor: f64) -> bool {
     let y: f64 = w.iter().zip(phi).map(|(a, b)| a * b).sum();
     let norm_sq: f64 = phi.iter().map(|p| p * p).sum();
     let deficit = floor - y;
-    if !(deficit > 0.0) || !(norm_sq > 0.0) {
+    if not_below(0.0, deficit) || not_below(0.0, norm_sq) {
         return false;
     }
     let step = deficit / norm_sq;
