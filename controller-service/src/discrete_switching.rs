@@ -29,6 +29,7 @@
 //! s > 0, 0 < γ < ln2/s (keeps the I = 0 blend a convex combination of u_r and u_c: with
 //! |u_c| ≤ s the factor ½e^{γ(s−|u_c|)} < ½e^{γs} < 1), g_low > 0, μ ≥ 2 for the sign type.
 
+use crate::brunovsky::SignApprox;
 use crate::design_error::{finite, positive, DesignError};
 
 /// The robustifying control u_r (module docs).
@@ -90,7 +91,9 @@ impl SwitchingDesign {
             RobustControl::CertaintyEquivalenceGLow => numerator / self.g_low,
             RobustControl::CertaintyEquivalenceFloored => numerator / g_hat.max(self.g_low),
             // |ĝ||u_c| = |−f̂ + v|: finite even at ĝ = 0.
-            RobustControl::Sign { mu } => -mu * numerator.abs() / self.g_low * signum0(r),
+            RobustControl::Sign { mu } => {
+                -mu * numerator.abs() / self.g_low * SignApprox::Sign.eval(r)
+            }
         };
         let (u, blend) = if indicator {
             let c = 0.5 * (self.gamma * (u_c.abs() - self.s)).exp();
@@ -111,18 +114,6 @@ impl SwitchingDesign {
             indicator,
             blend,
         }
-    }
-}
-
-/// sgn with sgn(0) = 0.
-#[inline]
-fn signum0(r: f64) -> f64 {
-    if r > 0.0 {
-        1.0
-    } else if r < 0.0 {
-        -1.0
-    } else {
-        0.0
     }
 }
 

@@ -267,7 +267,7 @@ pub(crate) fn rate(
     }
 }
 
-fn open_unit(v: &Validator<'_>, key: &str, x: f64) -> Result<(), ConfigError> {
+pub(crate) fn open_unit(v: &Validator<'_>, key: &str, x: f64) -> Result<(), ConfigError> {
     v.finite(key, x)?;
     if !(x > 0.0 && x < 1.0) {
         return Err(v.err(key, num(x), "must be in (0, 1)"));
@@ -275,7 +275,11 @@ fn open_unit(v: &Validator<'_>, key: &str, x: f64) -> Result<(), ConfigError> {
     Ok(())
 }
 
-fn hidden_in(v: &Validator<'_>, h: usize, compiled: &'static [usize]) -> Result<(), ConfigError> {
+pub(crate) fn hidden_in(
+    v: &Validator<'_>,
+    h: usize,
+    compiled: &'static [usize],
+) -> Result<(), ConfigError> {
     if compiled.contains(&h) {
         Ok(())
     } else {

@@ -10,7 +10,9 @@
 //! every sample with the projection rates), ξ_f + ξ_g < 1 (η < 1), 0 < δ < 1, 0 < ρ < 1,
 //! g_low > 0, s > 0, 0 < γ < ln2/s, μ ≥ 2 (sign-type u_r), ĝ(0) ≥ g_low.
 
-use super::discrete::{discrete_kv, rate, schur_lambda, LeakageNormKind, RateConfig};
+use super::discrete::{
+    discrete_kv, hidden_in, open_unit, rate, schur_lambda, LeakageNormKind, RateConfig,
+};
 use super::validate::{num, Validator};
 use crate::error::ConfigError;
 use serde::{Deserialize, Serialize};
@@ -211,26 +213,6 @@ pub struct DiscreteIdentifierConfig {
     pub input: ExogenousInputConfig,
 }
 
-fn open_unit(v: &Validator<'_>, key: &str, x: f64) -> Result<(), ConfigError> {
-    v.finite(key, x)?;
-    if !(x > 0.0 && x < 1.0) {
-        return Err(v.err(key, num(x), "must be in (0, 1)"));
-    }
-    Ok(())
-}
-
-fn hidden_in(v: &Validator<'_>, h: usize, compiled: &'static [usize]) -> Result<(), ConfigError> {
-    if compiled.contains(&h) {
-        Ok(())
-    } else {
-        Err(v.err(
-            "controller.hidden",
-            h,
-            &format!("must be one of {compiled:?} (the compiled sizes)"),
-        ))
-    }
-}
-
 /// The projection bound ξ of an output-layer rate (conditions (1), (2) of Theorem 8.3.2 need
 /// the projection: "α, β and η depend upon the trajectory" [book]).
 fn projection_xi(v: &Validator<'_>, key: &str, r: &RateConfig) -> Result<f64, ConfigError> {
@@ -256,7 +238,7 @@ impl SwitchingConfig {
             return Err(v.err(
                 "controller.switching.gamma",
                 num(self.gamma),
-                &format!("must be < ln2/s = {} (s = {})", num(limit), num(self.s)),
+                &format!("must be < ln2/s = {limit:.6} (s = {})", num(self.s)),
             ));
         }
         v.finite("controller.switching.mu", self.mu)?;
