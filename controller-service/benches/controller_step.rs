@@ -1,5 +1,5 @@
 //! One controller step (torque + weight/estimate update) for the default scenario's two-layer
-//! NN (Table 4.3.2, L = 10) and the other ch. 3–4 controllers.
+//! NN (Table 4.3.2, L = 10) and the other ch. 3–4 controllers; the chapter 7 discrete nets.
 
 use controller_service::{ArmControlLaw, ArmController, ArmSample, Vec2};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -63,7 +63,36 @@ fn bench_rled(c: &mut Criterion, label: &str, name: &str) {
     });
 }
 
+/// Chapter 7: one discrete sample — the pending update with r(k), then the net at x(k) and
+/// u(k) — through the scenario's `LoopController` (the discrete plant's state `[y, x1, x2]`).
+fn bench_discrete(c: &mut Criterion, label: &str, name: &str) {
+    let mut ctrl = controller_service::build_loop_controller(&scenario(name)).unwrap();
+    let mut k = 0u64;
+    let mut u = [0.0];
+    c.bench_function(label, |b| {
+        b.iter(|| {
+            let t = k as f64;
+            k += 1;
+            let x2 = (0.0628 * t).sin();
+            let x = [x2, (0.0628 * (t - 1.0)).sin(), x2];
+            ctrl.control(t, black_box(&x), &mut u);
+            ctrl.advance(1.0);
+            black_box(u)
+        })
+    });
+}
+
 fn benches(c: &mut Criterion) {
+    bench_discrete(
+        c,
+        "discrete_one_layer_step (ex7_2_2, 40 sigmoids)",
+        "ex7_2_2_one_layer",
+    );
+    bench_discrete(
+        c,
+        "discrete_three_layer_step (ex7_3_2, 2-20-20-1)",
+        "ex7_3_2_three_layer",
+    );
     bench_rled(
         c,
         "rled_backstepping_nn_step (ex5_4_1, 2 nets x 10)",

@@ -16,10 +16,11 @@
 //!
 //! **Hazard: hidden-layer collapse** (sheet). The inner law contracts ŷ_i toward −B_i k_v r, so
 //! with α_i‖φ̂_i‖² near its bound every hidden unit drifts to the same output (σ → ½) and the
-//! net degenerates to a bias. Choice: small fixed inner rates (the sheet's 1e-4) so that the
-//! random initial hidden layer survives; [`ThreeLayerNn::hidden_spread`] measures it and
-//! `tests/tests/discrete_ch7_claims.rs` asserts it stays above a floor (and shows that
-//! projection-sized inner rates collapse it).
+//! net degenerates to a bias. Choice (scenarios): small fixed inner rates, 1e-5 — the sheet's
+//! 1e-4 already contracts the layers within 5000 steps — and inner leakage 1e-6, so that the
+//! random initial hidden layers survive; [`ThreeLayerNn::hidden_spread`] measures it and
+//! `tests/tests/discrete_ch7_claims.rs` asserts it stays above a floor (and shows that the
+//! sheet's values and projection-sized inner rates fall below it).
 
 use crate::design_error::DesignError;
 use crate::discrete_loop::{DiscreteLaw, TrackingSample};

@@ -202,6 +202,14 @@ fn lockstep_rled_backstepping_matches_in_process_digest() {
     assert_launch_matches_simulate("ex5_4_1_rled_backstepping_nn", 50_000);
 }
 
+/// Chapter 7: the discrete plant (one map step per period) under Table 7.3.2, whose tuning
+/// runs at the start of each `control` (pending update), 5000 lockstep samples equal to
+/// `simulate` bit for bit.
+#[test]
+fn lockstep_discrete_three_layer_matches_in_process_digest() {
+    assert_launch_matches_simulate("ex7_3_2_three_layer", 5_000);
+}
+
 #[test]
 fn either_start_order_works() {
     for plant_first in [true, false] {
