@@ -1,5 +1,5 @@
 //! One controller step (torque + weight/estimate update) for the default scenario's two-layer
-//! NN (Table 4.3.2, L = 10), the other ch. 3–4 controllers and the ch. 8–9 discrete ones.
+//! NN (Table 4.3.2, L = 10) and the other ch. 3–4 controllers; the chapter 7–9 discrete nets.
 
 use controller_service::{ArmControlLaw, ArmController, ArmSample, Vec2};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -63,21 +63,21 @@ fn bench_rled(c: &mut Criterion, label: &str, name: &str) {
     });
 }
 
-/// A chapter 8 / 9 discrete controller (Tables 8.3.x, 8.4.x: the pending weight update with
-/// r(k), then u(k) with the switching; Table 9.3.1: the identifier's update and prediction): one
-/// `control` of the `LoopController` at t = k on the plant state `[y, x1, x2]`.
+/// Chapters 7–9: one discrete sample — the pending update with r(k), then the net at x(k) and
+/// u(k) (ch. 8: with the u_c/u_r switching and the ĝ floor; ch. 9: the identifier's update and
+/// prediction) — through the scenario's `LoopController` (the discrete plant's state
+/// `[y, x1, x2]`).
 fn bench_discrete(c: &mut Criterion, label: &str, name: &str) {
-    use controller_service::build_loop_controller;
-    let mut ctrl = build_loop_controller(&scenario(name)).unwrap();
+    let mut ctrl = controller_service::build_loop_controller(&scenario(name)).unwrap();
     let mut k = 0u64;
-    let mut u = [0.0; 1];
+    let mut u = [0.0];
     c.bench_function(label, |b| {
         b.iter(|| {
             let t = k as f64;
             k += 1;
-            let x1 = 0.9 * (std::f64::consts::TAU * (t - 1.0) / 100.0).sin();
-            let x2 = 0.9 * (std::f64::consts::TAU * t / 100.0).sin();
-            ctrl.control(t, black_box(&[x2, x1, x2]), &mut u);
+            let x2 = (0.0628 * t).sin();
+            let x = [x2, (0.0628 * (t - 1.0)).sin(), x2];
+            ctrl.control(t, black_box(&x), &mut u);
             ctrl.advance(1.0);
             black_box(u)
         })
@@ -85,6 +85,16 @@ fn bench_discrete(c: &mut Criterion, label: &str, name: &str) {
 }
 
 fn benches(c: &mut Criterion) {
+    bench_discrete(
+        c,
+        "discrete_one_layer_step (ex7_2_2, 40 sigmoids)",
+        "ex7_2_2_one_layer",
+    );
+    bench_discrete(
+        c,
+        "discrete_three_layer_step (ex7_3_2, 2-20-20-1)",
+        "ex7_3_2_three_layer",
+    );
     bench_discrete(
         c,
         "discrete_fb_one_layer_step (ex8_3_2, f and g nets on 40 sigmoids)",
