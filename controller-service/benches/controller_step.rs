@@ -1,5 +1,5 @@
 //! One controller step (torque + weight/estimate update) for the default scenario's two-layer
-//! NN (Table 4.3.2, L = 10) and the other ch. 3–4 controllers.
+//! NN (Table 4.3.2, L = 10) and the other ch. 3–4 controllers; the chapter 7–9 discrete nets.
 
 use controller_service::{ArmControlLaw, ArmController, ArmSample, Vec2};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -98,6 +98,27 @@ fn bench_flexible(c: &mut Criterion, label: &str, name: &str) {
     });
 }
 
+/// Chapters 7–9: one discrete sample — the pending update with r(k), then the net at x(k) and
+/// u(k) (ch. 8: with the u_c/u_r switching and the ĝ floor; ch. 9: the identifier's update and
+/// prediction) — through the scenario's `LoopController` (the discrete plant's state
+/// `[y, x1, x2]`).
+fn bench_discrete(c: &mut Criterion, label: &str, name: &str) {
+    let mut ctrl = controller_service::build_loop_controller(&scenario(name)).unwrap();
+    let mut k = 0u64;
+    let mut u = [0.0];
+    c.bench_function(label, |b| {
+        b.iter(|| {
+            let t = k as f64;
+            k += 1;
+            let x2 = (0.0628 * t).sin();
+            let x = [x2, (0.0628 * (t - 1.0)).sin(), x2];
+            ctrl.control(t, black_box(&x), &mut u);
+            ctrl.advance(1.0);
+            black_box(u)
+        })
+    });
+}
+
 fn benches(c: &mut Criterion) {
     bench_flexible(
         c,
@@ -108,6 +129,31 @@ fn benches(c: &mut Criterion) {
         c,
         "singular_perturbation_nn_no_correction_step (ex5_3_1)",
         "ex5_3_1_flexible_link_no_correction",
+    );
+    bench_discrete(
+        c,
+        "discrete_one_layer_step (ex7_2_2, 40 sigmoids)",
+        "ex7_2_2_one_layer",
+    );
+    bench_discrete(
+        c,
+        "discrete_three_layer_step (ex7_3_2, 2-20-20-1)",
+        "ex7_3_2_three_layer",
+    );
+    bench_discrete(
+        c,
+        "discrete_fb_one_layer_step (ex8_3_2, f and g nets on 40 sigmoids)",
+        "ex8_3_2_one_layer",
+    );
+    bench_discrete(
+        c,
+        "discrete_fb_multilayer_step (ex8_4_2, f and g nets 2-20-20-1)",
+        "ex8_4_2_multilayer",
+    );
+    bench_discrete(
+        c,
+        "discrete_identifier_step (ex9_3_1, 4-20-20-2)",
+        "ex9_3_1_identifier",
     );
     bench_rled(
         c,

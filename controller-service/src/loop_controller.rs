@@ -41,6 +41,11 @@ pub trait LoopController: Send {
     /// another kind, a corrupted one or one with a non-finite number is refused and leaves the
     /// controller unchanged.
     fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError>;
+    /// Whole-run figures for summary.json that are not per-sample values — e.g. counts of the
+    /// samples that violated a state-dependent design condition (Theorem 8.3.2), an
+    /// identifier's late relative error — as `(name, value)` pairs; none by default. Called
+    /// once after the run (no allocation in the controller).
+    fn run_figures(&self, _out: &mut dyn FnMut(&'static str, f64)) {}
 }
 
 /// An arm controller that evaluates its own reference q_d(t), q̇_d(t), q̈_d(t).
@@ -138,5 +143,6 @@ pub fn build_loop_controller(s: &Scenario) -> Result<Box<dyn LoopController>, Bu
         | PlantConfig::Cstr(_)
         | PlantConfig::FlexibleLink(_)
         | PlantConfig::DcMotor(_) => crate::brunovsky_loop::build(s),
+        PlantConfig::DiscreteBrunovsky(_) => crate::discrete_loop::build(s),
     }
 }

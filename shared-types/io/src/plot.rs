@@ -22,6 +22,9 @@ const COLORS: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
+/// The time axis of the discrete-time plants of chapters 7–9 (their scenarios sample at h = 1).
+const DISCRETE_TIME_LABEL: &str = "t = k h (samples at h = 1)";
+
 /// What the tracking figure of a run shows besides its data.
 #[derive(Debug, Clone, Copy)]
 pub struct TrackingFigure<'a> {
@@ -38,6 +41,7 @@ impl TrackingFigure<'static> {
             time_label: match plant_kind {
                 // Eqs. 6.3.x use the dimensionless time of the CSTR model (Fig. 6.3.9).
                 "cstr" => "t (dimensionless time)",
+                "discrete_brunovsky" => DISCRETE_TIME_LABEL,
                 _ => "t (s)",
             },
             open_loop: controller_kind == "open_loop",
@@ -307,6 +311,91 @@ pub fn draw_figure(
             ),
         };
         draw_panel(area, caption, &series, "t (s)", false).map_err(|e| wrap(&e))?;
+    }
+    root.present().map_err(|e| wrap(&e))?;
+    Ok(())
+}
+
+/// The figure of an identifier run (Table 9.3.1, controller kind `discrete_identifier`): the
+/// plant state x (solid) against the identifier's x̂ (dashed) per component, the error
+/// x̃ = x − x̂, and the exogenous input. The controller's state values are x̂1, x̂2, x̃1, x̃2, so
+/// x = x̂ + x̃ needs no other column.
+pub fn draw_identifier(
+    path: &Path,
+    title: &str,
+    layout: &Layout,
+    points: &[PlotPoint],
+) -> Result<(), PlotError> {
+    let wrap = |e: &dyn std::fmt::Display| PlotError {
+        file: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let root = BitMapBackend::new(path, (1200, 1400)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| wrap(&e))?;
+    let root = root
+        .titled(title, ("sans-serif", 26))
+        .map_err(|e| wrap(&e))?;
+    let panels = root.split_evenly((4, 1));
+    let state = |i: usize| -> Series {
+        (
+            format!("x{}", i + 1),
+            points
+                .iter()
+                .map(|p| (p.t, p.controller_state[i] + p.controller_state[i + 2]))
+                .collect(),
+            false,
+            i,
+        )
+    };
+    let estimate = |i: usize| -> Series {
+        (
+            format!("x_hat{}", i + 1),
+            points
+                .iter()
+                .map(|p| (p.t, p.controller_state[i]))
+                .collect(),
+            true,
+            i + 2,
+        )
+    };
+    let error = |i: usize| -> Series {
+        (
+            format!("x_tilde{}", i + 1),
+            points
+                .iter()
+                .map(|p| (p.t, p.controller_state[i + 2]))
+                .collect(),
+            false,
+            i,
+        )
+    };
+    let inputs: Vec<Series> = (0..layout.input_names.len())
+        .map(|i| {
+            (
+                layout.input_names[i].to_string(),
+                points.iter().map(|p| (p.t, p.u[i])).collect(),
+                false,
+                i,
+            )
+        })
+        .collect();
+    let specs = [
+        (
+            "x1 (solid) and identifier x_hat1 (dashed)",
+            vec![state(0), estimate(0)],
+        ),
+        (
+            "x2 (solid) and identifier x_hat2 (dashed)",
+            vec![state(1), estimate(1)],
+        ),
+        (
+            "identification error x_tilde = x - x_hat",
+            vec![error(0), error(1)],
+        ),
+        ("exogenous input u(k)", inputs),
+    ];
+    for (area, (caption, series)) in panels.iter().zip(specs.iter()) {
+        draw_panel(area, caption, series, DISCRETE_TIME_LABEL, false).map_err(|e| wrap(&e))?;
     }
     root.present().map_err(|e| wrap(&e))?;
     Ok(())

@@ -2,6 +2,13 @@
 //! ([`ControllerConfig::validate`]) and turned into its controller by the controller crate's
 //! `TryFrom` impls. Gains are scalars multiplying the identity.
 
+use super::discrete::{
+    DiscreteOneLayerConfig, DiscreteOneLayerPeConfig, DiscretePdConfig, DiscreteThreeLayerConfig,
+};
+use super::discrete_fb::{
+    DiscreteFbMultilayerConfig, DiscreteFbOneLayerConfig, DiscreteFbPdConfig,
+    DiscreteIdentifierConfig,
+};
 use super::plant::PlantConfig;
 use super::rled::RledBacksteppingConfig;
 use super::singular_perturbation::SingularPerturbationNnConfig;
@@ -379,6 +386,14 @@ pub enum OpenLoopSchedule {
         #[serde(default)]
         time: f64,
     },
+    /// amplitude · sin(2π t / period + phase): the exogenous input of the ch. 9 identifier
+    /// example, u(k) = sin(2πk/25) (period in units of t: samples with h = 1).
+    Sine {
+        amplitude: f64,
+        period: f64,
+        #[serde(default)]
+        phase: f64,
+    },
 }
 
 /// Input–output feedback linearization (§2.4.1): u = (−f + y_d'' + Kd ė + Kp e [+ Ki ∫e])/g,
@@ -485,6 +500,7 @@ macro_rules! controller_kinds {
 }
 
 const ARM: &[&str] = &["two_link_arm"];
+const DISCRETE: &[&str] = &["discrete_brunovsky"];
 
 controller_kinds! {
     /// Ex 3.3.1.
@@ -508,7 +524,7 @@ controller_kinds! {
     /// The ch. 4 baseline τ = Kv r.
     NoNn(NoNnConfig) = "no_nn" on ARM;
     /// Open loop (ch. 2/6 plants).
-    OpenLoop(OpenLoopConfig) = "open_loop" on &["van_der_pol", "three_state", "cstr", "flexible_link", "dc_motor"];
+    OpenLoop(OpenLoopConfig) = "open_loop" on &["van_der_pol", "three_state", "cstr", "flexible_link", "dc_motor", "discrete_brunovsky"];
     /// §2.4.1.
     FeedbackLinearization(FeedbackLinearizationConfig) = "feedback_linearization" on &["three_state", "van_der_pol"];
     /// Table 6.2.1.
@@ -519,6 +535,28 @@ controller_kinds! {
     RledBackstepping(RledBacksteppingConfig) = "rled_backstepping" on &["rled_arm"];
     /// Table 5.3.1 NN slow controller + boundary-layer correction (flexible link).
     SingularPerturbationNn(SingularPerturbationNnConfig) = "singular_perturbation_nn" on &["flexible_link"];
+    /// The PD-only discrete baseline of chapter 7.
+    DiscretePd(DiscretePdConfig) = "discrete_pd" on DISCRETE;
+    /// Table 7.2.1 (and its projection variant).
+    DiscreteOneLayerPe(DiscreteOneLayerPeConfig) = "discrete_one_layer_pe" on DISCRETE;
+    /// Table 7.2.2.
+    DiscreteOneLayer(DiscreteOneLayerConfig) = "discrete_one_layer" on DISCRETE;
+    /// Table 7.3.1.
+    DiscreteThreeLayerPe(DiscreteThreeLayerConfig) = "discrete_three_layer_pe" on DISCRETE;
+    /// Table 7.3.2.
+    DiscreteThreeLayer(DiscreteThreeLayerConfig) = "discrete_three_layer" on DISCRETE;
+    /// The PD-only baseline of chapter 8 (u = v/g_nominal).
+    DiscreteFbPd(DiscreteFbPdConfig) = "discrete_fb_pd" on DISCRETE;
+    /// Table 8.3.1.
+    DiscreteFbOneLayerPe(DiscreteFbOneLayerConfig) = "discrete_fb_one_layer_pe" on DISCRETE;
+    /// Table 8.3.2.
+    DiscreteFbOneLayer(DiscreteFbOneLayerConfig) = "discrete_fb_one_layer" on DISCRETE;
+    /// Table 8.4.1.
+    DiscreteFbMultilayerPe(DiscreteFbMultilayerConfig) = "discrete_fb_multilayer_pe" on DISCRETE;
+    /// Table 8.4.2.
+    DiscreteFbMultilayer(DiscreteFbMultilayerConfig) = "discrete_fb_multilayer" on DISCRETE;
+    /// Table 9.3.1 identifier (drives the plant with its exogenous input).
+    DiscreteIdentifier(DiscreteIdentifierConfig) = "discrete_identifier" on DISCRETE;
 }
 
 impl ControllerConfig {
@@ -561,6 +599,17 @@ impl ControllerConfig {
             ControllerConfig::NnUnknownG(c) => c.validate(v, ctx),
             ControllerConfig::RledBackstepping(c) => c.validate(v),
             ControllerConfig::SingularPerturbationNn(c) => c.validate(v),
+            ControllerConfig::DiscretePd(c) => c.validate(v),
+            ControllerConfig::DiscreteOneLayerPe(c) => c.validate(v),
+            ControllerConfig::DiscreteOneLayer(c) => c.validate(v),
+            ControllerConfig::DiscreteThreeLayerPe(c) => c.validate(v, false),
+            ControllerConfig::DiscreteThreeLayer(c) => c.validate(v, true),
+            ControllerConfig::DiscreteFbPd(c) => c.validate(v),
+            ControllerConfig::DiscreteFbOneLayerPe(c) => c.validate(v, false),
+            ControllerConfig::DiscreteFbOneLayer(c) => c.validate(v, true),
+            ControllerConfig::DiscreteFbMultilayerPe(c) => c.validate(v, false),
+            ControllerConfig::DiscreteFbMultilayer(c) => c.validate(v, true),
+            ControllerConfig::DiscreteIdentifier(c) => c.validate(v),
         }
     }
 }
@@ -748,6 +797,15 @@ impl OpenLoopConfig {
             Some(OpenLoopSchedule::Step { amplitude, time }) => {
                 v.finite("controller.schedule.amplitude", amplitude)?;
                 v.nonneg("controller.schedule.time", time)?;
+            }
+            Some(OpenLoopSchedule::Sine {
+                amplitude,
+                period,
+                phase,
+            }) => {
+                v.finite("controller.schedule.amplitude", amplitude)?;
+                v.positive("controller.schedule.period", period)?;
+                v.finite("controller.schedule.phase", phase)?;
             }
             None => {}
         }

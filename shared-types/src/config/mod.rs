@@ -44,6 +44,8 @@
 //! | `reference.start_time` (quintic) | 0 |
 
 mod controller;
+mod discrete;
+mod discrete_fb;
 mod parse;
 mod plant;
 mod reference;
@@ -53,6 +55,8 @@ mod singular_perturbation;
 mod validate;
 
 pub use controller::*;
+pub use discrete::*;
+pub use discrete_fb::*;
 pub use plant::*;
 pub use reference::*;
 pub use rled::*;
