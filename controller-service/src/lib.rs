@@ -1,7 +1,7 @@
 //! The controllers of Lewis, Jagannathan & Yeşildirek (1999) — the robot-arm controllers of
 //! chapters 3 and 4 and the nonlinear-system controllers of chapters 2 and 6 ([`brunovsky`],
 //! [`feedback_linearization`], [`nn_known_g`], [`nn_unknown_g`], [`cstr_nn`], [`open_loop`],
-//! run by [`brunovsky_loop`]; the §5.4 RLED arm's [`rled_backstepping`]) — as pure code: no I/O, no clocks, no globals, no heap allocation per step.
+//! run by [`brunovsky_loop`]; the §5.4 RLED arm's [`rled_backstepping`], Table 5.1.1's [`force_position_nn`]) — as pure code: no I/O, no clocks, no globals, no heap allocation per step.
 //!
 //! Every controller follows the sampled-data contract of `docs/semantics.md`:
 //! [`ArmControlLaw::torque`] takes the sample at t_k (measured q_k, q̇_k and the reference at
@@ -26,6 +26,7 @@ pub mod cstr_nn;
 pub mod design_error;
 pub mod feedback_linearization;
 pub mod filtered_error;
+pub mod force_position_nn;
 pub mod functional_link_nn;
 pub mod independent_joint_pd;
 pub mod loop_controller;
@@ -213,7 +214,8 @@ impl ArmController {
             | ControllerConfig::FeedbackLinearization(_)
             | ControllerConfig::NnKnownG(_)
             | ControllerConfig::NnUnknownG(_)
-            | ControllerConfig::RledBackstepping(_) => {
+            | ControllerConfig::RledBackstepping(_)
+            | ControllerConfig::ForcePositionNn(_) => {
                 return Err(BuildError::WrongPlant {
                     controller: cfg.kind(),
                     plant: "two_link_arm",

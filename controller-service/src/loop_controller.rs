@@ -114,6 +114,9 @@ pub fn build_loop_controller(s: &Scenario) -> Result<Box<dyn LoopController>, Bu
         PlantConfig::RledArm(_) => Ok(Box::new(crate::rled_backstepping::RledLoop::from_scenario(
             s,
         )?)),
+        PlantConfig::ConstrainedArm(_) => Ok(Box::new(
+            crate::force_position_nn::ForcePositionLoop::from_scenario(s)?,
+        )),
         PlantConfig::VanDerPol(_)
         | PlantConfig::ThreeState(_)
         | PlantConfig::Cstr(_)

@@ -120,8 +120,22 @@ impl<const NI: usize> TunedNet<NI> {
         gains: &RledGains,
         h: f64,
     ) {
-        let decay = gains.kappa * err.norm();
-        let (hf, hg) = (h * gains.f, h * gains.g);
+        self.tune_with(x, layer, err, (gains.f, gains.g, gains.kappa), h);
+    }
+
+    /// [`Self::tune`] with the law's gains (F = f I, G = g I, κ) given directly (Table 5.1.1
+    /// drives the same law with ε = L r).
+    #[inline]
+    pub fn tune_with(
+        &mut self,
+        x: &SVector<f64, NI>,
+        layer: &HiddenLayer,
+        err: &Vec2,
+        (f, g, kappa): (f64, f64, f64),
+        h: f64,
+    ) {
+        let decay = kappa * err.norm();
+        let (hf, hg) = (h * f, h * g);
         let mut back = Hidden::zeros();
         for j in 0..RLED_HIDDEN {
             let s = layer.sigma[j];

@@ -6,6 +6,7 @@
 //! * [`rled_arm`]: the rigid-link electrically driven arm of §5.2.3 (input: motor voltages).
 //! * [`flexible_link`], [`dc_motor`]: the §5.2 plants (flexible link, compliant drive), as
 //!   [`exposed_plant`]s (outputs first in the state the transports see).
+//! * [`constrained_arm`]: the circle-constrained arm of Ex 5.1.1 (one DOF, contact force λ).
 //! * [`closed_loop`]: the in-process runner, the reference implementation of the sampled-data
 //!   contract (docs/semantics.md).
 //! * [`recorder`] and [`plot`] (re-exported from shared-types, shared by both processes):
@@ -21,6 +22,7 @@
 
 pub mod brunovsky;
 pub mod closed_loop;
+pub mod constrained_arm;
 pub mod dc_motor;
 pub mod exposed_plant;
 pub mod flexible_link;

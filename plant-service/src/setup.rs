@@ -1,6 +1,7 @@
 //! Plant and controller of a validated scenario.
 
 use crate::brunovsky::{BrunovskyPlant, ControlledVanDerPol, Cstr, CstrPlant, ThreeStateExample};
+use crate::constrained_arm::ConstrainedArm;
 use crate::dc_motor::DcMotorPlant;
 use crate::flexible_link::FlexibleLinkPlant;
 use crate::plant::Plant;
@@ -41,6 +42,9 @@ pub fn build_plant(s: &Scenario) -> Box<dyn Plant> {
             Box::new(FlexibleLinkPlant::from_config(cfg, s.run.substeps))
         }
         PlantConfig::DcMotor(cfg) => Box::new(DcMotorPlant::from_config(cfg, s.run.substeps)),
+        PlantConfig::ConstrainedArm(cfg) => {
+            Box::new(ConstrainedArm::from_config(cfg, s.run.substeps))
+        }
     }
 }
 

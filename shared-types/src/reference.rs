@@ -56,6 +56,58 @@ impl SineChannel {
     }
 }
 
+/// Ex 5.1.1's position channel (rad): `start + amplitude (1 − cos omega t)` for
+/// t < `switch_time`, `hold` after (the book's −90° + 52.5°(1 − cos 1.26t), then 15°).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepThenHold {
+    pub start: f64,
+    pub amplitude: f64,
+    pub omega: f64,
+    pub switch_time: f64,
+    pub hold: f64,
+}
+
+impl SweepThenHold {
+    /// Derivatives 0..K at `t` (one `sin_cos`); every order from [`Self::derivative`]'s formula.
+    #[inline]
+    pub fn derivatives<const K: usize>(&self, t: f64) -> [f64; K] {
+        let mut out = [0.0; K];
+        if t >= self.switch_time {
+            if let Some(v) = out.first_mut() {
+                *v = self.hold;
+            }
+            return out;
+        }
+        let (s, c) = (self.omega * t).sin_cos();
+        for (order, v) in out.iter_mut().enumerate() {
+            *v = self.sweep(order, s, c);
+        }
+        out
+    }
+
+    /// The `order`-th derivative at `t`.
+    #[inline]
+    pub fn derivative(&self, order: usize, t: f64) -> f64 {
+        if t >= self.switch_time {
+            return if order == 0 { self.hold } else { 0.0 };
+        }
+        let (s, c) = (self.omega * t).sin_cos();
+        self.sweep(order, s, c)
+    }
+
+    #[inline]
+    fn sweep(&self, order: usize, s: f64, c: f64) -> f64 {
+        let (a, w) = (self.amplitude, self.omega);
+        match order {
+            0 => self.start + a * (1.0 - c),
+            1 => a * w * s,
+            2 => a * w * w * c,
+            3 => -a * w * w * w * s,
+            _ => -a * w * w * w * w * c,
+        }
+    }
+}
+
 /// A reference trajectory with up to [`MAX_CHANNELS`] channels.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Reference {
@@ -69,6 +121,8 @@ pub enum Reference {
         value: [f64; MAX_CHANNELS],
         len: usize,
     },
+    /// Ex 5.1.1: channel 0 the position sweep, channel 1 the constant desired force.
+    SweepAndForce { position: SweepThenHold, force: f64 },
 }
 
 impl Reference {
@@ -106,6 +160,19 @@ impl Reference {
                     len: value.len(),
                 }
             }
+            ReferenceConfig::SweepAndForce(c) => {
+                let deg = c.angle_scale();
+                Reference::SweepAndForce {
+                    position: SweepThenHold {
+                        start: c.start * deg,
+                        amplitude: c.amplitude * deg,
+                        omega: c.omega,
+                        switch_time: c.switch_time,
+                        hold: c.hold * deg,
+                    },
+                    force: c.force,
+                }
+            }
         }
     }
 
@@ -113,6 +180,7 @@ impl Reference {
     pub fn len(&self) -> usize {
         match self {
             Reference::Sinusoid { len, .. } | Reference::Constant { len, .. } => *len,
+            Reference::SweepAndForce { .. } => 2,
         }
     }
 
@@ -133,6 +201,11 @@ impl Reference {
                     0.0
                 }
             }
+            Reference::SweepAndForce { position, force } => match (channel, order) {
+                (0, _) => position.derivative(order, t),
+                (_, 0) => *force,
+                _ => 0.0,
+            },
         }
     }
 
@@ -145,6 +218,16 @@ impl Reference {
                 let mut out = [0.0; K];
                 if let Some(v) = out.first_mut() {
                     *v = value[channel];
+                }
+                out
+            }
+            Reference::SweepAndForce { position, force } => {
+                if channel == 0 {
+                    return position.derivatives(t);
+                }
+                let mut out = [0.0; K];
+                if let Some(v) = out.first_mut() {
+                    *v = *force;
                 }
                 out
             }
@@ -187,6 +270,25 @@ mod tests {
                     r.value(1, order, t).to_bits(),
                     "order {order}, t {t}"
                 );
+            }
+        }
+        let sweep = Reference::SweepAndForce {
+            position: SweepThenHold {
+                start: -1.5,
+                amplitude: 0.9,
+                omega: 1.26,
+                switch_time: 2.5,
+                hold: 0.26,
+            },
+            force: 10.0,
+        };
+        for k in 0..4000 {
+            let t = k as f64 * 1.3e-3;
+            for channel in 0..2 {
+                let d = sweep.derivatives::<{ MAX_DERIVATIVE + 1 }>(channel, t);
+                for (order, v) in d.iter().enumerate() {
+                    assert_eq!(v.to_bits(), sweep.value(channel, order, t).to_bits());
+                }
             }
         }
         let c = Reference::Constant {

@@ -2,6 +2,7 @@
 //! ([`ControllerConfig::validate`]) and turned into its controller by the controller crate's
 //! `TryFrom` impls. Gains are scalars multiplying the identity.
 
+use super::force_position::ForcePositionNnConfig;
 use super::plant::PlantConfig;
 use super::rled::RledBacksteppingConfig;
 use super::validate::Validator;
@@ -516,6 +517,8 @@ controller_kinds! {
     NnUnknownG(NnUnknownGConfig) = "nn_unknown_g" on &["van_der_pol", "cstr"];
     /// Table 5.4.1 NN backstepping / the Fig. 5.4.3 PD-only baseline (RLED arm).
     RledBackstepping(RledBacksteppingConfig) = "rled_backstepping" on &["rled_arm"];
+    /// Table 5.1.1 NN force/position control (circle-constrained arm).
+    ForcePositionNn(ForcePositionNnConfig) = "force_position_nn" on &["constrained_arm"];
 }
 
 impl ControllerConfig {
@@ -530,6 +533,9 @@ impl ControllerConfig {
         if !allowed.contains(&plant_kind) {
             let reason = if plant_kind == "rled_arm" {
                 "is not available for plant.kind = \"rled_arm\" (voltage input: use rled_backstepping)"
+                    .to_owned()
+            } else if plant_kind == "constrained_arm" {
+                "is not available for plant.kind = \"constrained_arm\" (one DOF with a contact force: use force_position_nn)"
                     .to_owned()
             } else if allowed == ARM {
                 format!(
@@ -557,6 +563,7 @@ impl ControllerConfig {
             ControllerConfig::NnKnownG(c) => c.validate(v, ctx),
             ControllerConfig::NnUnknownG(c) => c.validate(v, ctx),
             ControllerConfig::RledBackstepping(c) => c.validate(v),
+            ControllerConfig::ForcePositionNn(c) => c.validate(v),
         }
     }
 }

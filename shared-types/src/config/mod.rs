@@ -40,8 +40,13 @@
 //! | `plant.i0`, `inductance`, `resistance`, `back_emf`, `torque_constant` (RLED arm) | `[0, 0]`, 0.01 H, 1 Ω, 0.5 V·s/rad, 2 N·m/A per joint |
 //! | `controller.networks` / `torque_knowledge` / `k_r` (Table 5.4.1) | `"tuned"` / `"known"` / 4 |
 //! | `controller.torque_constant` / `voltage_limit` / `kz`, `zb` (Table 5.4.1) | the plant's / none (unlimited) / 0, 0 |
+//! | `plant.alpha`, `beta`, `eta`, `a1`, `a2`, `g` (constrained arm) | 0.8, 0.32, 0.4, 1, 0.8, 9.8 (Ex 5.1.1) |
+//! | `plant.radius` / `q0`, `dq0` / `force_output` (constrained arm) | the circle with q2 = 80° / 0, 0 / `"multiplier"` |
+//! | `reference.angle_unit` (`sweep_and_force`) | `"radian"` |
+//! | `controller.kz`, `zb` / `force_filter_gain` (Table 5.1.1) | 0, 0 / 0.05 |
 
 mod controller;
+mod force_position;
 mod parse;
 mod plant;
 mod reference;
@@ -50,6 +55,7 @@ mod run;
 mod validate;
 
 pub use controller::*;
+pub use force_position::*;
 pub use plant::*;
 pub use reference::*;
 pub use rled::*;

@@ -93,6 +93,8 @@ pub enum PlantConfig {
     FlexibleLink(FlexibleLinkConfig),
     /// The DC motor driving a load through a compliant shaft, §5.2.2 (Fig. 5.2.5).
     DcMotor(DcMotorConfig),
+    /// The circle-constrained two-link arm of Ex 5.1.1 (one DOF q1, contact force λ).
+    ConstrainedArm(super::force_position::ConstrainedArmConfig),
 }
 
 /// Input gain g(x) of the Van der Pol plant `x1' = x2`, `x2' = (1 − x1²) x2 − x1 + g(x) u`.
@@ -364,6 +366,7 @@ impl PlantConfig {
             PlantConfig::RledArm(_) => "rled_arm",
             PlantConfig::FlexibleLink(_) => "flexible_link",
             PlantConfig::DcMotor(_) => "dc_motor",
+            PlantConfig::ConstrainedArm(_) => "constrained_arm",
         }
     }
 
@@ -377,6 +380,7 @@ impl PlantConfig {
             PlantConfig::RledArm(_) => super::rled::RLED_ARM_LAYOUT,
             PlantConfig::FlexibleLink(_) => FLEXIBLE_LINK_LAYOUT,
             PlantConfig::DcMotor(_) => DC_MOTOR_LAYOUT,
+            PlantConfig::ConstrainedArm(_) => super::force_position::CONSTRAINED_ARM_LAYOUT,
         }
     }
 }
@@ -391,6 +395,7 @@ impl PlantConfig {
         "rled_arm",
         "flexible_link",
         "dc_motor",
+        "constrained_arm",
     ];
 
     /// Reads the `[plant]` table of kind `kind` from `text`.
@@ -404,6 +409,9 @@ impl PlantConfig {
             "rled_arm" => PlantConfig::RledArm(section::<Tagged<_>>(text, "plant")?.0),
             "flexible_link" => PlantConfig::FlexibleLink(section::<Tagged<_>>(text, "plant")?.0),
             "dc_motor" => PlantConfig::DcMotor(section::<Tagged<_>>(text, "plant")?.0),
+            "constrained_arm" => {
+                PlantConfig::ConstrainedArm(section::<Tagged<_>>(text, "plant")?.0)
+            }
             other => unreachable!("kind {other:?} was checked against KINDS"),
         })
     }
@@ -429,6 +437,7 @@ impl PlantConfig {
             PlantConfig::VanDerPol(p) => v.finite_arr("plant.x0", &p.x0),
             PlantConfig::ThreeState(p) => v.finite_arr("plant.x0", &p.x0),
             PlantConfig::RledArm(p) => p.validate(v),
+            PlantConfig::ConstrainedArm(p) => p.validate(v),
             PlantConfig::Cstr(p) => {
                 v.positive("plant.b", p.b)?;
                 v.positive("plant.beta", p.beta)?;

@@ -17,6 +17,44 @@ pub enum ReferenceConfig {
     },
     /// Constant set point.
     Constant { value: Vec<f64> },
+    /// Ex 5.1.1's hybrid force/position reference, two channels: the position
+    /// `start + amplitude (1 − cos omega t)` for t < `switch_time`, then `hold`; and the
+    /// constant desired force `force` (in the plant's force unit).
+    SweepAndForce(SweepAndForceConfig),
+}
+
+/// Unit of the angles of a [`ReferenceConfig::SweepAndForce`] (converted to rad when built).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AngleUnit {
+    #[default]
+    Radian,
+    /// The book prints Ex 5.1.1's trajectory in degrees.
+    Degree,
+}
+
+/// See [`ReferenceConfig::SweepAndForce`]; `omega` in rad/s, `switch_time` in s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepAndForceConfig {
+    #[serde(default)]
+    pub angle_unit: AngleUnit,
+    pub start: f64,
+    pub amplitude: f64,
+    pub omega: f64,
+    pub switch_time: f64,
+    pub hold: f64,
+    pub force: f64,
+}
+
+impl SweepAndForceConfig {
+    /// rad per unit of `angle_unit`.
+    pub fn angle_scale(&self) -> f64 {
+        match self.angle_unit {
+            AngleUnit::Radian => 1.0,
+            AngleUnit::Degree => std::f64::consts::PI / 180.0,
+        }
+    }
 }
 
 impl ReferenceConfig {
@@ -34,6 +72,10 @@ impl ReferenceConfig {
                 o - amplitude.get(i).copied().unwrap_or(0.0).abs()
             }
             ReferenceConfig::Constant { value } => value.get(i).copied().unwrap_or(0.0),
+            ReferenceConfig::SweepAndForce(c) => match i {
+                0 => c.angle_scale() * c.hold.min(c.start.min(c.start + 2.0 * c.amplitude)),
+                _ => c.force,
+            },
         }
     }
 
@@ -42,6 +84,7 @@ impl ReferenceConfig {
         match self {
             ReferenceConfig::Sinusoid { .. } => "reference.offset",
             ReferenceConfig::Constant { .. } => "reference.value",
+            ReferenceConfig::SweepAndForce(_) => "reference.start",
         }
     }
 
@@ -68,6 +111,23 @@ impl ReferenceConfig {
                 Ok(())
             }
             ReferenceConfig::Constant { value } => v.channels("reference.value", value, channels),
+            ReferenceConfig::SweepAndForce(c) => {
+                if channels != 2 {
+                    return Err(v.err(
+                        "reference.kind",
+                        "\"sweep_and_force\"",
+                        &format!(
+                            "has 2 channels (position, force); the plant has {channels} outputs"
+                        ),
+                    ));
+                }
+                v.finite("reference.start", c.start)?;
+                v.finite("reference.amplitude", c.amplitude)?;
+                v.nonneg("reference.omega", c.omega)?;
+                v.nonneg("reference.switch_time", c.switch_time)?;
+                v.finite("reference.hold", c.hold)?;
+                v.finite("reference.force", c.force)
+            }
         }
     }
 }
