@@ -104,16 +104,40 @@ pub fn simulate(
             serde_json::json!(c.max_abs_current_late),
         );
     }
-    let summary = rec
+    let mut summary = rec
         .finish(&ended, extra)
         .map_err(|source| OutputError::Io {
             path: csv.clone().unwrap_or_default(),
             source,
         })?;
+    if let shared_types::config::PlantConfig::ConstrainedArm(arm) = &scenario.plant {
+        add_force_position_figures(&mut summary, arm.force_output);
+    }
     if let Some(o) = out {
         write_outputs(o, &summary, &rec)?;
     }
     Ok(summary)
+}
+
+/// Ex 5.1.1's figures under their own keys (README "Outputs"): the late (t_k ≥ T/2) position
+/// error of q1 (rad) and force error λ_d − λ (the plant's force unit, `force_unit`), max and
+/// rms: the outputs' late statistics by name.
+fn add_force_position_figures(summary: &mut Summary, unit: shared_types::config::ForceOutput) {
+    let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(f64::NAN);
+    let figures = [
+        ("position_error_max_late", at(&summary.max_abs_error_late, 0)),
+        ("position_error_rms_late", at(&summary.rms_error_late, 0)),
+        ("force_error_max_late", at(&summary.max_abs_error_late, 1)),
+        ("force_error_rms_late", at(&summary.rms_error_late, 1)),
+    ];
+    for (key, value) in figures {
+        summary.extra.insert(key.into(), serde_json::json!(value));
+    }
+    let unit = match unit {
+        shared_types::config::ForceOutput::Multiplier => "multiplier",
+        shared_types::config::ForceOutput::NormalForce => "N",
+    };
+    summary.extra.insert("force_unit".into(), unit.into());
 }
 
 /// Applies `--duration` and `--period` overrides and re-validates; errors name the flag.

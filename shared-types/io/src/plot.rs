@@ -118,13 +118,15 @@ pub fn draw_tracking(
 pub enum FigurePanel {
     /// Outputs `indices` on one axis.
     Outputs(&'static str, &'static [usize]),
+    /// Outputs `indices` with their desired values (dashed) on one axis.
+    Tracked(&'static str, &'static [usize]),
     /// Every control input.
     Inputs(&'static str),
 }
 
 /// The panels of the book's figure for the open-loop plants whose figures are not tracking
 /// plots (§5.2: tip motion and modes, Figs. 5.2.1–5.2.3; motor and load speed, Figs. 5.2.6,
-/// 5.2.7), by plant kind; `None`: the four tracking panels of [`draw_tracking`].
+/// 5.2.7; Ex 5.1.1's position and force, Fig. 5.1.5), by plant kind; `None`: the four tracking panels of [`draw_tracking`].
 pub fn book_figure(plant_kind: &str) -> Option<&'static [FigurePanel]> {
     match plant_kind {
         "flexible_link" => Some(&[
@@ -135,6 +137,11 @@ pub fn book_figure(plant_kind: &str) -> Option<&'static [FigurePanel]> {
             FigurePanel::Outputs("first flexible mode q_f1", &[2]),
             FigurePanel::Outputs("second flexible mode q_f2", &[3]),
             FigurePanel::Inputs("hub torque tau (N m)"),
+        ]),
+        "constrained_arm" => Some(&[
+            FigurePanel::Tracked("(a) q1_d (dashed) and q1 (rad)", &[0]),
+            FigurePanel::Tracked("(b) lambda_d (dashed) and lambda", &[1]),
+            FigurePanel::Inputs("torques tau (N m)"),
         ]),
         "dc_motor" => Some(&[
             FigurePanel::Outputs(
@@ -147,8 +154,8 @@ pub fn book_figure(plant_kind: &str) -> Option<&'static [FigurePanel]> {
     }
 }
 
-/// Draws the panels of a book figure ([`book_figure`]) into `path`: the actual signals only
-/// (these runs have no tracking task).
+/// Draws the panels of a book figure ([`book_figure`]) into `path`: the actual signals, and
+/// the desired ones in [`FigurePanel::Tracked`] panels.
 pub fn draw_figure(
     path: &Path,
     title: &str,
@@ -182,6 +189,31 @@ pub fn draw_figure(
                             false,
                             colour,
                         )
+                    })
+                    .collect(),
+            ),
+            FigurePanel::Tracked(caption, indices) => (
+                caption,
+                indices
+                    .iter()
+                    .filter(|&&i| i < layout.output_names.len())
+                    .enumerate()
+                    .flat_map(|(colour, &i)| {
+                        let name = layout.output_names[i];
+                        [
+                            (
+                                format!("{name} desired"),
+                                points.iter().map(|p| (p.t, p.yd[i])).collect(),
+                                true,
+                                colour,
+                            ),
+                            (
+                                name.to_string(),
+                                points.iter().map(|p| (p.t, p.y[i])).collect(),
+                                false,
+                                colour,
+                            ),
+                        ]
                     })
                     .collect(),
             ),
