@@ -125,7 +125,10 @@ pub fn simulate(
 fn add_force_position_figures(summary: &mut Summary, unit: shared_types::config::ForceOutput) {
     let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(f64::NAN);
     let figures = [
-        ("position_error_max_late", at(&summary.max_abs_error_late, 0)),
+        (
+            "position_error_max_late",
+            at(&summary.max_abs_error_late, 0),
+        ),
         ("position_error_rms_late", at(&summary.rms_error_late, 0)),
         ("force_error_max_late", at(&summary.max_abs_error_late, 1)),
         ("force_error_rms_late", at(&summary.rms_error_late, 1)),

@@ -225,6 +225,12 @@ fn every_shipped_scenario_loads_and_completes() {
         let mut s = Scenario::load(&p).unwrap_or_else(|e| panic!("{e}"));
         s.run.duration = s.run.duration.min(1.0).max(s.run.period);
         let sum = run(&s);
+        if s.name == "ex5_1_1_force_position_naive" {
+            // shipped to show the sampled force loop's hazard (force_position_claims.rs)
+            assert!(sum.ended.starts_with("diverged"), "{}", sum.ended);
+            n += 1;
+            continue;
+        }
         assert_eq!(sum.ended, "completed", "{}", p.display());
         assert!(
             sum.rms_error.iter().all(|e| e.is_finite()),

@@ -202,6 +202,13 @@ fn lockstep_rled_backstepping_matches_in_process_digest() {
     assert_launch_matches_simulate("ex5_4_1_rled_backstepping_nn", 50_000);
 }
 
+/// Ex 5.1.1: the constrained arm (state [q1, λ, q̇1], input τ: inside the message layout)
+/// under Table 5.1.1, 5000 lockstep periods, equal to `simulate` bit for bit.
+#[test]
+fn lockstep_force_position_matches_in_process_digest() {
+    assert_launch_matches_simulate("ex5_1_1_force_position", 5_000);
+}
+
 #[test]
 fn either_start_order_works() {
     for plant_first in [true, false] {

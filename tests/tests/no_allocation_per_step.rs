@@ -64,17 +64,24 @@ fn closed_loop_steps_do_not_allocate() {
         let mut ctrl = plant_service::setup::build_controller(&s).unwrap();
         let mut sum = 0.0;
         let before = ALLOCATIONS.load(Ordering::SeqCst);
-        plant_service::closed_loop::run_in_process(
+        let mut at_last_sample = before;
+        let end = plant_service::closed_loop::run_in_process(
             plant.as_mut(),
             ctrl.as_mut(),
             s.run.period,
             500,
             |v| {
                 sum += v.u[0];
+                at_last_sample = ALLOCATIONS.load(Ordering::SeqCst);
                 std::ops::ControlFlow::Continue(())
             },
         );
-        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        // A run that diverges by design (ex5_1_1_force_position_naive) names its non-finite
+        // signal once, after its last sample: count its steps up to that sample.
+        let after = match end {
+            plant_service::closed_loop::LoopEnd::Diverged(_) => at_last_sample,
+            _ => ALLOCATIONS.load(Ordering::SeqCst),
+        };
         assert!(sum.is_finite());
         assert_eq!(
             after - before,
