@@ -2,7 +2,6 @@
 //! sub-step as the scenario, then λ from the held torque).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use plant_service::Plant;
 use shared_types::Scenario;
 use std::path::Path;
 

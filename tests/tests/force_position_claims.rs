@@ -271,3 +271,53 @@ fn plant_state_round_trip_continues_bit_for_bit() {
     }
     assert_eq!(a.state(), b.state());
 }
+
+/// Bad Ex 5.1.1 configurations are refused naming their key: a circle the elbow cannot reach
+/// with sin q2 ≠ 0, a filter gain outside (0, 1], a non-positive-definite M, a one-channel
+/// reference, and a ch. 4 controller on the constrained arm.
+#[test]
+fn bad_constrained_arm_configurations_name_their_key() {
+    let text = std::fs::read_to_string(tests::scenario_path("ex5_1_1_force_position")).unwrap();
+    let refused = |from: &str, to: &str, key: &str| {
+        assert!(text.contains(from), "{from}");
+        let bad = text.replacen(from, to, 1);
+        let e = Scenario::from_toml_str(&bad, std::path::Path::new("bad.toml"), "bad")
+            .expect_err(to)
+            .to_string();
+        assert!(e.contains(key), "{to}: {e}");
+    };
+    refused("dq0 = 0.0", "dq0 = 0.0\nradius = 1.8", "plant.radius");
+    refused("dq0 = 0.0", "dq0 = 0.0\nradius = 0.2", "plant.radius");
+    refused(
+        "force_filter_gain = 0.05",
+        "force_filter_gain = 1.5",
+        "controller.force_filter_gain",
+    );
+    refused(
+        "force_filter_gain = 0.05",
+        "force_filter_gain = 0.0",
+        "controller.force_filter_gain",
+    );
+    refused("eta = 0.4", "eta = 0.6", "plant.eta");
+    refused(
+        "kind = \"sweep_and_force\"",
+        "kind = \"sweep_and_force\"\nextra = 1",
+        "extra",
+    );
+    let head = &text[..text.find("[controller]").unwrap()];
+    let arm_law = format!("{head}[controller]\nkind = \"no_nn\"\nkv = 1.0\nlambda = 1.0\n");
+    let e = Scenario::from_toml_str(&arm_law, std::path::Path::new("bad.toml"), "bad")
+        .expect_err("ch. 4 law on the constrained arm")
+        .to_string();
+    assert!(
+        e.contains("controller.kind") && e.contains("force_position_nn"),
+        "{e}"
+    );
+    let one_channel = "[run]\nperiod = 0.001\nduration = 1.0\n[plant]\nkind = \"van_der_pol\"\n\
+        [reference]\nkind = \"sweep_and_force\"\nstart = 0.0\namplitude = 1.0\nomega = 1.0\n\
+        switch_time = 1.0\nhold = 0.0\nforce = 1.0\n[controller]\nkind = \"open_loop\"\n";
+    let e = Scenario::from_toml_str(one_channel, std::path::Path::new("bad.toml"), "bad")
+        .expect_err("two channels on a one-output plant")
+        .to_string();
+    assert!(e.contains("reference.kind"), "{e}");
+}

@@ -143,7 +143,7 @@ impl ConstrainedArmConfig {
         // The circle must cut the elbow's reach strictly inside: sin q2 = 0 would make J = 0
         // and the contact force undetermined.
         let c2 = self.elbow_cosine();
-        if !(c2.abs() < 1.0 - 1e-9) {
+        if c2.is_nan() || c2.abs() >= 1.0 - 1e-9 {
             return Err(v.err(
                 "plant.radius",
                 self.circle_radius(),
