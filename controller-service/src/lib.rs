@@ -1,9 +1,10 @@
 //! The controllers of Lewis, Jagannathan & Yeşildirek (1999) — the robot-arm controllers of
 //! chapters 3 and 4 and the nonlinear-system controllers of chapters 2 and 6 ([`brunovsky`],
 //! [`feedback_linearization`], [`nn_known_g`], [`nn_unknown_g`], [`cstr_nn`], [`open_loop`],
-//! run by [`brunovsky_loop`]; the §5.4 RLED arm's [`rled_backstepping`]; the discrete-time
-//! controllers of chapter 7, [`discrete_pd`], [`discrete_one_layer`], [`discrete_three_layer`]
-//! on the blocks of [`discrete_nn`], run by [`discrete_loop`]) — as pure code: no I/O, no clocks, no globals, no heap allocation per step.
+//! run by [`brunovsky_loop`]; the §5.4 RLED arm's [`rled_backstepping`]; Table 5.1.1's
+//! [`force_position_nn`]; the discrete-time controllers of chapter 7, [`discrete_pd`],
+//! [`discrete_one_layer`], [`discrete_three_layer`] on the blocks of [`discrete_nn`], run by
+//! [`discrete_loop`]) — as pure code: no I/O, no clocks, no globals, no heap allocation per step.
 //!
 //! Every controller follows the sampled-data contract of `docs/semantics.md`:
 //! [`ArmControlLaw::torque`] takes the sample at t_k (measured q_k, q̇_k and the reference at
@@ -38,6 +39,7 @@ pub mod discrete_switching;
 pub mod discrete_three_layer;
 pub mod feedback_linearization;
 pub mod filtered_error;
+pub mod force_position_nn;
 pub mod functional_link_nn;
 pub mod independent_joint_pd;
 pub mod loop_controller;
@@ -238,7 +240,8 @@ impl ArmController {
             | ControllerConfig::DiscreteFbOneLayer(_)
             | ControllerConfig::DiscreteFbMultilayerPe(_)
             | ControllerConfig::DiscreteFbMultilayer(_)
-            | ControllerConfig::DiscreteIdentifier(_) => {
+            | ControllerConfig::DiscreteIdentifier(_)
+            | ControllerConfig::ForcePositionNn(_) => {
                 return Err(BuildError::WrongPlant {
                     controller: cfg.kind(),
                     plant: "two_link_arm",

@@ -138,6 +138,9 @@ pub fn build_loop_controller(s: &Scenario) -> Result<Box<dyn LoopController>, Bu
                 crate::singular_perturbation_nn::SingularPerturbationLoop::from_scenario(s)?,
             ))
         }
+        PlantConfig::ConstrainedArm(_) => Ok(Box::new(
+            crate::force_position_nn::ForcePositionLoop::from_scenario(s)?,
+        )),
         PlantConfig::VanDerPol(_)
         | PlantConfig::ThreeState(_)
         | PlantConfig::Cstr(_)

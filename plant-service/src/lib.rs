@@ -7,6 +7,7 @@
 //! * [`flexible_link`], [`dc_motor`]: the §5.2 plants (flexible link, compliant drive), as
 //!   [`exposed_plant`]s (outputs first in the state the transports see).
 //! * [`discrete_brunovsky`]: the discrete-time plant of chapters 7–9 (one map step per period).
+//! * [`constrained_arm`]: the circle-constrained arm of Ex 5.1.1 (one DOF, contact force λ).
 //! * [`closed_loop`]: the in-process runner, the reference implementation of the sampled-data
 //!   contract (docs/semantics.md).
 //! * [`recorder`] and [`plot`] (re-exported from shared-types, shared by both processes):
@@ -22,6 +23,7 @@
 
 pub mod brunovsky;
 pub mod closed_loop;
+pub mod constrained_arm;
 pub mod dc_motor;
 pub mod discrete_brunovsky;
 pub mod exposed_plant;

@@ -1,6 +1,7 @@
 //! Plant and controller of a validated scenario.
 
 use crate::brunovsky::{BrunovskyPlant, ControlledVanDerPol, Cstr, CstrPlant, ThreeStateExample};
+use crate::constrained_arm::ConstrainedArm;
 use crate::dc_motor::DcMotorPlant;
 use crate::flexible_link::FlexibleLinkPlant;
 use crate::plant::Plant;
@@ -43,6 +44,9 @@ pub fn build_plant(s: &Scenario) -> Box<dyn Plant> {
         PlantConfig::DcMotor(cfg) => Box::new(DcMotorPlant::from_config(cfg, s.run.substeps)),
         PlantConfig::DiscreteBrunovsky(cfg) => {
             Box::new(crate::discrete_brunovsky::DiscreteBrunovskyPlant::from_config(cfg))
+        }
+        PlantConfig::ConstrainedArm(cfg) => {
+            Box::new(ConstrainedArm::from_config(cfg, s.run.substeps))
         }
     }
 }

@@ -9,6 +9,7 @@ use super::discrete_fb::{
     DiscreteFbMultilayerConfig, DiscreteFbOneLayerConfig, DiscreteFbPdConfig,
     DiscreteIdentifierConfig,
 };
+use super::force_position::ForcePositionNnConfig;
 use super::plant::PlantConfig;
 use super::rled::RledBacksteppingConfig;
 use super::singular_perturbation::SingularPerturbationNnConfig;
@@ -557,6 +558,8 @@ controller_kinds! {
     DiscreteFbMultilayer(DiscreteFbMultilayerConfig) = "discrete_fb_multilayer" on DISCRETE;
     /// Table 9.3.1 identifier (drives the plant with its exogenous input).
     DiscreteIdentifier(DiscreteIdentifierConfig) = "discrete_identifier" on DISCRETE;
+    /// Table 5.1.1 NN force/position control (circle-constrained arm).
+    ForcePositionNn(ForcePositionNnConfig) = "force_position_nn" on &["constrained_arm"];
 }
 
 impl ControllerConfig {
@@ -571,6 +574,9 @@ impl ControllerConfig {
         if !allowed.contains(&plant_kind) {
             let reason = if plant_kind == "rled_arm" {
                 "is not available for plant.kind = \"rled_arm\" (voltage input: use rled_backstepping)"
+                    .to_owned()
+            } else if plant_kind == "constrained_arm" {
+                "is not available for plant.kind = \"constrained_arm\" (one DOF with a contact force: use force_position_nn)"
                     .to_owned()
             } else if allowed == ARM {
                 format!(
@@ -610,6 +616,7 @@ impl ControllerConfig {
             ControllerConfig::DiscreteFbMultilayerPe(c) => c.validate(v, false),
             ControllerConfig::DiscreteFbMultilayer(c) => c.validate(v, true),
             ControllerConfig::DiscreteIdentifier(c) => c.validate(v),
+            ControllerConfig::ForcePositionNn(c) => c.validate(v),
         }
     }
 }

@@ -42,10 +42,15 @@
 //! | `controller.torque_constant` / `voltage_limit` / `kz`, `zb` (Table 5.4.1) | the plant's / none (unlimited) / 0, 0 |
 //! | `controller.correction` / `fast_poles` / `kz`, `zb` (Table 5.3.1) | `"boundary_layer"` / `[[-4, 6.928], [-9, 15.588]]` / 0, 0 |
 //! | `reference.start_time` (quintic) | 0 |
+//! | `plant.alpha`, `beta`, `eta`, `a1`, `a2`, `g` (constrained arm) | 0.8, 0.32, 0.4, 1, 0.8, 9.8 (Ex 5.1.1) |
+//! | `plant.radius` / `q0`, `dq0` / `force_output` (constrained arm) | the circle with q2 = 80° / 0, 0 / `"multiplier"` |
+//! | `reference.angle_unit` (`sweep_and_force`) | `"radian"` |
+//! | `controller.kz`, `zb` / `force_filter_gain` (Table 5.1.1) | 0, 0 / 0.05 |
 
 mod controller;
 mod discrete;
 mod discrete_fb;
+mod force_position;
 mod parse;
 mod plant;
 mod reference;
@@ -57,6 +62,7 @@ mod validate;
 pub use controller::*;
 pub use discrete::*;
 pub use discrete_fb::*;
+pub use force_position::*;
 pub use plant::*;
 pub use reference::*;
 pub use rled::*;

@@ -95,6 +95,8 @@ pub enum PlantConfig {
     DcMotor(DcMotorConfig),
     /// The discrete-time Brunovsky plant of §7.1.3 (chapters 7–9): one step per period.
     DiscreteBrunovsky(super::discrete::DiscreteBrunovskyConfig),
+    /// The circle-constrained two-link arm of Ex 5.1.1 (one DOF q1, contact force λ).
+    ConstrainedArm(super::force_position::ConstrainedArmConfig),
 }
 
 /// Input gain g(x) of the Van der Pol plant `x1' = x2`, `x2' = (1 − x1²) x2 − x1 + g(x) u`.
@@ -367,6 +369,7 @@ impl PlantConfig {
             PlantConfig::FlexibleLink(_) => "flexible_link",
             PlantConfig::DcMotor(_) => "dc_motor",
             PlantConfig::DiscreteBrunovsky(_) => "discrete_brunovsky",
+            PlantConfig::ConstrainedArm(_) => "constrained_arm",
         }
     }
 
@@ -381,6 +384,7 @@ impl PlantConfig {
             PlantConfig::FlexibleLink(_) => FLEXIBLE_LINK_LAYOUT,
             PlantConfig::DcMotor(_) => DC_MOTOR_LAYOUT,
             PlantConfig::DiscreteBrunovsky(_) => super::discrete::DISCRETE_BRUNOVSKY_LAYOUT,
+            PlantConfig::ConstrainedArm(_) => super::force_position::CONSTRAINED_ARM_LAYOUT,
         }
     }
 }
@@ -396,6 +400,7 @@ impl PlantConfig {
         "flexible_link",
         "dc_motor",
         "discrete_brunovsky",
+        "constrained_arm",
     ];
 
     /// Reads the `[plant]` table of kind `kind` from `text`.
@@ -411,6 +416,9 @@ impl PlantConfig {
             "dc_motor" => PlantConfig::DcMotor(section::<Tagged<_>>(text, "plant")?.0),
             "discrete_brunovsky" => {
                 PlantConfig::DiscreteBrunovsky(section::<Tagged<_>>(text, "plant")?.0)
+            }
+            "constrained_arm" => {
+                PlantConfig::ConstrainedArm(section::<Tagged<_>>(text, "plant")?.0)
             }
             other => unreachable!("kind {other:?} was checked against KINDS"),
         })
@@ -437,6 +445,7 @@ impl PlantConfig {
             PlantConfig::VanDerPol(p) => v.finite_arr("plant.x0", &p.x0),
             PlantConfig::ThreeState(p) => v.finite_arr("plant.x0", &p.x0),
             PlantConfig::RledArm(p) => p.validate(v),
+            PlantConfig::ConstrainedArm(p) => p.validate(v),
             PlantConfig::Cstr(p) => {
                 v.positive("plant.b", p.b)?;
                 v.positive("plant.beta", p.beta)?;
