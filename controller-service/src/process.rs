@@ -49,9 +49,11 @@ pub struct ControllerCli {
     /// Override the scenario's run.period (must match the plant's; e.g. 1ms, 0.001).
     #[arg(long, allow_negative_numbers = true, value_parser = shared_io::cli::parse_time)]
     pub period: Option<f64>,
-    /// Transport: iceoryx2, uds or udp (must match the plant's).
+    /// Transport: iceoryx2, zenoh, uds or udp (must match the plant's).
     #[arg(long, default_value = "iceoryx2")]
     pub transport: TransportKind,
+    #[command(flatten)]
+    pub zenoh: shared_io::zenoh_link::ZenohArgs,
     /// Pin this process to a core.
     #[arg(long)]
     pub pin_core: Option<usize>,
@@ -131,6 +133,7 @@ pub fn run(cli: ControllerCli) -> ExitCode {
         out,
         connect_timeout: cli.connect_timeout,
         peer_timeout: cli.peer_timeout,
+        zenoh: cli.zenoh,
     };
     match run_controller(&scenario, &opts) {
         Ok(report) => {

@@ -39,6 +39,8 @@ pub struct ControllerOptions {
     pub connect_timeout: Duration,
     /// How long the plant may stay silent (beyond two periods) before the controller gives up.
     pub peer_timeout: Duration,
+    /// Endpoints and security of `--transport zenoh`.
+    pub zenoh: shared_io::zenoh_link::ZenohArgs,
 }
 
 /// How the controller's run ended.
@@ -117,6 +119,16 @@ pub fn run_controller(
             };
             control_over(&link, scenario, opts, rt)
         }
+        TransportKind::Zenoh => {
+            let link = shared_io::zenoh_link::ZenohLink::<CommandMsg, StateMsg>::open(
+                &opts.zenoh,
+                &opts.run_id,
+                shared_io::ipc::Role::Controller,
+                opts.wait,
+                shared_io::zenoh_link::DEFAULT_LEASE,
+            )?;
+            control_over(&link, scenario, opts, rt)
+        }
         kind => {
             let link =
                 SocketLink::<CommandMsg, StateMsg>::open(kind, &opts.run_id, false, opts.wait)?;
@@ -160,6 +172,9 @@ fn control_over(
             })
         }
         _ => {
+            if let Some(refused) = ep.refusal() {
+                return Err(refused.into());
+            }
             return Ok(ControllerReport {
                 end: ControllerEnd::PeerLost(format!(
                     "no plant connected to run {} over {} within {:.1} s",
@@ -169,7 +184,7 @@ fn control_over(
                 )),
                 summary: None,
                 answered: 0,
-            })
+            });
         }
     }
 

@@ -45,6 +45,21 @@ enum Command {
     /// binary with it, so the controller is always built from the same sources as the plant.
     #[command(hide = true)]
     Controller(controller_service::process::ControllerCli),
+    /// Makes a CA and the plant's and controller's certificates for `--transport zenoh` with
+    /// tls/ endpoints (mutual TLS): copy the folder to both machines, pass it as --tls-dir.
+    Certs(CertsArgs),
+}
+
+#[derive(Args, Debug)]
+struct CertsArgs {
+    /// Folder to write ca.pem, ca-key.pem, plant.pem, plant-key.pem, controller.pem and
+    /// controller-key.pem to (keys mode 0600).
+    #[arg(long)]
+    out: PathBuf,
+    /// A DNS name or IP address the peers reach each other by (repeatable; the certificates
+    /// are valid for these). localhost, 127.0.0.1 and ::1 are always included.
+    #[arg(long = "host", value_name = "NAME_OR_IP")]
+    hosts: Vec<String>,
 }
 
 #[derive(Args, Debug)]
@@ -97,10 +112,13 @@ struct ServeArgs {
     /// Realtime steps excluded from the latency statistics.
     #[arg(long, default_value_t = 100)]
     warmup_steps: u64,
-    /// Transport: iceoryx2 (shared memory), or the measured baselines uds (Unix datagram
-    /// sockets) and udp (loopback). Both sides must use the same.
+    /// Transport: iceoryx2 (shared memory), zenoh (two hosts: TCP or mutual TLS), or the
+    /// measured baselines uds (Unix datagram sockets) and udp (loopback). Both sides must use
+    /// the same.
     #[arg(long, default_value = "iceoryx2")]
     transport: TransportKind,
+    #[command(flatten)]
+    zenoh: shared_io::zenoh_link::ZenohArgs,
     /// Pin this process to a core (launch: the plant to core N, the controller to core N+1).
     #[arg(long)]
     pin_core: Option<usize>,
@@ -134,6 +152,36 @@ fn main() -> ExitCode {
             // Spawned by `launch`: end with the parent even if it is killed with SIGKILL.
             shared_io::rt::exit_with_parent(PARENT_PID_ENV);
             controller_service::process::run(args)
+        }
+        Command::Certs(args) => run_certs(args),
+    }
+}
+
+fn run_certs(args: CertsArgs) -> ExitCode {
+    let mut hosts: Vec<String> = ["localhost", "127.0.0.1", "::1"]
+        .iter()
+        .map(|h| h.to_string())
+        .collect();
+    for h in args.hosts {
+        if !hosts.contains(&h) {
+            hosts.push(h);
+        }
+    }
+    match shared_io::zenoh_link::write_certificates(&args.out, &hosts) {
+        Ok(files) => {
+            println!(
+                "CA {} (keep {} private), plant {} + key, controller {} + key; valid for {}",
+                files.ca.display(),
+                files.ca_key.display(),
+                files.plant.0.display(),
+                files.controller.0.display(),
+                hosts.join(", ")
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
         }
     }
 }
@@ -335,6 +383,7 @@ fn run_serve(args: ServeArgs, launch: bool) -> ExitCode {
         connect_timeout: args.connect_timeout,
         peer_timeout,
         warmup_steps: args.warmup_steps,
+        zenoh: args.zenoh.clone(),
     };
     let mut child = None;
     if launch {
@@ -413,6 +462,11 @@ fn spawn_controller(
         .arg(scenario)
         .args(["--run-id", run_id, "--wait", args.wait.name()])
         .args(["--transport", args.transport.name()])
+        .args(if args.transport == TransportKind::Zenoh {
+            args.zenoh.for_launched_controller(run_id)
+        } else {
+            Vec::new()
+        })
         .arg("--out")
         .arg(out)
         .arg("--connect-timeout")

@@ -54,6 +54,8 @@ pub struct ServeOptions {
     pub peer_timeout: Duration,
     /// Realtime steps at the start excluded from the latency statistics.
     pub warmup_steps: u64,
+    /// Endpoints and security of `--transport zenoh`.
+    pub zenoh: shared_io::zenoh_link::ZenohArgs,
 }
 
 /// How a served run ended.
@@ -222,6 +224,16 @@ pub fn serve(scenario: &Scenario, opts: &ServeOptions) -> Result<ServeReport, Se
             };
             serve_over(&link, scenario, opts, rt)
         }
+        TransportKind::Zenoh => {
+            let link = shared_io::zenoh_link::ZenohLink::<StateMsg, CommandMsg>::open(
+                &opts.zenoh,
+                &opts.run_id,
+                shared_io::ipc::Role::Plant,
+                opts.wait,
+                shared_io::zenoh_link::DEFAULT_LEASE,
+            )?;
+            serve_over(&link, scenario, opts, rt)
+        }
         kind => {
             let link =
                 SocketLink::<StateMsg, CommandMsg>::open(kind, &opts.run_id, true, opts.wait)?;
@@ -293,12 +305,15 @@ fn serve_over(
             end
         }
         WaitOutcome::Interrupted => ServeEnd::Interrupted,
-        _ => ServeEnd::PeerLost(format!(
-            "no controller connected to run {} over {} within {:.1} s",
-            opts.run_id,
-            opts.transport.name(),
-            opts.connect_timeout.as_secs_f64()
-        )),
+        _ => match link.refusal() {
+            Some(refused) => return Err(refused.into()),
+            None => ServeEnd::PeerLost(format!(
+                "no controller connected to run {} over {} within {:.1} s",
+                opts.run_id,
+                opts.transport.name(),
+                opts.connect_timeout.as_secs_f64()
+            )),
+        },
     };
 
     // Tell the controller how it ended (it exits on END; on ABORT it reports the reason).
@@ -601,7 +616,7 @@ fn lost(msg: String) -> ServeEnd {
 }
 
 /// Waits until `deadline` in the way the wait strategy allows; returns the lateness (ns).
-fn wait_until(deadline: Instant, wait: WaitStrategy) -> u64 {
+pub fn wait_until(deadline: Instant, wait: WaitStrategy) -> u64 {
     loop {
         let now = Instant::now();
         if now >= deadline {

@@ -119,6 +119,45 @@ pub fn run(cfg: &Config, out: &Path, run_id: &str) -> Result<Value, String> {
     }))
 }
 
+/// Runs the bare floor of `cfg`'s transport (`transport-floor`: a ping-pong of the same
+/// messages with the same wait strategy and period, no plant, no controller); returns its
+/// `floors` entry of report.json.
+pub fn run_floor(cfg: &Config, out: &Path, run_id: &str) -> Result<Value, String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let json_path = out.join("floor.json");
+    let mut cmd = Command::new(crate::binary("transport-floor"));
+    cmd.args(["--transport", &cfg.transport, "--wait", &cfg.wait])
+        .args(["--run-id", run_id])
+        .arg("--period")
+        .arg(format!("{}", cfg.period_s))
+        .arg("--duration")
+        .arg(format!("{}", cfg.duration_s))
+        .arg("--warmup")
+        .arg(format!("{}", cfg.warmup_steps))
+        .arg("--out")
+        .arg(&json_path)
+        .env("RUST_LOG", "warn");
+    if cfg.pin {
+        cmd.arg("--pin");
+    }
+    let result = cmd
+        .output()
+        .map_err(|e| format!("cannot run transport-floor: {e}"))?;
+    if !result.status.success() {
+        return Err(format!(
+            "{} floor: transport-floor failed: {}",
+            cfg.label(),
+            String::from_utf8_lossy(&result.stderr)
+        ));
+    }
+    let text =
+        std::fs::read_to_string(&json_path).map_err(|e| format!("{}: {e}", json_path.display()))?;
+    let mut v: Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", json_path.display()))?;
+    v["label"] = json!(format!("{}-floor", cfg.label()));
+    Ok(v)
+}
+
 /// How often this machine stops a busy thread: spins for `seconds` reading the clock and
 /// records every gap between two reads longer than 100 µs. On a shared VM these stalls (vCPU
 /// steal, host scheduling) bound what any transport can achieve.

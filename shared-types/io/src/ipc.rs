@@ -126,6 +126,10 @@ pub enum IpcError {
     OpenInterrupted { service: String, detail: String },
     #[error("socket transport failed to {what}: {detail}")]
     Socket { what: String, detail: String },
+    #[error("zenoh failed to {what}: {detail}")]
+    Zenoh { what: String, detail: String },
+    #[error("zenoh endpoint {endpoint:?} refused: {why}")]
+    BadEndpoint { endpoint: String, why: String },
 }
 
 fn iox(what: impl Into<String>, e: impl Debug) -> IpcError {

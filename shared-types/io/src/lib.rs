@@ -7,6 +7,7 @@
 //! * [`transport`]: the [`transport::Link`] trait over iceoryx2 and the socket baselines.
 //! * [`rt`]: real-time settings (CPU pinning, SCHED_FIFO, mlockall).
 //! * [`recorder`] and [`plot`]: trajectory.csv, summary.json, the digest, tracking.png.
+//! * [`zenoh_link`]: zenoh between two hosts (TCP or mutual TLS), its certificates.
 //! * [`cli`]: what both binaries' command lines share.
 
 pub mod cli;
@@ -17,3 +18,4 @@ pub mod recorder;
 pub mod rt;
 pub mod stale;
 pub mod transport;
+pub mod zenoh_link;

@@ -28,6 +28,8 @@ pub enum TransportKind {
     Uds,
     /// UDP on 127.0.0.1 (baseline).
     Udp,
+    /// zenoh peers over TCP or mutual TLS: the two-host transport ([`crate::zenoh_link`]).
+    Zenoh,
 }
 
 impl TransportKind {
@@ -36,6 +38,7 @@ impl TransportKind {
             TransportKind::Iceoryx2 => "iceoryx2",
             TransportKind::Uds => "uds",
             TransportKind::Udp => "udp",
+            TransportKind::Zenoh => "zenoh",
         }
     }
 }
@@ -47,8 +50,9 @@ impl std::str::FromStr for TransportKind {
             "iceoryx2" => Ok(TransportKind::Iceoryx2),
             "uds" => Ok(TransportKind::Uds),
             "udp" => Ok(TransportKind::Udp),
+            "zenoh" => Ok(TransportKind::Zenoh),
             other => Err(format!(
-                "unknown transport {other:?} (expected iceoryx2, uds or udp)"
+                "unknown transport {other:?} (expected iceoryx2, uds, udp or zenoh)"
             )),
         }
     }
@@ -76,7 +80,13 @@ pub trait Link<Tx, Rx> {
             TransportKind::Iceoryx2 => "dead iceoryx2 node detected",
             TransportKind::Uds => "its Unix socket refuses messages",
             TransportKind::Udp => "its UDP port is unreachable",
+            TransportKind::Zenoh => "its zenoh liveliness token is gone",
         }
+    }
+    /// Why the peer refused this process (zenoh: the run id already has a process of our
+    /// role); checked when [`Link::wait_for_peer`] did not connect.
+    fn refusal(&self) -> Option<IpcError> {
+        None
     }
 }
 

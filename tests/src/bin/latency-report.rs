@@ -1,14 +1,15 @@
 //! Latency and jitter of the plant↔controller loop, measured the way real-time engineers do:
 //! real processes in realtime mode, hdrhistogram percentiles, iceoryx2 against Unix-socket and
-//! UDP baselines in the same run with the same messages.
+//! UDP baselines and zenoh (loopback TCP) in the same run with the same messages, each next to
+//! its transport's bare floor (a ping-pong of the same messages, no controller: `transport-floor`).
 //!
 //! `cargo run --release -p tests --bin latency-report -- [--period 1ms,100us] [--duration 10s]
-//!  [--wait spin,spin-yield,event] [--transport iceoryx2,uds,udp] [--warmup 200] [--pin]
+//!  [--wait spin,spin-yield,event] [--transport iceoryx2,uds,udp,zenoh] [--warmup 200] [--pin]
 //!  [--rt-priority 80] [--mlock] [--out DIR]`
 
 use serde_json::json;
 use std::path::PathBuf;
-use tests::latency::{draw_cdf, machine, rtt_samples, run, table, Config};
+use tests::latency::{draw_cdf, machine, rtt_samples, run, run_floor, table, Config};
 
 /// A positive time (`1ms`, `100us`, `10s`, plain seconds), the syntax of every binary.
 fn parse_time(s: &str) -> Result<f64, String> {
@@ -35,7 +36,7 @@ struct Cli {
     wait: Vec<String>,
     /// Transports, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "iceoryx2,uds,udp",
-          value_parser = ["iceoryx2", "uds", "udp"])]
+          value_parser = ["iceoryx2", "uds", "udp", "zenoh"])]
     transport: Vec<String>,
     /// Steps at the start excluded from the statistics (fewer than the steps of a run).
     #[arg(long, default_value_t = 200)]
@@ -79,6 +80,7 @@ fn main() {
         }
     }
     let mut configs = Vec::new();
+    let mut floors = Vec::new();
     for &period in &periods {
         for wait in &waits {
             for transport in &transports {
@@ -100,6 +102,17 @@ fn main() {
                     std::process::id(),
                     cfg.label().replace('.', "_")
                 );
+                eprintln!(
+                    "measuring the bare floor of {} for {duration} s ...",
+                    cfg.label()
+                );
+                match run_floor(&cfg, &dir.join("floor"), &format!("{run_id}-floor")) {
+                    Ok(f) => floors.push(f),
+                    Err(e) => {
+                        eprintln!("warning: {e}");
+                        floors.push(json!({ "label": format!("{}-floor", cfg.label()), "transport": cfg.transport, "wait": cfg.wait, "period_s": period, "error": e }));
+                    }
+                }
                 match run(&cfg, &dir, &run_id) {
                     Ok(entry) => {
                         let png = out.join(format!("{}.png", cfg.label()));
@@ -145,6 +158,36 @@ fn main() {
             }
         }
     }
+    // Each loop over its own transport's floor (same wait, same period): what the plant, the
+    // controller and the recording add to the bare exchange.
+    let mut overheads = Vec::new();
+    for c in &configs {
+        let Some(f) = floors.iter().find(|f| {
+            f["transport"] == c["transport"]
+                && f["wait"] == c["wait"]
+                && f["period_s"] == c["period_s"]
+                && f.get("error").is_none()
+        }) else {
+            continue;
+        };
+        let ratio = |q: &str| {
+            let (l, b) = (
+                c["rtt_ns"][q].as_f64().unwrap_or(0.0),
+                f["rtt_ns"][q].as_f64().unwrap_or(0.0),
+            );
+            if b > 0.0 {
+                json!(l / b)
+            } else {
+                serde_json::Value::Null
+            }
+        };
+        overheads.push(json!({
+            "transport": c["transport"], "wait": c["wait"], "period_s": c["period_s"],
+            "loop_p50_ns": c["rtt_ns"]["p50"], "floor_p50_ns": f["rtt_ns"]["p50"],
+            "loop_p99_ns": c["rtt_ns"]["p99"], "floor_p99_ns": f["rtt_ns"]["p99"],
+            "p50_over_floor": ratio("p50"), "p99_over_floor": ratio("p99"),
+        }));
+    }
     eprintln!("probing how often this machine stalls a busy thread (5 s) ...");
     let stalls = tests::latency::stall_probe(5.0);
     let mut machine = machine();
@@ -154,6 +197,8 @@ fn main() {
         "command": std::env::args().collect::<Vec<_>>().join(" "),
         "duration_s": duration,
         "configs": configs,
+        "floors": floors,
+        "overheads": overheads,
         "ratios": ratios,
     });
     std::fs::create_dir_all(&out).unwrap_or_else(|e| fail(format!("{}: {e}", out.display())));
@@ -161,6 +206,33 @@ fn main() {
     std::fs::write(&path, serde_json::to_string_pretty(&report).unwrap() + "\n")
         .unwrap_or_else(|e| fail(format!("{}: {e}", path.display())));
     print!("{}", table(report["configs"].as_array().unwrap()));
+    println!("bare floors (ping-pong of the same messages, same wait and period, no controller):");
+    for f in report["floors"].as_array().unwrap() {
+        match f.get("error").and_then(|e| e.as_str()) {
+            Some(e) => println!(
+                "  {:<34} failed: {}",
+                f["label"].as_str().unwrap_or("?"),
+                e.lines().next().unwrap_or("")
+            ),
+            None => println!(
+                "  {:<34} rtt p50 {:>8.1}µs  p99 {:>8.1}µs  missed {}",
+                f["label"].as_str().unwrap_or("?"),
+                f["rtt_ns"]["p50"].as_f64().unwrap_or(0.0) / 1e3,
+                f["rtt_ns"]["p99"].as_f64().unwrap_or(0.0) / 1e3,
+                f["missed_deadlines"]
+            ),
+        }
+    }
+    for o in report["overheads"].as_array().unwrap() {
+        println!(
+            "{} loop / its floor ({}, {} s): p50 {:.2}x, p99 {:.2}x",
+            o["transport"].as_str().unwrap_or("?"),
+            o["wait"].as_str().unwrap_or("?"),
+            o["period_s"],
+            o["p50_over_floor"].as_f64().unwrap_or(f64::NAN),
+            o["p99_over_floor"].as_f64().unwrap_or(f64::NAN)
+        );
+    }
     for r in report["ratios"].as_array().unwrap() {
         println!(
             "{} p50 / iceoryx2 p50 ({}, {} s): {:.1}x",

@@ -1,0 +1,665 @@
+//! The plant and the controller as real processes over zenoh (issue 12): lockstep equal to
+//! `simulate` on loopback, peer loss by liveliness, one controller per run id, mutual TLS.
+//!
+//! Every test has its own run id and its own TCP ports, so the tests run in parallel.
+
+use serde_json::Value;
+use std::path::Path;
+use std::process::{Child, Command, ExitStatus, Output, Stdio};
+use std::time::{Duration, Instant};
+use tests::{binary, load_scenario, scenario_path, temp_dir};
+
+fn run_id(tag: &str) -> String {
+    format!("z-{tag}-{}", std::process::id())
+}
+
+/// A loopback port free right now (the OS picks it; the test binds it again at once).
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// `plant-service <subcommand> <scenario> --transport zenoh --run-id <id> --out <out> <extra…>`.
+fn plant(subcommand: &str, id: &str, scenario: &str, out: &Path, extra: &[&str]) -> Command {
+    let mut c = Command::new(binary("plant-service"));
+    c.args([subcommand, "--transport", "zenoh", "--run-id", id])
+        .args(extra)
+        .arg(scenario_path(scenario))
+        .arg("--out")
+        .arg(out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    c
+}
+
+/// `controller-service <scenario> --transport zenoh --run-id <id> --out <out> <extra…>`.
+fn controller(id: &str, scenario: &str, out: &Path, extra: &[&str]) -> Command {
+    let mut c = Command::new(binary("controller-service"));
+    c.arg(scenario_path(scenario))
+        .args(["--transport", "zenoh", "--run-id", id])
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    c
+}
+
+fn summary(dir: &Path) -> Value {
+    let text = std::fs::read_to_string(dir.join("summary.json"))
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.join("summary.json").display()));
+    serde_json::from_str(&text).unwrap()
+}
+
+/// Waits for `child` to exit within `limit`; kills it and panics otherwise.
+fn wait_within(child: &mut Child, limit: Duration, what: &str) -> (ExitStatus, Duration) {
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return (status, start.elapsed());
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what} did not exit within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+fn stderr_of(child: Child) -> String {
+    let out: Output = child.wait_with_output().unwrap();
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Waits until the plant's trajectory.csv in `dir` holds `bytes` (the run is under way).
+fn wait_until_recording(dir: &Path, bytes: u64, child: &mut Child) {
+    let start = Instant::now();
+    while std::fs::metadata(dir.join("trajectory.csv")).map_or(0, |m| m.len()) < bytes {
+        if let Some(s) = child.try_wait().unwrap() {
+            panic!("the plant exited ({s}) before recording: {}", {
+                let mut e = String::new();
+                use std::io::Read;
+                child.stderr.take().unwrap().read_to_string(&mut e).ok();
+                e
+            });
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "the run never got under way"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// `launch` of scenario `name` over zenoh on loopback TCP: both sides' digests equal
+/// `simulate`'s, `steps` steps, nothing rejected, no sequence gap.
+fn assert_launch_over_zenoh_matches_simulate(name: &str, steps: u64) {
+    let out = temp_dir(&format!("zenoh-lockstep-{name}"));
+    let id = run_id(&format!("ls-{name}"));
+    let listen = format!("tcp/127.0.0.1:{}", free_port());
+    let result = plant(
+        "launch",
+        &id,
+        name,
+        &out,
+        &["--listen", &listen, "--peer-timeout", "5"],
+    )
+    .output()
+    .unwrap();
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let expected = plant_service::simulate::simulate(&load_scenario(name), None, |_| {})
+        .unwrap()
+        .trajectory_digest;
+    let plant_side = summary(&out);
+    let ctrl_side = summary(&out.join("controller"));
+    assert_eq!(plant_side["transport"], "zenoh");
+    assert_eq!(plant_side["ended"], "completed");
+    assert_eq!(
+        plant_side["trajectory_digest"],
+        expected.as_str(),
+        "{name}: plant"
+    );
+    assert_eq!(
+        ctrl_side["trajectory_digest"],
+        expected.as_str(),
+        "{name}: controller"
+    );
+    assert_eq!(plant_side["steps"], steps);
+    assert_eq!(plant_side["rejected_messages"], 0);
+    assert_eq!(ctrl_side["seq_gaps"], 0);
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn lockstep_over_zenoh_matches_simulate_ex4_3_1() {
+    assert_launch_over_zenoh_matches_simulate("ex4_3_1_two_layer_nn", 10_000);
+}
+
+#[test]
+fn lockstep_over_zenoh_matches_simulate_ex6_3_1() {
+    assert_launch_over_zenoh_matches_simulate("ex6_3_1_van_der_pol", 20_000);
+}
+
+/// A plant `serve` listening on `endpoint` and its controller connecting to it.
+fn start_pair(
+    id: &str,
+    name: &str,
+    out: &Path,
+    endpoint: &str,
+    plant_extra: &[&str],
+    ctrl_extra: &[&str],
+) -> (Child, Child) {
+    let p = plant(
+        "serve",
+        id,
+        name,
+        out,
+        &[&["--listen", endpoint], plant_extra].concat(),
+    )
+    .spawn()
+    .unwrap();
+    let c = controller(
+        id,
+        name,
+        &out.join("controller"),
+        &[&["--connect", endpoint], ctrl_extra].concat(),
+    )
+    .spawn()
+    .unwrap();
+    (p, c)
+}
+
+fn kill_one_side(kill_plant: bool) {
+    let tag = if kill_plant {
+        "kill-plant"
+    } else {
+        "kill-ctrl"
+    };
+    let out = temp_dir(&format!("zenoh-{tag}"));
+    let id = run_id(tag);
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let name = "ex4_3_1_two_layer_nn";
+    let (mut p, mut c) = start_pair(
+        &id,
+        name,
+        &out,
+        &ep,
+        &["--duration", "3600", "--peer-timeout", "5"],
+        &["--peer-timeout", "5"],
+    );
+    wait_until_recording(&out, 1 << 16, &mut p);
+    let (victim, mut survivor, survivor_out) = if kill_plant {
+        (&mut p, c, out.join("controller"))
+    } else {
+        (&mut c, p, out.clone())
+    };
+    victim.kill().unwrap(); // SIGKILL: the kernel closes its TCP connection
+    victim.wait().unwrap();
+    let (status, took) = wait_within(&mut survivor, Duration::from_secs(10), "survivor");
+    let err = stderr_of(survivor);
+    assert!(!status.success(), "survivor must exit non-zero: {err}");
+    // Well under the 5 s silence timeout: the liveliness token went with the connection.
+    assert!(
+        took < Duration::from_secs(2),
+        "survivor noticed after {took:?}"
+    );
+    let who = if kill_plant { "plant" } else { "controller" };
+    assert!(
+        err.contains(&format!("the {who} process died")) && err.contains("zenoh liveliness"),
+        "survivor must name the cause: {err}"
+    );
+    let s = summary(&survivor_out);
+    assert!(
+        s["ended"].as_str().unwrap().contains("died"),
+        "{}",
+        s["ended"]
+    );
+    assert!(s["samples"].as_u64().unwrap() > 100);
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn killed_controller_is_noticed_over_zenoh() {
+    kill_one_side(false);
+}
+
+#[test]
+fn killed_plant_is_noticed_over_zenoh() {
+    kill_one_side(true);
+}
+
+#[test]
+fn second_controller_on_a_run_id_is_refused_over_zenoh() {
+    let id = run_id("second");
+    let out = temp_dir("zenoh-second");
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let name = "ex4_3_1_two_layer_nn";
+    let (mut p, c) = start_pair(
+        &id,
+        name,
+        &out,
+        &ep,
+        &["--duration", "3600", "--peer-timeout", "5"],
+        &["--peer-timeout", "5"],
+    );
+    wait_until_recording(&out, 1 << 16, &mut p);
+    let second = controller(
+        &id,
+        name,
+        &out.join("second"),
+        &["--connect", &ep, "--connect-timeout", "5"],
+    )
+    .output()
+    .unwrap();
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(second.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!("run id {id} already has a controller")),
+        "{err}"
+    );
+    assert!(err.contains(&format!("controller-{}-", c.id())), "{err}");
+    // The first pair is unaffected and ends cleanly on SIGINT.
+    // SAFETY: sends SIGINT to our own child process.
+    unsafe { libc::kill(p.id() as i32, libc::SIGINT) };
+    let (status, _) = wait_within(&mut p, Duration::from_secs(10), "first plant");
+    assert_eq!(status.code(), Some(130), "{}", stderr_of(p));
+    let mut c = c;
+    wait_within(&mut c, Duration::from_secs(10), "first controller");
+    assert_eq!(summary(&out)["seq_gaps"], 0);
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn plaintext_to_a_non_loopback_endpoint_needs_insecure() {
+    let out = temp_dir("zenoh-plaintext");
+    let r = plant(
+        "serve",
+        &run_id("plain"),
+        "ex4_no_nn",
+        &out,
+        &["--listen", "tcp/0.0.0.0:1", "--connect-timeout", "1"],
+    )
+    .output()
+    .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("plaintext tcp/ is only allowed on loopback"),
+        "{err}"
+    );
+    assert!(err.contains("--insecure"), "{err}");
+    let r = plant(
+        "serve",
+        &run_id("tls-no-dir"),
+        "ex4_no_nn",
+        &out,
+        &["--listen", "tls/127.0.0.1:1", "--connect-timeout", "1"],
+    )
+    .output()
+    .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("--tls-dir"), "{err}");
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// `plant-service certs --out <dir>`.
+fn make_certs(dir: &Path) {
+    let r = Command::new(binary("plant-service"))
+        .args(["certs", "--out"])
+        .arg(dir)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+}
+
+#[test]
+fn mutual_tls_run_completes_and_a_wrong_certificate_is_refused() {
+    let out = temp_dir("zenoh-tls");
+    let (good, other) = (out.join("certs"), out.join("other-ca"));
+    make_certs(&good);
+    make_certs(&other);
+    let name = "ex4_3_1_two_layer_nn";
+    let id = run_id("tls");
+    let ep = format!("tls/localhost:{}", free_port());
+    let tls = good.display().to_string();
+    let (p, c) = start_pair(
+        &id,
+        name,
+        &out.join("ok"),
+        &ep,
+        &["--tls-dir", &tls, "--duration", "1"],
+        &["--tls-dir", &tls],
+    );
+    let (mut p, mut c) = (p, c);
+    let (ps, _) = wait_within(&mut p, Duration::from_secs(30), "TLS plant");
+    let (cs, _) = wait_within(&mut c, Duration::from_secs(30), "TLS controller");
+    assert!(
+        ps.success() && cs.success(),
+        "{} / {}",
+        stderr_of(p),
+        stderr_of(c)
+    );
+    assert_eq!(summary(&out.join("ok"))["ended"], "completed");
+
+    // A controller whose certificate another CA signed: the TLS handshake fails on both sides,
+    // the plant never sees a controller, and both name the certificate problem.
+    let id = run_id("tls-wrong");
+    let ep = format!("tls/localhost:{}", free_port());
+    let wrong = other.display().to_string();
+    let (mut p, mut c) = start_pair(
+        &id,
+        name,
+        &out.join("wrong"),
+        &ep,
+        &["--tls-dir", &tls, "--connect-timeout", "2"],
+        &["--tls-dir", &wrong, "--connect-timeout", "2"],
+    );
+    let (ps, _) = wait_within(&mut p, Duration::from_secs(20), "plant");
+    let (cs, _) = wait_within(&mut c, Duration::from_secs(20), "controller");
+    let (perr, cerr) = (stderr_of(p), stderr_of(c));
+    assert_eq!(ps.code(), Some(1), "{perr}");
+    assert_eq!(cs.code(), Some(1), "{cerr}");
+    assert!(perr.contains("no controller connected"), "{perr}");
+    assert!(
+        cerr.to_lowercase().contains("certificate"),
+        "the controller must name the certificate problem: {cerr}"
+    );
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn a_peer_without_credentials_cannot_connect_or_publish_a_command() {
+    use zenoh::Wait;
+    let out = temp_dir("zenoh-nocred");
+    let certs = out.join("certs");
+    make_certs(&certs);
+    let id = run_id("nocred");
+    let port = free_port();
+    let mut p = plant(
+        "serve",
+        &id,
+        "ex4_3_1_two_layer_nn",
+        &out.join("plant"),
+        &[
+            "--listen",
+            &format!("tls/localhost:{port}"),
+            "--tls-dir",
+            &certs.display().to_string(),
+            "--connect-timeout",
+            "3",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    // Two intruders: plaintext TCP to the TLS port, and TLS trusting the CA but without a
+    // client certificate. Each declares a controller token and publishes a command.
+    let sessions: Vec<zenoh::Session> = [
+        format!(r#"{{ mode: "peer", scouting: {{ multicast: {{ enabled: false }} }}, listen: {{ endpoints: [] }}, connect: {{ endpoints: ["tcp/127.0.0.1:{port}"], timeout_ms: -1, exit_on_failure: false }} }}"#),
+        format!(r#"{{ mode: "peer", scouting: {{ multicast: {{ enabled: false }} }}, listen: {{ endpoints: [] }}, connect: {{ endpoints: ["tls/localhost:{port}"], timeout_ms: -1, exit_on_failure: false }}, transport: {{ link: {{ tls: {{ root_ca_certificate: "{}" }} }} }} }}"#, certs.join("ca.pem").display()),
+    ]
+    .iter()
+    .map(|c| zenoh::open(zenoh::Config::from_json5(c).unwrap()).wait().unwrap())
+    .collect();
+    let command = bytemuck::bytes_of(&shared_io::messages::CommandMsg::default()).to_vec();
+    let started = Instant::now();
+    let mut tokens = Vec::new();
+    for (i, s) in sessions.iter().enumerate() {
+        tokens.push(
+            s.liveliness()
+                .declare_token(format!("nncontrol/{id}/alive/controller/intruder-{i}"))
+                .wait()
+                .unwrap(),
+        );
+    }
+    while started.elapsed() < Duration::from_secs(2) {
+        for s in &sessions {
+            s.put(format!("nncontrol/{id}/command"), command.clone())
+                .attachment("nncontrol.CommandMsg.v2")
+                .wait()
+                .unwrap();
+            assert_eq!(
+                s.info().peers_zid().wait().count(),
+                0,
+                "a peer without credentials got a session with the plant"
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let (status, _) = wait_within(&mut p, Duration::from_secs(20), "plant");
+    let err = stderr_of(p);
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(err.contains("no controller connected"), "{err}");
+    drop(tokens);
+    for s in sessions {
+        s.close().wait().ok();
+    }
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// Two network namespaces joined by a veth pair (10.<a>.<b>.1 ↔ 10.<a>.<b>.2), removed on drop
+/// even when the test fails. `None` (with the reason) where namespaces cannot be made (not
+/// root, no `ip`, a container without CAP_SYS_ADMIN).
+struct NetnsPair {
+    names: [String; 2],
+    veth: [String; 2],
+    addrs: [String; 2],
+}
+
+fn ip(args: &[&str]) -> Result<(), String> {
+    let out = Command::new("ip")
+        .args(args)
+        .output()
+        .map_err(|e| format!("cannot run ip: {e}"))?;
+    if out.status.success() {
+        Ok(())
+    } else {
+        Err(format!(
+            "ip {}: {}",
+            args.join(" "),
+            String::from_utf8_lossy(&out.stderr).trim()
+        ))
+    }
+}
+
+impl NetnsPair {
+    fn new(tag: u8) -> Result<Self, String> {
+        let pid = std::process::id();
+        let names = [format!("nnz{pid}{tag}a"), format!("nnz{pid}{tag}b")];
+        let veth = [
+            format!("vz{}{tag}a", pid % 100_000),
+            format!("vz{}{tag}b", pid % 100_000),
+        ];
+        let subnet = format!(
+            "10.{}.{}",
+            100 + (pid % 100),
+            tag as u32 * 10 + (pid / 100) % 10
+        );
+        let addrs = [format!("{subnet}.1"), format!("{subnet}.2")];
+        let pair = NetnsPair { names, veth, addrs };
+        ip(&["netns", "add", &pair.names[0]])?;
+        ip(&["netns", "add", &pair.names[1]])?;
+        ip(&[
+            "link",
+            "add",
+            &pair.veth[0],
+            "type",
+            "veth",
+            "peer",
+            "name",
+            &pair.veth[1],
+        ])?;
+        for i in 0..2 {
+            let (ns, dev) = (&pair.names[i], &pair.veth[i]);
+            ip(&["link", "set", dev, "netns", ns])?;
+            ip(&[
+                "-n",
+                ns,
+                "addr",
+                "add",
+                &format!("{}/24", pair.addrs[i]),
+                "dev",
+                dev,
+            ])?;
+            ip(&["-n", ns, "link", "set", dev, "up"])?;
+            ip(&["-n", ns, "link", "set", "lo", "up"])?;
+        }
+        Ok(pair)
+    }
+
+    /// `cmd` run inside namespace `i` (`ip netns exec` execs it: the child is the process).
+    fn exec(&self, i: usize, cmd: &Command) -> Command {
+        let mut c = Command::new("ip");
+        c.args(["netns", "exec", &self.names[i]])
+            .arg(cmd.get_program())
+            .args(cmd.get_args())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped());
+        c
+    }
+}
+
+impl Drop for NetnsPair {
+    fn drop(&mut self) {
+        // Deleting a namespace deletes the veth end inside it (and so the pair).
+        for ns in &self.names {
+            let _ = ip(&["netns", "del", ns]);
+        }
+    }
+}
+
+/// The pair, or a printed reason to skip.
+fn netns_or_skip(tag: u8, test: &str) -> Option<NetnsPair> {
+    match NetnsPair::new(tag) {
+        Ok(p) => Some(p),
+        Err(e) => {
+            println!("SKIPPED {test}: network namespaces unavailable here ({e})");
+            None
+        }
+    }
+}
+
+/// Plant in namespace 0 listening on tls/<addr0>:7447, controller in namespace 1 connecting.
+fn netns_pair_run(
+    pair: &NetnsPair,
+    id: &str,
+    out: &Path,
+    plant_extra: &[&str],
+    ctrl_extra: &[&str],
+) -> (Child, Child) {
+    let certs = out.join("certs");
+    let r = Command::new(binary("plant-service"))
+        .args(["certs", "--out"])
+        .arg(&certs)
+        .args(["--host", &pair.addrs[0], "--host", &pair.addrs[1]])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let name = "ex4_3_1_two_layer_nn";
+    let tls = certs.display().to_string();
+    let ep = format!("tls/{}:7447", pair.addrs[0]);
+    let p = pair
+        .exec(
+            0,
+            &plant(
+                "serve",
+                id,
+                name,
+                out,
+                &[&["--listen", &ep, "--tls-dir", &tls], plant_extra].concat(),
+            ),
+        )
+        .spawn()
+        .unwrap();
+    let c = pair
+        .exec(
+            1,
+            &controller(
+                id,
+                name,
+                &out.join("controller"),
+                &[&["--connect", &ep, "--tls-dir", &tls], ctrl_extra].concat(),
+            ),
+        )
+        .spawn()
+        .unwrap();
+    (p, c)
+}
+
+#[test]
+fn lockstep_across_two_network_namespaces_matches_simulate() {
+    let Some(pair) = netns_or_skip(1, "lockstep_across_two_network_namespaces") else {
+        return;
+    };
+    let out = temp_dir("zenoh-netns-digest");
+    let id = run_id("netns");
+    let (mut p, mut c) = netns_pair_run(&pair, &id, &out, &["--peer-timeout", "5"], &[]);
+    let (ps, _) = wait_within(&mut p, Duration::from_secs(60), "plant");
+    let (cs, _) = wait_within(&mut c, Duration::from_secs(60), "controller");
+    assert!(
+        ps.success() && cs.success(),
+        "{} / {}",
+        stderr_of(p),
+        stderr_of(c)
+    );
+    let expected =
+        plant_service::simulate::simulate(&load_scenario("ex4_3_1_two_layer_nn"), None, |_| {})
+            .unwrap()
+            .trajectory_digest;
+    assert_eq!(summary(&out)["trajectory_digest"], expected.as_str());
+    assert_eq!(
+        summary(&out.join("controller"))["trajectory_digest"],
+        expected.as_str()
+    );
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn a_cut_link_between_namespaces_is_noticed_within_the_peer_timeout() {
+    let Some(pair) = netns_or_skip(2, "a_cut_link_between_namespaces") else {
+        return;
+    };
+    let out = temp_dir("zenoh-netns-cut");
+    let id = run_id("netns-cut");
+    let (mut p, mut c) = netns_pair_run(
+        &pair,
+        &id,
+        &out,
+        &["--duration", "3600", "--peer-timeout", "1"],
+        &["--peer-timeout", "1"],
+    );
+    wait_until_recording(&out, 1 << 16, &mut p);
+    ip(&["-n", &pair.names[1], "link", "set", &pair.veth[1], "down"]).unwrap();
+    let (ps, took_p) = wait_within(&mut p, Duration::from_secs(10), "plant after the cut");
+    let (cs, took_c) = wait_within(&mut c, Duration::from_secs(10), "controller after the cut");
+    let (perr, cerr) = (stderr_of(p), stderr_of(c));
+    assert_eq!(ps.code(), Some(1), "{perr}");
+    assert_eq!(cs.code(), Some(1), "{cerr}");
+    // The 1 s silence timeout (or the 1 s zenoh lease, whichever first), plus slack for a
+    // loaded machine.
+    assert!(
+        took_p < Duration::from_secs(3),
+        "plant noticed after {took_p:?}: {perr}"
+    );
+    assert!(
+        took_c < Duration::from_secs(3),
+        "controller noticed after {took_c:?}: {cerr}"
+    );
+    assert!(perr.contains("applying the safe torque"), "{perr}");
+    let s = summary(&out);
+    assert!(
+        s["ended"].as_str().unwrap().contains("controller"),
+        "{}",
+        s["ended"]
+    );
+    assert!(out.join("controller").join("summary.json").exists());
+    std::fs::remove_dir_all(&out).ok();
+}
