@@ -366,13 +366,15 @@ fn mutual_tls_run_completes_and_a_wrong_certificate_is_refused() {
     let (ps, _) = wait_within(&mut p, Duration::from_secs(20), "plant");
     let (cs, _) = wait_within(&mut c, Duration::from_secs(20), "controller");
     let (perr, cerr) = (stderr_of(p), stderr_of(c));
-    assert_eq!(ps.code(), Some(1), "{perr}");
-    assert_eq!(cs.code(), Some(1), "{cerr}");
-    assert!(perr.contains("no controller connected"), "{perr}");
+    // Exit 2 (bad input) with zenoh's reason, not a bare connect timeout.
+    assert_eq!(cs.code(), Some(2), "{cerr}");
     assert!(
-        cerr.to_lowercase().contains("certificate"),
+        cerr.contains("TLS refused: ") && cerr.contains("invalid peer certificate"),
         "the controller must name the certificate problem: {cerr}"
     );
+    assert_eq!(ps.code(), Some(2), "{perr}");
+    assert!(perr.contains("TLS refused: "), "{perr}");
+    assert!(!perr.contains("open file limit"), "{perr}");
     std::fs::remove_dir_all(&out).ok();
 }
 
@@ -436,8 +438,10 @@ fn a_peer_without_credentials_cannot_connect_or_publish_a_command() {
     }
     let (status, _) = wait_within(&mut p, Duration::from_secs(20), "plant");
     let err = stderr_of(p);
-    assert_eq!(status.code(), Some(1), "{err}");
-    assert!(err.contains("no controller connected"), "{err}");
+    // Never connected: it ends on its connect timeout, naming the refused TLS handshakes.
+    assert_eq!(status.code(), Some(2), "{err}");
+    assert!(err.contains("TLS refused: "), "{err}");
+    assert!(!err.contains("controller connected"), "{err}");
     drop(tokens);
     for s in sessions {
         s.close().wait().ok();
@@ -661,5 +665,49 @@ fn a_cut_link_between_namespaces_is_noticed_within_the_peer_timeout() {
         s["ended"]
     );
     assert!(out.join("controller").join("summary.json").exists());
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn realtime_at_1khz_over_zenoh_completes_with_missed_deadlines_counted() {
+    let out = temp_dir("zenoh-realtime");
+    let id = run_id("rt");
+    let listen = format!("tcp/127.0.0.1:{}", free_port());
+    let r = plant(
+        "launch",
+        &id,
+        "ex4_3_1_two_layer_nn",
+        &out,
+        &[
+            "--listen",
+            &listen,
+            "--mode",
+            "realtime",
+            "--period",
+            "1ms",
+            "--duration",
+            "2",
+            "--peer-timeout",
+            "2",
+        ],
+    )
+    .output()
+    .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    let s = summary(&out);
+    assert_eq!(s["transport"], "zenoh");
+    assert_eq!(s["mode"], "realtime");
+    let missed = s["missed_deadlines"]
+        .as_u64()
+        .expect("missed_deadlines counted");
+    let measured = s["latency"]["rtt_ns"]["count"].as_u64().unwrap();
+    // Every step after the 100 warm-up steps is either measured or missed.
+    assert_eq!(measured + missed, 2000 + 1 - 100, "{s}");
+    assert!(
+        measured > 1000,
+        "only {measured} of 1901 steps answered in time"
+    );
+    assert!(out.join("latency.csv").exists());
     std::fs::remove_dir_all(&out).ok();
 }

@@ -57,14 +57,29 @@ pub fn parse_seconds(s: &str) -> Result<std::time::Duration, String> {
     }
 }
 
-/// tracing to stderr, filtered by RUST_LOG (default `info`).
+/// tracing to stderr, filtered by RUST_LOG (default `info`, zenoh's own chatter at warn), plus
+/// the capture of zenoh's TLS link failures ([`crate::zenoh_link::LinkErrorCapture`]).
 pub fn init_logging() {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .with_target(false)
+    use tracing_subscriber::layer::SubscriberExt;
+    use tracing_subscriber::util::SubscriberInitExt;
+    use tracing_subscriber::Layer;
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
+        // zenoh_link_tls warns of every refused handshake with a misleading hint; the link
+        // reports the refusal itself.
+        tracing_subscriber::EnvFilter::new(
+            "info,zenoh=warn,zenoh_transport=warn,zenoh_link_tcp=warn,zenoh_link_tls=error",
+        )
+    });
+    let _ = tracing_subscriber::registry()
+        .with(
+            tracing_subscriber::fmt::layer()
+                .with_writer(std::io::stderr)
+                .with_target(false)
+                .with_filter(filter),
+        )
+        .with(
+            crate::zenoh_link::LinkErrorCapture.with_filter(crate::zenoh_link::link_error_filter()),
+        )
         .try_init();
 }
 

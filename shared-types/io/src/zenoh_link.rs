@@ -229,6 +229,8 @@ pub fn session_config(
     };
     set("mode", "\"peer\"".into())?;
     set("scouting/multicast/enabled", "false".into())?;
+    // Nothing is scouted: open() need not wait the scouting delay for it.
+    set("open/return_conditions/connect_scouted", "false".into())?;
     // Explicit endpoints only: zenoh's default would listen on every interface.
     set("listen/endpoints", json(&listen))?;
     set("connect/endpoints", json(&connect))?;
@@ -574,7 +576,17 @@ impl<Tx: Pod + ZeroCopySend, Rx: Pod + ZeroCopySend> Link<Tx, Rx> for ZenohLink<
 
     fn refusal(&self) -> Option<IpcError> {
         self.poll_peers();
-        let holder = self.track.borrow().refused.clone()?;
+        let Some(holder) = self.track.borrow().refused.clone() else {
+            // No peer came: say why if zenoh refused a TLS link meanwhile.
+            let last = LAST_LINK_ERROR.lock().ok()?.clone()?;
+            return Some(zerr(
+                format!("connect the {} of run {}", self.peer_name(), self.run_id),
+                format!(
+                    "{last} (both sides need certificates from the same CA: \
+                     `plant-service certs`, the same folder on both machines)"
+                ),
+            ));
+        };
         Some(IpcError::RunIdTaken {
             run_id: self.run_id.clone(),
             role: self.role.name(),
@@ -582,6 +594,76 @@ impl<Tx: Pod + ZeroCopySend, Rx: Pod + ZeroCopySend> Link<Tx, Rx> for ZenohLink<
             service: format!("nncontrol/{}/alive/{}", self.run_id, self.role.name()),
         })
     }
+}
+
+/// The last failed link zenoh reported (see [`LinkErrorCapture`]).
+static LAST_LINK_ERROR: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+
+/// A tracing layer that keeps zenoh's last report of a failed link: a refused TLS handshake is
+/// only logged, at debug level, by the connecting side ("invalid peer certificate: …") and as a
+/// "fatal alert" by the listening side, while the session itself just keeps retrying. The link
+/// reports it when no peer arrived ([`Link::refusal`]), so a wrong certificate ends with a
+/// clear error instead of a bare connect timeout. Install it with [`link_error_filter`].
+pub struct LinkErrorCapture;
+
+struct MessageText(String);
+
+impl tracing::field::Visit for MessageText {
+    fn record_debug(&mut self, field: &tracing::field::Field, value: &dyn std::fmt::Debug) {
+        if field.name() == "message" {
+            self.0 = format!("{value:?}");
+        }
+    }
+}
+
+impl<S: tracing::Subscriber> tracing_subscriber::Layer<S> for LinkErrorCapture {
+    fn on_event(
+        &self,
+        event: &tracing::Event<'_>,
+        _ctx: tracing_subscriber::layer::Context<'_, S>,
+    ) {
+        let mut text = MessageText(String::new());
+        event.record(&mut text);
+        if let Some(what) = describe_link_error(&text.0) {
+            if let Ok(mut last) = LAST_LINK_ERROR.lock() {
+                *last = Some(what);
+            }
+        }
+    }
+}
+
+/// The zenoh events [`LinkErrorCapture`] looks at: the connection retries (debug) and the TLS
+/// listener's warnings.
+pub fn link_error_filter() -> tracing_subscriber::filter::Targets {
+    tracing_subscriber::filter::Targets::new()
+        .with_target("zenoh::net::runtime::orchestrator", tracing::Level::DEBUG)
+        .with_target("zenoh_link_tls", tracing::Level::WARN)
+}
+
+/// A TLS failure in one of zenoh's link messages, without its source locations; `None` for
+/// anything else (a peer not up yet is no error).
+fn describe_link_error(message: &str) -> Option<String> {
+    let m = message.to_lowercase();
+    if !(m.contains("certificate") || m.contains("alert") || m.contains("handshake")) {
+        return None;
+    }
+    // zenoh appends " at /path/file.rs:line" to each error in the chain.
+    let mut clean = String::new();
+    for part in message.split(" at /") {
+        let rest = part.find(char::is_whitespace).map_or("", |i| &part[i..]);
+        if clean.is_empty() {
+            clean.push_str(part);
+        } else {
+            clean.push_str(rest.trim_start_matches(['.', ']']));
+        }
+    }
+    let clean = clean
+        .replace(". Hint: increase the system open file limit.", "")
+        .replace("!.", "!");
+    Some(format!(
+        "TLS refused: {}",
+        clean.trim().trim_end_matches('.')
+    ))
 }
 
 /// Files [`write_certificates`] made.
@@ -694,6 +776,24 @@ mod tests {
         assert!(ok(&args(true, false), "udp/127.0.0.1:7447").is_err());
         assert!(ok(&args(true, false), "127.0.0.1:7447").is_err());
         assert!(ok(&args(true, false), "tcp/7447").is_err());
+    }
+
+    #[test]
+    fn tls_failures_are_described_without_source_locations() {
+        let connect = "Unable to connect to configured peer tls/localhost:17452! Can not create a \
+            new TLS link bound to DnsName(\"localhost\"): invalid peer certificate: BadSignature at \
+            /root/.cargo/registry/src/x/zenoh-link-tls-1.10.2/src/unicast.rs:378.. Retry in 100ms.";
+        let d = describe_link_error(connect).unwrap();
+        assert!(d.contains("invalid peer certificate: BadSignature"), "{d}");
+        assert!(!d.contains("/root/.cargo"), "{d}");
+        let listen =
+            "received fatal alert: DecryptError. Hint: increase the system open file limit.";
+        assert_eq!(
+            describe_link_error(listen).unwrap(),
+            "TLS refused: received fatal alert: DecryptError"
+        );
+        let not_up = "Unable to connect to configured peer tls/localhost:1! Connection refused";
+        assert_eq!(describe_link_error(not_up), None);
     }
 
     #[test]
