@@ -501,18 +501,9 @@ impl NetnsPair {
             "name",
             &pair.veth[1],
         ])?;
-        for i in 0..2 {
-            let (ns, dev) = (&pair.names[i], &pair.veth[i]);
+        for ((ns, dev), addr) in pair.names.iter().zip(&pair.veth).zip(&pair.addrs) {
             ip(&["link", "set", dev, "netns", ns])?;
-            ip(&[
-                "-n",
-                ns,
-                "addr",
-                "add",
-                &format!("{}/24", pair.addrs[i]),
-                "dev",
-                dev,
-            ])?;
+            ip(&["-n", ns, "addr", "add", &format!("{addr}/24"), "dev", dev])?;
             ip(&["-n", ns, "link", "set", dev, "up"])?;
             ip(&["-n", ns, "link", "set", "lo", "up"])?;
         }

@@ -760,10 +760,7 @@ mod tests {
     #[test]
     fn plaintext_only_on_loopback_or_insecure() {
         let ok = |a: &ZenohArgs, ep: &str| check_security(a, &[ep.to_owned()]);
-        assert_eq!(
-            ok(&args(false, false), "tcp/127.0.0.1:7447").unwrap(),
-            false
-        );
+        assert!(!ok(&args(false, false), "tcp/127.0.0.1:7447").unwrap());
         assert!(ok(&args(false, false), "tcp/[::1]:7447").is_ok());
         assert!(ok(&args(false, false), "tcp/localhost:7447").is_ok());
         let refused = ok(&args(false, false), "tcp/0.0.0.0:7447").unwrap_err();
@@ -772,7 +769,7 @@ mod tests {
         assert!(ok(&args(true, false), "tcp/192.0.2.10:7447").is_ok());
         let no_certs = ok(&args(false, false), "tls/192.0.2.10:7447").unwrap_err();
         assert!(no_certs.to_string().contains("--tls-dir"), "{no_certs}");
-        assert_eq!(ok(&args(false, true), "tls/192.0.2.10:7447").unwrap(), true);
+        assert!(ok(&args(false, true), "tls/192.0.2.10:7447").unwrap());
         assert!(ok(&args(true, false), "udp/127.0.0.1:7447").is_err());
         assert!(ok(&args(true, false), "127.0.0.1:7447").is_err());
         assert!(ok(&args(true, false), "tcp/7447").is_err());
