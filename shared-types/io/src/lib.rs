@@ -8,6 +8,7 @@
 //! * [`rt`]: real-time settings (CPU pinning, SCHED_FIFO, mlockall).
 //! * [`recorder`] and [`plot`]: trajectory.csv, summary.json, the digest, tracking.png.
 //! * [`mcap_log`]: the same run as an MCAP file (`--mcap FILE`) for robotics viewers.
+//! * [`zenoh_link`]: zenoh between two hosts (TCP or mutual TLS), its certificates.
 //! * [`cli`]: what both binaries' command lines share.
 
 pub mod cli;
@@ -19,3 +20,4 @@ pub mod recorder;
 pub mod rt;
 pub mod stale;
 pub mod transport;
+pub mod zenoh_link;
