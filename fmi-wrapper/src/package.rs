@@ -434,6 +434,13 @@ pub const DEFAULT_GENERIC_SCENARIOS: &[(&str, &str)] = &[
     ("ex4_3_1_two_layer_nn", "TwoLayerNn"),
     // Table 6.3.1 with its nets' weight norms (issue 14)
     ("ex6_3_1_van_der_pol", "VanDerPolNn"),
+    // Table 5.1.1 on the circle-constrained arm, Table 5.3.1 on the flexible link (issue 9)
+    ("ex5_1_1_force_position", "ForcePosition"),
+    ("ex5_3_1_flexible_link_eps026", "FlexibleLinkNn"),
+    // the discrete-time chapters: one doStep = one sample (issue 10)
+    ("ex7_3_2_three_layer", "DiscreteThreeLayer"),
+    ("ex8_3_1_one_layer_pe", "DiscreteFbOneLayer"),
+    ("ex9_3_1_identifier", "DiscreteIdentifier"),
 ];
 
 /// The default base name of a generic pair: the stem in UpperCamelCase

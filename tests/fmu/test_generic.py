@@ -27,6 +27,12 @@ PAIRS = [
     ("ex4_4_partitioned_nn", "PartitionedNn", 2.0),
     ("ex4_3_1_two_layer_nn", "TwoLayerNn", 2.0),
     ("ex6_3_1_van_der_pol", "VanDerPolNn", 2.0),
+    ("ex5_1_1_force_position", "ForcePosition", 1.0),
+    ("ex5_3_1_flexible_link_eps026", "FlexibleLinkNn", 1.0),
+    # discrete time, h = 1: 300 samples
+    ("ex7_3_2_three_layer", "DiscreteThreeLayer", 300.0),
+    ("ex8_3_1_one_layer_pe", "DiscreteFbOneLayer", 300.0),
+    ("ex9_3_1_identifier", "DiscreteIdentifier", 300.0),
 ]
 # learned-weight norms the generic controller outputs but trajectory.csv has no column for
 WEIGHT_NORMS = {"W_f_norm", "V_f_norm", "W_g_norm", "V_g_norm"}
