@@ -278,6 +278,57 @@ fn second_controller_on_a_run_id_is_refused_over_zenoh() {
 }
 
 #[test]
+fn second_plant_on_a_run_id_is_refused_over_zenoh() {
+    let id = run_id("second-plant");
+    let out = temp_dir("zenoh-second-plant");
+    let name = "ex4_no_nn";
+    // Both on the run id's default endpoint. The second starts once the first holds its port:
+    // the first logs its wait for the controller after the session (and its listener) is up.
+    let mut first = plant("serve", &id, name, &out, &["--connect-timeout", "20"])
+        .spawn()
+        .unwrap();
+    {
+        use std::io::BufRead;
+        let stderr = first.stderr.take().unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in std::io::BufReader::new(stderr)
+                .lines()
+                .map_while(Result::ok)
+            {
+                if line.contains("waiting for the controller") {
+                    let _ = tx.send(());
+                }
+            }
+        });
+        rx.recv_timeout(Duration::from_secs(20))
+            .expect("the first plant never waited for its controller");
+    }
+    let r = plant(
+        "serve",
+        &id,
+        name,
+        &out.join("second"),
+        &["--connect-timeout", "0.5"],
+    )
+    .output()
+    .unwrap();
+    let second = (r.status, String::from_utf8_lossy(&r.stderr).into_owned());
+    let (status, err) = second;
+    assert_eq!(status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!("run id {id} already has a plant")),
+        "{err}"
+    );
+    assert!(err.contains("its port is in use"), "{err}");
+    // SAFETY: sends SIGINT to our own child process.
+    unsafe { libc::kill(first.id() as i32, libc::SIGINT) };
+    let (s, _) = wait_within(&mut first, Duration::from_secs(10), "first plant");
+    assert_eq!(s.code(), Some(130));
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
 fn plaintext_to_a_non_loopback_endpoint_needs_insecure() {
     let out = temp_dir("zenoh-plaintext");
     let r = plant(

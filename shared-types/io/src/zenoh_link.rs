@@ -320,13 +320,32 @@ impl<Tx: Pod + ZeroCopySend, Rx: Pod + ZeroCopySend> ZenohLink<Tx, Rx> {
     ) -> Result<Self, IpcError> {
         let names = crate::ipc::ServiceNames::new(run_id)?;
         let config = session_config(args, run_id, role, lease)?;
-        let session = zenoh::open(config)
-            .wait()
-            .map_err(|e| zerr("open the session", e))?;
         let (tx_key, rx_key) = match role {
             Role::Plant => (names.state, names.command),
             Role::Controller => (names.command, names.state),
         };
+        let session = zenoh::open(config).wait().map_err(|e| {
+            let detail = e.to_string();
+            // Only the plant listens by default: a second plant of this run id finds the run
+            // id's port taken, and says so as over iceoryx2 (one plant per run id).
+            if detail.contains("Address already in use") {
+                let endpoints = if args.listen.is_empty() {
+                    vec![default_endpoint(run_id)]
+                } else {
+                    args.listen.clone()
+                };
+                return IpcError::RunIdTaken {
+                    run_id: run_id.to_owned(),
+                    role: role.name(),
+                    holder: format!(
+                        "a process listening on {} (its port is in use)",
+                        endpoints.join(", ")
+                    ),
+                    service: tx_key.clone(),
+                };
+            }
+            zerr("open the session", detail)
+        })?;
         let peer_role = match role {
             Role::Plant => Role::Controller,
             Role::Controller => Role::Plant,
