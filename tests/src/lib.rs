@@ -121,3 +121,60 @@ pub fn assert_mcap_matches_csv(mcap: &std::path::Path, csv: &std::path::Path) {
         assert_eq!(traj["k"], ctrl["k"]);
     }
 }
+
+/// summary.json of the run in `dir`, parsed (panics naming the file; tests only).
+pub fn summary(dir: &std::path::Path) -> serde_json::Value {
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap()
+}
+
+/// Waits for `child` to exit within `limit`; kills it and panics otherwise.
+pub fn wait_within(
+    child: &mut std::process::Child,
+    limit: std::time::Duration,
+    what: &str,
+) -> (std::process::ExitStatus, std::time::Duration) {
+    let start = std::time::Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return (status, start.elapsed());
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what} did not exit within {limit:?}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}
+
+/// Everything an exited (or exiting) child wrote to its piped stderr.
+pub fn stderr_of(child: std::process::Child) -> String {
+    let out = child.wait_with_output().unwrap();
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Waits until `child` (stderr piped) writes a line containing `needle`; panics with `what`
+/// after `limit`. Takes its stderr: a reader thread keeps draining it afterwards.
+pub fn wait_for_stderr_line(
+    child: &mut std::process::Child,
+    needle: &'static str,
+    limit: std::time::Duration,
+    what: &str,
+) {
+    use std::io::BufRead;
+    let stderr = child.stderr.take().expect("stderr piped");
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stderr)
+            .lines()
+            .map_while(Result::ok)
+        {
+            if line.contains(needle) {
+                let _ = tx.send(());
+            }
+        }
+    });
+    rx.recv_timeout(limit).unwrap_or_else(|_| panic!("{what}"));
+}

@@ -3,11 +3,10 @@
 //!
 //! Every test has its own run id and its own TCP ports, so the tests run in parallel.
 
-use serde_json::Value;
 use std::path::Path;
-use std::process::{Child, Command, ExitStatus, Output, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-use tests::{binary, load_scenario, scenario_path, temp_dir};
+use tests::{binary, load_scenario, scenario_path, stderr_of, summary, temp_dir, wait_within};
 
 fn run_id(tag: &str) -> String {
     format!("z-{tag}-{}", std::process::id())
@@ -46,33 +45,6 @@ fn controller(id: &str, scenario: &str, out: &Path, extra: &[&str]) -> Command {
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
     c
-}
-
-fn summary(dir: &Path) -> Value {
-    let text = std::fs::read_to_string(dir.join("summary.json"))
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.join("summary.json").display()));
-    serde_json::from_str(&text).unwrap()
-}
-
-/// Waits for `child` to exit within `limit`; kills it and panics otherwise.
-fn wait_within(child: &mut Child, limit: Duration, what: &str) -> (ExitStatus, Duration) {
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            return (status, start.elapsed());
-        }
-        if start.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{what} did not exit within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(2));
-    }
-}
-
-fn stderr_of(child: Child) -> String {
-    let out: Output = child.wait_with_output().unwrap();
-    String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 /// Waits until the plant's trajectory.csv in `dir` holds `bytes` (the run is under way).
@@ -287,23 +259,12 @@ fn second_plant_on_a_run_id_is_refused_over_zenoh() {
     let mut first = plant("serve", &id, name, &out, &["--connect-timeout", "20"])
         .spawn()
         .unwrap();
-    {
-        use std::io::BufRead;
-        let stderr = first.stderr.take().unwrap();
-        let (tx, rx) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            for line in std::io::BufReader::new(stderr)
-                .lines()
-                .map_while(Result::ok)
-            {
-                if line.contains("waiting for the controller") {
-                    let _ = tx.send(());
-                }
-            }
-        });
-        rx.recv_timeout(Duration::from_secs(20))
-            .expect("the first plant never waited for its controller");
-    }
+    tests::wait_for_stderr_line(
+        &mut first,
+        "waiting for the controller",
+        Duration::from_secs(20),
+        "the first plant never waited for its controller",
+    );
     let r = plant(
         "serve",
         &id,
