@@ -14,6 +14,7 @@
 //!   trajectory.csv, the summary statistics, the trajectory digest, tracking.png.
 //! * [`serve`]: the plant process over iceoryx2.
 //! * [`setup`]: plant and controller from a scenario.
+//! * [`family_figures`]: the plant families' own summary.json keys, for every transport.
 //!
 //! [`simulate`], [`serve`], [`recorder`] and [`plot`] (the runs with outputs and transports) are
 //! the `process` feature, on by default; without it the crate is pure core: no I/O crates, no
@@ -27,6 +28,8 @@ pub mod constrained_arm;
 pub mod dc_motor;
 pub mod discrete_brunovsky;
 pub mod exposed_plant;
+#[cfg(feature = "process")]
+pub mod family_figures;
 pub mod flexible_link;
 pub mod plant;
 pub mod rk4;

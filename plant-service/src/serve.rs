@@ -13,6 +13,7 @@
 //! `ended` naming the cause. A received command with a non-finite torque is rejected, counted in
 //! `rejected_messages`, and never integrated: the previous torque is held instead.
 
+use crate::family_figures::FamilyFigures;
 use crate::plant::Plant;
 use crate::recorder::{Layout, Recorder, Summary};
 use crate::setup::{build_controller, build_plant};
@@ -272,6 +273,7 @@ fn serve_over(
     .with_csv_every(opts.out.record_every)
     .with_mcap(opts.out.mcap.as_deref(), opts.mode == TimingMode::Realtime)
     .map_err(OutputError::from)?;
+    let mut figures = FamilyFigures::new(scenario);
     let mut stats = LinkStats::new(if opts.mode == TimingMode::Realtime {
         opts.warmup_steps.min(steps)
     } else {
@@ -301,7 +303,15 @@ fn serve_over(
         WaitOutcome::Message(()) => {
             tracing::info!(run_id = %opts.run_id, mode = ?opts.mode, wait = opts.wait.name(), steps, "controller connected; running");
             let started = Instant::now();
-            let end = run_loop(scenario, opts, link, plant.as_mut(), &mut rec, &mut stats)?;
+            let end = run_loop(
+                scenario,
+                opts,
+                link,
+                plant.as_mut(),
+                &mut rec,
+                &mut stats,
+                &mut figures,
+            )?;
             stats.stopped_at_ns = monotonic_ns();
             stats.loop_seconds = started.elapsed().as_secs_f64();
             end
@@ -349,12 +359,12 @@ fn serve_over(
             end.describe()
         );
     }
-    let summary = rec
-        .finish(
-            &end.describe(),
-            stats.summary_fields(opts, rec.samples(), &rt),
-        )
+    let mut extra = stats.summary_fields(opts, rec.samples(), &rt);
+    figures.sample_figures(&mut extra);
+    let mut summary = rec
+        .finish(&end.describe(), extra)
         .map_err(|source| OutputError::Io { path: csv, source })?;
+    figures.summary_figures(&mut summary);
     write_outputs(&opts.out, &summary, &rec)?;
     Ok(ServeReport { end, summary })
 }
@@ -366,6 +376,7 @@ fn run_loop(
     plant: &mut dyn Plant,
     rec: &mut Recorder,
     stats: &mut LinkStats,
+    figures: &mut FamilyFigures,
 ) -> Result<ServeEnd, ServeError> {
     let h = scenario.run.period;
     let steps = scenario.steps();
@@ -548,14 +559,16 @@ fn run_loop(
                 }
             }
         }
-        rec.record(&crate::closed_loop::SampleView {
+        let sample = crate::closed_loop::SampleView {
             k,
             t,
             x: &xk[..n_x],
             u: &u[..n_u],
             r_norm,
             controller_state: &values[..n_values],
-        });
+        };
+        rec.record(&sample);
+        figures.record(&sample);
         if let Some(f) = fault {
             return Ok(f);
         }

@@ -1,6 +1,7 @@
 //! `simulate`: the closed loop in one process, with outputs.
 
 use crate::closed_loop::{run_in_process, LoopEnd};
+use crate::family_figures::FamilyFigures;
 use crate::recorder::{Layout, Recorder, RunInfo, Summary};
 use crate::setup::{build_controller, build_plant};
 use shared_types::reference::Reference;
@@ -72,13 +73,7 @@ pub fn simulate(
     .with_csv_every(out.map_or(1, |o| o.record_every))
     .with_mcap(out.and_then(|o| o.mcap.as_deref()), false)
     .map_err(OutputError::from)?;
-    // The RLED arm's currents (§5.2.3), under summary.json's `max_abs_current(_late)`.
-    let mut currents = (plant.kind() == "rled_arm").then(crate::rled_arm::CurrentFigures::default);
-    // Table 5.3.1's tip and mode figures (§5.3), under summary.json's tip/mode keys.
-    let mut tip = (scenario.controller.kind() == "singular_perturbation_nn")
-        .then(crate::flexible_link::TipFigures::default);
-    let reference = Reference::from_config(&scenario.reference);
-    let late_from = 0.5 * steps as f64 * scenario.run.period;
+    let mut figures = FamilyFigures::new(scenario);
     let end = run_in_process(
         plant.as_mut(),
         controller.as_mut(),
@@ -86,12 +81,7 @@ pub fn simulate(
         steps,
         |s| {
             rec.record(s);
-            if let Some(c) = currents.as_mut() {
-                c.record(s.t, late_from, s.x);
-            }
-            if let Some(f) = tip.as_mut() {
-                f.record(s.t, late_from, s.x, reference.value(0, 0, s.t));
-            }
+            figures.record(s);
             if s.k % 1024 == 0 {
                 on_progress(s.k);
             }
@@ -103,36 +93,7 @@ pub fn simulate(
         tracing::warn!(k = d.k, "stopping: {d}");
     }
     let mut extra = serde_json::Map::new();
-    if let Some(c) = currents {
-        extra.insert(
-            "max_abs_current".into(),
-            serde_json::json!(c.max_abs_current),
-        );
-        extra.insert(
-            "max_abs_current_late".into(),
-            serde_json::json!(c.max_abs_current_late),
-        );
-    }
-    if let Some(f) = tip {
-        for (key, value) in [
-            ("max_abs_tip_error", serde_json::json!(f.max_abs_tip_error)),
-            ("rms_tip_error", serde_json::json!(f.rms_tip_error())),
-            (
-                "max_abs_tip_error_late",
-                serde_json::json!(f.max_abs_tip_error_late),
-            ),
-            (
-                "rms_tip_error_late",
-                serde_json::json!(f.rms_tip_error_late()),
-            ),
-            (
-                "residual_mode_amplitude_late",
-                serde_json::json!(f.residual_mode_amplitude_late),
-            ),
-        ] {
-            extra.insert(key.into(), value);
-        }
-    }
+    figures.sample_figures(&mut extra);
     // The controller's whole-run figures (e.g. Theorem 8.3.2's condition counts).
     controller.run_figures(&mut |name, value| {
         extra.insert(name.into(), serde_json::json!(value));
@@ -143,37 +104,11 @@ pub fn simulate(
             path: csv.clone().unwrap_or_default(),
             source,
         })?;
-    if let shared_types::config::PlantConfig::ConstrainedArm(arm) = &scenario.plant {
-        add_force_position_figures(&mut summary, arm.force_output);
-    }
+    figures.summary_figures(&mut summary);
     if let Some(o) = out {
         write_outputs(o, &summary, &rec)?;
     }
     Ok(summary)
-}
-
-/// Ex 5.1.1's figures under their own keys (README "Outputs"): the late (t_k ≥ T/2) position
-/// error of q1 (rad) and force error λ_d − λ (the plant's force unit, `force_unit`), max and
-/// rms: the outputs' late statistics by name.
-fn add_force_position_figures(summary: &mut Summary, unit: shared_types::config::ForceOutput) {
-    let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(f64::NAN);
-    let figures = [
-        (
-            "position_error_max_late",
-            at(&summary.max_abs_error_late, 0),
-        ),
-        ("position_error_rms_late", at(&summary.rms_error_late, 0)),
-        ("force_error_max_late", at(&summary.max_abs_error_late, 1)),
-        ("force_error_rms_late", at(&summary.rms_error_late, 1)),
-    ];
-    for (key, value) in figures {
-        summary.extra.insert(key.into(), serde_json::json!(value));
-    }
-    let unit = match unit {
-        shared_types::config::ForceOutput::Multiplier => "multiplier",
-        shared_types::config::ForceOutput::NormalForce => "N",
-    };
-    summary.extra.insert("force_unit".into(), unit.into());
 }
 
 /// Applies `--duration` and `--period` overrides and re-validates; errors name the flag.

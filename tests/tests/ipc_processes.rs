@@ -94,11 +94,26 @@ fn finish_pair(mut p: Child, mut c: Child, limit: Duration, what: &str) -> PairE
     }
 }
 
-fn simulate_digest(name: &str) -> String {
-    plant_service::simulate::simulate(&load_scenario(name), None, |_| {})
-        .unwrap()
-        .trajectory_digest
+fn simulate_summary(name: &str) -> plant_service::recorder::Summary {
+    plant_service::simulate::simulate(&load_scenario(name), None, |_| {}).unwrap()
 }
+
+/// The plant families' own summary.json keys (README "Outputs"): Ex 5.1.1's force/position
+/// figures, Table 5.3.1's tip/mode figures, the RLED arm's currents.
+const FAMILY_KEYS: [&str; 12] = [
+    "position_error_max_late",
+    "position_error_rms_late",
+    "force_error_max_late",
+    "force_error_rms_late",
+    "force_unit",
+    "max_abs_tip_error",
+    "rms_tip_error",
+    "max_abs_tip_error_late",
+    "rms_tip_error_late",
+    "residual_mode_amplitude_late",
+    "max_abs_current",
+    "max_abs_current_late",
+];
 
 /// Checks that trajectory.csv has a header and `rows` complete, parseable rows.
 fn assert_valid_csv(dir: &Path, rows: u64) {
@@ -120,8 +135,10 @@ fn assert_valid_csv(dir: &Path, rows: u64) {
 }
 
 /// `launch` of scenario `name` over iceoryx2 on its own run id: completes with `steps` steps,
-/// both sides' trajectory digests equal `simulate`'s, no rejected command, no sequence gap.
-fn assert_launch_matches_simulate(name: &str, steps: u64) {
+/// both sides' trajectory digests equal `simulate`'s, no rejected command, no sequence gap, and
+/// the plant side's family figures ([`FAMILY_KEYS`]) equal `simulate`'s. Returns how many family
+/// keys the scenario has.
+fn assert_launch_matches_simulate(name: &str, steps: u64) -> usize {
     let out = temp_dir(&format!("lockstep-{name}"));
     let id = run_id(&format!("ls-{name}"));
     let result = plant("launch", &id, name, &out, &["--peer-timeout", "5"])
@@ -134,7 +151,16 @@ fn assert_launch_matches_simulate(name: &str, steps: u64) {
     );
     let plant_side = summary(&out);
     let ctrl_side = summary(&out.join("controller"));
-    let expected = simulate_digest(name);
+    let in_process = simulate_summary(name);
+    let expected = in_process.trajectory_digest.clone();
+    // The family's figures come from the plant side of a transport run too, equal to simulate's.
+    let mut family_keys = 0;
+    for key in FAMILY_KEYS {
+        if let Some(value) = in_process.extra.get(key) {
+            assert_eq!(&plant_side[key], value, "{name}: plant side's {key}");
+            family_keys += 1;
+        }
+    }
     assert_eq!(plant_side["transport"], "iceoryx2");
     assert_eq!(plant_side["ended"], "completed");
     assert_eq!(
@@ -152,6 +178,7 @@ fn assert_launch_matches_simulate(name: &str, steps: u64) {
     assert_eq!(ctrl_side["seq_gaps"], 0);
     assert!(out.join("tracking.png").exists());
     std::fs::remove_dir_all(&out).ok();
+    family_keys
 }
 
 #[test]
@@ -165,7 +192,10 @@ fn lockstep_matches_in_process_digest() {
         "ex5_2_1_flexible_link_open_loop",
         "ex5_3_1_flexible_link_eps026",
     ] {
-        assert_launch_matches_simulate(name, 10_000);
+        let family_keys = assert_launch_matches_simulate(name, 10_000);
+        // Table 5.3.1's five tip/mode keys, from the plant process as from simulate.
+        let expected = if name.starts_with("ex5_3_1") { 5 } else { 0 };
+        assert_eq!(family_keys, expected, "{name}: family keys");
     }
 }
 
@@ -183,7 +213,11 @@ fn lockstep_discrete_ch8_and_ch9_match_in_process_digest() {
 /// Table 5.4.1, 50 000 lockstep periods of 0.2 ms, equal to `simulate` bit for bit.
 #[test]
 fn lockstep_rled_backstepping_matches_in_process_digest() {
-    assert_launch_matches_simulate("ex5_4_1_rled_backstepping_nn", 50_000);
+    // The currents (max_abs_current, _late) come from the plant process as from simulate.
+    assert_eq!(
+        assert_launch_matches_simulate("ex5_4_1_rled_backstepping_nn", 50_000),
+        2
+    );
 }
 
 /// Chapter 7: the discrete plant (one map step per period) under Table 7.3.2, whose tuning
@@ -198,7 +232,11 @@ fn lockstep_discrete_three_layer_matches_in_process_digest() {
 /// under Table 5.1.1, 5000 lockstep periods, equal to `simulate` bit for bit.
 #[test]
 fn lockstep_force_position_matches_in_process_digest() {
-    assert_launch_matches_simulate("ex5_1_1_force_position", 5_000);
+    // The four position/force figures and force_unit, from the plant process as from simulate.
+    assert_eq!(
+        assert_launch_matches_simulate("ex5_1_1_force_position", 5_000),
+        5
+    );
 }
 
 #[test]
