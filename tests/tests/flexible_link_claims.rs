@@ -5,14 +5,16 @@
 //! than at ε = 0.26; without the correction the first mode still rings late in the run at
 //! ε = 0.26; with the correction the modes decay at both ε and vanish at ε = 0.1. What does
 //! not: at ε = 0.26 the correction does not make the residual vibration smaller than the slow
-//! controller alone (the hub PD of the slow loop is collocated and already damps the modes), and
-//! the sheet's fast poles near −1 ± 1j make the composite loop diverge.
+//! controller alone: the time scales do not separate there (the first mode is not faster than
+//! the slow loop; the linearised loop shows it, and shows the correction helping at ε ≤ 0.14),
+//! and the sheet's fast poles near −1 ± 1j make the composite loop diverge.
 
 use plant_service::closed_loop::{run_in_process, SampleView};
 use plant_service::recorder::Summary;
 use plant_service::setup::{build_controller, build_plant};
 use plant_service::simulate::simulate;
 use shared_types::config::{ControllerConfig, FastCorrection, PlantConfig};
+use shared_types::flexible_beam::{BEAM_MASS, MODAL_STIFFNESS_PER_EI};
 use shared_types::Scenario;
 use std::ops::ControlFlow;
 use tests::load_scenario;
@@ -169,4 +171,70 @@ fn tip_figures_are_reported_for_table_5_3_1_runs() {
         panic!("flexible link expected");
     };
     assert_eq!(p.ei, 32.36);
+}
+
+/// The slowest decay rate (−max Re λ, 1/s) of the composite loop linearised at rest with the NN
+/// frozen at zero (τ_s = Kv(ė + Λe), e = −q_r), the beam `M q̈ + K q = B τ` and, when
+/// `corrected`, τ_f = −K_fp(ξ − ξ̄) − εK_fd ξ̇ with the scenario's default fast poles.
+fn slowest_decay_rate(ei: f64, corrected: bool) -> f64 {
+    use controller_service::singular_perturbation_nn::Correction;
+    use nalgebra::{Matrix3, Matrix6, RowVector6};
+    let s = load_scenario("ex5_3_1_flexible_link_eps026");
+    let ControllerConfig::SingularPerturbationNn(c) = &s.controller else {
+        panic!("not a Table 5.3.1 scenario");
+    };
+    let mass = Matrix3::from_fn(|r, k| BEAM_MASS[r][k]);
+    let stiffness = [
+        0.0,
+        MODAL_STIFFNESS_PER_EI[0] * ei,
+        MODAL_STIFFNESS_PER_EI[1] * ei,
+    ];
+    // τ as a row over z = [q_r, q_f1, q_f2, q̇_r, q̇_f1, q̇_f2].
+    let tau_s = RowVector6::new(-c.kv * c.lambda, 0.0, 0.0, -c.kv, 0.0, 0.0);
+    let mut tau = tau_s;
+    if corrected {
+        let k = Correction::for_beam(ei, &c.fast_poles).expect("the default poles are placeable");
+        for i in 0..2 {
+            tau[1 + i] -= k.gains.k_fp[i] * k.stiffness[i];
+            tau[4 + i] -= k.epsilon * k.gains.k_fd[i] * k.stiffness[i];
+            tau += tau_s * (k.gains.k_fp[i] * k.manifold[i]);
+        }
+    }
+    let h = mass.try_inverse().expect("M is invertible");
+    let mut a = Matrix6::zeros();
+    for i in 0..3 {
+        a[(i, 3 + i)] = 1.0;
+    }
+    // q̈ = H (B τ − K q), B = e_1.
+    for r in 0..3 {
+        for col in 0..6 {
+            let stiff = if col < 3 { stiffness[col] } else { 0.0 };
+            a[(3 + r, col)] = h[(r, 0)] * tau[col] - h[(r, col.min(2))] * stiff;
+        }
+    }
+    -a.complex_eigenvalues()
+        .iter()
+        .map(|z| z.re)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Why the correction does not help at ε = 0.26 (README, Table 5.3.1): the boundary-layer design
+/// assumes the slow state frozen while the modes settle. With the sheet's gains (Kv = 10, Λ = 5
+/// on M_rr = 0.433: slow poles at −6.2 and −16.9 /s) the first mode at ε = 0.26 (≈ 7 rad/s in
+/// the closed loop) is not faster than the slow loop, and the linearised composite loop decays
+/// *slower* with the correction (0.51 against 0.68 /s). At ε = 0.1 the time scales separate and
+/// the correction nearly doubles the slowest decay rate (2.80 → 5.25 /s); the crossover lies
+/// between ε = 0.14 and 0.18.
+#[test]
+fn the_correction_speeds_up_the_linearised_loop_only_when_time_scales_separate() {
+    let ei_of = |eps: f64| 1.0 / (MODAL_STIFFNESS_PER_EI[0] * eps * eps);
+    let gain =
+        |eps: f64| slowest_decay_rate(ei_of(eps), true) / slowest_decay_rate(ei_of(eps), false);
+    let (at_01, at_014, at_018, at_026) = (gain(0.1), gain(0.14), gain(0.18), gain(0.26));
+    assert!(at_01 > 1.8, "ε = 0.1: corrected/alone decay rate {at_01}");
+    assert!(at_014 > 1.0, "ε = 0.14: {at_014}");
+    assert!(at_018 < 1.0, "ε = 0.18: {at_018}");
+    assert!(at_026 < 0.8, "ε = 0.26: {at_026}");
+    let alone = slowest_decay_rate(4.786, false);
+    assert!((alone - 0.676).abs() < 0.01, "ε = 0.26 alone: {alone}");
 }
