@@ -25,7 +25,7 @@ fn partitioned_nn_tracks_like_table_4_3_2() {
     let pd = run(&load_scenario("ex4_no_nn"));
     assert_eq!(pnn.ended, "completed");
     for j in 0..2 {
-        // Within a factor 2 of Table 4.3.2 (measured 0.020 / 0.011 against 0.016 / 0.040).
+        // Within a factor 2 of Table 4.3.2 (measured 0.0187 / 0.0081 against 0.016 / 0.040).
         assert!(
             pnn.max_abs_error_late[j] < 2.0 * nn.max_abs_error_late[j],
             "joint {}: partitioned {} vs Table 4.3.2 {}",
