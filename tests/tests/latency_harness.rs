@@ -22,7 +22,11 @@ fn measure(transport: &str, wait: &str) -> (Value, std::path::PathBuf) {
         pin: false,
         rt_priority: None,
         mlock: true,
-        scenario: tests::scenario_path("ex4_3_1_two_layer_nn"),
+        // The PD-only loop (Kv r): these tests check the harness's accounting, and on a loaded
+        // machine a run with many missed deadlines holds stale torques for long stretches, which
+        // the learning loop of Ex 4.3.1 did not always survive (ended "diverged"); the PD loop
+        // has no learned state to wind up. latency-report keeps the Ex 4.3.1 default.
+        scenario: tests::scenario_path("ex4_no_nn"),
     };
     let dir = tests::temp_dir(&format!("latency-{transport}-{wait}"));
     let entry = run(
