@@ -30,6 +30,7 @@
 //! |u_c| ≤ s the factor ½e^{γ(s−|u_c|)} < ½e^{γs} < 1), g_low > 0, μ ≥ 2 for the sign type.
 
 use crate::brunovsky::SignApprox;
+use crate::nn_unknown_g::smooth_switch;
 use crate::design_error::{finite, positive, DesignError};
 
 /// The robustifying control u_r (module docs).
@@ -95,18 +96,8 @@ impl SwitchingDesign {
                 -mu * numerator.abs() / self.g_low * SignApprox::Sign.eval(r)
             }
         };
-        let (u, blend) = if indicator {
-            let c = 0.5 * (self.gamma * (u_c.abs() - self.s)).exp();
-            (u_c + c * (u_r - u_c), c)
-        } else if u_c.is_finite() {
-            let c = 0.5 * (-self.gamma * (u_c.abs() - self.s)).exp();
-            // c underflows to 0 for a huge |u_c|: u = u_r exactly (0 · ∞ would be NaN).
-            let coupling = if c == 0.0 { 0.0 } else { c * (u_r - u_c) };
-            (u_r - coupling, c)
-        } else {
-            // ĝ = 0 exactly: the I = 0 limit |u_c| → ∞ is u = u_r.
-            (u_r, 0.0)
-        };
+        // The blend of Table 6.3.1 (6.3.13–6.3.14), the same in discrete time.
+        let (u, blend) = smooth_switch(u_c, u_r, indicator, self.gamma, self.s);
         Switched {
             u_c,
             u_r,

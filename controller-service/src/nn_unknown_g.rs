@@ -67,6 +67,27 @@ use crate::sigmoid_net::{augment, HiddenInit, NetEval, TwoLayerNet};
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
+/// The smooth switch between the NN control u_c and the robust control u_r (6.3.13–6.3.14),
+/// shared by Table 6.3.1 and the discrete chapter 8 tables: returns (u, c) with the blending
+/// factor c = ½e^{±γ(|u_c| − s)}.
+///
+/// * I = 1: u = u_c + c(u_r − u_c), c = ½e^{γ(|u_c| − s)};
+/// * I = 0: u = u_r − c(u_r − u_c), c = ½e^{−γ(|u_c| − s)}; a huge |u_c| underflows c to 0 and
+///   gives u = u_r exactly (0 · ∞ would be NaN), and u_c = ±∞ (ĝ = 0) is the I = 0 limit u_r.
+#[inline]
+pub fn smooth_switch(u_c: f64, u_r: f64, indicator: bool, gamma: f64, s: f64) -> (f64, f64) {
+    if indicator {
+        let c = 0.5 * (gamma * (u_c.abs() - s)).exp();
+        (u_c + c * (u_r - u_c), c)
+    } else if u_c.is_finite() {
+        let c = 0.5 * (-gamma * (u_c.abs() - s)).exp();
+        let coupling = if c == 0.0 { 0.0 } else { c * (u_r - u_c) };
+        (u_r - coupling, c)
+    } else {
+        (u_r, 0.0)
+    }
+}
+
 /// Filtered-error gain K_v of v = −K_v r − Y_d (6.3.16–6.3.17).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum GainSchedule {
@@ -381,16 +402,7 @@ impl<const N: usize, const NA: usize, const L: usize> Controller for NnUnknownG<
         let u_c = numerator / g_hat;
         let indicator = g_hat >= c.g_low && u_c.abs() <= c.s;
         let u_r = -c.mu * (numerator.abs() / c.g_low) * c.sign.eval(fe.r);
-        let (u, blend) = if indicator {
-            let b = 0.5 * (c.gamma * (u_c.abs() - c.s)).exp();
-            (u_c + b * (u_r - u_c), b)
-        } else if u_c.is_finite() {
-            let b = 0.5 * (-c.gamma * (u_c.abs() - c.s)).exp();
-            let coupling = if b == 0.0 { 0.0 } else { b * (u_r - u_c) };
-            (u_r - coupling, b)
-        } else {
-            (u_r, 0.0)
-        };
+        let (u, blend) = smooth_switch(u_c, u_r, indicator, c.gamma, c.s);
         self.pending = Some(Pending {
             xa,
             ef,
