@@ -30,8 +30,8 @@
 //! |u_c| ≤ s the factor ½e^{γ(s−|u_c|)} < ½e^{γs} < 1), g_low > 0, μ ≥ 2 for the sign type.
 
 use crate::brunovsky::SignApprox;
-use crate::nn_unknown_g::smooth_switch;
 use crate::design_error::{finite, positive, DesignError};
+use crate::nn_unknown_g::smooth_switch;
 
 /// The robustifying control u_r (module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -178,3 +178,24 @@ pub fn wait_for_stderr_line(
     });
     rx.recv_timeout(limit).unwrap_or_else(|_| panic!("{what}"));
 }
+
+/// Waits until the plant's trajectory.csv in `dir` holds `bytes` (its loop is under way);
+/// panics if `child` exits first (with what it wrote to stderr, when piped) or after 30 s.
+pub fn wait_until_recording(dir: &std::path::Path, bytes: u64, child: &mut std::process::Child) {
+    let start = std::time::Instant::now();
+    while std::fs::metadata(dir.join("trajectory.csv")).map_or(0, |m| m.len()) < bytes {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            if let Some(mut stderr) = child.stderr.take() {
+                use std::io::Read;
+                stderr.read_to_string(&mut err).ok();
+            }
+            panic!("the plant exited ({status}) before recording: {err}");
+        }
+        assert!(
+            start.elapsed() < std::time::Duration::from_secs(30),
+            "the plant never started recording"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}

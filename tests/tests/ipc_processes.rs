@@ -6,7 +6,7 @@
 use serde_json::Value;
 use std::path::Path;
 use std::process::{Child, Command, ExitStatus, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use tests::{binary, load_scenario, scenario_path, stderr_of, summary, temp_dir, wait_within};
 
 fn run_id(tag: &str) -> String {
@@ -301,7 +301,7 @@ fn kill_one_side(kill_plant: bool) {
     let ctrl_out = out.join("controller");
     // Let it run until both sides have done real work.
     // (not a fixed sleep: a slow start on a loaded machine would turn this into a connect-timeout test)
-    wait_until_recording(&out, 4 << 16, &mut p);
+    tests::wait_until_recording(&out, 4 << 16, &mut p);
     let (victim, survivor, survivor_out) = if kill_plant {
         (&mut p, c, ctrl_out.clone())
     } else {
@@ -371,7 +371,7 @@ fn silent_controller_is_noticed_within_the_peer_timeout() {
         &["--peer-timeout", "5"],
     );
     // (not a fixed sleep: a slow start on a loaded machine would turn this into a connect-timeout test)
-    wait_until_recording(&out, 4 << 16, &mut p);
+    tests::wait_until_recording(&out, 4 << 16, &mut p);
     // SAFETY: stops our own child process (it stays alive but silent).
     unsafe { libc::kill(c.id() as i32, libc::SIGSTOP) };
     let (status, took) = wait_within(&mut p, Duration::from_secs(5), "plant");
@@ -514,7 +514,7 @@ fn sigint_ends_both_sides_cleanly_with_outputs() {
     );
     let ctrl_out = out.join("controller");
     // (not a fixed sleep: a slow start on a loaded machine would turn this into a connect-timeout test)
-    wait_until_recording(&out, 4 << 16, &mut p);
+    tests::wait_until_recording(&out, 4 << 16, &mut p);
     // SAFETY: sends SIGINT to our own child process.
     unsafe { libc::kill(p.id() as i32, libc::SIGINT) };
     let end = finish_pair(p, c, Duration::from_secs(5), "the interrupted run");
@@ -625,22 +625,6 @@ fn bad_run_id_and_missing_peer_are_reported() {
     std::fs::remove_dir_all(&out).ok();
 }
 
-/// Waits until the plant's trajectory.csv has grown past `bytes` (its loop is running).
-fn wait_until_recording(dir: &Path, bytes: u64, child: &mut Child) {
-    let start = Instant::now();
-    while std::fs::metadata(dir.join("trajectory.csv")).map_or(0, |m| m.len()) < bytes {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the plant ended before recording"
-        );
-        assert!(
-            start.elapsed() < Duration::from_secs(30),
-            "the plant never started recording"
-        );
-        std::thread::sleep(Duration::from_millis(1));
-    }
-}
-
 /// Kills one side (alternating) with SIGKILL at a pseudo-random instant of its first 60 ms —
 /// while it creates its node and services — then starts both with the same run id: the run
 /// must complete every time (no run id left poisoned by a half-created service).
@@ -715,7 +699,7 @@ fn both_sides_frozen_for_300ms_complete_with_the_same_digest() {
         let out = temp_dir(&format!("freeze-{i}"));
         // The default peer timeout (0.1 s): a stall of both must not count as silence.
         let (mut p, c) = start_pair(&id, name, &out, &["--duration", "100"], &[]);
-        wait_until_recording(&out, 64 * 1024, &mut p);
+        tests::wait_until_recording(&out, 64 * 1024, &mut p);
         // SAFETY: stops and continues our own child processes.
         unsafe {
             libc::kill(p.id() as i32, libc::SIGSTOP);
@@ -749,7 +733,7 @@ fn start_hour_long_pair(run_id: &str, scenario: &str, out: &Path) -> (Child, Chi
         &["--duration", "3600", "--peer-timeout", "5"],
         &["--peer-timeout", "5"],
     );
-    wait_until_recording(out, 64 * 1024, &mut p);
+    tests::wait_until_recording(out, 64 * 1024, &mut p);
     (p, c)
 }
 

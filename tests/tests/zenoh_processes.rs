@@ -47,26 +47,6 @@ fn controller(id: &str, scenario: &str, out: &Path, extra: &[&str]) -> Command {
     c
 }
 
-/// Waits until the plant's trajectory.csv in `dir` holds `bytes` (the run is under way).
-fn wait_until_recording(dir: &Path, bytes: u64, child: &mut Child) {
-    let start = Instant::now();
-    while std::fs::metadata(dir.join("trajectory.csv")).map_or(0, |m| m.len()) < bytes {
-        if let Some(s) = child.try_wait().unwrap() {
-            panic!("the plant exited ({s}) before recording: {}", {
-                let mut e = String::new();
-                use std::io::Read;
-                child.stderr.take().unwrap().read_to_string(&mut e).ok();
-                e
-            });
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(30),
-            "the run never got under way"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
 /// `launch` of scenario `name` over zenoh on loopback TCP: both sides' digests equal
 /// `simulate`'s, `steps` steps, nothing rejected, no sequence gap.
 fn assert_launch_over_zenoh_matches_simulate(name: &str, steps: u64) {
@@ -167,7 +147,7 @@ fn kill_one_side(kill_plant: bool) {
         &["--duration", "3600", "--peer-timeout", "5"],
         &["--peer-timeout", "5"],
     );
-    wait_until_recording(&out, 1 << 16, &mut p);
+    tests::wait_until_recording(&out, 1 << 16, &mut p);
     let (victim, mut survivor, survivor_out) = if kill_plant {
         (&mut p, c, out.join("controller"))
     } else {
@@ -222,7 +202,7 @@ fn second_controller_on_a_run_id_is_refused_over_zenoh() {
         &["--duration", "3600", "--peer-timeout", "5"],
         &["--peer-timeout", "5"],
     );
-    wait_until_recording(&out, 1 << 16, &mut p);
+    tests::wait_until_recording(&out, 1 << 16, &mut p);
     let second = controller(
         &id,
         name,
@@ -643,7 +623,7 @@ fn a_cut_link_between_namespaces_is_noticed_within_the_peer_timeout() {
         &["--duration", "3600", "--peer-timeout", "1"],
         &["--peer-timeout", "1"],
     );
-    wait_until_recording(&out, 1 << 16, &mut p);
+    tests::wait_until_recording(&out, 1 << 16, &mut p);
     ip(&["-n", &pair.names[1], "link", "set", &pair.veth[1], "down"]).unwrap();
     let (ps, took_p) = wait_within(&mut p, Duration::from_secs(10), "plant after the cut");
     let (cs, took_c) = wait_within(&mut c, Duration::from_secs(10), "controller after the cut");
