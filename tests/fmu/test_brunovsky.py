@@ -151,3 +151,40 @@ def test_get_set_state_continues_bit_identically(bunzipped, version):
     third = other.run(300, k0=500)
     assert np.array_equal(first, third)
     other.free()
+
+
+WEIGHT_NORMS = ["W_f_norm", "V_f_norm", "W_g_norm", "V_g_norm", "W_norm", "V_norm"]
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_weight_norms_start_at_the_initial_weights_and_change_in_the_closed_loop(bfmus, bunzipped, version,
+                                                                                 tmp_path):
+    md = read_model_description(str(bfmus[(version, "NnBrunovsky")]))
+    v = {x.name: x for x in md.modelVariables}
+    assert all(v[n].causality == "output" for n in WEIGHT_NORMS)
+    deps = {u.variable.name: [d.name for d in u.dependencies] for u in md.outputs}
+    assert all(deps[n] == [] for n in WEIGHT_NORMS)  # the weights, not x_k
+
+    loop = VdpLoop(version, bunzipped)
+    vrs = [loop.c.vr(n) for n in WEIGHT_NORMS]
+    start = loop.c.get_reals(vrs, len(vrs))
+    w_f, v_f, w_g, v_g, w, v_known = start
+    # Ex 6.3.1's initial weights: W_f = 0, W_g = 0.4 in each of the L = 10 entries; Table 6.2.1's
+    # names read 0 under Table 6.3.1
+    assert w_f == 0.0 and abs(w_g - 0.4 * np.sqrt(10)) < 1e-12 and w == v_known == 0.0
+    # V_f, V_g (uniform in [-1, 1]): what the generic controller FMU of the same scenario reports
+    gpath = packaged(["VanDerPolNnController"])[(version, "VanDerPolNnController")]
+    gdir = extract_all({(version, "generic"): gpath}, tmp_path)[(version, "generic")]
+    generic = Slave(version, gdir, name="generic")
+    generic.init()
+    g_start = generic.get_reals([generic.vr(n) for n in WEIGHT_NORMS[:4]], 4)
+    generic.fmu.terminate()
+    generic.free()
+    assert [v_f, v_g] == [g_start[1], g_start[3]] and 0.0 < v_f and 0.0 < v_g
+
+    loop.run(2000)
+    late = loop.c.get_reals(vrs, len(vrs))
+    loop.free()
+    assert all(np.isfinite(late))
+    assert late[0] > 0.0 and late[1] != v_f and late[2] != w_g and late[3] != v_g, late
+    assert late[4] == late[5] == 0.0

@@ -21,6 +21,14 @@
 //! `r` (`nn_known_g`); `v`, `f`, `g`, `integral` (`feedback_linearization`). An output the chosen
 //! kind does not have reads 0.
 //!
+//! The Frobenius norms of the learned weights at the communication point
+//! ([`WEIGHT_NORM_OUTPUTS`], from `LoopController::weight_norm_names` / `weight_norms`, as in the
+//! generic controller FMU): `W_f_norm`, `V_f_norm`, `W_g_norm`, `V_g_norm` — ‖Ŵ‖, ‖V̂‖ of the
+//! f-net and the g-net of Table 6.3.1 (`nn_unknown_g`) — and `W_norm`, `V_norm`, those of the one
+//! f-net of Table 6.2.1 (`nn_known_g`). They do not depend on x_k: after `DoStep(t_k, h)` they
+//! are the weights the controller will use at t_{k+1}. A norm the chosen kind does not report
+//! reads 0.
+//!
 //! # Parameters
 //!
 //! `scenario`, and the gains of the chosen kind as Float64 parameters: `Kv` (k_n), `kappa`,
@@ -37,6 +45,7 @@
 //! loop's [`controller_service::SavedState`] (NN weights, integrator, the pending sample: the
 //! state-save mechanism every controller shares): restoring it rebuilds the loop from the scenario and then overwrites its mutable state.
 
+use super::scenario_table::MAX_WEIGHT_NORMS;
 use super::{scenarios, ModelError, SampleClock};
 use crate::model::{
     codec, Causality as C, DefaultExperiment, FmuModel, InstanceContext, Log, Start, VarKind as K,
@@ -67,6 +76,10 @@ pub mod var {
     /// First of the Float64 gain parameters ([`super::GAINS`]).
     pub const FIRST_GAIN: usize = SCENARIO + 1;
     pub const HIDDEN: usize = FIRST_GAIN + super::GAINS.len();
+    /// First of the learned-weight norms ([`super::WEIGHT_NORM_OUTPUTS`]); after the parameters
+    /// so that the value references of the earlier variables did not move when they were added.
+    pub const FIRST_WEIGHT_NORM: usize = HIDDEN + 1;
+    pub const END: usize = FIRST_WEIGHT_NORM + super::WEIGHT_NORM_OUTPUTS.len();
 }
 
 /// One Float64 parameter of the controller: FMU name, the scenario key it sets, its declared
@@ -155,6 +168,31 @@ pub const STATE_OUTPUTS: [(&str, &str); 9] = [
     ),
 ];
 
+/// The learned-weight norms exposed as outputs: the union over [`KINDS`] of
+/// `LoopController::weight_norm_names` (pinned by a test), with their descriptions.
+pub const WEIGHT_NORM_OUTPUTS: [(&str, &str); 6] = [
+    ("W_f_norm", "Frobenius norm of the f-net's output weights W_f at the communication point, Table 6.3.1 (nn_unknown_g)"),
+    ("V_f_norm", "Frobenius norm of the f-net's hidden-layer weights V_f, Table 6.3.1 (nn_unknown_g)"),
+    ("W_g_norm", "Frobenius norm of the g-net's output weights W_g, Table 6.3.1 (nn_unknown_g)"),
+    ("V_g_norm", "Frobenius norm of the g-net's hidden-layer weights V_g, Table 6.3.1 (nn_unknown_g)"),
+    ("W_norm", "Frobenius norm of the f-net's output weights W, Table 6.2.1 (nn_known_g)"),
+    ("V_norm", "Frobenius norm of the f-net's hidden-layer weights V, Table 6.2.1 (nn_known_g)"),
+];
+
+/// A weight norm reads the weights, not x_k: no direct feed-through.
+const fn weight_norm_output(i: usize) -> VariableDesc {
+    VariableDesc {
+        description: WEIGHT_NORM_OUTPUTS[i].1,
+        ..VariableDesc::new(
+            WEIGHT_NORM_OUTPUTS[i].0,
+            K::Float64,
+            C::Output,
+            V::Continuous,
+            Start::None,
+        )
+    }
+}
+
 const fn output(name: &'static str, description: &'static str) -> VariableDesc {
     VariableDesc {
         description,
@@ -168,7 +206,7 @@ const fn state_output(i: usize) -> VariableDesc {
 }
 
 /// The variable table.
-pub static VARIABLES: [VariableDesc; var::HIDDEN + 1] = [
+pub static VARIABLES: [VariableDesc; var::END] = [
     VariableDesc {
         len: 2,
         description: "Plant state x_k = [x1, x2] at the communication point",
@@ -212,6 +250,12 @@ pub static VARIABLES: [VariableDesc; var::HIDDEN + 1] = [
         description: "Hidden neurons L of the f-net (and g-net) (nn_known_g, nn_unknown_g; 1..=64)",
         ..VariableDesc::new("hidden", K::Int32, C::StructuralParameter, V::Fixed, Start::Int32(HIDDEN_START))
     },
+    weight_norm_output(0),
+    weight_norm_output(1),
+    weight_norm_output(2),
+    weight_norm_output(3),
+    weight_norm_output(4),
+    weight_norm_output(5),
 ];
 
 /// `(resources/ path, bytes)` of every scenario NnBrunovsky runs.
@@ -303,6 +347,44 @@ struct Running {
     lp: Box<dyn LoopController>,
     /// The effective `[controller]` after the overrides (for the parameter getters).
     config: ControllerConfig,
+    /// For each of [`WEIGHT_NORM_OUTPUTS`], its index in `lp.weight_norm_names()` (None: the
+    /// kind does not report it; all None if the kind reports more than the buffer holds).
+    weight_norm_slots: [Option<usize>; WEIGHT_NORM_OUTPUTS.len()],
+}
+
+impl Running {
+    fn new(
+        file: String,
+        text: String,
+        lp: Box<dyn LoopController>,
+        config: ControllerConfig,
+    ) -> Self {
+        let names = lp.weight_norm_names();
+        let weight_norm_slots = WEIGHT_NORM_OUTPUTS.map(|(name, _)| {
+            names
+                .iter()
+                .position(|n| *n == name)
+                .filter(|_| names.len() <= MAX_WEIGHT_NORMS)
+        });
+        Running {
+            file,
+            text,
+            lp,
+            config,
+            weight_norm_slots,
+        }
+    }
+
+    /// Output `i` of [`WEIGHT_NORM_OUTPUTS`] from the loop's current weights (0 if not reported).
+    #[inline]
+    fn weight_norm(&self, i: usize) -> f64 {
+        let Some(slot) = self.weight_norm_slots[i] else {
+            return 0.0;
+        };
+        let mut norms = [0.0; MAX_WEIGHT_NORMS];
+        self.lp.weight_norms(&mut norms);
+        norms[slot]
+    }
 }
 
 /// What [`FmuModel::save_state`] writes (bincode).
@@ -505,6 +587,10 @@ impl FmuModel for NnBrunovsky {
             g if (var::FIRST_GAIN..var::HIDDEN).contains(&g) => {
                 self.gain_value(g - var::FIRST_GAIN)
             }
+            w if (var::FIRST_WEIGHT_NORM..var::END).contains(&w) => self
+                .running
+                .as_ref()
+                .map_or(0.0, |r| r.weight_norm(w - var::FIRST_WEIGHT_NORM)),
             _ => {
                 return Err(ModelError::Access {
                     var,
@@ -576,12 +662,7 @@ impl FmuModel for NnBrunovsky {
             lp.kind(),
             lp.state_names()
         ));
-        self.running = Some(Running {
-            file,
-            text,
-            lp,
-            config,
-        });
+        self.running = Some(Running::new(file, text, lp, config));
         self.is_current = false;
         Ok(())
     }
@@ -641,12 +722,7 @@ impl FmuModel for NnBrunovsky {
             Some((file, text, state)) => {
                 let (mut lp, config) = build_loop(&file, &text, &s.overrides)?;
                 lp.restore_state(&state)?;
-                Some(Running {
-                    file,
-                    text,
-                    lp,
-                    config,
-                })
+                Some(Running::new(file, text, lp, config))
             }
         };
         // assign only once everything decoded (atomic)
@@ -761,6 +837,82 @@ mod tests {
             e.contains("controller.gamma") && e.contains("`gamma`"),
             "{e}"
         );
+    }
+
+    fn weight_norm(c: &mut NnBrunovsky, name: &str) -> f64 {
+        let i = WEIGHT_NORM_OUTPUTS
+            .iter()
+            .position(|(n, _)| *n == name)
+            .unwrap();
+        c.get_f64(var::FIRST_WEIGHT_NORM + i, 0).unwrap()
+    }
+
+    /// The outputs are the names the loops report (`LoopController::weight_norm_names`), the
+    /// union over every packed scenario's kind, nothing more.
+    #[test]
+    fn weight_norm_outputs_are_what_the_kinds_report() {
+        let mut reported = std::collections::BTreeSet::new();
+        let mut kinds = std::collections::BTreeSet::new();
+        for (file, text) in resource_files() {
+            let text = String::from_utf8(text).unwrap();
+            let (lp, _) = build_loop(&file, &text, &Overrides::default()).unwrap();
+            kinds.insert(lp.kind());
+            reported.extend(lp.weight_norm_names().iter().copied());
+        }
+        assert!(
+            kinds.contains("nn_unknown_g") && kinds.contains("nn_known_g"),
+            "{kinds:?}"
+        );
+        let table: std::collections::BTreeSet<&str> =
+            WEIGHT_NORM_OUTPUTS.iter().map(|(n, _)| *n).collect();
+        assert_eq!(reported, table);
+        for (i, (name, _)) in WEIGHT_NORM_OUTPUTS.iter().enumerate() {
+            let v = &VARIABLES[var::FIRST_WEIGHT_NORM + i];
+            assert_eq!((v.name, v.causality), (*name, C::Output));
+            assert!(v.depends_on.is_empty(), "{name} does not depend on x");
+        }
+    }
+
+    /// Ex 6.3.1 starts with W_f = 0 and W_g = 0.4 (each of the L entries): the outputs start
+    /// there, follow `hidden`, move while the nets learn and survive a state round trip.
+    #[test]
+    fn weight_norms_start_at_the_initial_weights_and_move() {
+        let (mut c, _) = started(|_| {}).unwrap();
+        assert_eq!(weight_norm(&mut c, "W_f_norm"), 0.0);
+        let w_g0 = 0.4 * 10f64.sqrt();
+        assert!((weight_norm(&mut c, "W_g_norm") - w_g0).abs() < 1e-12);
+        let v_f0 = weight_norm(&mut c, "V_f_norm");
+        let v_g0 = weight_norm(&mut c, "V_g_norm");
+        // V is uniform in [-1, 1]: 0 < |V| <= sqrt(entries); Table 6.2.1's names read 0 here
+        assert!(v_f0 > 0.0 && v_g0 > 0.0 && v_f0 != v_g0, "{v_f0} {v_g0}");
+        assert_eq!(weight_norm(&mut c, "W_norm"), 0.0);
+        assert_eq!(weight_norm(&mut c, "V_norm"), 0.0);
+        let (mut small, _) = started(|c| c.set_i32(var::HIDDEN, 0, 5).unwrap()).unwrap();
+        assert!((weight_norm(&mut small, "W_g_norm") - 0.4 * 5f64.sqrt()).abs() < 1e-12);
+        run(&mut c, 200);
+        let w_f = weight_norm(&mut c, "W_f_norm");
+        let v_f = weight_norm(&mut c, "V_f_norm");
+        assert!(w_f.is_finite() && w_f > 0.0, "{w_f}");
+        assert!(v_f.is_finite() && v_f != v_f0, "{v_f} {v_f0}");
+        let mut other = NnBrunovsky::with_resources(None);
+        other.load_state(&c.save_state().unwrap()).unwrap();
+        for (name, _) in WEIGHT_NORM_OUTPUTS {
+            assert_eq!(
+                weight_norm(&mut other, name).to_bits(),
+                weight_norm(&mut c, name).to_bits(),
+                "{name}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_table_6_2_1_net_reports_under_its_own_names() {
+        let (mut c, _) =
+            started(|c| c.set_str(var::SCENARIO, 0, "ex6_2_1_nn_known_g").unwrap()).unwrap();
+        run(&mut c, 100);
+        assert!(weight_norm(&mut c, "W_norm") > 0.0);
+        assert!(weight_norm(&mut c, "V_norm") > 0.0);
+        assert_eq!(weight_norm(&mut c, "W_f_norm"), 0.0);
     }
 
     #[test]
