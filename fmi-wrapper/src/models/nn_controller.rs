@@ -735,9 +735,14 @@ impl NnController {
                 learned: r.law.save_state()?,
             }),
         };
+        // The scenario by name even when it is this FMU's default: a dedicated FMU (`fmu-package
+        // --scenario`) shares NnController's token, and an unset `scenario` would otherwise
+        // mean the restoring FMU's default — another scenario's design under these weights.
+        let mut overrides = self.overrides.clone();
+        overrides.scenario = Some(self.scenario_name().to_owned());
         Ok(Snapshot {
             inputs: self.inputs,
-            overrides: self.overrides.clone(),
+            overrides,
             running,
             clock: self.clock,
             tau: self.tau,
@@ -746,7 +751,11 @@ impl NnController {
         })
     }
 
-    fn restore(&mut self, s: Snapshot) -> Result<(), ModelError> {
+    fn restore(&mut self, mut s: Snapshot) -> Result<(), ModelError> {
+        // this FMU's own default scenario is "not set" (FMI: set to its start = no change)
+        if s.overrides.scenario.as_deref() == Some(self.starts.scenario.as_str()) {
+            s.overrides.scenario = None;
+        }
         let i = &s.inputs;
         for (what, v) in [
             ("q", i.q),
@@ -1224,6 +1233,20 @@ mod tests {
             ControllerConfig::TwoLayerNn(n) => assert_eq!(n.kv, 40.0),
             other => panic!("{other:?}"),
         }
+        // its state names its scenario: the standard FMU (same token, no my_arm) refuses it,
+        // another instance of the dedicated FMU continues it
+        c.do_step(0.0, 1e-3, &Log::discard()).unwrap();
+        let blob = c.save_state().unwrap();
+        let mut standard = built(|_| {}).unwrap();
+        let before = standard.save_state().unwrap();
+        let e = standard.load_state(&blob).unwrap_err();
+        assert!(matches!(e, ModelError::UnknownScenario { .. }), "{e}");
+        assert_eq!(standard.save_state().unwrap(), before);
+        let starts = DeclaredStarts::for_resources(Some(&dir)).unwrap();
+        let mut twin = NnController::with_starts(Some(dir.clone()), starts);
+        twin.load_state(&blob).unwrap();
+        assert_eq!(twin.get_str(var::SCENARIO, 0).unwrap(), "my_arm");
+        assert_eq!(twin.save_state().unwrap(), blob);
         std::fs::write(dir.join(DEFAULT_SCENARIO_FILE), "no_such_file").unwrap();
         assert!(matches!(
             DeclaredStarts::for_resources(Some(&dir)),
