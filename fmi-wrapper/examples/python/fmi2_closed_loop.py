@@ -8,13 +8,13 @@ DoStep the controller. This gives `plant-service simulate`'s trajectory bit for 
 """
 
 import argparse
-import math
 from pathlib import Path
+
+# [readme: fmi2]
+import math
 
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
-
-ROOT = Path(__file__).resolve().parents[3]
 
 
 def load(path, name, params=None):
@@ -61,6 +61,10 @@ def run(fmu_dir, duration, controller_params=None):
         f.terminate()
         f.freeInstance()
     return worst_late, w
+# [/readme: fmi2]
+
+
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def main():

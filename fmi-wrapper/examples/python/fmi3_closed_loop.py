@@ -5,13 +5,13 @@ every Get/Set passes nValues; otherwise the same master as fmi2_closed_loop.py.
 """
 
 import argparse
-import math
 from pathlib import Path
+
+# [readme: fmi3]
+import math
 
 from fmpy import extract, read_model_description
 from fmpy.fmi3 import FMU3Slave
-
-ROOT = Path(__file__).resolve().parents[3]
 
 
 def load(path, name):
@@ -23,22 +23,19 @@ def load(path, name):
     return fmu, {v.name: v.valueReference for v in md.modelVariables}
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--fmu-dir", type=Path, default=ROOT / "target" / "fmu")
-    ap.add_argument("--duration", type=float, default=10.0)
-    a = ap.parse_args()
-    ctrl, cv = load(a.fmu_dir / "NnController_fmi3.fmu", "controller")
-    arm, pv = load(a.fmu_dir / "TwoLinkArm_fmi3.fmu", "plant")
+def run(fmu_dir, duration):
+    """The closed loop for `duration` s at h = 1 ms: max |e| per joint over the second half."""
+    ctrl, cv = load(fmu_dir / "NnController_fmi3.fmu", "controller")
+    arm, pv = load(fmu_dir / "TwoLinkArm_fmi3.fmu", "plant")
     h = 0.001
-    steps = round(a.duration / h)
+    steps = round(duration / h)
     worst_late = [0.0, 0.0]
     for k in range(steps + 1):
         t = k * h
-        x = arm.getFloat64([pv["q"], pv["dq"]], nValues=4)
+        x = arm.getFloat64([pv["q"], pv["dq"]], nValues=4)  # two arrays of 2: nValues = 4
         ctrl.setFloat64([cv["q"], cv["dq"]], list(x))
         tau = ctrl.getFloat64([cv["tau"]], nValues=2)
-        if t >= a.duration / 2:
+        if t >= duration / 2:  # q_d = [sin t, cos t]
             worst_late = [max(worst_late[0], abs(math.sin(t) - x[0])), max(worst_late[1], abs(math.cos(t) - x[1]))]
         if k == steps:
             break
@@ -48,7 +45,20 @@ def main():
     for f in (ctrl, arm):
         f.terminate()
         f.freeInstance()
-    print(f"{steps} steps; max |e| over the second half: {worst_late[0]:.4f} / {worst_late[1]:.4f} rad")
+    return worst_late
+# [/readme: fmi3]
+
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--fmu-dir", type=Path, default=ROOT / "target" / "fmu")
+    ap.add_argument("--duration", type=float, default=10.0)
+    a = ap.parse_args()
+    e1, e2 = run(a.fmu_dir, a.duration)
+    print(f"{round(a.duration / 0.001)} steps; max |e| over the second half: {e1:.4f} / {e2:.4f} rad")
 
 
 if __name__ == "__main__":
