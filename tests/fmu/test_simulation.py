@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 
-from conftest import ROOT, VERSIONS, ClosedLoop
+from conftest import FMU_DIR, ROOT, VERSIONS, ClosedLoop
 
 sys.path.insert(0, str(ROOT / "fmi-wrapper" / "examples" / "python"))
 from container import build_container  # noqa: E402  (the example is the one implementation)
@@ -101,3 +101,34 @@ def test_container_fmu_tracks(fmus, tmp_path, reference_trajectory):
     ref = reference_trajectory
     ref_q1 = np.interp(t, ref["t"], ref["q1"])
     print(f"container vs simulate: max |dq1| = {np.max(np.abs(res['q1'] - ref_q1)):.3e}")
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_plain_simulate_fmu_prints_no_missing_input_warning(fmus, version, capfd):
+    """Issue 14 item 2: fmpy 0.3.32 warns `missing input for variable …` only for inputs absent
+    from an input table it was given (`fmpy.simulation.Input`; a start value does not silence
+    it); a plain call has no table and prints nothing. With a table of q and dq only,
+    NnController's unused reference inputs are named; the generic TwoLayerNnController (the
+    same Ex 4.3.1 controller, no reference inputs) is silent."""
+    res = simulate_fmu(str(fmus[(version, "NnController")]), stop_time=0.1, output_interval=H)
+    out = capfd.readouterr()
+    assert "missing input" not in out.out + out.err, out
+    assert len(res) == 101 and np.all(np.isfinite(res["r_norm"]))
+
+    t = np.linspace(0.0, 0.1, 11)
+    measured = {"q": (np.sin(t), np.cos(t)), "dq": (np.cos(t), -np.sin(t))}
+    simulate_fmu(str(fmus[(version, "NnController")]), input=_input_table(version, t, measured),
+                 stop_time=0.1, output_interval=H)
+    warned = sorted(line.split('"')[1] for line in capfd.readouterr().out.splitlines() if "missing input" in line)
+    assert warned == (sorted(f"{n}[{i}]" for n in ("qd", "dqd", "ddqd") for i in (1, 2)) if version == 2
+                      else ["ddqd", "dqd", "qd"]), warned
+
+    generic = FMU_DIR / ("TwoLayerNnController.fmu" if version == 2 else "TwoLayerNnController_fmi3.fmu")
+    names = [v.name for v in read_model_description(str(generic)).modelVariables if v.causality == "input"]
+    assert names == ["q1", "q2", "dq1", "dq2"], names
+    rows = [(tk, np.sin(tk), np.cos(tk), np.cos(tk), -np.sin(tk)) for tk in t]
+    table = np.array(rows, dtype=[("time", np.float64)] + [(n, np.float64) for n in names])
+    res = simulate_fmu(str(generic), input=table, stop_time=0.1, output_interval=H)
+    out = capfd.readouterr()
+    assert "missing input" not in out.out + out.err, out
+    assert np.all(np.isfinite(res["tau1"]))
