@@ -81,3 +81,15 @@ def test_readme_python_snippets_are_exact_excerpts_of_the_examples():
         assert b in [text for _, text in regions.values()], f"README snippet is no example's marked region:\n{b}"
     for name, (f, text) in regions.items():
         assert text in blocks, f"{f}: region {name} is not in the README"
+
+
+def test_readme_summary_json_excerpt_is_what_simulate_writes(tmp_path):
+    """The README's summary.json excerpt (the `outputs` key and the per-output arrays) is the
+    start of what `plant-service simulate` of Ex 5.1.1 writes today."""
+    readme = (ROOT / "README.md").read_text()
+    excerpt = re.search(r"^  ```json\n(.*?)^  ```\n", readme, re.S | re.M).group(1)
+    # the block is indented by the list item's two spaces, as the file's top-level keys are
+    exe = FMU_DIR.parent / "release" / "plant-service"
+    subprocess.run([str(exe), "simulate", str(ROOT / "scenarios" / "ex5_1_1_force_position.toml"),
+                    "--out", str(tmp_path)], check=True, capture_output=True)
+    assert excerpt in (tmp_path / "summary.json").read_text(), excerpt
