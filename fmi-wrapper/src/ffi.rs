@@ -2,7 +2,7 @@
 //! entry into an instance, and the machine-readable binding records that the
 //! C header check (`tests/c_bindings.rs`) compiles against the official headers.
 
-use crate::instance::{Core, Fail, Mask, St, Status, INSTANCE_MAGIC, R};
+use crate::instance::{mask, Core, Fail, Mask, St, Status, INSTANCE_MAGIC, R};
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -119,14 +119,12 @@ pub unsafe fn with_core(
         if core.magic != INSTANCE_MAGIC {
             return Err(Fail(Status::Error));
         }
-        if core.st == St::Fatal {
-            return Err(core.fail(
-                fname,
-                "the instance is in the Fatal state; only FreeInstance is allowed",
-            ));
+        // one mask test on every call: no mask holds Fatal, so the Fatal state fails it too
+        // and the slow path tells the two refusals apart
+        if (allowed & mask::ANY) & core.st.bit() == 0 {
+            return Err(refuse_entry(core, fname, allowed));
         }
         core.trace(fname);
-        core.require(fname, allowed)?;
         f(core)
     }));
     match r {
@@ -146,6 +144,24 @@ pub unsafe fn with_core(
             }));
             Status::Fatal
         }
+    }
+}
+
+/// Why [`with_core`] refuses the call: the Fatal state, or a state outside `allowed` (the call
+/// is traced first, as an allowed one is).
+#[cold]
+#[inline(never)]
+fn refuse_entry(core: &Core, fname: &str, allowed: Mask) -> Fail {
+    if core.st == St::Fatal {
+        return core.fail(
+            fname,
+            "the instance is in the Fatal state; only FreeInstance is allowed",
+        );
+    }
+    core.trace(fname);
+    match core.require(fname, allowed) {
+        Err(f) => f,
+        Ok(()) => Fail(Status::Error),
     }
 }
 
@@ -172,8 +188,16 @@ pub unsafe fn free_instance(c: *mut c_void, fname: &'static str) {
 }
 
 /// Map an argument error to a logged failure.
+#[inline]
 pub fn arg<T>(core: &Core, fname: &str, r: Result<T, ArgError>) -> R<T> {
-    r.map_err(|e| core.fail(fname, e.to_string()))
+    r.map_err(|e| arg_fail(core, fname, e))
+}
+
+/// The logged failure of [`arg`] (kept out of the per-call path).
+#[cold]
+#[inline(never)]
+fn arg_fail(core: &Core, fname: &str, e: ArgError) -> Fail {
+    core.fail(fname, e.to_string())
 }
 
 /// Strip `file:` / `file://` / `file://localhost` and percent-decode an FMI 2.0 resource URI.

@@ -435,6 +435,8 @@ pub mod imp {
     }
     /// # Safety
     /// See the [module contract](self).
+    // inlined into its exported symbol: a per-step call
+    #[inline]
     pub unsafe fn fmi2GetReal(
         c: fmi2Component,
         vr: *const fmi2ValueReference,
@@ -484,6 +486,8 @@ pub mod imp {
     }
     /// # Safety
     /// See the [module contract](self).
+    // inlined into its exported symbol: a per-step call
+    #[inline]
     pub unsafe fn fmi2SetReal(
         c: fmi2Component,
         vr: *const fmi2ValueReference,
@@ -636,6 +640,8 @@ pub mod imp {
 
     /// # Safety
     /// See the [module contract](self).
+    // inlined into its exported symbol: a per-step call
+    #[inline]
     pub unsafe fn fmi2DoStep(
         c: fmi2Component,
         currentCommunicationPoint: fmi2Real,

@@ -199,6 +199,14 @@ value_type!(i32, i32, Int32, get_i32, set_i32);
 value_type!(bool, bool, Boolean, get_bool, set_bool);
 value_type!(String, &str, String, get_str, set_str);
 
+/// What the per-call check of an FMI 2.0 Get/Set needs to know about one VR.
+#[derive(Debug, Clone, Copy)]
+struct Fmi2Access {
+    kind: VarKind,
+    /// [`Core::settable_in`] of its variable; none for time.
+    settable_in: Mask,
+}
+
 pub const INSTANCE_MAGIC: u64 = 0x464d_4957_494e_5354; // "FMIWINST"
 
 pub struct Core {
@@ -211,6 +219,12 @@ pub struct Core {
     /// resources the [`generic_token`] its modelDescription.xml declares.
     pub token: String,
     pub layout: Layout,
+    /// Per variable: the states in which it may be set ([`set_refusal`] of each state, decided
+    /// once here), so that a Set checks one mask per value.
+    settable_in: Box<[Mask]>,
+    /// Per FMI 2.0 VR (index = VR, 0 = time): its kind and the states in which it may be set,
+    /// in two bytes: the whole per-VR check of a Get or Set is one lookup here.
+    fmi2_access: Box<[Fmi2Access]>,
     pub ctx: InstanceContext,
     model: Box<dyn DynModel>,
     pub st: St,
@@ -276,13 +290,38 @@ impl Core {
             }
         }
         let de = (entry.default_experiment)();
+        let layout = Layout::from_table(table);
+        let settable_in = layout
+            .vars
+            .iter()
+            .map(|v| {
+                ALL_STATES
+                    .into_iter()
+                    .filter(|&st| {
+                        // an input in Step Mode: the per-step case, as the FMI rules allow it
+                        (v.causality == Causality::Input && st == St::StepMode)
+                            || set_refusal(v, fmi, st).is_none()
+                    })
+                    .fold(0, |m, st| m | st.bit())
+            })
+            .collect::<Box<[Mask]>>();
+        let fmi2_access = layout
+            .fmi2_slots()
+            .iter()
+            .map(|s| Fmi2Access {
+                kind: s.kind,
+                settable_in: settable_in.get(s.var as usize).copied().unwrap_or(0),
+            })
+            .collect();
         Some(Core {
             magic: INSTANCE_MAGIC,
             fmi,
             name: name.to_string(),
             entry,
             token: token.to_owned(),
-            layout: Layout::from_table(table),
+            layout,
+            settable_in,
+            fmi2_access,
             ctx,
             model,
             st: St::Instantiated,
@@ -501,7 +540,7 @@ impl Core {
     /// Advance from `t` to `t + h`.
     #[inline]
     pub fn do_step(&mut self, fname: &str, t: f64, h: f64) -> R {
-        if !h.is_finite() || h <= 0.0 {
+        if !positive_and_finite(h) {
             return Err(self.fail(
                 fname,
                 format!("communicationStepSize must be positive and finite, got {h}"),
@@ -554,51 +593,33 @@ impl Core {
         }
     }
 
-    /// [`Core::check_settable`] without the message.
+    /// [`Core::check_settable`] without the message: one mask test.
     #[inline(always)]
     fn settable(&self, var: usize) -> bool {
-        // fast path of every step: an input in Step Mode
-        (self.layout.vars[var].causality == Causality::Input && self.st == St::StepMode)
-            || self.set_refusal(var).is_none()
+        self.settable_in[var] & self.st.bit() != 0
     }
 
-    /// Why `var` cannot be set now: "(constant)", "(it is calculated by the
-    /// model)" or "in state …"; `None` if it can.
-    #[inline(never)]
-    fn set_refusal(&self, var: usize) -> Option<std::borrow::Cow<'static, str>> {
-        let v = &self.layout.vars[var];
-        if v.variability == Variability::Constant {
-            return Some("(constant)".into());
-        }
-        if matches!(v.causality, Causality::Output | Causality::Local) && v.start == Start::None {
-            return Some("(it is calculated by the model)".into());
-        }
-        let structural = v.causality == Causality::StructuralParameter && self.fmi == 3;
-        let param = matches!(
-            v.causality,
-            Causality::Parameter | Causality::StructuralParameter
-        );
-        let ok = match self.st {
-            // initial = exact or approx, variability != constant
-            St::Instantiated => true,
-            St::ConfigurationMode => structural,
-            St::ReconfigurationMode => structural && v.variability == Variability::Tunable,
-            // initial = exact, or inputs; structural parameters only in configuration mode
-            St::InitializationMode => !structural,
-            St::StepMode => {
-                v.causality == Causality::Input
-                    || (param && !structural && v.variability == Variability::Tunable)
-            }
-            _ => false,
-        };
-        (!ok).then(|| format!("in state {:?}", self.st).into())
+    /// Is the FMI 2.0 VR a variable of `kind` (or time, for Float64)?
+    #[inline(always)]
+    fn fmi2_gettable(&self, vr: u32, kind: VarKind) -> bool {
+        self.fmi2_access
+            .get(vr as usize)
+            .is_some_and(|a| a.kind == kind)
+    }
+
+    /// Is the FMI 2.0 VR a variable of `kind` that may be set now? (`false` for time.)
+    #[inline(always)]
+    fn fmi2_settable(&self, vr: u32, kind: VarKind) -> bool {
+        self.fmi2_access
+            .get(vr as usize)
+            .is_some_and(|a| a.kind == kind && a.settable_in & self.st.bit() != 0)
     }
 
     #[cold]
     #[inline(never)]
     fn refuse_set(&self, fname: &str, var: usize) -> Fail {
         let v = &self.layout.vars[var];
-        let why = self.set_refusal(var).unwrap_or_default();
+        let why = set_refusal(v, self.fmi, self.st).unwrap_or_default();
         self.fail(
             fname,
             format!(
@@ -683,11 +704,7 @@ impl Core {
         mut put: impl FnMut(usize, T),
     ) -> R {
         // one silent check on the per-step path; the messages come from the slow path
-        let ok = |vr: u32| match self.layout.fmi2_lookup(vr) {
-            Some((var, _)) => self.layout.vars[var].kind == T::KIND,
-            None => vr == VR_TIME && T::KIND == VarKind::Float64,
-        };
-        if !vrs.iter().all(|&vr| ok(vr)) {
+        if !vrs.iter().all(|&vr| self.fmi2_gettable(vr, T::KIND)) {
             return Err(self.fmi2_refused(fname, vrs, T::KIND));
         }
         for (i, &vr) in vrs.iter().enumerate() {
@@ -705,46 +722,68 @@ impl Core {
     /// [`Core::fmi2_get`] for Real, with one virtual model call for all VRs.
     #[inline]
     pub fn fmi2_get_f64(&mut self, fname: &str, vrs: &[u32], out: &mut [f64]) -> R {
-        let ok = |vr: u32| match self.layout.fmi2_lookup(vr) {
-            Some((var, _)) => self.layout.vars[var].kind == VarKind::Float64,
-            None => vr == VR_TIME,
-        };
-        if !vrs.iter().all(|&vr| ok(vr)) {
+        if !vrs
+            .iter()
+            .all(|&vr| self.fmi2_gettable(vr, VarKind::Float64))
+        {
             return Err(self.fmi2_refused(fname, vrs, VarKind::Float64));
         }
         let r = self
             .model
-            .get_f64_vrs(self.layout.fmi2_scalars(), vrs, self.time, out);
+            .get_f64_vrs(self.layout.fmi2_slots(), vrs, self.time, out);
         r.map_err(|e| self.model_fail(fname, e))?;
+        if out.iter().all(|v| v.is_finite()) {
+            return Ok(());
+        }
+        Err(self.computed_non_finite(fname, vrs, out))
+    }
+
+    /// The first non-finite value a Get computed, logged.
+    #[cold]
+    #[inline(never)]
+    fn computed_non_finite(&self, fname: &str, vrs: &[u32], out: &[f64]) -> Fail {
         match out.iter().zip(vrs).find(|(v, _)| !v.is_finite()) {
             Some((_, &vr)) => {
                 let name = match self.layout.fmi2_lookup(vr) {
                     Some((var, elem)) => self.layout.fmi2_name(var, elem),
                     None => "time".to_owned(),
                 };
-                Err(self.fail(fname, format!("{name} (VR {vr}) {COMPUTED_NON_FINITE}")))
+                self.fail(fname, format!("{name} (VR {vr}) {COMPUTED_NON_FINITE}"))
             }
-            None => Ok(()),
+            None => Fail(Status::Error),
         }
     }
 
     /// [`Core::fmi2_set`] for Real, with one virtual model call for all VRs.
     #[inline]
     pub fn fmi2_set_f64(&mut self, fname: &str, vrs: &[u32], vals: &[f64]) -> R {
-        let ok = |vr: u32| match self.layout.fmi2_lookup(vr) {
-            Some((var, _)) => self.layout.vars[var].kind == VarKind::Float64 && self.settable(var),
-            None => false,
-        };
-        if !vrs.iter().all(|&vr| ok(vr)) {
-            return Err(self.fmi2_set_refused(fname, vrs, &|_: &Core, i| Ok(vals[i])));
+        // one pass over the VRs and values on the per-step path; the messages come from the
+        // slow path, in the order of the checks of `fmi2_set`
+        let ok = vrs
+            .iter()
+            .zip(vals)
+            .all(|(&vr, v)| self.fmi2_settable(vr, VarKind::Float64) && v.is_finite());
+        if !ok {
+            return Err(self.fmi2_set_f64_refused(fname, vrs, vals));
         }
-        if let Some(i) = vals.iter().position(|v| !v.is_finite()) {
-            return Err(self.fail(fname, format!("value {i} (VR {}) {NON_FINITE}", vrs[i])));
-        }
-        let r = self
-            .model
-            .set_f64_vrs(self.layout.fmi2_scalars(), vrs, vals);
+        let r = self.model.set_f64_vrs(self.layout.fmi2_slots(), vrs, vals);
         r.map_err(|e| self.model_fail(fname, e))
+    }
+
+    /// Why [`Core::fmi2_set_f64`] refuses: a VR first, else the first non-finite value.
+    #[cold]
+    #[inline(never)]
+    fn fmi2_set_f64_refused(&self, fname: &str, vrs: &[u32], vals: &[f64]) -> Fail {
+        if !vrs
+            .iter()
+            .all(|&vr| self.fmi2_settable(vr, VarKind::Float64))
+        {
+            return self.fmi2_set_refused(fname, vrs, &|_: &Core, i| Ok(vals[i]));
+        }
+        match vals.iter().position(|v| !v.is_finite()) {
+            Some(i) => self.fail(fname, format!("value {i} (VR {}) {NON_FINITE}", vrs[i])),
+            None => Fail(Status::Error),
+        }
     }
 
     /// The first VR [`Core::fmi2_target`] refuses, logged.
@@ -775,11 +814,7 @@ impl Core {
         value: impl Fn(&Core, usize) -> R<T>,
     ) -> R {
         // one silent check on the per-step path; the messages come from the slow path
-        let ok = |vr: u32| match self.layout.fmi2_lookup(vr) {
-            Some((var, _)) => self.layout.vars[var].kind == T::KIND && self.settable(var),
-            None => false,
-        };
-        if !vrs.iter().all(|&vr| ok(vr)) {
+        if !vrs.iter().all(|&vr| self.fmi2_settable(vr, T::KIND)) {
             return Err(self.fmi2_set_refused(fname, vrs, &value));
         }
         for (i, vr) in vrs.iter().enumerate() {
@@ -1163,10 +1198,83 @@ impl Core {
     }
 }
 
+/// `h > 0` and finite (false for NaN) in one comparison: exactly the positive subnormals and
+/// normals have bits in `1 ..= f64::MAX.to_bits()`. On every DoStep, where
+/// `h.is_finite() && h > 0.0` compiles to a float classification of some twenty instructions.
+#[inline]
+fn positive_and_finite(h: f64) -> bool {
+    h.to_bits().wrapping_sub(1) < f64::MAX.to_bits()
+}
+
+/// Why a variable cannot be set in state `st` of an FMI `fmi` instance: "(constant)", "(it is
+/// calculated by the model)" or "in state …"; `None` if it can. (Causality / variability /
+/// initial rules of FMI 2.0 §4.2.4 and FMI 3.0 §2.3.)
+fn set_refusal(v: &VariableDesc, fmi: u8, st: St) -> Option<std::borrow::Cow<'static, str>> {
+    if v.variability == Variability::Constant {
+        return Some("(constant)".into());
+    }
+    if matches!(v.causality, Causality::Output | Causality::Local) && v.start == Start::None {
+        return Some("(it is calculated by the model)".into());
+    }
+    let structural = v.causality == Causality::StructuralParameter && fmi == 3;
+    let param = matches!(
+        v.causality,
+        Causality::Parameter | Causality::StructuralParameter
+    );
+    let ok = match st {
+        // initial = exact or approx, variability != constant
+        St::Instantiated => true,
+        St::ConfigurationMode => structural,
+        St::ReconfigurationMode => structural && v.variability == Variability::Tunable,
+        // initial = exact, or inputs; structural parameters only in configuration mode
+        St::InitializationMode => !structural,
+        St::StepMode => {
+            v.causality == Causality::Input
+                || (param && !structural && v.variability == Variability::Tunable)
+        }
+        _ => false,
+    };
+    (!ok).then(|| format!("in state {st:?}").into())
+}
+
 fn model_log(lg: &Logger, level: LogLevel, msg: &str) {
     match level {
         LogLevel::Info => lg.log(Status::Ok, CAT_MODEL, msg),
         LogLevel::Warning => lg.log(Status::Warning, CAT_WARNING, msg),
         LogLevel::Error => lg.log(Status::Error, CAT_ERROR, msg),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_step_size_check_is_is_finite_and_positive() {
+        let edges = [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            f64::MIN_POSITIVE / 2.0,
+            f64::from_bits(1),
+            -f64::from_bits(1),
+            1e-3,
+            -1e-3,
+            f64::MAX,
+            f64::MIN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+            f64::from_bits(0x7ff0_0000_0000_0001),
+        ];
+        for h in edges {
+            assert_eq!(
+                positive_and_finite(h),
+                h.is_finite() && h > 0.0,
+                "h = {h:e} ({:#x})",
+                h.to_bits()
+            );
+        }
     }
 }

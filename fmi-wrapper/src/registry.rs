@@ -31,10 +31,11 @@ pub trait DynModel: Send {
     fn table(&self) -> VariableTable;
 
     /// FMI 2.0 GetReal in one virtual call (the per-step path): `out[i]` is the
-    /// scalar `scalars[vrs[i] - 1]`, or `time` for VR 0. The VRs have been checked.
+    /// scalar `slots[vrs[i]]` ([`Layout::fmi2_slots`]), or `time` for VR 0. The VRs have been
+    /// checked.
     fn get_f64_vrs(
         &mut self,
-        scalars: &[(usize, usize)],
+        slots: &[Fmi2Slot],
         vrs: &[u32],
         time: f64,
         out: &mut [f64],
@@ -42,7 +43,7 @@ pub trait DynModel: Send {
     /// FMI 2.0 SetReal in one virtual call; the VRs and their settability have been checked.
     fn set_f64_vrs(
         &mut self,
-        scalars: &[(usize, usize)],
+        slots: &[Fmi2Slot],
         vrs: &[u32],
         vals: &[f64],
     ) -> Result<(), ModelError>;
@@ -102,15 +103,15 @@ impl<M: FmuModel> DynModel for M {
     #[inline]
     fn get_f64_vrs(
         &mut self,
-        scalars: &[(usize, usize)],
+        slots: &[Fmi2Slot],
         vrs: &[u32],
         time: f64,
         out: &mut [f64],
     ) -> Result<(), ModelError> {
         for (o, &vr) in out.iter_mut().zip(vrs) {
-            *o = match (vr as usize).checked_sub(1).and_then(|k| scalars.get(k)) {
+            *o = match slots.get(vr as usize).and_then(Fmi2Slot::target) {
                 None => time,
-                Some(&(var, e)) => FmuModel::get_f64(self, var, e)?,
+                Some((var, e)) => FmuModel::get_f64(self, var, e)?,
             };
         }
         Ok(())
@@ -118,12 +119,12 @@ impl<M: FmuModel> DynModel for M {
     #[inline]
     fn set_f64_vrs(
         &mut self,
-        scalars: &[(usize, usize)],
+        slots: &[Fmi2Slot],
         vrs: &[u32],
         vals: &[f64],
     ) -> Result<(), ModelError> {
         for (&v, &vr) in vals.iter().zip(vrs) {
-            if let Some(&(var, e)) = (vr as usize).checked_sub(1).and_then(|k| scalars.get(k)) {
+            if let Some((var, e)) = slots.get(vr as usize).and_then(Fmi2Slot::target) {
                 FmuModel::set_f64(self, var, e, v)?;
             }
         }
@@ -268,8 +269,32 @@ pub struct Layout {
     /// Cumulative element offsets, `offsets[i]` = first FMI 2.0 scalar of var i (without the +1).
     pub offsets: Vec<usize>,
     pub n_scalars: usize,
-    /// FMI 2.0 scalar `k` (VR `k + 1`) -> (var, elem): one lookup per VR on every Get/Set.
-    scalars: Vec<(usize, usize)>,
+    /// FMI 2.0 VR -> its variable, element and kind (index = VR, 0 = time): the one table
+    /// lookup per VR of every Get/Set.
+    slots: Vec<Fmi2Slot>,
+}
+
+/// One FMI 2.0 value reference, resolved when the layout is built (an entry of
+/// [`Layout::fmi2_slots`], indexed by the VR).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Fmi2Slot {
+    /// Row of the variable table; [`Fmi2Slot::TIME`] for VR 0.
+    pub var: u32,
+    /// Element of the row (0 for scalars).
+    pub elem: u32,
+    /// The row's kind (`Float64` for time).
+    pub kind: VarKind,
+}
+
+impl Fmi2Slot {
+    /// The `var` of VR 0, the independent variable `time` (no row of the table).
+    pub const TIME: u32 = u32::MAX;
+
+    /// (var, elem) of a table row; `None` for time.
+    #[inline]
+    pub fn target(&self) -> Option<(usize, usize)> {
+        (self.var != Fmi2Slot::TIME).then_some((self.var as usize, self.elem as usize))
+    }
 }
 
 impl Layout {
@@ -282,11 +307,20 @@ impl Layout {
     pub fn from_table(table: VariableTable) -> Layout {
         let VariableTable { vars, strings } = table;
         let mut offsets = Vec::with_capacity(vars.len());
-        let mut scalars = Vec::new();
+        let mut slots = vec![Fmi2Slot {
+            var: Fmi2Slot::TIME,
+            elem: 0,
+            kind: VarKind::Float64,
+        }];
         let mut n = 0;
         for (i, v) in vars.iter().enumerate() {
             offsets.push(n);
-            scalars.extend((0..v.len).map(|e| (i, e)));
+            // every scalar has a u32 VR (`fmi2_vr`), so its row and element fit in a u32 too
+            slots.extend((0..v.len).map(|e| Fmi2Slot {
+                var: i as u32,
+                elem: e as u32,
+                kind: v.kind,
+            }));
             n += v.len;
         }
         Layout {
@@ -294,7 +328,7 @@ impl Layout {
             strings,
             offsets,
             n_scalars: n,
-            scalars,
+            slots,
         }
     }
 
@@ -308,16 +342,15 @@ impl Layout {
     pub fn fmi2_vr(&self, var: usize, elem: usize) -> u32 {
         (1 + self.offsets[var] + elem) as u32
     }
-    /// FMI 2.0 scalar `k` (VR `k + 1`) -> (var, elem).
+    /// FMI 2.0 VR -> [`Fmi2Slot`] (index = VR; entry 0 is time).
     #[inline]
-    pub fn fmi2_scalars(&self) -> &[(usize, usize)] {
-        &self.scalars
+    pub fn fmi2_slots(&self) -> &[Fmi2Slot] {
+        &self.slots
     }
     /// FMI 2.0: VR -> (var, elem). `None` for time or unknown VRs.
     #[inline]
     pub fn fmi2_lookup(&self, vr: u32) -> Option<(usize, usize)> {
-        let k = (vr as usize).checked_sub(1)?;
-        self.scalars.get(k).copied()
+        self.slots.get(vr as usize)?.target()
     }
     pub fn fmi3_vr(&self, var: usize) -> u32 {
         (var + 1) as u32
