@@ -423,6 +423,26 @@ struct Running {
     plant_params: ArmParams,
     /// The scenario's control period h (the communication step it was designed for).
     period: f64,
+    /// The last reference evaluation: (t_k's bits, (q_d, q̇_d, q̈_d)).
+    reference_cache: Option<(u64, (Vec2, Vec2, Vec2))>,
+}
+
+impl Running {
+    /// q_d, q̇_d, q̈_d at `t`, evaluated once per sample time: a master that sets the inputs
+    /// again after a Get at the same t_k (fmpy's set, doStep, get does it on every step) pays
+    /// for the torque again but not for the reference's `sin_cos`. The cache is a pure function
+    /// of `t` and lives with the reference it was computed from.
+    #[inline]
+    fn reference_at(&mut self, t: f64) -> (Vec2, Vec2, Vec2) {
+        match self.reference_cache {
+            Some((bits, r)) if bits == t.to_bits() => r,
+            _ => {
+                let r = self.reference.joint2(t);
+                self.reference_cache = Some((t.to_bits(), r));
+                r
+            }
+        }
+    }
 }
 
 /// What [`FmuModel::save_state`] writes (bincode): everything that influences the future.
@@ -530,11 +550,16 @@ impl NnController {
     }
 
     /// τ_k from the current inputs and the controller state at t_k (once per t_k and inputs).
-    #[inline]
+    #[inline(always)]
     fn ensure_torque(&mut self) {
-        if self.torque_is_current {
-            return;
+        // the check inlined into every getter and DoStep; the evaluation once per t_k and inputs
+        if !self.torque_is_current {
+            self.compute_torque();
         }
+    }
+
+    #[inline(never)]
+    fn compute_torque(&mut self) {
         let Some(run) = self.running.as_mut() else {
             return;
         };
@@ -542,7 +567,7 @@ impl NnController {
         let (qd, dqd, ddqd) = if self.overrides.use_external_reference {
             (Vec2::from(i.qd), Vec2::from(i.dqd), Vec2::from(i.ddqd))
         } else {
-            run.reference.joint2(self.clock.now())
+            run.reference_at(self.clock.now())
         };
         let sample = ArmSample {
             q: Vec2::from(i.q),
@@ -613,6 +638,7 @@ impl NnController {
             config: scenario.controller,
             plant_params,
             period: scenario.run.period,
+            reference_cache: None,
         })
     }
 
@@ -820,7 +846,8 @@ impl FmuModel for NnController {
         Ok(NnController::with_starts(ctx.resource_dir.clone(), starts))
     }
 
-    #[inline]
+    // inlined into the per-step SetReal/GetReal loops (`DynModel::set_f64_vrs`)
+    #[inline(always)]
     fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), ModelError> {
         let i = &mut self.inputs;
         match var {
@@ -845,7 +872,8 @@ impl FmuModel for NnController {
         Ok(())
     }
 
-    #[inline]
+    // inlined into the per-step SetReal/GetReal loops (`DynModel::set_f64_vrs`)
+    #[inline(always)]
     fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, ModelError> {
         let i = &self.inputs;
         Ok(match var {
@@ -1074,6 +1102,53 @@ mod tests {
         assert_eq!(c.save_state().unwrap(), good);
         c.load_state(&good).unwrap();
         c.do_step(20e-3, 1e-3, &Log::discard()).unwrap();
+    }
+
+    /// A master that reads τ after a Step (stale inputs) and then sets the new inputs at the
+    /// same t_k (fmpy's set, doStep, get) gets, bit for bit, the torques of the scenario's
+    /// reference evaluated afresh at every t_k (fed in as the external reference): the reference
+    /// cached at a Get is the one of that t_k, never of an earlier one.
+    #[test]
+    fn torque_after_a_get_at_the_same_sample_time_uses_the_reference_of_that_time() {
+        let mut get_then_set = built(|_| {}).unwrap();
+        let mut external = built(|c| {
+            c.set_bool(var::USE_EXTERNAL_REFERENCE, 0, true).unwrap();
+        })
+        .unwrap();
+        let reference =
+            Reference::from_config(&get_then_set.effective_scenario().unwrap().reference);
+        let h = 1e-3;
+        let tau_of = |c: &mut NnController| {
+            [
+                c.get_f64(var::TAU, 0).unwrap(),
+                c.get_f64(var::TAU, 1).unwrap(),
+            ]
+        };
+        for k in 0..50 {
+            let t = k as f64 * h;
+            // the stale read at t_k (the previous inputs), then the new inputs
+            tau_of(&mut get_then_set);
+            let x = [0.9 * t.sin(), 0.9 * t.cos(), 0.9 * t.cos(), -0.9 * t.sin()];
+            for c in [&mut get_then_set, &mut external] {
+                for (i, (v, e)) in [(var::Q, 0), (var::Q, 1), (var::DQ, 0), (var::DQ, 1)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    c.set_f64(v, e, x[i]).unwrap();
+                }
+            }
+            let (qd, dqd, ddqd) = reference.joint2(t);
+            for (v, r) in [(var::QD, qd), (var::DQD, dqd), (var::DDQD, ddqd)] {
+                for e in 0..2 {
+                    external.set_f64(v, e, r[e]).unwrap();
+                }
+            }
+            let (a, b) = (tau_of(&mut get_then_set), tau_of(&mut external));
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "t = {t}");
+            for c in [&mut get_then_set, &mut external] {
+                c.do_step(t, h, &Log::discard()).unwrap();
+            }
+        }
     }
 
     fn gain_index(name: &str) -> usize {
