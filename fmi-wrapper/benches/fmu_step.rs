@@ -4,6 +4,11 @@
 //! machine) and the same period through the model's Rust trait; and the closed loop with the
 //! plant FMU (Ex 4.3.1 per period).
 //!
+//! The interleaved ratios are printed against two bare steps: the bare step takes q_d from the
+//! sin/cos the bench computes for q anyway (no reference evaluation at all), the bare step +
+//! reference evaluates the scenario's reference at t_k as the FMU and the in-process runner do
+//! on every step (two more `sin_cos`): the latter is the same work as the C-ABI period.
+//!
 //! The library is `$FMI_WRAPPER_LIB`, else the `libfmi_wrapper.so` built with this bench
 //! (`target/release/deps/`; `target/release/` holds the copy `cargo build` makes, which
 //! fmu-package packs).
@@ -259,15 +264,25 @@ fn interleaved_ratios(f: &'static Fmi2) {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    for (i, (name, _)) in steps.iter().enumerate().skip(1) {
-        let ratios: Vec<f64> = times[i].iter().zip(&times[0]).map(|(a, b)| a / b).collect();
-        let best = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
-        println!(
-            "interleaved ({rounds} rounds of {n} steps): {name} / bare step = {:.3} (median of rounds); fastest batches {:.0} ns / {:.0} ns",
-            median(ratios),
-            best(&times[i]) * 1e9,
-            best(&times[0]) * 1e9,
-        );
+    let best = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    // against the bare step (its q_d is the bench's own sin/cos of q, no reference evaluation),
+    // then against the bare step + the scenario's reference at t_k: the same work as the FMU's
+    // step (and the in-process runner's, which evaluates the reference on every step too)
+    for base in [0, 1] {
+        for (i, (name, _)) in steps.iter().enumerate().skip(base + 1) {
+            let ratios: Vec<f64> = times[i]
+                .iter()
+                .zip(&times[base])
+                .map(|(a, b)| a / b)
+                .collect();
+            println!(
+                "interleaved ({rounds} rounds of {n} steps): {name} / {} = {:.3} (median of rounds); fastest batches {:.0} ns / {:.0} ns",
+                steps[base].0,
+                median(ratios),
+                best(&times[i]) * 1e9,
+                best(&times[base]) * 1e9,
+            );
+        }
     }
 }
 
