@@ -119,6 +119,30 @@ fn bench_discrete(c: &mut Criterion, label: &str, name: &str) {
     });
 }
 
+/// The floor of the one-layer step: the 40 logistic sigmoids of its basis φ = [1; σ(V0ᵀ x̄)]
+/// alone (ex7_2_2's V0, the same state sweep as [`bench_discrete`]), i.e. 40 `exp` and 40
+/// divisions plus the 3 × 40 product and ‖φ‖².
+fn bench_sigmoid_basis(c: &mut Criterion) {
+    use controller_service::discrete_nn::{RandomSigmoidBasis, Regressor};
+    use nalgebra::Vector3;
+    let basis = RandomSigmoidBasis::<3, 40, 41>::new(5.0, 1).unwrap();
+    let mut phi = Regressor::<41>::default();
+    let mut k = 0u64;
+    c.bench_function(
+        "discrete_sigmoid_basis_floor (the 40 sigmoids of ex7_2_2's basis alone)",
+        |b| {
+            b.iter(|| {
+                let t = k as f64;
+                k += 1;
+                let x2 = (0.0628 * t).sin();
+                let xbar = Vector3::new(1.0, (0.0628 * (t - 1.0)).sin(), x2);
+                basis.regressor_into(black_box(&xbar), &mut phi);
+                black_box(phi.norm_sq)
+            })
+        },
+    );
+}
+
 fn benches(c: &mut Criterion) {
     bench_flexible(
         c,
@@ -130,6 +154,12 @@ fn benches(c: &mut Criterion) {
         "singular_perturbation_nn_no_correction_step (ex5_3_1)",
         "ex5_3_1_flexible_link_no_correction",
     );
+    bench_discrete(
+        c,
+        "discrete_pd_step (ex7_pd_only: the loop, reference and state sweep without a net)",
+        "ex7_pd_only",
+    );
+    bench_sigmoid_basis(c);
     bench_discrete(
         c,
         "discrete_one_layer_step (ex7_2_2, 40 sigmoids)",

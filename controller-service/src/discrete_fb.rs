@@ -89,11 +89,18 @@ pub struct NetOutputs {
 /// floor projection of ĝ, the rates, the update and the condition quantities.
 pub trait FbNets: Clone + Send {
     /// One forward pass of both nets at x(k), kept for the update at k + 1.
-    type Eval: Copy + Send + core::fmt::Debug + Serialize + DeserializeOwned;
+    type Eval: Copy + Default + Send + core::fmt::Debug + Serialize + DeserializeOwned;
     /// The tuned weights.
     type Weights: Clone + Send + core::fmt::Debug + Serialize + DeserializeOwned;
+    /// Both nets at x(k), written into `e` in place (the controller keeps the pass for the
+    /// next step's update: no copy of it per step).
+    fn forward_into(&self, x: [f64; 2], e: &mut Self::Eval);
     /// Both nets at x(k).
-    fn forward(&self, x: [f64; 2]) -> Self::Eval;
+    fn forward(&self, x: [f64; 2]) -> Self::Eval {
+        let mut e = Self::Eval::default();
+        self.forward_into(x, &mut e);
+        e
+    }
     /// f̂ and ĝ of a forward pass.
     fn outputs(e: &Self::Eval) -> NetOutputs;
     /// Makes ĝ ≥ `floor` at this forward pass by the smallest change of the g-net's output
@@ -147,7 +154,7 @@ pub struct FbDesign {
 }
 
 /// What the update at step k + 1 needs from step k.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct FbPending<E> {
     /// Both forward passes at x(k).
     pub eval: E,
@@ -221,7 +228,7 @@ impl<N: FbNets> DiscreteLaw for FbController<N> {
     #[inline]
     fn control(&mut self, s: &TrackingSample) -> f64 {
         let d = self.design;
-        if let Some(p) = self.pending.take() {
+        if let Some(p) = &self.pending {
             self.nets.update(
                 &p.eval,
                 &p.rates,
@@ -232,27 +239,27 @@ impl<N: FbNets> DiscreteLaw for FbController<N> {
                 d.leakage.as_ref(),
             );
         }
-        let mut eval = self.nets.forward(s.x);
+        // The passes at k go straight into the pending slot (the update above was the last
+        // reader of the passes at k − 1).
+        let p = self.pending.get_or_insert_with(FbPending::default);
+        self.nets.forward_into(s.x, &mut p.eval);
         if let Some(margin) = d.g_floor {
             self.nets
-                .project_g_floor(&mut eval, (1.0 + margin) * d.switching.g_low);
+                .project_g_floor(&mut p.eval, (1.0 + margin) * d.switching.g_low);
         }
-        let NetOutputs { f_hat, g_hat } = N::outputs(&eval);
+        let NetOutputs { f_hat, g_hat } = N::outputs(&p.eval);
         let sw = d.switching.switch(-f_hat + s.v, g_hat, s.r);
-        let rates = self.nets.rates(&eval, sw.u_c);
+        let rates = self.nets.rates(&p.eval, sw.u_c);
         let (cond, inner) =
             self.nets
-                .conditions(&eval, &rates, sw.u_c, sw.indicator, d.leakage.as_ref());
+                .conditions(&p.eval, &rates, sw.u_c, sw.indicator, d.leakage.as_ref());
         self.conditions.record(&cond);
         self.conditions.record_inner(&inner);
         self.indicator.record(sw.indicator);
-        self.pending = Some(FbPending {
-            eval,
-            r: s.r,
-            u_c: sw.u_c,
-            indicator: sw.indicator,
-            rates,
-        });
+        p.r = s.r;
+        p.u_c = sw.u_c;
+        p.indicator = sw.indicator;
+        p.rates = rates;
         self.last = Some((sw, f_hat, g_hat));
         sw.u
     }

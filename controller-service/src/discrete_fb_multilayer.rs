@@ -32,7 +32,7 @@ pub type FbNet<const NH: usize, const NP: usize> = ThreeLayerNet<3, NH, NP, NH, 
 pub type FbNetEval<const NH: usize, const NP: usize> = ThreeLayerEval<3, NH, NP, NH, NP, 1>;
 
 /// Both forward passes at x(k).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct MultilayerEval<const NH: usize, const NP: usize> {
     pub f: FbNetEval<NH, NP>,
     pub g: FbNetEval<NH, NP>,
@@ -89,12 +89,10 @@ impl<const NH: usize, const NP: usize> FbNets for MultilayerFbNets<NH, NP> {
     type Weights = MultilayerWeights<NH, NP>;
 
     #[inline]
-    fn forward(&self, x: [f64; 2]) -> MultilayerEval<NH, NP> {
+    fn forward_into(&self, x: [f64; 2], e: &mut MultilayerEval<NH, NP>) {
         let phi1 = Vector3::new(1.0, x[0], x[1]);
-        MultilayerEval {
-            f: self.weights.f.forward(&phi1),
-            g: self.weights.g.forward(&phi1),
-        }
+        self.weights.f.forward_into(&phi1, &mut e.f);
+        self.weights.g.forward_into(&phi1, &mut e.g);
     }
 
     #[inline]
@@ -115,19 +113,20 @@ impl<const NH: usize, const NP: usize> FbNets for MultilayerFbNets<NH, NP> {
 
     #[inline]
     fn rates(&self, e: &MultilayerEval<NH, NP>, u_c: f64) -> ([f64; 3], [f64; 3]) {
+        let (f_sq, g_sq) = (e.f.sq, e.g.sq);
         let f = [
-            self.rates_f[0].alpha(e.f.phi1.norm_squared()),
-            self.rates_f[1].alpha(e.f.phi2.norm_squared()),
-            self.rates_f[2].alpha(e.f.phi3.norm_squared()),
+            self.rates_f[0].alpha(f_sq[0]),
+            self.rates_f[1].alpha(f_sq[1]),
+            self.rates_f[2].alpha(f_sq[2]),
         ];
         let g3 = if u_c.is_finite() {
-            self.rates_g[2].alpha(e.g.phi3.norm_squared() * u_c * u_c)
+            self.rates_g[2].alpha(g_sq[2] * u_c * u_c)
         } else {
             0.0
         };
         let g = [
-            self.rates_g[0].alpha(e.g.phi1.norm_squared()),
-            self.rates_g[1].alpha(e.g.phi2.norm_squared()),
+            self.rates_g[0].alpha(g_sq[0]),
+            self.rates_g[1].alpha(g_sq[1]),
             g3,
         ];
         (f, g)
@@ -143,8 +142,8 @@ impl<const NH: usize, const NP: usize> FbNets for MultilayerFbNets<NH, NP> {
         leakage: Option<&FbLeakage>,
     ) -> (UpdateConditions, [f64; 4]) {
         let on = |v: f64| if indicator { v } else { 0.0 };
-        let f3 = e.f.phi3.norm_squared();
-        let g3 = e.g.phi3.norm_squared();
+        let (f_sq, g_sq) = (e.f.sq, e.g.sq);
+        let (f3, g3) = (f_sq[2], g_sq[2]);
         let (delta, rho, norm) = leakage.map_or((0.0, 0.0, Default::default()), |l| {
             (l.delta[2], l.rho[2], l.norm)
         });
@@ -155,10 +154,10 @@ impl<const NH: usize, const NP: usize> FbNets for MultilayerFbNets<NH, NP> {
             rho_term: on(rho * norm.of(b[2] * g3, NP)),
         };
         let inner = [
-            a[0] * e.f.phi1.norm_squared(),
-            a[1] * e.f.phi2.norm_squared(),
-            on(b[0] * e.g.phi1.norm_squared()),
-            on(b[1] * e.g.phi2.norm_squared()),
+            a[0] * f_sq[0],
+            a[1] * f_sq[1],
+            on(b[0] * g_sq[0]),
+            on(b[1] * g_sq[1]),
         ];
         (c, inner)
     }

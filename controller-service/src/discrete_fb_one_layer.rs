@@ -14,17 +14,16 @@
 
 use crate::design_error::DesignError;
 use crate::discrete_fb::{FbLeakage, FbNets, NetOutputs};
-use crate::discrete_nn::{Leakage, OneLayerNet, RandomSigmoidBasis, Rate};
+use crate::discrete_nn::{Leakage, OneLayerNet, RandomSigmoidBasis, Rate, Regressor};
 use crate::discrete_switching::{project_floor, UpdateConditions};
-use nalgebra::{SVector, Vector1, Vector3};
+use nalgebra::{Vector1, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// φ(k) with f̂ and ĝ.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct OneLayerEval<const NP: usize> {
-    pub phi: SVector<f64, NP>,
-    /// ‖φ‖² (used by the rates, the conditions and the floor).
-    pub phi_sq: f64,
+    /// φ(k) and ‖φ(k)‖² (used by the rates, the conditions and the leakage).
+    pub regressor: Regressor<NP>,
     pub f_hat: f64,
     pub g_hat: f64,
 }
@@ -85,14 +84,12 @@ impl<const NH: usize, const NP: usize> FbNets for OneLayerFbNets<NH, NP> {
     type Weights = OneLayerWeights<NP>;
 
     #[inline]
-    fn forward(&self, x: [f64; 2]) -> OneLayerEval<NP> {
-        let phi = self.basis.eval(&Vector3::new(1.0, x[0], x[1]));
-        OneLayerEval {
-            phi,
-            phi_sq: phi.norm_squared(),
-            f_hat: self.weights.f.output(&phi)[0],
-            g_hat: self.weights.g.output(&phi)[0],
-        }
+    fn forward_into(&self, x: [f64; 2], e: &mut OneLayerEval<NP>) {
+        self.basis
+            .regressor_into(&Vector3::new(1.0, x[0], x[1]), &mut e.regressor);
+        let phi = &e.regressor.phi;
+        e.f_hat = self.weights.f.output(phi)[0];
+        e.g_hat = self.weights.g.output(phi)[0];
     }
 
     #[inline]
@@ -105,14 +102,15 @@ impl<const NH: usize, const NP: usize> FbNets for OneLayerFbNets<NH, NP> {
 
     #[inline]
     fn project_g_floor(&mut self, e: &mut OneLayerEval<NP>, floor: f64) {
-        if project_floor(self.weights.g.w.as_mut_slice(), e.phi.as_slice(), floor) {
-            e.g_hat = self.weights.g.output(&e.phi)[0];
+        let phi = &e.regressor.phi;
+        if project_floor(self.weights.g.w.as_mut_slice(), phi.as_slice(), floor) {
+            e.g_hat = self.weights.g.output(phi)[0];
         }
     }
 
     #[inline]
     fn rates(&self, e: &OneLayerEval<NP>, u_c: f64) -> ([f64; 3], [f64; 3]) {
-        let phi_sq = e.phi_sq;
+        let phi_sq = e.regressor.norm_sq;
         let alpha = self.rate_f.alpha(phi_sq);
         // ĝ = 0 exactly (u_c = ±∞) happens only with I = 0, when the g-net is not updated.
         let beta = if u_c.is_finite() {
@@ -132,7 +130,7 @@ impl<const NH: usize, const NP: usize> FbNets for OneLayerFbNets<NH, NP> {
         indicator: bool,
         leakage: Option<&FbLeakage>,
     ) -> (UpdateConditions, [f64; 4]) {
-        let phi_sq = e.phi_sq;
+        let phi_sq = e.regressor.norm_sq;
         let (alpha, beta) = (rates.0[2], rates.1[2]);
         let (delta, rho, norm) = leakage.map_or((0.0, 0.0, Default::default()), |l| {
             (l.delta[2], l.rho[2], l.norm)
@@ -166,14 +164,14 @@ impl<const NH: usize, const NP: usize> FbNets for OneLayerFbNets<NH, NP> {
         leakage: Option<&FbLeakage>,
     ) {
         self.weights.f.delta_update(
-            &e.phi,
+            &e.regressor,
             &Vector1::new(r_next),
             rates.0[2],
             leak(leakage, false),
         );
         if indicator {
             self.weights.g.delta_update(
-                &e.phi,
+                &e.regressor,
                 &Vector1::new(u_c * r_next),
                 rates.1[2],
                 leak(leakage, true),

@@ -75,7 +75,7 @@ pub struct IdentifierDesign {
     pub late_from: f64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 struct IdPending<const NH: usize, const NP: usize> {
     eval: IdentifierEval<NH, NP>,
     x_tilde: [f64; 2],
@@ -167,7 +167,7 @@ impl<const NH: usize, const NP: usize> LoopController for IdentifierLoop<NH, NP>
         let xk = [x[1], x[2]];
         let x_hat = st.x_hat_next.unwrap_or(xk);
         let x_tilde = [xk[0] - x_hat[0], xk[1] - x_hat[1]];
-        if let Some(p) = st.pending.take() {
+        if let Some(p) = &st.pending {
             st.net.update(
                 &p.eval,
                 &Vector2::from(p.x_tilde),
@@ -179,12 +179,12 @@ impl<const NH: usize, const NP: usize> LoopController for IdentifierLoop<NH, NP>
             );
         }
         let uk = d.input.at(t);
-        let eval = st.net.forward(&Vector4::new(1.0, xk[0], xk[1], uk));
-        let sq = [
-            eval.phi1.norm_squared(),
-            eval.phi2.norm_squared(),
-            eval.phi3.norm_squared(),
-        ];
+        // The pass at k goes straight into the pending slot (the update above was its last
+        // reader).
+        let p = st.pending.get_or_insert_with(IdPending::default);
+        st.net
+            .forward_into(&Vector4::new(1.0, xk[0], xk[1], uk), &mut p.eval);
+        let sq = p.eval.sq;
         let rates = [
             d.rates[0].alpha(sq[0]),
             d.rates[1].alpha(sq[1]),
@@ -203,12 +203,10 @@ impl<const NH: usize, const NP: usize> LoopController for IdentifierLoop<NH, NP>
             fig.sum_x_sq_late += x_sq;
         }
         let c = d.kv_sign * d.kv;
-        st.x_hat_next = Some([eval.out[0] + c * x_tilde[0], eval.out[1] + c * x_tilde[1]]);
-        st.pending = Some(IdPending {
-            eval,
-            x_tilde,
-            rates,
-        });
+        let out = p.eval.out;
+        st.x_hat_next = Some([out[0] + c * x_tilde[0], out[1] + c * x_tilde[1]]);
+        p.x_tilde = x_tilde;
+        p.rates = rates;
         st.last = (x_hat, x_tilde);
         u[0] = uk;
     }

@@ -13,7 +13,8 @@
 //! The controller owns its reference (a function of t, [`Reference`]) and the sample time h
 //! (`run.period`, given at build), and evaluates y_d at t_{k−1}, t_k and t_{k+1} = (k ± 1)·h
 //! (computed from k, never accumulated): the book's assumption that the desired trajectory is
-//! known one step ahead.
+//! known one step ahead. Consecutive samples share two of the three values, so each control
+//! evaluates y_d once and reuses the other two (the same bits: y_d is a pure function of t_j).
 //!
 //! **Timing** (docs/semantics.md, "Discrete plants"): [`LoopController::control`] at step k
 //! first lets the law finish the update of step k − 1, which needed r(k) (now known), then
@@ -101,6 +102,8 @@ pub struct DiscreteLoop<L> {
     period: f64,
     kind: &'static str,
     last: TrackingSample,
+    /// The last sample's k (as the f64 it was computed from) and [y_d(k−1), y_d(k), y_d(k+1)].
+    reference_window: Option<(f64, [f64; 3])>,
 }
 
 /// The saved state of a [`DiscreteLoop`].
@@ -127,6 +130,7 @@ impl<L: DiscreteLaw> DiscreteLoop<L> {
             period,
             kind,
             last: TrackingSample::default(),
+            reference_window: None,
         }
     }
 
@@ -144,12 +148,35 @@ impl<L: DiscreteLaw> DiscreteLoop<L> {
         self.gains
             .sample([x[1], x[2]], yd(k - 1.0), yd(k), yd(k + 1.0))
     }
+
+    /// [`DiscreteLoop::sample`] with the reference window of the previous sample reused: at
+    /// k = k_prev + 1, y_d(k − 1) and y_d(k) were computed at k_prev (as its y_d(k) and
+    /// y_d(k + 1)), so only y_d(k + 1) is evaluated (the sum-of-sines reference costs two `sin`
+    /// per value). y_d is a pure function of t_j = j·h, and a value is reused only when its j is
+    /// bit for bit the j that [`DiscreteLoop::sample`] would use, so the sample is identical.
+    #[inline]
+    fn sample_reusing_reference(&mut self, t: f64, x: &[f64]) -> TrackingSample {
+        let k = (t / self.period).round();
+        let (reference, period) = (&self.reference, self.period);
+        let yd = |j: f64| reference.value(0, 0, j * period);
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+        let window = match self.reference_window {
+            Some((last, w)) if same(k, last) => w,
+            Some((last, w)) if same(k - 1.0, last) && same(last + 1.0, k) => {
+                [w[1], w[2], yd(k + 1.0)]
+            }
+            _ => [yd(k - 1.0), yd(k), yd(k + 1.0)],
+        };
+        self.reference_window = Some((k, window));
+        self.gains
+            .sample([x[1], x[2]], window[0], window[1], window[2])
+    }
 }
 
 impl<L: DiscreteLaw> LoopController for DiscreteLoop<L> {
     #[inline]
     fn control(&mut self, t: f64, x: &[f64], u: &mut [f64]) {
-        let s = self.sample(t, x);
+        let s = self.sample_reusing_reference(t, x);
         u[0] = self.law.control(&s);
         self.last = s;
     }
@@ -285,6 +312,48 @@ pub fn build(s: &Scenario) -> Result<Box<dyn LoopController>, BuildError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use shared_types::config::ReferenceConfig;
+
+    /// The reused reference window gives the very sample (bit for bit) that evaluating y_d at
+    /// k − 1, k, k + 1 gives: stepping forward, repeating a sample, jumping, going back, and with
+    /// a non-unit period whose t_k = k·h are not exact.
+    #[test]
+    fn reused_reference_window_is_the_evaluated_one() {
+        let reference = Reference::from_config(&ReferenceConfig::SumOfSines {
+            amplitude: vec![1.0, 0.5],
+            period: vec![100.0, 37.0],
+            phase: None,
+        });
+        let gains = TrackingGains {
+            lambda1: 0.2,
+            kv: 0.2,
+        };
+        for period in [1.0, 0.1] {
+            let mut lp = DiscreteLoop::new(
+                crate::discrete_pd::DiscretePd,
+                gains,
+                reference.clone(),
+                period,
+                "discrete_pd",
+            );
+            let steps = (0..40).chain([40, 40, 45, 12, 13, 14, 1_000_000, 1_000_001]);
+            for k in steps {
+                let t = k as f64 * period;
+                let x = [0.0, 0.3 * (k as f64).sin(), -0.2];
+                let evaluated = lp.sample(t, &x);
+                let reused = lp.sample_reusing_reference(t, &x);
+                for (a, b) in [
+                    (evaluated.xd[0], reused.xd[0]),
+                    (evaluated.xd[1], reused.xd[1]),
+                    (evaluated.xd_next, reused.xd_next),
+                    (evaluated.r, reused.r),
+                    (evaluated.v, reused.v),
+                ] {
+                    assert_eq!(a.to_bits(), b.to_bits(), "period {period}, k = {k}");
+                }
+            }
+        }
+    }
 
     /// r(k+1) = k_v r(k) + f̃ + d: with the exact f (f̃ = 0) and no d, u = v − f gives
     /// r(k+1) = k_v r(k) on the ch. 7 plant, step by step.

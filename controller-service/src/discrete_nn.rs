@@ -14,12 +14,19 @@
 //! no `N + 1` in types, so the bias-augmented sizes are separate parameters (`NP = NH + 1`,
 //! checked by the constructors, which return [`DesignError::Dimension`] otherwise).
 //!
+//! **Per-step cost** (the criterion benches `discrete_*` in `benches/controller_step.rs`): ‖φ̂_i‖²
+//! is formed once per forward pass ([`Regressor`], [`ThreeLayerEval::sq`]) and reused by the
+//! rates, the conditions and the next update's leakage; each layer's leakage and tuning step is
+//! one pass over Ŵ; the forward passes are written into the callers' pending slots in place.
+//! Every reorganisation keeps the arithmetic of the plain formulas, so the trajectories are
+//! bit for bit those of the straightforward code (unit-tested). What remains is mostly one
+//! `exp` per hidden unit (σ is the book's logistic sigmoid; no approximation).
+//!
 //! **Timing** (sheet, chapter 7 [rec]): r(k+1) is first known at step k+1, so an update that
 //! uses it runs at the start of step k+1 on the quantities stored at step k (φ(k), ŷ_i(k), r(k),
 //! α(k)), before u(k+1) is computed. The callers keep those in a [`Pending`] value.
 
 use crate::design_error::DesignError;
-use crate::sigmoid_net::sigmoid;
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 use shared_types::config::{LeakageNormKind, RateConfig};
@@ -84,6 +91,16 @@ impl LeakageNorm {
     }
 }
 
+impl LeakageNorm {
+    /// The factor 1 − Γ‖I − αφφᵀ‖ that the leakage term −Γ‖I − αφφᵀ‖Ŵ(k) of Tables 7.2.2,
+    /// 7.3.2, 8.3.2 and 8.4.2 leaves on Ŵ(k), for an `n`-vector φ with α‖φ‖² = `alpha_phi_sq`
+    /// (the one place where both the one-layer and the three-layer laws form it).
+    #[inline]
+    pub fn keep(self, gamma: f64, alpha_phi_sq: f64, n: usize) -> f64 {
+        1.0 - gamma * self.of(alpha_phi_sq, n)
+    }
+}
+
 impl From<LeakageNormKind> for LeakageNorm {
     fn from(k: LeakageNormKind) -> Self {
         match k {
@@ -111,15 +128,47 @@ fn uniform_fill<const R: usize, const C: usize>(
     }
 }
 
-/// `[1; σ(z)]` into an `NP = NZ + 1` vector.
+/// `[1; σ(z)]` into an `NP = NZ + 1` vector, σ(z) = 1/(1 + e^{−z}) exactly as
+/// [`crate::sigmoid_net::sigmoid`] (bit for bit): first every e^{−z_i} (one `exp` per unit, the calls independent),
+/// then the divisions in a separate loop that the compiler vectorises.
 #[inline]
-fn biased_sigmoid<const NZ: usize, const NP: usize>(z: &SVector<f64, NZ>) -> SVector<f64, NP> {
-    let mut phi = SVector::<f64, NP>::zeros();
-    phi[0] = 1.0;
-    for (p, zi) in phi.iter_mut().skip(1).zip(z.iter()) {
-        *p = sigmoid(*zi);
+fn biased_sigmoid_into<const NZ: usize, const NP: usize>(
+    z: &SVector<f64, NZ>,
+    phi: &mut SVector<f64, NP>,
+) {
+    let (bias, units) = phi.as_mut_slice().split_at_mut(1);
+    bias[0] = 1.0;
+    let n = units.len().min(NZ);
+    let units = &mut units[..n];
+    for (p, zi) in units.iter_mut().zip(z.as_slice()) {
+        *p = (-zi).exp();
     }
-    phi
+    for p in units.iter_mut() {
+        *p = 1.0 / (1.0 + *p);
+    }
+}
+
+/// One layer's tuning step `Ŵ ← keep·Ŵ + a·φ·tᵀ` in a single pass over Ŵ: `keep` is the
+/// leakage factor ([`LeakageNorm::keep`]; 1 without leakage), `a` the signed rate and `t` the
+/// layer's target (r(k+1), or ŷ_i + B_i k_v r(k)). Bit for bit the same as
+/// `w *= keep; w.ger(a, phi, t, 1.0)` (nalgebra's `ger` forms (a·t_j)·φ_i + Ŵ_ij per entry),
+/// with one read and one write of Ŵ instead of two.
+#[inline]
+fn tune_layer<const R: usize, const C: usize>(
+    w: &mut SMatrix<f64, R, C>,
+    keep: f64,
+    a: f64,
+    phi: &SVector<f64, R>,
+    t: &SVector<f64, C>,
+) {
+    // Slices, not nalgebra's strided iterators: the inner loop vectorises.
+    let phi = phi.as_slice();
+    for (column, tj) in w.as_mut_slice().chunks_exact_mut(R).zip(t.as_slice()) {
+        let step = a * tj;
+        for (wij, pi) in column.iter_mut().zip(phi) {
+            *wij = step * pi + *wij * keep;
+        }
+    }
 }
 
 fn check_bias_size(param: &'static str, inner: usize, outer: usize) -> Result<(), DesignError> {
@@ -160,7 +209,43 @@ impl<const NA: usize, const NH: usize, const NP: usize> RandomSigmoidBasis<NA, N
     /// φ(x̄) = [1; σ(V0ᵀ x̄)].
     #[inline]
     pub fn eval(&self, xbar: &SVector<f64, NA>) -> SVector<f64, NP> {
-        biased_sigmoid(&self.v0.tr_mul(xbar))
+        let mut phi = SVector::zeros();
+        biased_sigmoid_into(&self.v0.tr_mul(xbar), &mut phi);
+        phi
+    }
+
+    /// φ(x̄) with ‖φ‖², written into `out` (in place: the callers keep it for the next step's
+    /// update without copying it).
+    #[inline]
+    pub fn regressor_into(&self, xbar: &SVector<f64, NA>, out: &mut Regressor<NP>) {
+        biased_sigmoid_into(&self.v0.tr_mul(xbar), &mut out.phi);
+        out.norm_sq = out.phi.norm_squared();
+    }
+}
+
+/// A regression vector φ(k) with ‖φ(k)‖², computed once per sample: the rate (projection), the
+/// state-dependent conditions and the leakage of the next step's update all use it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Regressor<const N: usize> {
+    pub phi: SVector<f64, N>,
+    /// ‖φ‖².
+    pub norm_sq: f64,
+}
+
+impl<const N: usize> Default for Regressor<N> {
+    /// φ = 0.
+    fn default() -> Self {
+        Self::new(SVector::zeros())
+    }
+}
+
+impl<const N: usize> Regressor<N> {
+    /// φ with its squared norm.
+    pub fn new(phi: SVector<f64, N>) -> Self {
+        Self {
+            norm_sq: phi.norm_squared(),
+            phi,
+        }
     }
 }
 
@@ -186,20 +271,17 @@ impl<const NP: usize, const M: usize> OneLayerNet<NP, M> {
     }
 
     /// Tables 7.2.1 / 7.2.2: `Ŵ(k+1) = Ŵ(k) + α φ(k) rᵀ(k+1) − Γ ‖I − αφ(k)φ(k)ᵀ‖ Ŵ(k)`
-    /// (`leakage` None: Table 7.2.1).
+    /// (`leakage` None: Table 7.2.1), on φ(k) and its stored ‖φ(k)‖², in one pass over Ŵ.
     #[inline]
     pub fn delta_update(
         &mut self,
-        phi: &SVector<f64, NP>,
+        phi: &Regressor<NP>,
         r_next: &SVector<f64, M>,
         alpha: f64,
         leakage: Option<Leakage>,
     ) {
-        if let Some(l) = leakage {
-            let shrink = l.gamma * l.norm.of(alpha * phi.norm_squared(), NP);
-            self.w *= 1.0 - shrink;
-        }
-        self.w.ger(alpha, phi, r_next, 1.0);
+        let keep = leakage.map_or(1.0, |l| l.norm.keep(l.gamma, alpha * phi.norm_sq, NP));
+        tune_layer(&mut self.w, keep, alpha, &phi.phi, r_next);
     }
 }
 
@@ -225,6 +307,32 @@ pub struct ThreeLayerEval<
     pub phi3: SVector<f64, P3>,
     /// f̂ = Ŵ3ᵀφ̂3.
     pub out: SVector<f64, M>,
+    /// ‖φ̂1‖², ‖φ̂2‖², ‖φ̂3‖², computed once in the forward pass: the rates, the conditions and
+    /// the next step's leakage all use them.
+    pub sq: [f64; 3],
+}
+
+impl<
+        const NA: usize,
+        const N1: usize,
+        const P2: usize,
+        const N2: usize,
+        const P3: usize,
+        const M: usize,
+    > Default for ThreeLayerEval<NA, N1, P2, N2, P3, M>
+{
+    /// Every entry 0 (a slot that [`ThreeLayerNet::forward_into`] fills).
+    fn default() -> Self {
+        Self {
+            phi1: SVector::zeros(),
+            y1: SVector::zeros(),
+            phi2: SVector::zeros(),
+            y2: SVector::zeros(),
+            phi3: SVector::zeros(),
+            out: SVector::zeros(),
+            sq: [0.0; 3],
+        }
+    }
 }
 
 impl<
@@ -323,19 +431,30 @@ impl<
     /// The forward pass at φ̂1 = `phi1` (= [1; x]).
     #[inline]
     pub fn forward(&self, phi1: &SVector<f64, NA>) -> ThreeLayerEval<NA, N1, P2, N2, P3, M> {
-        let y1 = self.w1.tr_mul(phi1);
-        let phi2 = biased_sigmoid::<N1, P2>(&y1);
-        let y2 = self.w2.tr_mul(&phi2);
-        let phi3 = biased_sigmoid::<N2, P3>(&y2);
-        let out = self.w3.tr_mul(&phi3);
-        ThreeLayerEval {
-            phi1: *phi1,
-            y1,
-            phi2,
-            y2,
-            phi3,
-            out,
-        }
+        let mut eval = ThreeLayerEval::default();
+        self.forward_into(phi1, &mut eval);
+        eval
+    }
+
+    /// [`ThreeLayerNet::forward`] written into `eval` in place (the callers keep the pass for
+    /// the next step's update: no copy of it per step).
+    #[inline]
+    pub fn forward_into(
+        &self,
+        phi1: &SVector<f64, NA>,
+        eval: &mut ThreeLayerEval<NA, N1, P2, N2, P3, M>,
+    ) {
+        eval.phi1 = *phi1;
+        self.w1.tr_mul_to(phi1, &mut eval.y1);
+        biased_sigmoid_into(&eval.y1, &mut eval.phi2);
+        self.w2.tr_mul_to(&eval.phi2, &mut eval.y2);
+        biased_sigmoid_into(&eval.y2, &mut eval.phi3);
+        self.w3.tr_mul_to(&eval.phi3, &mut eval.out);
+        eval.sq = [
+            eval.phi1.norm_squared(),
+            eval.phi2.norm_squared(),
+            eval.phi3.norm_squared(),
+        ];
     }
 
     /// Tables 7.3.1 / 7.3.2 (sheet, structure per eqs. 8.4.66–8.4.69), with every quantity of
@@ -360,23 +479,20 @@ impl<
         leakage: Option<([f64; 3], LeakageNorm)>,
     ) {
         let [a1, a2, a3] = rates.0;
-        if let Some((gamma, norm)) = leakage {
-            let shrink = |g: f64, a: f64, phi_sq: f64, n: usize| 1.0 - g * norm.of(a * phi_sq, n);
-            self.w1 *= shrink(gamma[0], a1, eval.phi1.norm_squared(), NA);
-            self.w2 *= shrink(gamma[1], a2, eval.phi2.norm_squared(), P2);
-            self.w3 *= shrink(gamma[2], a3, eval.phi3.norm_squared(), P3);
-        }
+        let keep = |i: usize, a: f64, n: usize| {
+            leakage.map_or(1.0, |(gamma, norm)| norm.keep(gamma[i], a * eval.sq[i], n))
+        };
         let kv_r = r_k * kv;
         let target1 = eval.y1 + gains.b1 * kv_r;
         let target2 = eval.y2 + gains.b2 * kv_r;
-        self.w1.ger(-a1, &eval.phi1, &target1, 1.0);
-        self.w2.ger(-a2, &eval.phi2, &target2, 1.0);
-        self.w3.ger(a3, &eval.phi3, r_next, 1.0);
+        tune_layer(&mut self.w1, keep(0, a1, NA), -a1, &eval.phi1, &target1);
+        tune_layer(&mut self.w2, keep(1, a2, P2), -a2, &eval.phi2, &target2);
+        tune_layer(&mut self.w3, keep(2, a3, P3), a3, &eval.phi3, r_next);
     }
 }
 
 /// What an update at step k+1 needs from step k (see the module's timing note).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Pending<E> {
     /// φ(k) (one layer) or the forward pass at k (three layers).
     pub eval: E,
@@ -389,6 +505,7 @@ pub struct Pending<E> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sigmoid_net::sigmoid;
     use nalgebra::{Vector1, Vector2, Vector3};
 
     #[test]
@@ -419,7 +536,7 @@ mod tests {
         let mut net = OneLayerNet::<2, 1> {
             w: Vector2::new(1.0, 2.0),
         };
-        let phi = Vector2::new(1.0, 0.5);
+        let phi = Regressor::new(Vector2::new(1.0, 0.5));
         let mut pe = net;
         pe.delta_update(&phi, &Vector1::new(0.2), 0.1, None);
         assert!((pe.w[0] - 1.02).abs() < 1e-15 && (pe.w[1] - 2.01).abs() < 1e-15);
@@ -434,6 +551,40 @@ mod tests {
         );
         assert!((net.w[0] - 1.01).abs() < 1e-15, "{}", net.w[0]);
         assert!((net.w[1] - 1.99).abs() < 1e-15, "{}", net.w[1]);
+    }
+
+    /// Reorganised for speed, the same numbers: the two-loop sigmoid against σ of the book and
+    /// the one-pass layer step against nalgebra's scale-then-`ger`, bit for bit (with and
+    /// without leakage), on random data spanning the sigmoid's saturated ends.
+    #[test]
+    fn fast_paths_are_bitwise_the_plain_formulas() {
+        let mut rng = SplitMix64::new(7);
+        let mut z = SVector::<f64, 40>::zeros();
+        uniform_fill(&mut z, &mut rng, 60.0);
+        let mut phi = SVector::<f64, 41>::zeros();
+        biased_sigmoid_into(&z, &mut phi);
+        assert_eq!(phi[0], 1.0);
+        for (p, zi) in phi.iter().skip(1).zip(z.iter()) {
+            assert_eq!(p.to_bits(), sigmoid(*zi).to_bits(), "z = {zi}");
+        }
+        let mut w = SMatrix::<f64, 21, 20>::zeros();
+        uniform_fill(&mut w, &mut rng, 3.0);
+        let mut x = SVector::<f64, 21>::zeros();
+        uniform_fill(&mut x, &mut rng, 1.0);
+        let mut t = SVector::<f64, 20>::zeros();
+        uniform_fill(&mut t, &mut rng, 2.0);
+        for keep in [1.0, 1.0 - 1e-4 * LeakageNorm::Frobenius.of(0.3, 21)] {
+            let mut plain = w;
+            plain *= keep;
+            plain.ger(-1.7e-3, &x, &t, 1.0);
+            let mut fused = w;
+            tune_layer(&mut fused, keep, -1.7e-3, &x, &t);
+            assert!(plain
+                .iter()
+                .zip(fused.iter())
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert_ne!(fused, w);
+        }
     }
 
     #[test]

@@ -19,8 +19,8 @@
 
 use crate::design_error::DesignError;
 use crate::discrete_loop::{DiscreteLaw, TrackingSample};
-use crate::discrete_nn::{Leakage, OneLayerNet, Pending, RandomSigmoidBasis, Rate};
-use nalgebra::{SVector, Vector1, Vector3};
+use crate::discrete_nn::{Leakage, OneLayerNet, Pending, RandomSigmoidBasis, Rate, Regressor};
+use nalgebra::{Vector1, Vector3};
 use serde::{Deserialize, Serialize};
 use shared_types::config::{DiscreteOneLayerConfig, DiscreteOneLayerPeConfig};
 
@@ -28,8 +28,8 @@ use shared_types::config::{DiscreteOneLayerConfig, DiscreteOneLayerPeConfig};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OneLayerLearned<const NP: usize> {
     pub net: OneLayerNet<NP, 1>,
-    /// φ(k), r(k), α(k) for the update at k + 1.
-    pub pending: Option<Pending<SVector<f64, NP>>>,
+    /// φ(k) with ‖φ(k)‖², r(k), α(k) for the update at k + 1.
+    pub pending: Option<Pending<Regressor<NP>>>,
     /// α‖φ‖² of the last sample.
     pub alpha_phi_sq: f64,
     /// Samples where α‖φ‖² < 1 or k_v² < 1 − α‖φ‖² failed.
@@ -98,24 +98,23 @@ impl<const NH: usize, const NP: usize> DiscreteLaw for OneLayerNn<NH, NP> {
     #[inline]
     fn control(&mut self, s: &TrackingSample) -> f64 {
         let l = &mut self.learned;
-        if let Some(p) = l.pending {
+        if let Some(p) = &l.pending {
             // Ŵ(k) from Ŵ(k−1), φ(k−1), α(k−1) and r(k), now known.
             l.net
                 .delta_update(&p.eval, &Vector1::new(s.r), p.rates[0], self.leakage);
         }
-        let phi = self.basis.eval(&Vector3::new(1.0, s.x[0], s.x[1]));
-        let phi_sq = phi.norm_squared();
-        let alpha = self.rate.alpha(phi_sq);
-        l.alpha_phi_sq = alpha * phi_sq;
+        // φ(k) goes straight into the pending slot (the update above was its last reader).
+        let p = l.pending.get_or_insert_with(Pending::default);
+        self.basis
+            .regressor_into(&Vector3::new(1.0, s.x[0], s.x[1]), &mut p.eval);
+        let alpha = self.rate.alpha(p.eval.norm_sq);
+        l.alpha_phi_sq = alpha * p.eval.norm_sq;
         if !(l.alpha_phi_sq < 1.0 && self.kv * self.kv < 1.0 - l.alpha_phi_sq) {
             l.condition_violations += 1;
         }
-        l.pending = Some(Pending {
-            eval: phi,
-            r: s.r,
-            rates: [alpha, 0.0, 0.0],
-        });
-        s.v - l.net.output(&phi)[0]
+        p.r = s.r;
+        p.rates = [alpha, 0.0, 0.0];
+        s.v - l.net.output(&p.eval.phi)[0]
     }
     fn values(&self, out: &mut [f64]) {
         out[0] = self.learned.net.w.norm();

@@ -89,7 +89,7 @@ impl<const N: usize, const P: usize> DiscreteLaw for ThreeLayerNn<N, P> {
     #[inline]
     fn control(&mut self, s: &TrackingSample) -> f64 {
         let l = &mut self.learned;
-        if let Some(p) = l.pending {
+        if let Some(p) = &l.pending {
             l.net.update(
                 &p.eval,
                 &Vector1::new(p.r),
@@ -100,12 +100,12 @@ impl<const N: usize, const P: usize> DiscreteLaw for ThreeLayerNn<N, P> {
                 self.leakage,
             );
         }
-        let eval = l.net.forward(&Vector3::new(1.0, s.x[0], s.x[1]));
-        let sq = [
-            eval.phi1.norm_squared(),
-            eval.phi2.norm_squared(),
-            eval.phi3.norm_squared(),
-        ];
+        // The forward pass at k goes straight into the pending slot (the update above was the
+        // last reader of the pass at k − 1).
+        let p = l.pending.get_or_insert_with(Pending::default);
+        l.net
+            .forward_into(&Vector3::new(1.0, s.x[0], s.x[1]), &mut p.eval);
+        let sq = p.eval.sq;
         let alpha = [
             self.rates[0].alpha(sq[0]),
             self.rates[1].alpha(sq[1]),
@@ -119,12 +119,9 @@ impl<const N: usize, const P: usize> DiscreteLaw for ThreeLayerNn<N, P> {
         if !ok {
             l.condition_violations += 1;
         }
-        l.pending = Some(Pending {
-            eval,
-            r: s.r,
-            rates: alpha,
-        });
-        s.v - eval.out[0]
+        p.r = s.r;
+        p.rates = alpha;
+        s.v - p.eval.out[0]
     }
     fn values(&self, out: &mut [f64]) {
         let net = &self.learned.net;
