@@ -138,6 +138,11 @@ pub trait FbNets: Clone + Send {
     fn weights(&self) -> Self::Weights;
     /// Restores weights taken with [`FbNets::weights`].
     fn set_weights(&mut self, w: Self::Weights);
+    /// Read-only, for the §8.5 passivity monitor: the one-layer f-net's Ŵ_f and the φ of the
+    /// forward pass `e`; None (the default) for nets without one.
+    fn f_net_view<'a>(&'a self, _e: &'a Self::Eval) -> Option<(&'a [f64], &'a [f64])> {
+        None
+    }
 }
 
 /// The design of a chapter 8 controller.
@@ -288,6 +293,25 @@ impl<N: FbNets> DiscreteLaw for FbController<N> {
         self.last = l.last;
         self.conditions = l.conditions;
         self.indicator = l.indicator;
+    }
+
+    /// The f-net after the update that used r(k), with φ(k), α(k), r(k), δ stored for the next
+    /// (the §8.5 passivity monitor; the g-net is not shown: its ideal weights are not known).
+    fn one_layer_view(&self, v: f64) -> Option<crate::one_layer_view::OneLayerView<'_>> {
+        let p = self.pending.as_ref()?;
+        let (w_hat, phi) = self.nets.f_net_view(&p.eval)?;
+        Some(crate::one_layer_view::OneLayerView {
+            w_hat,
+            phi,
+            alpha: p.rates.0[2],
+            r: p.r,
+            kv: self.design.kv,
+            leakage: self.design.leakage.map(|l| crate::discrete_nn::Leakage {
+                gamma: l.delta[2],
+                norm: l.norm,
+            }),
+            v,
+        })
     }
 
     fn run_figures(&self, out: &mut dyn FnMut(&'static str, f64)) {

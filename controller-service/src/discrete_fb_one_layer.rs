@@ -190,4 +190,8 @@ impl<const NH: usize, const NP: usize> FbNets for OneLayerFbNets<NH, NP> {
     fn set_weights(&mut self, w: OneLayerWeights<NP>) {
         self.weights = w;
     }
+
+    fn f_net_view<'a>(&'a self, e: &'a OneLayerEval<NP>) -> Option<(&'a [f64], &'a [f64])> {
+        Some((self.weights.f.w.as_slice(), e.regressor.phi.as_slice()))
+    }
 }

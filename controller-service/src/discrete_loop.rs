@@ -90,6 +90,10 @@ pub trait DiscreteLaw: Send {
     fn set_learned(&mut self, l: Self::Learned);
     /// Whole-run figures for summary.json ([`LoopController::run_figures`]); none by default.
     fn run_figures(&self, _out: &mut dyn FnMut(&'static str, f64)) {}
+    /// [`LoopController::one_layer_view`] with the sample's v(k) = `v`; None by default.
+    fn one_layer_view(&self, _v: f64) -> Option<crate::one_layer_view::OneLayerView<'_>> {
+        None
+    }
 }
 
 /// A [`DiscreteLaw`] with its reference, as a [`LoopController`].
@@ -213,6 +217,9 @@ impl<L: DiscreteLaw> LoopController for DiscreteLoop<L> {
     fn run_figures(&self, out: &mut dyn FnMut(&'static str, f64)) {
         self.law.run_figures(out)
     }
+    fn one_layer_view(&self) -> Option<crate::one_layer_view::OneLayerView<'_>> {
+        self.law.one_layer_view(self.last.v)
+    }
 }
 
 /// λ1 and k_v of a validated discrete config.
@@ -264,6 +271,20 @@ pub(crate) fn boxed<L: DiscreteLaw + 'static>(
     ))
 }
 
+/// `controller.w0` [rec]: Ŵ(0) ~ U(±half_width) entry by entry from its own SplitMix64 stream
+/// (absent: Ŵ(0) = 0 as built).
+fn initial_weights<const NP: usize>(
+    w: &mut nalgebra::SMatrix<f64, NP, 1>,
+    w0: Option<shared_types::config::InitialWeightsConfig>,
+) {
+    if let Some(c) = w0 {
+        let mut rng = shared_types::rng::SplitMix64::new(c.seed);
+        for x in w.iter_mut() {
+            *x = rng.uniform(-c.half_width, c.half_width);
+        }
+    }
+}
+
 /// The controller of a validated scenario with the discrete Brunovsky plant. A new discrete
 /// controller kind (ch. 8) adds one arm here.
 pub fn build(s: &Scenario) -> Result<Box<dyn LoopController>, BuildError> {
@@ -280,13 +301,17 @@ pub fn build(s: &Scenario) -> Result<Box<dyn LoopController>, BuildError> {
         C::DiscreteOneLayerPe(c) => {
             let gains = tracking_gains(&c.lambda, c.kv)?;
             with_sizes!(c.hidden, NH, NP, [10 => 11, 20 => 21, 40 => 41] => {
-                Ok(boxed(OneLayerNn::<NH, NP>::table_7_2_1(c)?, gains, s))
+                let mut law = OneLayerNn::<NH, NP>::table_7_2_1(c)?;
+                initial_weights(&mut law.learned.net.w, c.w0);
+                Ok(boxed(law, gains, s))
             })
         }
         C::DiscreteOneLayer(c) => {
             let gains = tracking_gains(&c.lambda, c.kv)?;
             with_sizes!(c.hidden, NH, NP, [10 => 11, 20 => 21, 40 => 41] => {
-                Ok(boxed(OneLayerNn::<NH, NP>::table_7_2_2(c)?, gains, s))
+                let mut law = OneLayerNn::<NH, NP>::table_7_2_2(c)?;
+                initial_weights(&mut law.learned.net.w, c.w0);
+                Ok(boxed(law, gains, s))
             })
         }
         C::DiscreteThreeLayerPe(c) | C::DiscreteThreeLayer(c) => {

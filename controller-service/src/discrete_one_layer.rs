@@ -127,6 +127,28 @@ impl<const NH: usize, const NP: usize> DiscreteLaw for OneLayerNn<NH, NP> {
     fn set_learned(&mut self, l: Self::Learned) {
         self.learned = l;
     }
+    fn one_layer_view(&self, v: f64) -> Option<crate::one_layer_view::OneLayerView<'_>> {
+        self.view(v)
+    }
+}
+
+// ---- Read-only view for the §7.4 passivity monitor (no effect on the law's numbers). ----
+
+impl<const NH: usize, const NP: usize> OneLayerNn<NH, NP> {
+    /// Ŵ(k) and what was stored at step k for the update at k + 1 (None before the first
+    /// sample); `v` = v(k) of the sample.
+    pub fn view(&self, v: f64) -> Option<crate::one_layer_view::OneLayerView<'_>> {
+        let p = self.learned.pending.as_ref()?;
+        Some(crate::one_layer_view::OneLayerView {
+            w_hat: self.learned.net.w.as_slice(),
+            phi: p.eval.phi.as_slice(),
+            alpha: p.rates[0],
+            r: p.r,
+            kv: self.kv,
+            leakage: self.leakage,
+            v,
+        })
+    }
 }
 
 #[cfg(test)]

@@ -46,6 +46,7 @@ pub mod loop_controller;
 pub mod nn_known_g;
 pub mod nn_unknown_g;
 pub mod no_nn;
+pub mod one_layer_view;
 pub mod open_loop;
 pub mod partitioned_nn;
 pub mod pd_gravity;

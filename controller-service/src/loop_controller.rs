@@ -46,6 +46,11 @@ pub trait LoopController: Send {
     /// identifier's late relative error — as `(name, value)` pairs; none by default. Called
     /// once after the run (no allocation in the controller).
     fn run_figures(&self, _out: &mut dyn FnMut(&'static str, f64)) {}
+    /// The one-layer discrete net (Tables 7.2.1 / 7.2.2) after the last `control`, read-only,
+    /// for the §7.4 passivity monitor; None for every other controller (the default).
+    fn one_layer_view(&self) -> Option<crate::one_layer_view::OneLayerView<'_>> {
+        None
+    }
 }
 
 /// An arm controller that evaluates its own reference q_d(t), q̇_d(t), q̈_d(t).

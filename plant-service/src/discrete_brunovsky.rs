@@ -6,22 +6,92 @@
 //! ```
 //!
 //! with the Narendra–Parthasarathy f(x) = x1 x2 (x2 + 2.5) / (1 + x1² + x2²) **[rec]** of the
-//! sheet, g(x) = g_bias + g_amplitude · sin x1 (ch. 7: g = 1; ch. 8: 1.5 + 0.5 sin x1) and the
+//! sheet (or, `nonlinearity = "teacher_net"`, a known one-layer net f(x) = Wᵀφ(x) on the
+//! one-layer controllers' own basis: [`TeacherNet`], for the §7.4 passivity check), g(x) = g_bias + g_amplitude · sin x1 (ch. 7: g = 1; ch. 8: 1.5 + 0.5 sin x1) and the
 //! bounded disturbance d(k) = a sin(2π t_k / T_d). It is a difference equation, not a sampled
 //! ODE: [`Plant::step`] applies the map **exactly once** whatever h is (h is the sample time,
 //! t_k = k·h as for every plant; `run.substeps` is ignored). The transports see the state as
 //! `[y, x1, x2]` with the tracked output y = x2 first ([`DISCRETE_BRUNOVSKY_LAYOUT`]).
 
 use crate::plant::Plant;
+use controller_service::discrete_nn::RandomSigmoidBasis;
+use nalgebra::{SMatrix, SVector, Vector3};
 use shared_types::config::{
-    DiscreteBrunovskyConfig, DiscreteNonlinearity, DISCRETE_BRUNOVSKY_LAYOUT,
+    DiscreteBrunovskyConfig, DiscreteNonlinearity, TeacherNetConfig, DISCRETE_BRUNOVSKY_LAYOUT,
 };
+use shared_types::rng::SplitMix64;
 use shared_types::saved_state::{self, SavedState, StateError};
+
+/// The teacher net f(x) = Wᵀφ(x), φ(x) = [1; σ(V0ᵀ[1, x1, x2])] **[rec]**: the basis is the
+/// one-layer controllers' own [`RandomSigmoidBasis`] (same type, same seed and width, hence
+/// bit for bit the same φ), W a known constant, so the controllers' ideal weights are W and
+/// ε_N = 0 (the §7.4 passivity check, README "Passivity").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TeacherNet<const NH: usize, const NP: usize> {
+    pub basis: RandomSigmoidBasis<3, NH, NP>,
+    /// W (bias weight first).
+    pub w: SVector<f64, NP>,
+}
+
+impl<const NH: usize, const NP: usize> TeacherNet<NH, NP> {
+    fn from_config(t: &TeacherNetConfig) -> Self {
+        // A validated config has v0_half_width > 0 and NP = NH + 1 holds by construction (the
+        // sizes below), so the basis cannot fail; the zero basis is only a non-panicking
+        // fallback.
+        let basis =
+            RandomSigmoidBasis::new(t.v0_half_width, t.basis_seed).unwrap_or(RandomSigmoidBasis {
+                v0: SMatrix::zeros(),
+            });
+        let mut rng = SplitMix64::new(t.weight_seed);
+        let w = SVector::from_fn(|_, _| rng.uniform(-t.weight_half_width, t.weight_half_width));
+        Self { basis, w }
+    }
+
+    #[inline]
+    fn f(&self, x: &[f64; 2]) -> f64 {
+        self.w.dot(&self.basis.eval(&Vector3::new(1.0, x[0], x[1])))
+    }
+}
+
+/// f(x) of the model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+// One plant per run, built once; the per-step f matches on it without an indirection.
+#[allow(clippy::large_enum_variant)]
+pub enum Nonlinearity {
+    NarendraParthasarathy,
+    Teacher10(TeacherNet<10, 11>),
+    Teacher20(TeacherNet<20, 21>),
+    Teacher40(TeacherNet<40, 41>),
+}
+
+impl Nonlinearity {
+    fn from_config(c: &DiscreteBrunovskyConfig) -> Self {
+        match (c.nonlinearity, &c.teacher) {
+            (DiscreteNonlinearity::TeacherNet, Some(t)) => match t.hidden {
+                10 => Nonlinearity::Teacher10(TeacherNet::from_config(t)),
+                20 => Nonlinearity::Teacher20(TeacherNet::from_config(t)),
+                _ => Nonlinearity::Teacher40(TeacherNet::from_config(t)),
+            },
+            // Validation refuses teacher_net without [plant.teacher].
+            _ => Nonlinearity::NarendraParthasarathy,
+        }
+    }
+
+    /// The teacher's W (the controllers' ideal weights), None for the other f.
+    pub fn teacher_weights(&self) -> Option<&[f64]> {
+        match self {
+            Nonlinearity::NarendraParthasarathy => None,
+            Nonlinearity::Teacher10(t) => Some(t.w.as_slice()),
+            Nonlinearity::Teacher20(t) => Some(t.w.as_slice()),
+            Nonlinearity::Teacher40(t) => Some(t.w.as_slice()),
+        }
+    }
+}
 
 /// The map x(k) ↦ x(k+1) and its parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DiscreteBrunovsky {
-    pub nonlinearity: DiscreteNonlinearity,
+    pub nonlinearity: Nonlinearity,
     pub g_bias: f64,
     pub g_amplitude: f64,
     pub disturbance_amplitude: f64,
@@ -32,7 +102,7 @@ impl DiscreteBrunovsky {
     /// The model of a validated `[plant]` table.
     pub fn from_config(c: &DiscreteBrunovskyConfig) -> Self {
         Self {
-            nonlinearity: c.nonlinearity,
+            nonlinearity: Nonlinearity::from_config(c),
             g_bias: c.g_bias,
             g_amplitude: c.g_amplitude,
             disturbance_amplitude: c.disturbance.amplitude,
@@ -43,11 +113,14 @@ impl DiscreteBrunovsky {
     /// f(x).
     #[inline]
     pub fn f(&self, x: &[f64; 2]) -> f64 {
-        match self.nonlinearity {
-            DiscreteNonlinearity::NarendraParthasarathy => {
+        match &self.nonlinearity {
+            Nonlinearity::NarendraParthasarathy => {
                 let [x1, x2] = *x;
                 x1 * x2 * (x2 + 2.5) / (1.0 + x1 * x1 + x2 * x2)
             }
+            Nonlinearity::Teacher10(t) => t.f(x),
+            Nonlinearity::Teacher20(t) => t.f(x),
+            Nonlinearity::Teacher40(t) => t.f(x),
         }
     }
 
@@ -156,6 +229,7 @@ mod tests {
                 period: 13.0,
             },
             x0: [0.5, -0.5],
+            teacher: None,
         }
     }
 
@@ -186,6 +260,47 @@ mod tests {
             + 0.05 * (std::f64::consts::TAU * 3.0 / 13.0).sin();
         assert!((m.next(3.0, &x, u)[1] - expected).abs() < 1e-15);
         assert_eq!(m.next(3.0, &x, u)[0], 0.2);
+    }
+
+    /// The teacher's f is Wᵀφ with φ the controllers' basis of the same seed and width, bit
+    /// for bit (ε_N = 0), and W is U(±a) from its own stream, bias weight first.
+    #[test]
+    fn teacher_net_is_exactly_realizable_by_the_controllers_basis() {
+        let t = TeacherNetConfig {
+            hidden: 10,
+            v0_half_width: 5.0,
+            basis_seed: 1,
+            weight_seed: 7,
+            weight_half_width: 0.5,
+        };
+        let c = DiscreteBrunovskyConfig {
+            nonlinearity: DiscreteNonlinearity::TeacherNet,
+            teacher: Some(t),
+            ..config(0.0, 0.0)
+        };
+        let m = DiscreteBrunovsky::from_config(&c);
+        let w = m.nonlinearity.teacher_weights().unwrap();
+        assert_eq!(w.len(), 11);
+        let mut rng = SplitMix64::new(7);
+        for wi in w {
+            assert_eq!(*wi, rng.uniform(-0.5, 0.5));
+        }
+        let controllers = RandomSigmoidBasis::<3, 10, 11>::new(5.0, 1).unwrap();
+        for x in [[0.5, -0.5], [1.3, 0.2], [-2.0, 4.0]] {
+            let phi = controllers.eval(&Vector3::new(1.0, x[0], x[1]));
+            let f: f64 = w.iter().zip(phi.iter()).map(|(a, b)| a * b).sum();
+            assert!((m.f(&x) - f).abs() <= 1e-15 * f.abs().max(1.0), "x = {x:?}");
+        }
+        // Another basis seed is another f: the seed matters.
+        let other = DiscreteBrunovsky::from_config(&DiscreteBrunovskyConfig {
+            teacher: Some(TeacherNetConfig { basis_seed: 2, ..t }),
+            ..c
+        });
+        assert!((other.f(&[0.5, -0.5]) - m.f(&[0.5, -0.5])).abs() > 1e-3);
+        assert!(DiscreteBrunovsky::from_config(&config(0.0, 0.0))
+            .nonlinearity
+            .teacher_weights()
+            .is_none());
     }
 
     #[test]

@@ -27,6 +27,7 @@ pub mod closed_loop;
 pub mod constrained_arm;
 pub mod dc_motor;
 pub mod discrete_brunovsky;
+pub mod discrete_passivity;
 pub mod exposed_plant;
 #[cfg(feature = "process")]
 pub mod family_figures;

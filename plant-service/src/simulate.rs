@@ -74,26 +74,47 @@ pub fn simulate(
     .with_mcap(out.and_then(|o| o.mcap.as_deref()), false)
     .map_err(OutputError::from)?;
     let mut figures = FamilyFigures::new(scenario);
-    let end = run_in_process(
-        plant.as_mut(),
-        controller.as_mut(),
-        scenario.run.period,
-        steps,
-        |s| {
-            rec.record(s);
-            figures.record(s);
-            if s.k % 1024 == 0 {
-                on_progress(s.k);
-            }
-            ControlFlow::Continue(())
-        },
-    );
+    // §7.4 passivity on the teacher plant, under summary.json's `passivity`.
+    let mut passivity = crate::discrete_passivity::OneLayerPassivity::for_scenario(scenario);
+    let observe = |s: &crate::closed_loop::SampleView<'_>| {
+        rec.record(s);
+        figures.record(s);
+        if s.k % 1024 == 0 {
+            on_progress(s.k);
+        }
+        ControlFlow::Continue(())
+    };
+    let end = match passivity.as_mut() {
+        Some(monitor) => run_in_process(
+            plant.as_mut(),
+            &mut crate::discrete_passivity::Monitored {
+                inner: controller.as_mut(),
+                monitor,
+                on_step: |_: &crate::discrete_passivity::StepBalance| {},
+            },
+            scenario.run.period,
+            steps,
+            observe,
+        ),
+        None => run_in_process(
+            plant.as_mut(),
+            controller.as_mut(),
+            scenario.run.period,
+            steps,
+            observe,
+        ),
+    };
     let ended = end.describe();
     if let LoopEnd::Diverged(d) = &end {
         tracing::warn!(k = d.k, "stopping: {d}");
     }
     let mut extra = serde_json::Map::new();
     figures.sample_figures(&mut extra);
+    if let Some(m) = &passivity {
+        if let Ok(value) = serde_json::to_value(m.figures()) {
+            extra.insert("passivity".into(), value);
+        }
+    }
     // The controller's whole-run figures (e.g. Theorem 8.3.2's condition counts).
     controller.run_figures(&mut |name, value| {
         extra.insert(name.into(), serde_json::json!(value));

@@ -20,6 +20,33 @@ pub enum DiscreteNonlinearity {
     /// f(x) = x1 x2 (x2 + 2.5) / (1 + x1² + x2²).
     #[default]
     NarendraParthasarathy,
+    /// **[rec]** A teacher one-layer net f(x) = Wᵀφ(x) on the controller's own fixed basis
+    /// φ = [1; σ(V0ᵀ[1, x])] (`[plant.teacher]`), W a known constant: the ideal weights of
+    /// the one-layer controllers are then known and ε_N = 0, so the §7.4 passivity statements
+    /// about W̃ = W − Ŵ can be evaluated sample by sample (README, "Passivity").
+    TeacherNet,
+}
+
+/// `[plant.teacher]`: the teacher net of `nonlinearity = "teacher_net"`. Its basis is drawn
+/// exactly as the one-layer controllers draw theirs (V0 ~ U(±`v0_half_width`) from a
+/// SplitMix64 stream seeded by `basis_seed`, column by column), so with the controller's
+/// `hidden`, `v0_half_width` and `seed` it is the very same φ; W (the `hidden + 1` output
+/// weights, bias first) ~ U(±`weight_half_width`) from its own stream `weight_seed`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TeacherNetConfig {
+    /// Hidden units of φ (one of [`DISCRETE_ONE_LAYER_HIDDEN`]).
+    pub hidden: usize,
+    /// V0 ~ U(±v0_half_width) (default 5, the controllers' default).
+    #[serde(default = "d_five")]
+    pub v0_half_width: f64,
+    /// Seed of V0 (default 1, the controllers' default).
+    #[serde(default = "d_seed")]
+    pub basis_seed: u64,
+    /// Seed of W.
+    pub weight_seed: u64,
+    /// W ~ U(±weight_half_width), > 0.
+    pub weight_half_width: f64,
 }
 
 /// The bounded disturbance d(k) = amplitude · sin(2π t_k / period) added to x_n(k+1).
@@ -73,6 +100,9 @@ pub struct DiscreteBrunovskyConfig {
     /// x(0) = [x1, x2] (default [0, 0]).
     #[serde(default)]
     pub x0: [f64; 2],
+    /// The teacher net (required by, and only allowed with, `nonlinearity = "teacher_net"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub teacher: Option<TeacherNetConfig>,
 }
 
 impl DiscreteBrunovskyConfig {
@@ -89,7 +119,75 @@ impl DiscreteBrunovskyConfig {
         }
         v.finite("plant.disturbance.amplitude", self.disturbance.amplitude)?;
         v.positive("plant.disturbance.period", self.disturbance.period)?;
-        v.finite_arr("plant.x0", &self.x0)
+        v.finite_arr("plant.x0", &self.x0)?;
+        match (self.nonlinearity, &self.teacher) {
+            (DiscreteNonlinearity::TeacherNet, Some(t)) => {
+                if !DISCRETE_ONE_LAYER_HIDDEN.contains(&t.hidden) {
+                    return Err(v.err(
+                        "plant.teacher.hidden",
+                        t.hidden,
+                        &format!(
+                            "must be one of {DISCRETE_ONE_LAYER_HIDDEN:?} (the one-layer nets' compiled sizes)"
+                        ),
+                    ));
+                }
+                v.positive("plant.teacher.v0_half_width", t.v0_half_width)?;
+                v.positive("plant.teacher.weight_half_width", t.weight_half_width)
+            }
+            (DiscreteNonlinearity::TeacherNet, None) => Err(v.err(
+                "plant.teacher",
+                "(absent)",
+                "nonlinearity = \"teacher_net\" needs [plant.teacher] (hidden, weight_seed, weight_half_width)",
+            )),
+            (_, Some(_)) => Err(v.err(
+                "plant.teacher",
+                "(present)",
+                "is only used with plant.nonlinearity = \"teacher_net\"",
+            )),
+            (_, None) => Ok(()),
+        }
+    }
+
+    /// A teacher plant under a one-layer controller must use that controller's basis (the
+    /// point of the teacher: the ideal weights are W exactly, ε_N = 0). `basis` is the
+    /// controller's (hidden, v0_half_width, seed); other controllers take the teacher as just
+    /// another plant.
+    pub(crate) fn validate_teacher_basis(
+        &self,
+        v: &Validator<'_>,
+        basis: (usize, f64, u64),
+    ) -> Result<(), ConfigError> {
+        let Some(t) = &self.teacher else {
+            return Ok(());
+        };
+        let (hidden, half_width, seed) = basis;
+        let why =
+            "the teacher's basis must be the controller's own (ideal weights known, eps_N = 0)";
+        if t.hidden != hidden {
+            return Err(v.err(
+                "plant.teacher.hidden",
+                t.hidden,
+                &format!("must equal controller.hidden = {hidden}: {why}"),
+            ));
+        }
+        if t.v0_half_width != half_width {
+            return Err(v.err(
+                "plant.teacher.v0_half_width",
+                num(t.v0_half_width),
+                &format!(
+                    "must equal controller.v0_half_width = {}: {why}",
+                    num(half_width)
+                ),
+            ));
+        }
+        if t.basis_seed != seed {
+            return Err(v.err(
+                "plant.teacher.basis_seed",
+                t.basis_seed,
+                &format!("must equal controller.seed = {seed}: {why}"),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -149,6 +247,25 @@ pub struct DiscreteOneLayerPeConfig {
     #[serde(default = "d_seed")]
     pub seed: u64,
     pub rate: RateConfig,
+    /// Ŵ(0) (default absent: Ŵ(0) = 0, the sheet's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub w0: Option<InitialWeightsConfig>,
+}
+
+/// `controller.w0` **[rec]** (the §7.4 passivity scenarios): Ŵ(0) ~ U(±`half_width`) entry by
+/// entry (bias weight first) from a SplitMix64 stream seeded by `seed`, instead of Ŵ(0) = 0 —
+/// a start far from the ideal weights, where the leakage's dissipation shows.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialWeightsConfig {
+    pub half_width: f64,
+    pub seed: u64,
+}
+
+impl InitialWeightsConfig {
+    fn validate(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
+        v.positive("controller.w0.half_width", self.half_width)
+    }
 }
 
 /// Table 7.2.2: Table 7.2.1 plus the leakage −Γ‖I − αφφᵀ‖Ŵ (no PE needed).
@@ -168,6 +285,9 @@ pub struct DiscreteOneLayerConfig {
     /// The norm of the leakage term (default `"induced2"`).
     #[serde(default)]
     pub norm: LeakageNormKind,
+    /// Ŵ(0) (default absent: Ŵ(0) = 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub w0: Option<InitialWeightsConfig>,
 }
 
 /// Tables 7.3.1 / 7.3.2: the three-layer net 2-N-N-1 (plus biases), every layer tuned.
@@ -324,7 +444,8 @@ impl DiscreteOneLayerPeConfig {
         hidden_in(v, self.hidden, DISCRETE_ONE_LAYER_HIDDEN)?;
         v.positive("controller.v0_half_width", self.v0_half_width)?;
         rate(v, "controller.rate", &self.rate, 1.0)?;
-        kv_against_rate(v, self.kv, &self.rate)
+        kv_against_rate(v, self.kv, &self.rate)?;
+        self.w0.map_or(Ok(()), |w| w.validate(v))
     }
 }
 
@@ -336,7 +457,8 @@ impl DiscreteOneLayerConfig {
         v.positive("controller.v0_half_width", self.v0_half_width)?;
         rate(v, "controller.rate", &self.rate, 1.0)?;
         kv_against_rate(v, self.kv, &self.rate)?;
-        open_unit(v, "controller.gamma", self.gamma)
+        open_unit(v, "controller.gamma", self.gamma)?;
+        self.w0.map_or(Ok(()), |w| w.validate(v))
     }
 }
 

@@ -204,7 +204,25 @@ impl Scenario {
                 plant: &self.plant,
                 chain_length: self.chain_length(),
             },
-        )
+        )?;
+        // §7.4 teacher plant: the one-layer controllers' basis must be the teacher's.
+        if let PlantConfig::DiscreteBrunovsky(p) = &self.plant {
+            let basis = match &self.controller {
+                ControllerConfig::DiscreteOneLayerPe(c) => {
+                    Some((c.hidden, c.v0_half_width, c.seed))
+                }
+                ControllerConfig::DiscreteOneLayer(c) => Some((c.hidden, c.v0_half_width, c.seed)),
+                ControllerConfig::DiscreteFbOneLayerPe(c)
+                | ControllerConfig::DiscreteFbOneLayer(c) => {
+                    Some((c.hidden, c.v0_half_width, c.seed))
+                }
+                _ => None,
+            };
+            if let Some(basis) = basis {
+                p.validate_teacher_basis(&v, basis)?;
+            }
+        }
+        Ok(())
     }
 
     /// Length n of the Brunovsky chain the ch. 6 NN controllers work on: 2 for the Van der Pol

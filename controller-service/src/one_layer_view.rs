@@ -1,0 +1,30 @@
+//! A read-only view of a one-layer discrete net (Tables 7.2.1 / 7.2.2, the f-net of Tables
+//! 8.3.1 / 8.3.2) for the §7.4 / §8.5 passivity
+//! monitor (`plant-service`'s `discrete_passivity`): what the weight-error storage
+//! L_W = (1/α) tr(W̃ᵀW̃) and its balance need from the controller, borrowed, never copied or
+//! changed. The monitor brings the ideal weights W (a teacher plant); the controller only
+//! shows Ŵ(k) and the quantities it stored at step k for the update at k + 1.
+
+use crate::discrete_nn::Leakage;
+
+/// The one-layer net of a discrete controller right after its `control` at sample k.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OneLayerView<'a> {
+    /// Ŵ(k) (the single output column, bias weight first): the update that needed r(k) has
+    /// been applied.
+    pub w_hat: &'a [f64],
+    /// φ(x(k)), stored for the update at k + 1.
+    pub phi: &'a [f64],
+    /// α(k), stored with φ(k).
+    pub alpha: f64,
+    /// r(k).
+    pub r: f64,
+    /// k_v of r(k+1) = k_v r(k) + ζ(k).
+    pub kv: f64,
+    /// The leakage −Γ‖I − αφφᵀ‖Ŵ(k) of Table 7.2.2 (δ of Table 8.3.2; None: Tables 7.2.1,
+    /// 8.3.1).
+    pub leakage: Option<Leakage>,
+    /// v(k) = x_nd(k+1) + k_v r(k) − λ1 e_n(k) of the sample: with u(k) and the plant's f, g, d
+    /// it gives the error system's input ζ(k) = f + g u + d − v (r(k+1) = k_v r(k) + ζ(k)).
+    pub v: f64,
+}
