@@ -471,6 +471,19 @@ fn run_serve(args: ServeArgs, launch: bool) -> ExitCode {
         zenoh: args.zenoh.clone(),
     };
     let mut child = None;
+    if launch && args.transport == TransportKind::Zenoh {
+        // The controller gets its endpoints from the plant's: a bad file or a refused endpoint
+        // ends here (exit 2), before a controller is started.
+        if let Err(e) = shared_io::zenoh_link::session_config(
+            &args.zenoh,
+            &run_id,
+            shared_io::ipc::Role::Plant,
+            shared_io::zenoh_link::DEFAULT_LEASE,
+        ) {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    }
     if launch {
         match spawn_controller(
             &path,
@@ -548,7 +561,9 @@ fn spawn_controller(
         .args(["--run-id", run_id, "--wait", args.wait.name()])
         .args(["--transport", args.transport.name()])
         .args(if args.transport == TransportKind::Zenoh {
-            args.zenoh.for_launched_controller(run_id)
+            args.zenoh
+                .for_launched_controller(run_id)
+                .map_err(|e| e.to_string())?
         } else {
             Vec::new()
         })

@@ -588,7 +588,14 @@ fn lockstep_across_two_network_namespaces_matches_simulate() {
     };
     let out = temp_dir("zenoh-netns-digest");
     let id = run_id("netns");
-    let (mut p, mut c) = netns_pair_run(&pair, &id, &out, &["--peer-timeout", "5"], &[]);
+    let (p, c) = netns_pair_run(&pair, &id, &out, &["--peer-timeout", "5"], &[]);
+    assert_pair_matches_simulate(p, c, &out, "ex4_3_1_two_layer_nn");
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// Waits for a plant (outputs in `out`) and its controller (`out/controller`) to complete
+/// scenario `name`; both trajectory digests must equal `simulate`'s.
+fn assert_pair_matches_simulate(mut p: Child, mut c: Child, out: &Path, name: &str) {
     let (ps, _) = wait_within(&mut p, Duration::from_secs(60), "plant");
     let (cs, _) = wait_within(&mut c, Duration::from_secs(60), "controller");
     assert!(
@@ -597,16 +604,14 @@ fn lockstep_across_two_network_namespaces_matches_simulate() {
         stderr_of(p),
         stderr_of(c)
     );
-    let expected =
-        plant_service::simulate::simulate(&load_scenario("ex4_3_1_two_layer_nn"), None, |_| {})
-            .unwrap()
-            .trajectory_digest;
-    assert_eq!(summary(&out)["trajectory_digest"], expected.as_str());
+    let expected = plant_service::simulate::simulate(&load_scenario(name), None, |_| {})
+        .unwrap()
+        .trajectory_digest;
+    assert_eq!(summary(out)["trajectory_digest"], expected.as_str());
     assert_eq!(
         summary(&out.join("controller"))["trajectory_digest"],
         expected.as_str()
     );
-    std::fs::remove_dir_all(&out).ok();
 }
 
 #[test]
@@ -692,5 +697,331 @@ fn realtime_at_1khz_over_zenoh_completes_with_missed_deadlines_counted() {
         "only {measured} of 1901 steps answered in time"
     );
     assert!(out.join("latency.csv").exists());
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// Holds the run id's default loopback port (when free), so that a pair can only meet on the
+/// endpoints its config files name: with the files overridden by the defaults, the plant could
+/// not bind the default and the controller would find no zenoh there.
+fn block_default_endpoint(id: &str) -> Option<std::net::TcpListener> {
+    let ep = shared_io::zenoh_link::default_endpoint(id);
+    std::net::TcpListener::bind(ep.trim_start_matches("tcp/")).ok()
+}
+
+/// Writes `text` to `dir/name` and returns its path as a string.
+fn write_config(dir: &Path, name: &str, text: &str) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn endpoints_from_config_files_are_kept_and_the_run_matches_simulate() {
+    let out = temp_dir("zenoh-config-files");
+    let id = run_id("cfg");
+    // A free port, not the run id's default: the pair meets only if both files are honoured.
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    assert_ne!(ep, shared_io::zenoh_link::default_endpoint(&id));
+    let _default_taken = block_default_endpoint(&id);
+    let plant_cfg = write_config(
+        &out,
+        "plant.json5",
+        &format!("{{ mode: 'peer', listen: {{ endpoints: ['{ep}'] }} }}"),
+    );
+    let ctrl_cfg = write_config(
+        &out,
+        "controller.json5",
+        &format!("{{ connect: {{ endpoints: ['{ep}'] }} }}"),
+    );
+    let name = "ex4_3_1_two_layer_nn";
+    let p = plant(
+        "serve",
+        &id,
+        name,
+        &out,
+        &["--zenoh-config", &plant_cfg, "--peer-timeout", "5"],
+    )
+    .spawn()
+    .unwrap();
+    let c = controller(
+        &id,
+        name,
+        &out.join("controller"),
+        &["--zenoh-config", &ctrl_cfg],
+    )
+    .spawn()
+    .unwrap();
+    assert_pair_matches_simulate(p, c, &out, name);
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn launch_gives_its_controller_the_endpoint_of_the_plants_config_file() {
+    let out = temp_dir("zenoh-config-launch");
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let cfg = write_config(
+        &out,
+        "plant.json5",
+        &format!("{{ listen: {{ endpoints: ['{ep}'] }} }}"),
+    );
+    let id = run_id("cfg-launch");
+    let _default_taken = block_default_endpoint(&id);
+    let r = plant(
+        "launch",
+        &id,
+        "ex4_no_nn",
+        &out.join("run"),
+        &["--zenoh-config", &cfg, "--peer-timeout", "5"],
+    )
+    .output()
+    .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    assert_eq!(summary(&out.join("run"))["ended"], "completed");
+    assert_eq!(
+        summary(&out.join("run").join("controller"))["ended"],
+        "completed"
+    );
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// Runs `cmd` to its end; it must exit 2 (bad input). Its stderr.
+fn refused_with_exit_2(mut cmd: Command) -> String {
+    let r = cmd.output().unwrap();
+    let err = String::from_utf8_lossy(&r.stderr).into_owned();
+    assert_eq!(r.status.code(), Some(2), "{:?}: {err}", cmd.get_args());
+    err
+}
+
+#[test]
+fn a_config_file_with_a_plaintext_network_endpoint_is_refused() {
+    let out = temp_dir("zenoh-config-plaintext");
+    let cfg = write_config(
+        &out,
+        "open.json5",
+        "{ listen: { endpoints: ['tcp/192.0.2.10:7447'] } }",
+    );
+    let err = refused_with_exit_2(plant(
+        "serve",
+        &run_id("cfg-plain"),
+        "ex4_no_nn",
+        &out.join("run"),
+        &["--zenoh-config", &cfg, "--connect-timeout", "1"],
+    ));
+    assert!(
+        err.contains(&format!("from listen.endpoints in {cfg}")),
+        "must name the file and the key: {err}"
+    );
+    assert!(
+        err.contains("plaintext tcp/ is only allowed on loopback"),
+        "{err}"
+    );
+    // The same endpoint on the command line is refused the same way, naming the flag.
+    let err = refused_with_exit_2(controller(
+        &run_id("cfg-plain-c"),
+        "ex4_no_nn",
+        &out.join("ctrl"),
+        &[
+            "--zenoh-config",
+            &cfg,
+            "--connect",
+            "tcp/192.0.2.10:7447",
+            "--listen",
+            "none",
+            "--connect-timeout",
+            "1",
+        ],
+    ));
+    assert!(err.contains("(from --connect) refused"), "{err}");
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn malformed_or_unreadable_config_files_are_refused_naming_the_file() {
+    let out = temp_dir("zenoh-config-bad");
+    let syntax = write_config(&out, "syntax.json5", "{ listen: { endpoints: [ }");
+    let unknown = write_config(&out, "unknown.json5", "{ listen: { endpoint: [] } }");
+    let missing = out.join("missing.json5").display().to_string();
+    for (file, why) in [
+        (&syntax, "not valid JSON5"),
+        (&unknown, "zenoh refuses it"),
+        (&missing, "cannot read it"),
+    ] {
+        let err = refused_with_exit_2(plant(
+            "serve",
+            &run_id("cfg-bad"),
+            "ex4_no_nn",
+            &out.join("run"),
+            &["--zenoh-config", file, "--connect-timeout", "1"],
+        ));
+        assert!(
+            err.contains(&format!("zenoh config file {file}: {why}")),
+            "{err}"
+        );
+    }
+    // The controller refuses it too.
+    let err = refused_with_exit_2(controller(
+        &run_id("cfg-bad-c"),
+        "ex4_no_nn",
+        &out.join("ctrl"),
+        &["--zenoh-config", &unknown, "--connect-timeout", "1"],
+    ));
+    assert!(err.contains("unknown.json5: zenoh refuses it"), "{err}");
+    assert!(
+        err.contains("unknown field `endpoint`"),
+        "zenoh names the key: {err}"
+    );
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// A hand-made zenoh peer of run `id` posing as `role` (a liveliness token, a subscriber on
+/// `listen_key`, what the real side publishes), connected to `endpoint`: it publishes `payload`
+/// with the type name `type_name` on `key`.
+struct Impostor<'a> {
+    id: &'a str,
+    endpoint: &'a str,
+    role: &'a str,
+    listen_key: &'a str,
+    key: &'a str,
+    type_name: &'a str,
+    payload: &'a [u8],
+}
+
+/// Runs `imp` every 20 ms until `real` exits (at most 30 s): the real side's exit status and how
+/// long it took.
+fn impostor_until_exit(
+    imp: &Impostor<'_>,
+    real: &mut Child,
+) -> (std::process::ExitStatus, Duration) {
+    use zenoh::Wait;
+    let Impostor {
+        id,
+        endpoint,
+        role,
+        listen_key,
+        key,
+        type_name,
+        payload,
+    } = *imp;
+    let config = format!(
+        r#"{{ mode: "peer", scouting: {{ multicast: {{ enabled: false }} }}, listen: {{ endpoints: [] }}, connect: {{ endpoints: ["{endpoint}"], timeout_ms: -1, exit_on_failure: false, retry: {{ period_init_ms: 20, period_max_ms: 200 }} }} }}"#
+    );
+    let session = zenoh::open(zenoh::Config::from_json5(&config).unwrap())
+        .wait()
+        .unwrap();
+    // The real side starts once its publisher has a match and our token is seen.
+    let _sub = session
+        .declare_subscriber(format!("nncontrol/{id}/{listen_key}"))
+        .wait()
+        .unwrap();
+    let _token = session
+        .liveliness()
+        .declare_token(format!("nncontrol/{id}/alive/{role}/{role}-impostor"))
+        .wait()
+        .unwrap();
+    let started = Instant::now();
+    let status = loop {
+        if let Some(s) = real.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "the real side did not stop within 30 s of a wrong-schema peer"
+        );
+        session
+            .put(format!("nncontrol/{id}/{key}"), payload.to_vec())
+            .attachment(type_name)
+            .wait()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let took = started.elapsed();
+    session.close().wait().ok();
+    (status, took)
+}
+
+#[test]
+fn a_controller_of_another_schema_version_is_refused_by_the_plant() {
+    use shared_io::messages::{CommandMsg, SCHEMA_VERSION};
+    let out = temp_dir("zenoh-schema-ctrl");
+    let id = run_id("schema-c");
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let mut p = plant(
+        "serve",
+        &id,
+        "ex4_no_nn",
+        &out,
+        &["--listen", &ep, "--connect-timeout", "20"],
+    )
+    .spawn()
+    .unwrap();
+    let theirs = format!("nncontrol.CommandMsg.v{}", SCHEMA_VERSION + 1);
+    let ours = format!("nncontrol.CommandMsg.v{SCHEMA_VERSION}");
+    let size = std::mem::size_of::<CommandMsg>();
+    let command = CommandMsg::default();
+    let impostor = Impostor {
+        id: &id,
+        endpoint: &ep,
+        role: "controller",
+        listen_key: "state",
+        key: "command",
+        type_name: &theirs,
+        payload: bytemuck::bytes_of(&command),
+    };
+    let (status, took) = impostor_until_exit(&impostor, &mut p);
+    let err = stderr_of(p);
+    assert_eq!(status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!(
+            "schema version mismatch on service nncontrol/{id}/command: this binary uses \
+             {ours} ({size} bytes), the running peer uses {theirs} ({size} bytes)"
+        )),
+        "{err}"
+    );
+    assert!(took < Duration::from_secs(10), "refused after {took:?}");
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn a_plant_sending_states_of_another_size_is_refused_by_the_controller() {
+    use shared_io::messages::{StateMsg, SCHEMA_VERSION};
+    let out = temp_dir("zenoh-schema-plant");
+    let id = run_id("schema-p");
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    // The real controller listens; the impostor plant connects to it.
+    let mut c = controller(
+        &id,
+        "ex4_no_nn",
+        &out,
+        &["--listen", &ep, "--connect-timeout", "20"],
+    )
+    .spawn()
+    .unwrap();
+    let name = format!("nncontrol.StateMsg.v{SCHEMA_VERSION}");
+    let size = std::mem::size_of::<StateMsg>();
+    // The right name, 8 bytes short: a peer whose layout changed without a version bump.
+    let state = StateMsg::default();
+    let short = &bytemuck::bytes_of(&state)[..size - 8];
+    let impostor = Impostor {
+        id: &id,
+        endpoint: &ep,
+        role: "plant",
+        listen_key: "command",
+        key: "state",
+        type_name: &name,
+        payload: short,
+    };
+    let (status, took) = impostor_until_exit(&impostor, &mut c);
+    let err = stderr_of(c);
+    assert_eq!(status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!(
+            "schema version mismatch on service nncontrol/{id}/state: this binary uses {name} \
+             ({size} bytes), the running peer uses {name} ({} bytes)",
+            size - 8
+        )),
+        "{err}"
+    );
+    assert!(took < Duration::from_secs(10), "refused after {took:?}");
     std::fs::remove_dir_all(&out).ok();
 }

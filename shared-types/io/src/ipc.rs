@@ -128,8 +128,15 @@ pub enum IpcError {
     Socket { what: String, detail: String },
     #[error("zenoh failed to {what}: {detail}")]
     Zenoh { what: String, detail: String },
-    #[error("zenoh endpoint {endpoint:?} refused: {why}")]
-    BadEndpoint { endpoint: String, why: String },
+    #[error("zenoh endpoint {endpoint:?} (from {origin}) refused: {why}")]
+    BadEndpoint {
+        endpoint: String,
+        /// Where it was given: `--listen`, `listen.endpoints in FILE`, the run id's default.
+        origin: String,
+        why: String,
+    },
+    #[error("zenoh config file {file}: {why}")]
+    ZenohConfig { file: String, why: String },
 }
 
 fn iox(what: impl Into<String>, e: impl Debug) -> IpcError {

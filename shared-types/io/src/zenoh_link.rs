@@ -16,6 +16,9 @@
 //! * **Security**: plaintext TCP only between loopback endpoints, or with `--insecure` (logged as
 //!   a warning); otherwise `tls/…` endpoints with mutual TLS from `--tls-dir` (a CA and the two
 //!   certificates made by [`write_certificates`]).
+//! * **Configuration**: a `--zenoh-config` file's settings stand unless the matching flag is
+//!   given; our defaults fill only what neither sets ([`resolve`], [`session_config`]). The
+//!   file's endpoints and TLS settings obey the same security rules as the flags'.
 //!
 //! The zenoh runtime is async (tokio threads inside); this module uses its blocking API
 //! (`.wait()`). zenoh allocates per message on both ends (the payload buffer it sends from and
@@ -46,47 +49,64 @@ const ADMISSION_SETTLE: Duration = Duration::from_millis(100);
 pub const DEFAULT_LEASE: Duration = Duration::from_millis(1000);
 
 /// The zenoh flags `serve`, `launch` and `controller-service` share.
+///
+/// Precedence, setting by setting: a flag given on the command line wins; otherwise the
+/// `--zenoh-config` file's value is kept; this program's defaults (the run id's loopback
+/// endpoint, peer mode, multicast scouting off, fast connect retries, the lease) fill only what
+/// neither sets. The security rules apply to every endpoint, wherever it came from.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct ZenohArgs {
-    /// zenoh: an endpoint to listen on, e.g. tcp/127.0.0.1:7447 or tls/0.0.0.0:7447 (repeatable).
-    /// Default: the plant listens on a loopback port derived from the run id.
+    /// zenoh: an endpoint to listen on, e.g. tcp/127.0.0.1:7447 or tls/0.0.0.0:7447 (repeatable;
+    /// `none`: listen nowhere). Replaces the --zenoh-config file's listen.endpoints. Default
+    /// (no endpoint given by a flag or the file): the plant listens on a loopback port derived
+    /// from the run id.
     #[arg(long = "listen", value_name = "ENDPOINT")]
     pub listen: Vec<String>,
-    /// zenoh: an endpoint of the peer to connect to, e.g. tls/192.0.2.10:7447 (repeatable).
-    /// Default: the controller connects to the plant's default loopback port.
+    /// zenoh: an endpoint of the peer to connect to, e.g. tls/192.0.2.10:7447 (repeatable;
+    /// `none`: connect nowhere). Replaces the --zenoh-config file's connect.endpoints. Default
+    /// (no endpoint given by a flag or the file): the controller connects to the plant's
+    /// default loopback port.
     #[arg(long = "connect", value_name = "ENDPOINT")]
     pub connect: Vec<String>,
-    /// zenoh: a zenoh JSON5 configuration file for everything else (the flags above, the peer
-    /// mode and multicast scouting off are applied on top of it).
+    /// zenoh: a zenoh JSON5 configuration file. Its listen/connect endpoints, mode (peer or
+    /// client), scouting and transport.link.tls settings are kept unless --listen, --connect or
+    /// --tls-dir is given (the flag then wins); the defaults fill only what it leaves unset. Its
+    /// endpoints obey the same security rules as the flags'.
     #[arg(long, value_name = "FILE")]
     pub zenoh_config: Option<PathBuf>,
     /// zenoh: the folder made by `plant-service certs` (ca.pem, <role>.pem, <role>-key.pem):
-    /// mutual TLS for tls/ endpoints.
+    /// mutual TLS for tls/ endpoints (replaces the --zenoh-config file's transport.link.tls
+    /// certificates).
     #[arg(long, value_name = "DIR")]
     pub tls_dir: Option<PathBuf>,
-    /// zenoh: allow plaintext tcp/ endpoints that are not loopback (logs a warning): anyone on
-    /// the network could then read the state and send torques.
+    /// zenoh: allow plaintext tcp/ endpoints that are not loopback, TLS without client
+    /// certificates and multicast scouting from a --zenoh-config file (each logs a warning):
+    /// anyone on the network could then read the state and send torques.
     #[arg(long)]
     pub insecure: bool,
 }
 
+/// The `--listen` / `--connect` value that means "no endpoint of this kind" (overriding the
+/// file's; `launch` gives it to its controller so that it does not bind the plant's endpoints
+/// from the same file).
+pub const NO_ENDPOINT: &str = "none";
+
 impl ZenohArgs {
     /// The flags as a command line, for the controller `launch` spawns: it connects to what the
-    /// plant listens on (a wildcard address becomes loopback).
-    pub fn for_launched_controller(&self, run_id: &str) -> Vec<String> {
+    /// plant listens on (from `--listen`, the file or the default; a wildcard address becomes
+    /// loopback) and, given the plant's file, listens nowhere itself.
+    pub fn for_launched_controller(&self, run_id: &str) -> Result<Vec<String>, IpcError> {
+        let plant = resolve(self, run_id, Role::Plant)?;
         let mut args = Vec::new();
-        let listen = if self.listen.is_empty() {
-            vec![default_endpoint(run_id)]
-        } else {
-            self.listen.clone()
-        };
-        for ep in listen {
+        for ep in &plant.listen {
             args.push("--connect".to_owned());
             args.push(ep.replace("0.0.0.0", "127.0.0.1").replace("[::]", "[::1]"));
         }
         if let Some(f) = &self.zenoh_config {
             args.push("--zenoh-config".to_owned());
             args.push(f.display().to_string());
+            args.push("--listen".to_owned());
+            args.push(NO_ENDPOINT.to_owned());
         }
         if let Some(d) = &self.tls_dir {
             args.push("--tls-dir".to_owned());
@@ -95,7 +115,7 @@ impl ZenohArgs {
         if self.insecure {
             args.push("--insecure".to_owned());
         }
-        args
+        Ok(args)
     }
 }
 
@@ -117,9 +137,10 @@ fn zerr(what: impl Into<String>, e: impl std::fmt::Display) -> IpcError {
 }
 
 /// Protocol and host of a zenoh endpoint `proto/host:port[?…][#…]`.
-fn split_endpoint(ep: &str) -> Result<(&str, &str), IpcError> {
+fn split_endpoint<'a>(ep: &'a str, origin: &Origin) -> Result<(&'a str, &'a str), IpcError> {
     let bad = || IpcError::BadEndpoint {
         endpoint: ep.to_owned(),
+        origin: origin.to_string(),
         why: "expected PROTOCOL/HOST:PORT, e.g. tcp/127.0.0.1:7447 or tls/192.0.2.10:7447".into(),
     };
     let (proto, rest) = ep.split_once('/').ok_or_else(bad)?;
@@ -143,51 +164,321 @@ fn is_loopback(host: &str) -> bool {
             .unwrap_or(false)
 }
 
+/// Where an endpoint list came from, as error messages name it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Origin {
+    /// `--listen` or `--connect`.
+    Flag(&'static str),
+    /// `listen.endpoints` or `connect.endpoints` of a `--zenoh-config` file.
+    File { file: PathBuf, key: &'static str },
+    /// The run id's loopback endpoint (neither a flag nor the file gave one).
+    RunIdDefault,
+}
+
+impl std::fmt::Display for Origin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Origin::Flag(flag) => write!(f, "{flag}"),
+            Origin::File { file, key } => write!(f, "{key} in {}", file.display()),
+            Origin::RunIdDefault => write!(f, "the run id's default endpoint"),
+        }
+    }
+}
+
+/// A `--zenoh-config` file as read: its JSON value (which keys it sets) and the zenoh
+/// configuration made from it.
+pub struct ConfigFile {
+    pub path: PathBuf,
+    value: serde_json::Value,
+    config: zenoh::Config,
+}
+
+impl ConfigFile {
+    /// Reads and checks `path`: unreadable, not JSON5, or refused by zenoh (an unknown key, a
+    /// value of the wrong type) is an [`IpcError::ZenohConfig`] naming the file.
+    pub fn read(path: &Path) -> Result<Self, IpcError> {
+        let err = |why: String| IpcError::ZenohConfig {
+            file: path.display().to_string(),
+            why,
+        };
+        if matches!(
+            path.extension().and_then(|e| e.to_str()),
+            Some("yaml" | "yml")
+        ) {
+            return Err(err(
+                "only JSON5 zenoh configurations are read (a .json5 or .json file)".into(),
+            ));
+        }
+        let text =
+            std::fs::read_to_string(path).map_err(|e| err(format!("cannot read it: {e}")))?;
+        let value: serde_json::Value =
+            json5::from_str(&text).map_err(|e| err(format!("not valid JSON5: {e}")))?;
+        if !value.is_object() {
+            return Err(err("expected a JSON5 object { … }".into()));
+        }
+        // zenoh refuses unknown keys itself (its configuration structs deny them).
+        let config = zenoh::Config::from_json5(&value.to_string())
+            .map_err(|e| err(format!("zenoh refuses it: {e}")))?;
+        Ok(Self {
+            path: path.to_owned(),
+            value,
+            config,
+        })
+    }
+
+    /// The file's value at a dotted key (`listen.endpoints`); `None` if it does not set it.
+    fn get(&self, key: &str) -> Option<&serde_json::Value> {
+        key.split('.')
+            .try_fold(&self.value, |v, k| v.get(k))
+            .filter(|v| !v.is_null())
+    }
+
+    fn sets(&self, key: &str) -> bool {
+        self.get(key).is_some()
+    }
+
+    /// The file's endpoints at `key` for `mode`: a list, or zenoh's per-mode form
+    /// `{ peer: [...], client: [...] }`.
+    fn endpoints(&self, key: &str, mode: &str) -> Option<Vec<String>> {
+        let v = self.get(key)?;
+        let list = if v.is_object() { v.get(mode)? } else { v };
+        Some(
+            list.as_array()?
+                .iter()
+                .filter_map(|e| e.as_str().map(str::to_owned))
+                .collect(),
+        )
+    }
+
+    /// Whether the file sets `transport.link.tls.<name>` (or its `_base64` form).
+    fn sets_tls(&self, name: &str) -> bool {
+        self.sets(&format!("transport.link.tls.{name}"))
+            || self.sets(&format!("transport.link.tls.{name}_base64"))
+    }
+}
+
+/// The endpoints of one side once the flags, the file and the defaults are combined (see
+/// [`ZenohArgs`] for the precedence).
+pub struct Resolved {
+    pub listen: Vec<String>,
+    pub listen_origin: Origin,
+    pub connect: Vec<String>,
+    pub connect_origin: Origin,
+    /// zenoh's mode: the file's (`peer` or `client`) or `peer`.
+    pub mode: String,
+    pub file: Option<ConfigFile>,
+}
+
+impl Resolved {
+    /// Each endpoint with where it came from, and whether it is listened on.
+    fn endpoints(&self) -> Vec<Endpoint<'_>> {
+        let listen = self.listen.iter().map(|ep| Endpoint {
+            endpoint: ep,
+            origin: &self.listen_origin,
+            listening: true,
+        });
+        let connect = self.connect.iter().map(|ep| Endpoint {
+            endpoint: ep,
+            origin: &self.connect_origin,
+            listening: false,
+        });
+        listen.chain(connect).collect()
+    }
+}
+
+/// One endpoint to check against the security rules.
+#[derive(Debug, Clone, Copy)]
+pub struct Endpoint<'a> {
+    pub endpoint: &'a str,
+    pub origin: &'a Origin,
+    pub listening: bool,
+}
+
+/// A flag's endpoints: `None` if not given, empty for `none`.
+fn flag_endpoints(values: &[String]) -> Option<Vec<String>> {
+    (!values.is_empty()).then(|| {
+        values
+            .iter()
+            .filter(|v| v.as_str() != NO_ENDPOINT)
+            .cloned()
+            .collect()
+    })
+}
+
+/// Combines the flags, the `--zenoh-config` file and the defaults for `role` of `run_id`.
+pub fn resolve(args: &ZenohArgs, run_id: &str, role: Role) -> Result<Resolved, IpcError> {
+    let file = args
+        .zenoh_config
+        .as_deref()
+        .map(ConfigFile::read)
+        .transpose()?;
+    let mode = match file.as_ref().and_then(|f| f.get("mode")) {
+        None => "peer".to_owned(),
+        Some(serde_json::Value::String(m)) if m == "peer" || m == "client" => m.clone(),
+        Some(other) => {
+            return Err(IpcError::ZenohConfig {
+                file: args
+                    .zenoh_config
+                    .as_deref()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_default(),
+                why: format!(
+                    "mode {other} is not supported: the plant and the controller are zenoh \
+                     \"peer\"s (or \"client\"s of a router)"
+                ),
+            })
+        }
+    };
+    let pick = |flag: &'static str, given: &[String], key: &'static str| {
+        if let Some(v) = flag_endpoints(given) {
+            return (v, Origin::Flag(flag));
+        }
+        match file
+            .as_ref()
+            .and_then(|f| Some((f, f.endpoints(key, &mode)?)))
+        {
+            Some((f, v)) => (
+                v,
+                Origin::File {
+                    file: f.path.clone(),
+                    key,
+                },
+            ),
+            None => (Vec::new(), Origin::RunIdDefault),
+        }
+    };
+    let (mut listen, listen_origin) = pick("--listen", &args.listen, "listen.endpoints");
+    let (mut connect, connect_origin) = pick("--connect", &args.connect, "connect.endpoints");
+    if listen_origin == Origin::RunIdDefault && connect_origin == Origin::RunIdDefault {
+        match role {
+            Role::Plant => listen.push(default_endpoint(run_id)),
+            Role::Controller => connect.push(default_endpoint(run_id)),
+        }
+    }
+    Ok(Resolved {
+        listen,
+        listen_origin,
+        connect,
+        connect_origin,
+        mode,
+        file,
+    })
+}
+
 /// Checks the endpoints against the security rules: plaintext `tcp/` only on loopback or with
-/// `insecure` (warned), `tls/` only with TLS material (`--tls-dir` or a zenoh config file).
-/// Returns whether TLS is used.
-pub fn check_security(args: &ZenohArgs, endpoints: &[String]) -> Result<bool, IpcError> {
+/// `insecure` (warned); `tls/` only with TLS material: `--tls-dir`, or the file's
+/// `transport.link.tls` with a CA, this side's certificate and `enable_mtls: true` (without
+/// client certificates only with `insecure`). Returns whether TLS is used.
+pub fn check_security(
+    args: &ZenohArgs,
+    endpoints: &[Endpoint<'_>],
+    file: Option<&ConfigFile>,
+) -> Result<bool, IpcError> {
     let mut tls = false;
     for ep in endpoints {
-        let (proto, host) = split_endpoint(ep)?;
+        let refuse = |why: String| IpcError::BadEndpoint {
+            endpoint: ep.endpoint.to_owned(),
+            origin: ep.origin.to_string(),
+            why,
+        };
+        let (proto, host) = split_endpoint(ep.endpoint, ep.origin)?;
         match proto {
             "tcp" if is_loopback(host) => {}
             "tcp" if args.insecure => {
                 tracing::warn!(
-                    endpoint = %ep,
+                    endpoint = %ep.endpoint,
+                    from = %ep.origin,
                     "--insecure: plaintext zenoh over the network; anyone who can reach it can read \
                      the state and send torques"
                 );
             }
             "tcp" => {
-                return Err(IpcError::BadEndpoint {
-                    endpoint: ep.clone(),
-                    why: "plaintext tcp/ is only allowed on loopback: use tls/HOST:PORT with \
-                          --tls-dir DIR (make it with `plant-service certs --out DIR`), or pass \
-                          --insecure"
+                return Err(refuse(
+                    "plaintext tcp/ is only allowed on loopback: use tls/HOST:PORT with \
+                     --tls-dir DIR (make it with `plant-service certs --out DIR`), or pass \
+                     --insecure"
                         .into(),
-                })
+                ))
             }
             "tls" => {
-                if args.tls_dir.is_none() && args.zenoh_config.is_none() {
-                    return Err(IpcError::BadEndpoint {
-                        endpoint: ep.clone(),
-                        why: "tls/ needs --tls-dir DIR (ca.pem and this side's certificate; make \
-                              them with `plant-service certs --out DIR`)"
-                            .into(),
-                    });
+                if args.tls_dir.is_none() {
+                    match file {
+                        Some(f) => {
+                            check_file_tls(f, ep.listening, args.insecure).map_err(refuse)?
+                        }
+                        None => {
+                            return Err(refuse(
+                                "tls/ needs --tls-dir DIR (ca.pem and this side's certificate; \
+                                 make them with `plant-service certs --out DIR`)"
+                                    .into(),
+                            ))
+                        }
+                    }
                 }
                 tls = true;
             }
             other => {
-                return Err(IpcError::BadEndpoint {
-                    endpoint: ep.clone(),
-                    why: format!("protocol {other:?} is not built in (use tcp or tls)"),
-                })
+                return Err(refuse(format!(
+                    "protocol {other:?} is not built in (use tcp or tls)"
+                )))
             }
         }
     }
+    if let Some(f) = file {
+        if f.get("scouting.multicast.enabled") == Some(&serde_json::Value::Bool(true)) {
+            if !args.insecure {
+                return Err(IpcError::ZenohConfig {
+                    file: f.path.display().to_string(),
+                    why: "scouting.multicast.enabled is true: zenoh would connect to whatever \
+                          peer answers on the local network, over plaintext tcp/ too; set it to \
+                          false, or pass --insecure"
+                        .into(),
+                });
+            }
+            tracing::warn!(
+                file = %f.path.display(),
+                "--insecure: multicast scouting on; zenoh connects to any peer that answers"
+            );
+        }
+    }
     Ok(tls)
+}
+
+/// The file's TLS settings for one tls/ endpoint (no `--tls-dir`): the reason it is refused.
+fn check_file_tls(file: &ConfigFile, listening: bool, insecure: bool) -> Result<(), String> {
+    let missing = |name: &str| {
+        format!(
+            "tls/ needs --tls-dir DIR or transport.link.tls.{name} in {}",
+            file.path.display()
+        )
+    };
+    if !file.sets_tls("root_ca_certificate") {
+        return Err(missing("root_ca_certificate"));
+    }
+    let mutual = file.get("transport.link.tls.enable_mtls") == Some(&serde_json::Value::Bool(true));
+    if !mutual {
+        if !insecure {
+            return Err(format!(
+                "transport.link.tls.enable_mtls is not true in {}: a listener would accept peers \
+                 without a certificate (set it to true, or pass --insecure)",
+                file.path.display()
+            ));
+        }
+        tracing::warn!(
+            file = %file.path.display(),
+            "--insecure: TLS without client certificates; anyone who can reach the listener can \
+             read the state and send torques"
+        );
+    }
+    let side = if listening { "listen" } else { "connect" };
+    if listening || mutual {
+        for name in [format!("{side}_certificate"), format!("{side}_private_key")] {
+            if !file.sets_tls(&name) {
+                return Err(missing(&name));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Paths of the TLS files for `role` in `dir`.
@@ -199,26 +490,31 @@ pub fn tls_files(dir: &Path, role: Role) -> (PathBuf, PathBuf, PathBuf) {
     )
 }
 
-/// The zenoh configuration of one side: the file (if any), then peer mode, multicast scouting
-/// off, our endpoints, the lease, and mutual TLS from `--tls-dir`.
+/// The zenoh configuration of one side, and its endpoints: the file (if any); our defaults
+/// where it is silent (peer mode, multicast scouting off, fast connect retries, the lease);
+/// the endpoints as [`resolve`]d; mutual TLS from `--tls-dir` over the file's TLS settings.
 pub fn session_config(
     args: &ZenohArgs,
     run_id: &str,
     role: Role,
     lease: Duration,
-) -> Result<zenoh::Config, IpcError> {
-    let (mut listen, mut connect) = (args.listen.clone(), args.connect.clone());
-    if listen.is_empty() && connect.is_empty() {
-        match role {
-            Role::Plant => listen.push(default_endpoint(run_id)),
-            Role::Controller => connect.push(default_endpoint(run_id)),
-        }
-    }
-    let all: Vec<String> = listen.iter().chain(connect.iter()).cloned().collect();
-    let tls = check_security(args, &all)?;
-    let mut config = match &args.zenoh_config {
-        Some(f) => zenoh::Config::from_file(f)
-            .map_err(|e| zerr(format!("read the zenoh config {}", f.display()), e))?,
+) -> Result<(zenoh::Config, Resolved), IpcError> {
+    let mut resolved = resolve(args, run_id, role)?;
+    let endpoints = resolved.endpoints();
+    let tls = check_security(args, &endpoints, resolved.file.as_ref())?;
+    let all = endpoints
+        .iter()
+        .map(|e| e.endpoint)
+        .collect::<Vec<_>>()
+        .join(" ");
+    drop(endpoints);
+    let file = resolved.file.take();
+    let sets = |key: &str| {
+        file.as_ref()
+            .is_some_and(|f| f.sets(&key.replace('/', ".")))
+    };
+    let mut config = match &file {
+        Some(f) => f.config.clone(),
         None => zenoh::Config::default(),
     };
     let json = |v: &[String]| serde_json::to_string(v).unwrap_or_else(|_| "[]".into());
@@ -227,32 +523,42 @@ pub fn session_config(
             .insert_json5(key, &value)
             .map_err(|e| zerr(format!("set the zenoh option {key} = {value}"), e))
     };
-    set("mode", "\"peer\"".into())?;
-    set("scouting/multicast/enabled", "false".into())?;
-    // Nothing is scouted: open() need not wait the scouting delay for it.
-    set("open/return_conditions/connect_scouted", "false".into())?;
-    // Explicit endpoints only: zenoh's default would listen on every interface.
-    set("listen/endpoints", json(&listen))?;
-    set("connect/endpoints", json(&connect))?;
-    // Open returns at once; connecting is retried in the background (either start order), fast.
-    set("connect/timeout_ms", "-1".into())?;
-    set("connect/exit_on_failure", "false".into())?;
-    set(
-        "connect/retry",
-        "{ period_init_ms: 20, period_max_ms: 200, period_increase_factor: 1.5 }".into(),
-    )?;
-    set(
-        "transport/link/tx/lease",
-        lease.as_millis().max(10).to_string(),
-    )?;
-    set("transport/link/tx/keep_alive", "4".into())?;
+    let defaults = [
+        ("mode", "\"peer\"".to_owned()),
+        ("scouting/multicast/enabled", "false".to_owned()),
+        // Nothing is scouted: open() need not wait the scouting delay for it.
+        ("open/return_conditions/connect_scouted", "false".to_owned()),
+        // Open returns at once; connecting is retried in the background (either start
+        // order), fast.
+        ("connect/timeout_ms", "-1".to_owned()),
+        ("connect/exit_on_failure", "false".to_owned()),
+        (
+            "connect/retry",
+            "{ period_init_ms: 20, period_max_ms: 200, period_increase_factor: 1.5 }".to_owned(),
+        ),
+        (
+            "transport/link/tx/lease",
+            lease.as_millis().max(10).to_string(),
+        ),
+        ("transport/link/tx/keep_alive", "4".to_owned()),
+    ];
+    for (key, value) in defaults {
+        if !sets(key) {
+            set(key, value)?;
+        }
+    }
+    // Always written (the flag's, the file's or the default): zenoh's own default would listen
+    // on every interface.
+    set("listen/endpoints", json(&resolved.listen))?;
+    set("connect/endpoints", json(&resolved.connect))?;
     if tls {
         if let Some(dir) = &args.tls_dir {
             let (ca, cert, key) = tls_files(dir, role);
             for f in [&ca, &cert, &key] {
                 if !f.is_file() {
                     return Err(IpcError::BadEndpoint {
-                        endpoint: all.join(" "),
+                        endpoint: all,
+                        origin: "--tls-dir".into(),
                         why: format!(
                             "{} is missing (make the certificates with `plant-service certs --out {}`)",
                             f.display(),
@@ -271,7 +577,8 @@ pub fn session_config(
             set("transport/link/tls/verify_name_on_connect", "true".into())?;
         }
     }
-    Ok(config)
+    resolved.file = file;
+    Ok((config, resolved))
 }
 
 /// Where the accepted peer stands, from its liveliness token.
@@ -319,7 +626,7 @@ impl<Tx: Pod + ZeroCopySend, Rx: Pod + ZeroCopySend> ZenohLink<Tx, Rx> {
         lease: Duration,
     ) -> Result<Self, IpcError> {
         let names = crate::ipc::ServiceNames::new(run_id)?;
-        let config = session_config(args, run_id, role, lease)?;
+        let (config, resolved) = session_config(args, run_id, role, lease)?;
         let (tx_key, rx_key) = match role {
             Role::Plant => (names.state, names.command),
             Role::Controller => (names.command, names.state),
@@ -329,17 +636,12 @@ impl<Tx: Pod + ZeroCopySend, Rx: Pod + ZeroCopySend> ZenohLink<Tx, Rx> {
             // Only the plant listens by default: a second plant of this run id finds the run
             // id's port taken, and says so as over iceoryx2 (one plant per run id).
             if detail.contains("Address already in use") {
-                let endpoints = if args.listen.is_empty() {
-                    vec![default_endpoint(run_id)]
-                } else {
-                    args.listen.clone()
-                };
                 return IpcError::RunIdTaken {
                     run_id: run_id.to_owned(),
                     role: role.name(),
                     holder: format!(
                         "a process listening on {} (its port is in use)",
-                        endpoints.join(", ")
+                        resolved.listen.join(", ")
                     ),
                     service: tx_key.clone(),
                 };
@@ -778,7 +1080,15 @@ mod tests {
 
     #[test]
     fn plaintext_only_on_loopback_or_insecure() {
-        let ok = |a: &ZenohArgs, ep: &str| check_security(a, &[ep.to_owned()]);
+        let flag = Origin::Flag("--listen");
+        let ok = |a: &ZenohArgs, ep: &str| {
+            let one = Endpoint {
+                endpoint: ep,
+                origin: &flag,
+                listening: true,
+            };
+            check_security(a, &[one], None)
+        };
         assert!(!ok(&args(false, false), "tcp/127.0.0.1:7447").unwrap());
         assert!(ok(&args(false, false), "tcp/[::1]:7447").is_ok());
         assert!(ok(&args(false, false), "tcp/localhost:7447").is_ok());
@@ -822,11 +1132,201 @@ mod tests {
             tls_dir: Some("/c".into()),
             ..ZenohArgs::default()
         }
-        .for_launched_controller("x");
+        .for_launched_controller("x")
+        .unwrap();
         assert_eq!(
             launched,
             ["--connect", "tls/127.0.0.1:7000", "--tls-dir", "/c"]
         );
+    }
+
+    /// A config file in a fresh temporary folder.
+    fn config_file(tag: &str, name: &str, text: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("nncontrol-zcfg-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    fn with_file(path: &Path) -> ZenohArgs {
+        ZenohArgs {
+            zenoh_config: Some(path.to_owned()),
+            ..ZenohArgs::default()
+        }
+    }
+
+    #[test]
+    fn a_config_files_endpoints_are_kept_unless_a_flag_is_given() {
+        let f = config_file(
+            "keep",
+            "z.json5",
+            "{ mode: 'peer', listen: { endpoints: ['tcp/127.0.0.1:7001'] },
+               connect: { endpoints: { peer: ['tcp/127.0.0.1:7002'], router: [] } } }",
+        );
+        let r = resolve(&with_file(&f), "run", Role::Plant).unwrap();
+        assert_eq!(r.listen, ["tcp/127.0.0.1:7001"]);
+        assert_eq!(r.connect, ["tcp/127.0.0.1:7002"]);
+        assert_eq!(
+            r.listen_origin.to_string(),
+            format!("listen.endpoints in {}", f.display())
+        );
+        // A flag wins for its own key only.
+        let flags = ZenohArgs {
+            listen: vec!["tcp/127.0.0.1:7003".into()],
+            ..with_file(&f)
+        };
+        let r = resolve(&flags, "run", Role::Plant).unwrap();
+        assert_eq!(r.listen, ["tcp/127.0.0.1:7003"]);
+        assert_eq!(r.listen_origin, Origin::Flag("--listen"));
+        assert_eq!(r.connect, ["tcp/127.0.0.1:7002"]);
+        // `none` empties it, whatever the file says.
+        let none = ZenohArgs {
+            connect: vec![NO_ENDPOINT.into()],
+            ..with_file(&f)
+        };
+        assert!(resolve(&none, "run", Role::Plant)
+            .unwrap()
+            .connect
+            .is_empty());
+        // The session config carries the file's endpoints and its own lease, our defaults else.
+        let f2 = config_file(
+            "keep",
+            "lease.json5",
+            "{ listen: { endpoints: ['tcp/127.0.0.1:7001'] }, transport: { link: { tx: { lease: 5000 } } } }",
+        );
+        let (config, _) =
+            session_config(&with_file(&f2), "run", Role::Plant, DEFAULT_LEASE).unwrap();
+        assert_eq!(config.get_json("transport/link/tx/lease").unwrap(), "5000");
+        assert_eq!(
+            config.get_json("listen/endpoints").unwrap(),
+            r#"["tcp/127.0.0.1:7001"]"#
+        );
+        assert_eq!(
+            config.get_json("scouting/multicast/enabled").unwrap(),
+            "false"
+        );
+        let _ = std::fs::remove_dir_all(f.parent().unwrap());
+    }
+
+    #[test]
+    fn defaults_fill_only_what_neither_the_file_nor_a_flag_sets() {
+        let f = config_file("defaults", "z.json5", "{ mode: 'peer' }");
+        let plant = resolve(&with_file(&f), "run-d", Role::Plant).unwrap();
+        assert_eq!(plant.listen, [default_endpoint("run-d")]);
+        assert_eq!(plant.listen_origin, Origin::RunIdDefault);
+        let ctrl = resolve(&with_file(&f), "run-d", Role::Controller).unwrap();
+        assert_eq!(ctrl.connect, [default_endpoint("run-d")]);
+        assert!(ctrl.listen.is_empty());
+        // A file that connects only: the plant does not also listen on the default.
+        let c = config_file(
+            "defaults",
+            "c.json5",
+            "{ connect: { endpoints: ['tcp/127.0.0.1:7009'] } }",
+        );
+        let plant = resolve(&with_file(&c), "run-d", Role::Plant).unwrap();
+        assert!(plant.listen.is_empty());
+        // launch: its controller connects to the file's listen endpoint and listens nowhere.
+        let l = config_file(
+            "defaults",
+            "l.json5",
+            "{ listen: { endpoints: ['tcp/0.0.0.0:7010'] } }",
+        );
+        let launched = with_file(&l).for_launched_controller("run-d").unwrap();
+        let file = l.display().to_string();
+        assert_eq!(
+            launched,
+            [
+                "--connect",
+                "tcp/127.0.0.1:7010",
+                "--zenoh-config",
+                &file,
+                "--listen",
+                "none"
+            ]
+        );
+        let _ = std::fs::remove_dir_all(f.parent().unwrap());
+    }
+
+    #[test]
+    fn a_config_file_obeys_the_security_rules() {
+        let check = |text: &str| {
+            let f = config_file("security", "z.json5", text);
+            session_config(&with_file(&f), "run-s", Role::Plant, DEFAULT_LEASE)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        };
+        let err = check("{ listen: { endpoints: ['tcp/192.0.2.10:7447'] } }").unwrap_err();
+        assert!(err.contains("listen.endpoints in "), "{err}");
+        assert!(err.contains("z.json5"), "{err}");
+        assert!(
+            err.contains("plaintext tcp/ is only allowed on loopback"),
+            "{err}"
+        );
+        let err = check("{ connect: { endpoints: ['tls/192.0.2.10:7447'] } }").unwrap_err();
+        assert!(
+            err.contains("transport.link.tls.root_ca_certificate"),
+            "{err}"
+        );
+        let err = check(
+            "{ connect: { endpoints: ['tls/192.0.2.10:7447'] },
+               transport: { link: { tls: { root_ca_certificate: '/ca.pem' } } } }",
+        )
+        .unwrap_err();
+        assert!(err.contains("enable_mtls"), "{err}");
+        let err = check(
+            "{ connect: { endpoints: ['tls/192.0.2.10:7447'] },
+               transport: { link: { tls: { root_ca_certificate: '/ca.pem', enable_mtls: true } } } }",
+        )
+        .unwrap_err();
+        assert!(
+            err.contains("transport.link.tls.connect_certificate"),
+            "{err}"
+        );
+        assert!(check(
+            "{ connect: { endpoints: ['tls/192.0.2.10:7447'] },
+               transport: { link: { tls: { root_ca_certificate: '/ca.pem', enable_mtls: true,
+                 connect_certificate: '/c.pem', connect_private_key: '/c-key.pem' } } } }",
+        )
+        .is_ok());
+        let err = check("{ scouting: { multicast: { enabled: true } } }").unwrap_err();
+        assert!(err.contains("scouting.multicast.enabled"), "{err}");
+        let err = check("{ mode: 'router' }").unwrap_err();
+        assert!(err.contains("mode \"router\" is not supported"), "{err}");
+        let _ = std::fs::remove_dir_all(
+            std::env::temp_dir().join(format!("nncontrol-zcfg-security-{}", std::process::id())),
+        );
+    }
+
+    #[test]
+    fn bad_config_files_are_refused_naming_the_file() {
+        let err = |path: &Path| match resolve(&with_file(path), "run-b", Role::Plant) {
+            Err(e @ IpcError::ZenohConfig { .. }) => e.to_string(),
+            Err(other) => panic!("wrong error: {other}"),
+            Ok(_) => panic!("{} was accepted", path.display()),
+        };
+        let missing = std::env::temp_dir().join("nncontrol-no-such-zenoh-config.json5");
+        let e = err(&missing);
+        assert!(
+            e.contains(&missing.display().to_string()) && e.contains("cannot read"),
+            "{e}"
+        );
+        let syntax = config_file("bad", "syntax.json5", "{ listen: { endpoints: [ }");
+        let e = err(&syntax);
+        assert!(
+            e.contains("syntax.json5") && e.contains("not valid JSON5"),
+            "{e}"
+        );
+        let unknown = config_file("bad", "unknown.json5", "{ listen: { endpoint: [] } }");
+        let e = err(&unknown);
+        assert!(
+            e.contains("unknown.json5") && e.contains("zenoh refuses it"),
+            "{e}"
+        );
+        assert!(e.contains("endpoint"), "{e}");
+        let yaml = config_file("bad", "z.yaml", "mode: peer");
+        assert!(err(&yaml).contains("only JSON5"));
+        let _ = std::fs::remove_dir_all(syntax.parent().unwrap());
     }
 
     #[test]
