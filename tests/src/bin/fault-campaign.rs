@@ -126,6 +126,8 @@ impl Rng {
 
 /// Every wait is bounded: a process still running after this is killed and counted as hung.
 const HANG_LIMIT: Duration = Duration::from_secs(20);
+/// How many of a side's last error-output lines a failure shows.
+const ERROR_LINES: usize = 6;
 
 struct Tool {
     plant: PathBuf,
@@ -144,8 +146,9 @@ impl Tool {
             .arg("--out")
             .arg(out)
             .args(extra)
-            // errors, and the one line that says the pair is connected (see `warm_up`)
-            .env("RUST_LOG", "error,plant_service::serve=info")
+            // errors, the one line that says the pair is connected (see `warm_up`), and the
+            // start-up repairs and retries of the run's services
+            .env("RUST_LOG", "error,plant_service::serve=info,shared_io=info")
             .stdout(Stdio::null())
             .stderr(self.stderr(run_id, "plant"))
             .spawn()
@@ -158,7 +161,8 @@ impl Tool {
             .arg("--out")
             .arg(out)
             .args(extra)
-            .env("RUST_LOG", "error")
+            // errors, and the start-up repairs and retries of the run's services
+            .env("RUST_LOG", "error,shared_io=info")
             .stdout(Stdio::null())
             .stderr(self.stderr(run_id, "controller"))
             .spawn()
@@ -200,12 +204,16 @@ impl Tool {
             .filter_map(|side| {
                 let text =
                     std::fs::read_to_string(self.tmp.join(format!("{run_id}.{side}.err"))).ok()?;
-                let last = text
-                    .lines()
-                    .rev()
-                    .find(|l| !l.trim().is_empty())?
-                    .to_owned();
-                Some(format!("[{side}] {last}"))
+                let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+                let last = lines[lines.len().saturating_sub(ERROR_LINES)..].join(" | ");
+                Some(format!(
+                    "[{side}] {}",
+                    if last.is_empty() {
+                        "(no error output)"
+                    } else {
+                        &last
+                    }
+                ))
             })
             .collect::<Vec<_>>()
             .join(" ")
@@ -229,12 +237,45 @@ fn wait_exit(child: &mut Child) -> Option<(ExitStatus, u64)> {
             return Some((st, monotonic_ns()));
         }
         if start.elapsed() > HANG_LIMIT {
+            // what each thread of the hung process waits in, for the failure report
+            eprintln!(
+                "process {} hung for {HANG_LIMIT:?}; its threads: {}",
+                child.id(),
+                thread_states(child.id())
+            );
             let _ = child.kill();
             let _ = child.wait();
             return None;
         }
         std::thread::sleep(Duration::from_micros(500));
     }
+}
+
+/// `name state wchan` of each thread of `pid` from /proc (Linux), or why not.
+fn thread_states(pid: u32) -> String {
+    let dir = format!("/proc/{pid}/task");
+    let Ok(tasks) = std::fs::read_dir(&dir) else {
+        return format!("{dir} unreadable");
+    };
+    let mut out = Vec::new();
+    for task in tasks.flatten() {
+        let p = task.path();
+        let read = |f: &str| std::fs::read_to_string(p.join(f)).unwrap_or_default();
+        let stat = read("stat");
+        // the state is the first field after the parenthesised command name
+        let state = stat
+            .rsplit_once(')')
+            .and_then(|(_, rest)| rest.split_whitespace().next())
+            .unwrap_or("?")
+            .to_owned();
+        out.push(format!(
+            "{} {} {}",
+            read("comm").trim(),
+            state,
+            read("wchan").trim()
+        ));
+    }
+    out.join("; ")
 }
 
 fn signal(child: &Child, sig: i32) -> u64 {
@@ -638,7 +679,14 @@ fn main() -> ExitCode {
         all_ok &= t.ok == t.cycles && t.poisoned == 0 && t.failures.is_empty();
         results.push(j);
     }
-    let _ = std::fs::remove_dir_all(&tool.tmp);
+    if all_ok {
+        let _ = std::fs::remove_dir_all(&tool.tmp);
+    } else {
+        eprintln!(
+            "the processes' error outputs are kept in {}",
+            tool.tmp.display()
+        );
+    }
     if let Some(path) = &args.json {
         let doc = json!({
             "scenario": loaded.name,
