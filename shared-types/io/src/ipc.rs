@@ -28,6 +28,8 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubSer
 use iceoryx2::waitset::{WaitSet, WaitSetGuard, WaitSetRunResult};
 use serde::{Deserialize, Serialize};
 use std::fmt::Debug;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 use thiserror::Error;
 
@@ -253,6 +255,10 @@ pub fn create_node(name: &str) -> Result<Node<Svc>, IpcError> {
     // alone and ends with the process. This run's own services are repaired by
     // `Endpoint::open`.
     config.global.node.cleanup_dead_nodes_on_creation = false;
+    // Nor when a service is opened (iceoryx2 then cleans the service's dead nodes on the
+    // opening thread, with the same unbounded wait): `Endpoint::open` runs those cleanups on
+    // helper threads.
+    config.global.service.cleanup_dead_nodes_on_open = false;
     bounded_cleanup(Duration::ZERO, cleanup_all_dead_nodes);
     let node = NodeBuilder::new()
         .config(&config)
@@ -385,6 +391,8 @@ pub fn list_nodes() -> Result<Vec<ListedNode>, IpcError> {
 
 /// How long opening a run waits for a dead-node cleanup before going on without it.
 const CLEANUP_WAIT: Duration = Duration::from_millis(300);
+/// How often [`Endpoint::wait_for_peer`] starts a cleanup of a dead peer's ports.
+const PEER_CLEANUP_INTERVAL: Duration = Duration::from_millis(100);
 
 /// The one way every dead-node cleanup runs: `cleanup` on a helper thread, with a node of its
 /// own, waited for at most `wait` (not at all for `Duration::ZERO`). iceoryx2 0.10 can wait
@@ -396,6 +404,11 @@ fn bounded_cleanup(wait: Duration, cleanup: impl FnOnce(&Node<Svc>) + Send + 'st
         .name("iceoryx2-cleanup".into())
         .spawn(move || {
             if let Some(node) = cleanup_node() {
+                // what would make the cleanup wait forever goes first
+                crate::stale::remove_abandoned_dynamic_configs(
+                    node.config(),
+                    crate::stale::ABANDONED_AFTER,
+                );
                 cleanup(&node);
             }
             // The receiver is gone when nobody waits (any more): nothing to tell.
@@ -623,6 +636,10 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         let services = names.services();
         let mut attempt = 1;
         loop {
+            crate::stale::remove_abandoned_dynamic_configs(
+                node.config(),
+                crate::stale::ABANDONED_AFTER,
+            );
             let repaired = crate::stale::repair(node, &services);
             if !repaired.is_empty() {
                 tracing::info!(
@@ -782,14 +799,29 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
             "waiting for the {peer} (timeout {:.1} s)",
             timeout.as_secs_f64()
         );
+        // one cleanup at a time, on a helper thread: iceoryx2's cleanup can wait without a
+        // bound (see `create_node`), and this thread must keep its timeout
+        let cleaning = Arc::new(AtomicBool::new(false));
+        let mut last_sweep: Option<Instant> = None;
         loop {
             if self.peer_dead() {
                 // Ports of a crashed earlier run are no peer: remove them (before the run, so
                 // the file removals cost nothing that matters) and keep waiting.
-                self.rx_service.try_cleanup_dead_nodes();
-                self.tx_service.try_cleanup_dead_nodes();
-                self.tx_event.try_cleanup_dead_nodes();
-                self.rx_event.try_cleanup_dead_nodes();
+                if last_sweep.is_none_or(|t| t.elapsed() >= PEER_CLEANUP_INTERVAL) {
+                    last_sweep = Some(Instant::now());
+                    // frees a cleanup stuck on what a killed creator left
+                    crate::stale::remove_abandoned_dynamic_configs(
+                        Config::global_config(),
+                        crate::stale::ABANDONED_AFTER,
+                    );
+                    if !cleaning.swap(true, Ordering::AcqRel) {
+                        let done = Arc::clone(&cleaning);
+                        bounded_cleanup(Duration::ZERO, move |n| {
+                            cleanup_all_dead_nodes(n);
+                            done.store(false, Ordering::Release);
+                        });
+                    }
+                }
             } else if self.peer_present() {
                 return WaitOutcome::Message(());
             }

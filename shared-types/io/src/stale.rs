@@ -24,6 +24,7 @@ use iceoryx2::service::service_hash::ServiceHash;
 use iceoryx2_cal::named_concept::{
     NamedConceptConfiguration, NamedConceptDoesExistError, NamedConceptMgmt,
 };
+use std::time::Duration;
 
 type Storage = <Svc as iceoryx2::service::Service>::StaticStorage;
 type StorageConfig = <Storage as NamedConceptMgmt>::Configuration;
@@ -235,5 +236,143 @@ pub fn cleanup_dead_nodes(node: &Node<Svc>, services: &[RunService]) {
             "dead nodes of other runs could not be cleaned up (not ours, left alone): {}",
             theirs.join("; ")
         );
+    }
+}
+
+/// iceoryx2's dynamic service configs (shared memory `<prefix>…<unique id>.dynamic`).
+type DynamicConfigStorage = <Svc as iceoryx2::service::Service>::DynamicStorage<
+    iceoryx2::service::dynamic_config::DynamicConfig<<Svc as iceoryx2::service::Service>::Bag>,
+>;
+type DynamicConfigStorageConfig = <DynamicConfigStorage as NamedConceptMgmt>::Configuration;
+
+/// A dynamic config older than this that is still not readable is abandoned (see
+/// [`remove_abandoned_dynamic_configs`]).
+pub const ABANDONED_AFTER: Duration = Duration::from_secs(5);
+
+fn dynamic_config_storage(config: &Config) -> DynamicConfigStorageConfig {
+    DynamicConfigStorageConfig::default()
+        .prefix(&config.global.prefix)
+        .suffix(&config.global.service.dynamic_config_storage_suffix)
+        .path_hint(config.global.root_path())
+}
+
+/// Where the shared-memory object of `name` shows in the file system (Linux: /dev/shm), to read
+/// its mode and age; nothing is removed through this path.
+fn shm_path(cfg: &DynamicConfigStorageConfig, name: &FileName) -> std::path::PathBuf {
+    let file = cfg.path_for(name).file_name();
+    std::path::Path::new("/dev/shm").join(String::from_utf8_lossy(file.as_bytes()).as_ref())
+}
+
+/// Removes the dynamic configs that a process killed while creating a service left behind.
+///
+/// iceoryx2 0.10 creates a dynamic config write-only, sizes and initialises it, and only then
+/// makes it readable; a process killed in between leaves an empty write-only segment that no
+/// one can ever open. Every dead-node cleanup that meets it (`remove_stale_resources` opens the
+/// dead node's services' dynamic configs without a time limit) then waits forever, and it holds
+/// the dead node's cleanup while it waits: seen after kills during start-up, it kept the ports
+/// of later runs' dead peers from being removed ("run id already has a controller") and hung
+/// the start of a restarted pair. A live creator makes the segment readable within
+/// microseconds of creating it, so a segment still unreadable `older_than` after its last
+/// change is abandoned. It is removed through iceoryx2's own storage layer (never by hand), and
+/// a cleanup already waiting on it then finds it gone and goes on. Returns how many were
+/// removed.
+pub fn remove_abandoned_dynamic_configs(config: &Config, older_than: Duration) -> usize {
+    use std::os::unix::fs::PermissionsExt;
+    let cfg = dynamic_config_storage(config);
+    let Ok(names) = DynamicConfigStorage::list_cfg(&cfg) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for name in names {
+        let Ok(meta) = std::fs::metadata(shm_path(&cfg, &name)) else {
+            continue;
+        };
+        let unreadable = meta.permissions().mode() & 0o400 == 0;
+        let age = meta
+            .modified()
+            .ok()
+            .and_then(|m| m.elapsed().ok())
+            .unwrap_or(Duration::ZERO);
+        if !(unreadable && age >= older_than) {
+            continue;
+        }
+        // SAFETY: the segment was never made readable, so no process has opened it as a
+        // dynamic config (every open waits for the read permission) and no port uses it; its
+        // creator stopped before finishing it `older_than` ago.
+        if let Ok(true) = unsafe { DynamicConfigStorage::remove_cfg(&name, &cfg) } {
+            removed += 1;
+        }
+    }
+    if removed > 0 {
+        tracing::info!(
+            removed,
+            "removed the dynamic configs of services whose creators died while creating them"
+        );
+    }
+    removed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::ffi::CString;
+
+    /// A shared-memory object named as iceoryx2 names a dynamic config, created with `mode`
+    /// and last changed `age` ago (what a creator leaves when it dies right after `shm_open`).
+    fn segment(cfg: &DynamicConfigStorageConfig, id: u128, mode: u32, age: Duration) -> FileName {
+        let name = FileName::new(id.to_string().as_bytes()).unwrap();
+        let file = cfg.path_for(&name).file_name();
+        let shm = CString::new(format!("/{}", String::from_utf8_lossy(file.as_bytes()))).unwrap();
+        // SAFETY: a NUL-terminated name; the descriptor is closed below.
+        let fd = unsafe {
+            libc::shm_open(
+                shm.as_ptr(),
+                libc::O_CREAT | libc::O_EXCL | libc::O_WRONLY,
+                mode as libc::mode_t,
+            )
+        };
+        assert!(fd >= 0, "shm_open {shm:?}");
+        let then = std::time::SystemTime::now() - age;
+        let since = then.duration_since(std::time::UNIX_EPOCH).unwrap();
+        let t = libc::timespec {
+            tv_sec: since.as_secs() as libc::time_t,
+            tv_nsec: since.subsec_nanos() as libc::c_long,
+        };
+        // SAFETY: a valid descriptor and two timespecs.
+        unsafe {
+            assert_eq!(libc::futimens(fd, [t, t].as_ptr()), 0);
+            libc::close(fd);
+        }
+        name
+    }
+
+    fn exists(cfg: &DynamicConfigStorageConfig, name: &FileName) -> bool {
+        shm_path(cfg, name).exists()
+    }
+
+    #[test]
+    fn only_old_unreadable_dynamic_configs_are_removed() {
+        let config = Config::global_config();
+        let cfg = dynamic_config_storage(config);
+        let base = u128::from(std::process::id()) * 1_000_000_000 + 987_654_321;
+        let abandoned = segment(&cfg, base, 0o200, Duration::from_secs(60));
+        let young = segment(&cfg, base + 1, 0o200, Duration::ZERO);
+        let readable = segment(&cfg, base + 2, 0o600, Duration::from_secs(60));
+        assert!(DynamicConfigStorage::list_cfg(&cfg)
+            .unwrap()
+            .contains(&abandoned));
+
+        remove_abandoned_dynamic_configs(config, ABANDONED_AFTER);
+
+        let kept = (exists(&cfg, &young), exists(&cfg, &readable));
+        for name in [&young, &readable] {
+            // SAFETY: this test's own segments.
+            let _ = unsafe { DynamicConfigStorage::remove_cfg(name, &cfg) };
+        }
+        assert!(
+            !exists(&cfg, &abandoned),
+            "the abandoned segment is removed"
+        );
+        assert_eq!(kept, (true, true), "a young or a readable segment is kept");
     }
 }
