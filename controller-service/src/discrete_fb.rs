@@ -143,6 +143,12 @@ pub trait FbNets: Clone + Send {
     fn f_net_view<'a>(&'a self, _e: &'a Self::Eval) -> Option<(&'a [f64], &'a [f64])> {
         None
     }
+    /// Read-only, for the §8.5 passivity monitor: the one-layer g-net's Ŵ_g after the floor
+    /// projection of the last control, and before it if the projection moved it there; None
+    /// (the default) for nets without one.
+    fn g_net_view(&self) -> Option<(&[f64], Option<&[f64]>)> {
+        None
+    }
 }
 
 /// The design of a chapter 8 controller.
@@ -295,11 +301,27 @@ impl<N: FbNets> DiscreteLaw for FbController<N> {
         self.indicator = l.indicator;
     }
 
-    /// The f-net after the update that used r(k), with φ(k), α(k), r(k), δ stored for the next
-    /// (the §8.5 passivity monitor; the g-net is not shown: its ideal weights are not known).
+    /// The f-net after the update that used r(k), with φ(k), α(k), r(k), δ stored for the next,
+    /// and the g-net after the update and the floor projection, with β(k), u_c(k), I(k), ρ (the
+    /// §8.5 passivity monitor).
     fn one_layer_view(&self, v: f64) -> Option<crate::one_layer_view::OneLayerView<'_>> {
         let p = self.pending.as_ref()?;
         let (w_hat, phi) = self.nets.f_net_view(&p.eval)?;
+        let leakage = self.design.leakage;
+        let g_net =
+            self.nets
+                .g_net_view()
+                .map(|(w_hat, unprojected)| crate::one_layer_view::GNetView {
+                    w_hat,
+                    w_hat_unprojected: unprojected,
+                    beta: p.rates.1[2],
+                    u_c: p.u_c,
+                    indicator: p.indicator,
+                    leakage: leakage.map(|l| crate::discrete_nn::Leakage {
+                        gamma: l.rho[2],
+                        norm: l.norm,
+                    }),
+                });
         Some(crate::one_layer_view::OneLayerView {
             w_hat,
             phi,
@@ -311,6 +333,7 @@ impl<N: FbNets> DiscreteLaw for FbController<N> {
                 norm: l.norm,
             }),
             v,
+            g_net,
         })
     }
 

@@ -45,6 +45,9 @@ pub struct OneLayerFbNets<const NH: usize, const NP: usize> {
     pub rate_f: Rate,
     /// β (projection on ‖φ u_c‖²).
     pub rate_g: Rate,
+    /// Ŵ_g before the floor projection of the last control, if it moved Ŵ_g (read-only for the
+    /// §8.5 passivity monitor: never read by the law, not part of the saved state).
+    pub g_unprojected: Option<OneLayerNet<NP, 1>>,
 }
 
 impl<const NH: usize, const NP: usize> OneLayerFbNets<NH, NP> {
@@ -67,6 +70,7 @@ impl<const NH: usize, const NP: usize> OneLayerFbNets<NH, NP> {
             },
             rate_f,
             rate_g,
+            g_unprojected: None,
         })
     }
 }
@@ -103,8 +107,11 @@ impl<const NH: usize, const NP: usize> FbNets for OneLayerFbNets<NH, NP> {
     #[inline]
     fn project_g_floor(&mut self, e: &mut OneLayerEval<NP>, floor: f64) {
         let phi = &e.regressor.phi;
+        let before = self.weights.g;
+        self.g_unprojected = None;
         if project_floor(self.weights.g.w.as_mut_slice(), phi.as_slice(), floor) {
             e.g_hat = self.weights.g.output(phi)[0];
+            self.g_unprojected = Some(before);
         }
     }
 
@@ -193,5 +200,12 @@ impl<const NH: usize, const NP: usize> FbNets for OneLayerFbNets<NH, NP> {
 
     fn f_net_view<'a>(&'a self, e: &'a OneLayerEval<NP>) -> Option<(&'a [f64], &'a [f64])> {
         Some((self.weights.f.w.as_slice(), e.regressor.phi.as_slice()))
+    }
+
+    fn g_net_view(&self) -> Option<(&[f64], Option<&[f64]>)> {
+        Some((
+            self.weights.g.w.as_slice(),
+            self.g_unprojected.as_ref().map(|g| g.w.as_slice()),
+        ))
     }
 }

@@ -147,6 +147,7 @@ impl<const NH: usize, const NP: usize> OneLayerNn<NH, NP> {
             kv: self.kv,
             leakage: self.leakage,
             v,
+            g_net: None,
         })
     }
 }

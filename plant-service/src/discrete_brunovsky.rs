@@ -31,6 +31,9 @@ pub struct TeacherNet<const NH: usize, const NP: usize> {
     pub basis: RandomSigmoidBasis<3, NH, NP>,
     /// W (bias weight first).
     pub w: SVector<f64, NP>,
+    /// The teacher g's W_g (bias weight first; `[plant.teacher]` `g_bias`), None: the usual
+    /// g = g_bias + g_amplitude sin x1.
+    pub w_g: Option<SVector<f64, NP>>,
 }
 
 impl<const NH: usize, const NP: usize> TeacherNet<NH, NP> {
@@ -44,12 +47,28 @@ impl<const NH: usize, const NP: usize> TeacherNet<NH, NP> {
             });
         let mut rng = SplitMix64::new(t.weight_seed);
         let w = SVector::from_fn(|_, _| rng.uniform(-t.weight_half_width, t.weight_half_width));
-        Self { basis, w }
+        let w_g = t.g_bias.map(|bias| {
+            let hw = t.g_weight_half_width.unwrap_or(0.0);
+            let mut rng = SplitMix64::new(t.g_weight_seed.unwrap_or(0));
+            SVector::from_fn(|i, _| if i == 0 { bias } else { rng.uniform(-hw, hw) })
+        });
+        Self { basis, w, w_g }
+    }
+
+    #[inline]
+    fn phi(&self, x: &[f64; 2]) -> SVector<f64, NP> {
+        self.basis.eval(&Vector3::new(1.0, x[0], x[1]))
     }
 
     #[inline]
     fn f(&self, x: &[f64; 2]) -> f64 {
-        self.w.dot(&self.basis.eval(&Vector3::new(1.0, x[0], x[1])))
+        self.w.dot(&self.phi(x))
+    }
+
+    /// The teacher g(x) = W_gᵀφ(x), None without one.
+    #[inline]
+    fn g(&self, x: &[f64; 2]) -> Option<f64> {
+        self.w_g.as_ref().map(|w_g| w_g.dot(&self.phi(x)))
     }
 }
 
@@ -84,6 +103,16 @@ impl Nonlinearity {
             Nonlinearity::Teacher10(t) => Some(t.w.as_slice()),
             Nonlinearity::Teacher20(t) => Some(t.w.as_slice()),
             Nonlinearity::Teacher40(t) => Some(t.w.as_slice()),
+        }
+    }
+
+    /// The teacher g's W_g (the g-nets' ideal weights), None without a teacher g.
+    pub fn teacher_g_weights(&self) -> Option<&[f64]> {
+        match self {
+            Nonlinearity::NarendraParthasarathy => None,
+            Nonlinearity::Teacher10(t) => t.w_g.as_ref().map(|w| w.as_slice()),
+            Nonlinearity::Teacher20(t) => t.w_g.as_ref().map(|w| w.as_slice()),
+            Nonlinearity::Teacher40(t) => t.w_g.as_ref().map(|w| w.as_slice()),
         }
     }
 }
@@ -124,10 +153,17 @@ impl DiscreteBrunovsky {
         }
     }
 
-    /// g(x) (≥ g_bias − |g_amplitude| > 0 by validation).
+    /// g(x): the teacher's W_gᵀφ(x) if it has one (> g_bias − hidden · g_weight_half_width > 0
+    /// by validation), else g_bias + g_amplitude sin x1 (≥ g_bias − |g_amplitude| > 0).
     #[inline]
     pub fn g(&self, x: &[f64; 2]) -> f64 {
-        self.g_bias + self.g_amplitude * x[0].sin()
+        let teacher = match &self.nonlinearity {
+            Nonlinearity::NarendraParthasarathy => None,
+            Nonlinearity::Teacher10(t) => t.g(x),
+            Nonlinearity::Teacher20(t) => t.g(x),
+            Nonlinearity::Teacher40(t) => t.g(x),
+        };
+        teacher.unwrap_or_else(|| self.g_bias + self.g_amplitude * x[0].sin())
     }
 
     /// d(k) at t_k.
@@ -272,6 +308,9 @@ mod tests {
             basis_seed: 1,
             weight_seed: 7,
             weight_half_width: 0.5,
+            g_bias: None,
+            g_weight_seed: None,
+            g_weight_half_width: None,
         };
         let c = DiscreteBrunovskyConfig {
             nonlinearity: DiscreteNonlinearity::TeacherNet,
@@ -313,5 +352,53 @@ mod tests {
         assert_eq!(p.state(), q.state());
         let other = saved_state::save_state_vector("van_der_pol", &[0.0, 0.0]);
         assert!(q.restore_state(&other).is_err());
+    }
+
+    /// The teacher g is W_gᵀφ on the same basis, W_g = [g_bias, U(±a) from its own stream], and
+    /// it is the g of the map; without `g_bias` the usual g.
+    #[test]
+    fn teacher_g_is_w_g_on_the_same_basis() {
+        let t = TeacherNetConfig {
+            hidden: 10,
+            v0_half_width: 5.0,
+            basis_seed: 1,
+            weight_seed: 7,
+            weight_half_width: 0.5,
+            g_bias: Some(1.5),
+            g_weight_seed: Some(3),
+            g_weight_half_width: Some(0.02),
+        };
+        let c = DiscreteBrunovskyConfig {
+            nonlinearity: DiscreteNonlinearity::TeacherNet,
+            teacher: Some(t),
+            ..config(0.0, 0.0)
+        };
+        let m = DiscreteBrunovsky::from_config(&c);
+        let w_g = m.nonlinearity.teacher_g_weights().unwrap();
+        assert_eq!(w_g.len(), 11);
+        assert_eq!(w_g[0], 1.5);
+        let mut rng = SplitMix64::new(3);
+        for wi in &w_g[1..] {
+            assert_eq!(*wi, rng.uniform(-0.02, 0.02));
+        }
+        let basis = RandomSigmoidBasis::<3, 10, 11>::new(5.0, 1).unwrap();
+        for x in [[0.5, -0.5], [1.3, 0.2], [-2.0, 4.0]] {
+            let phi = basis.eval(&Vector3::new(1.0, x[0], x[1]));
+            let g: f64 = w_g.iter().zip(phi.iter()).map(|(a, b)| a * b).sum();
+            assert!((m.g(&x) - g).abs() <= 1e-15 * g, "x = {x:?}");
+            assert!(g > 1.5 - 10.0 * 0.02 && g != 1.5);
+            assert_eq!(m.next(0.0, &x, 0.3)[1], m.f(&x) + m.g(&x) * 0.3);
+        }
+        let plain = DiscreteBrunovsky::from_config(&DiscreteBrunovskyConfig {
+            teacher: Some(TeacherNetConfig {
+                g_bias: None,
+                g_weight_seed: None,
+                g_weight_half_width: None,
+                ..t
+            }),
+            ..c
+        });
+        assert!(plain.nonlinearity.teacher_g_weights().is_none());
+        assert_eq!(plain.g(&[0.7, 0.0]), 1.0);
     }
 }

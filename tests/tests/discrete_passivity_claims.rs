@@ -5,11 +5,14 @@
 //! leakage Γ > 0 (Table 7.2.2) the weight block dissipates and L_W stays bounded, with Γ = 0
 //! (Table 7.2.1) it is lossless and ‖W̃‖ keeps the part the reference does not excite; the
 //! bad teacher configurations are refused naming file, key and value; on the chapter 8 teacher
-//! plant the f-net block (Tables 8.3.1 / 8.3.2, §8.5) balances the same way.
+//! plant the f-net block (Tables 8.3.1 / 8.3.2, §8.5) balances the same way, and with a teacher
+//! g (g = W_gᵀφ, W_g known) so does the g-net block L_g = (1/β₀)‖W̃_g‖², the ĝ floor projection
+//! counted as its own term.
 
 use plant_service::closed_loop::run_in_process;
 use plant_service::discrete_passivity::{
-    run_monitored, Monitored, OneLayerPassivity, PassivityFigures, StepBalance,
+    run_monitored, GNetFigures, GStepBalance, Monitored, OneLayerPassivity, PassivityFigures,
+    StepBalance,
 };
 use plant_service::simulate::simulate;
 use shared_types::config::{ControllerConfig, DiscreteFbOneLayerConfig};
@@ -294,7 +297,8 @@ const CH8: &str = "ex8_5_passivity_teacher";
 /// and the ĝ floor in the loop): the f-net block's identity and the error system's (ζ = f̃ +
 /// g̃u_c + g u_d + d, computed as f + g u + d − v) hold at every sample to round-off with the
 /// projection rate (L_W = (1/α₀)‖W̃_f‖², supply and dissipation scaled by α(k)/α₀, so L_W
-/// telescopes); Table 8.3.1 (δ = 0) is lossless. The g-net block is not balanced.
+/// telescopes); Table 8.3.1 (δ = 0) is lossless. The g-net block is not balanced here (g is not
+/// a teacher; see the teacher-g tests below).
 #[test]
 fn chapter_8_f_net_identities_hold_and_table_8_3_1_is_lossless() {
     let s = load_scenario(CH8);
@@ -346,4 +350,307 @@ fn chapter_8_f_net_identities_hold_and_table_8_3_1_is_lossless() {
         summary.extra["passivity"]["identity_max_residual"].as_f64(),
         Some(leaky.identity_max_residual)
     );
+}
+
+const CH8_G: &str = "ex8_5_passivity_teacher_g";
+const CH8_G_LOSSLESS: &str = "ex8_5_passivity_teacher_g_lossless";
+
+fn g_scale(b: &GStepBalance) -> f64 {
+    b.storage
+        .max(b.storage_unprojected_next)
+        .max(b.storage_next)
+}
+
+/// What the per-step checks of the g-net block saw over one run.
+#[derive(Debug, Default)]
+struct GSeen {
+    steps: u64,
+    projected: u64,
+    frozen: u64,
+    /// max relative |ΔL_g − (supply − g_g)| on the steps without projection, and
+    /// |ΔL_g − (supply − g_g + projection)| on all steps.
+    unprojected: f64,
+    with_projection: f64,
+    /// min relative |ΔL_g − (supply − g_g)| on the projected steps (the term matters).
+    projected_min: f64,
+    /// max relative projection storage change (≤ round-off: W_g is inside the half-space).
+    projection_max: f64,
+}
+
+fn run_g(s: &Scenario, mut each: impl FnMut(&GStepBalance) + Send) -> (PassivityFigures, GSeen) {
+    let mut seen = GSeen {
+        projected_min: f64::INFINITY,
+        projection_max: f64::NEG_INFINITY,
+        ..GSeen::default()
+    };
+    let f = run(s, |b| {
+        let g = b.g_net.as_ref().expect("the g-net block on a teacher g");
+        let scale = g_scale(g);
+        seen.steps += 1;
+        seen.with_projection = seen
+            .with_projection
+            .max(g.residual_with_projection.abs() / scale);
+        if g.projected {
+            seen.projected += 1;
+            seen.projected_min = seen.projected_min.min(g.residual.abs() / scale);
+            seen.projection_max = seen.projection_max.max(g.projection / scale);
+        } else {
+            assert_eq!(g.projection, 0.0);
+            seen.unprojected = seen.unprojected.max(g.residual.abs() / scale);
+        }
+        if !g.updated {
+            // I = 0: the law does not touch Ŵ_g, so there is no supply and no dissipation.
+            seen.frozen += 1;
+            assert_eq!((g.supply, g.dissipation), (0.0, 0.0));
+            assert_eq!(g.storage_unprojected_next, g.storage);
+        }
+        each(g);
+    });
+    (f, seen)
+}
+
+fn g_figures(f: &PassivityFigures) -> GNetFigures {
+    f.g_net.expect("passivity.g_net")
+}
+
+fn print_g(label: &str, g: &GNetFigures, seen: &GSeen) {
+    eprintln!(
+        "{label}: ‖W̃_g‖ {:.3} → {:.3}, L_g {:.4} → {:.4} (max {:.4}), Σ supply {:.4}, Σ g_g {:.4} \
+         (> 0 in {} steps), {} projected steps ΔL {:.4}, {} of {} steps updated, balance {:.1e}, \
+         identity (rel.) {:.1e} unprojected / {:.1e} with the projection term; projected steps \
+         without the term ≥ {:.1e}; β₀ = {:.4}, β/β₀ in [{:.3}, {:.1}]",
+        g.weight_error_initial,
+        g.weight_error_final,
+        g.storage_initial,
+        g.storage_final,
+        g.storage_max,
+        g.supply_total,
+        g.dissipation_total,
+        g.dissipation_positive_steps,
+        g.projected_steps,
+        g.projection_storage_change,
+        g.updated_steps,
+        g.steps,
+        g.balance_residual,
+        seen.unprojected,
+        seen.with_projection,
+        seen.projected_min,
+        g.beta_0,
+        g.rate_ratio_min,
+        g.rate_ratio_max,
+    );
+}
+
+/// §8.5 for the g-net on a teacher g (Tables 8.3.2 and 8.3.1): ΔL_g = −2u_c r₊ψ_g +
+/// β‖φ‖²u_c²r₊² − g_g holds at every step without projection to round-off; the ĝ floor
+/// projection's storage change is its own term, needed on the projected steps (without it the
+/// residual is that change, far above round-off) and with it the identity holds on every step
+/// and telescopes over the run; the projection never adds storage (W_g lies in the half-space
+/// {W : Wᵀφ ≥ 1.05 g_low} since g > 0.7 > 0.525); Table 8.3.1 (ρ = 0) has no dissipation.
+#[test]
+fn chapter_8_g_net_identity_holds_with_the_projection_as_its_own_term() {
+    for name in [CH8_G, CH8_G_LOSSLESS] {
+        let s = load_scenario(name);
+        let lossless = name == CH8_G_LOSSLESS;
+        let (f, seen) = run_g(&s, |g| {
+            if lossless {
+                assert_eq!(g.dissipation, 0.0);
+            }
+        });
+        let g = g_figures(&f);
+        print_g(name, &g, &seen);
+        assert_eq!((f.steps, g.steps, seen.steps), (5000, 5000, 5000));
+        assert!(seen.unprojected < 1e-12, "{name}: {seen:?}");
+        assert!(seen.with_projection < 1e-12, "{name}: {seen:?}");
+        assert_eq!(seen.with_projection, g.identity_max_relative_residual);
+        assert_eq!(
+            seen.unprojected,
+            g.identity_unprojected_max_relative_residual
+        );
+        assert!(
+            seen.projected > 10,
+            "{name}: the projection must be exercised"
+        );
+        assert_eq!(seen.projected, g.projected_steps);
+        assert!(seen.projected_min > 1e-9, "{name}: {seen:?}");
+        assert!(seen.projection_max < 1e-12, "{name}: {seen:?}");
+        assert!(g.projection_storage_change < 0.0);
+        assert!(
+            g.balance_residual.abs() < 1e-11 * g.storage_max,
+            "{name}: {g:?}"
+        );
+        // The f-net block and the error system still balance.
+        assert!(f.identity_max_relative_residual < 1e-13, "{name}: {f:?}");
+        assert!(g.supply_total != 0.0);
+        if lossless {
+            assert_eq!(g.dissipation_total, 0.0);
+            assert_eq!(f.dissipation_total, 0.0);
+        } else {
+            assert!(g.dissipation_total != 0.0);
+        }
+    }
+}
+
+/// ρ > 0 from Ŵ_g(0) far from W_g (ĝ(0) = 6, ‖W̃_g(0)‖ = 4.5 against ‖W_g‖ ≈ 1.5): the
+/// leakage dissipates at every step while ‖W̃_g‖ ≥ 2‖W_g‖ and ‖W̃_g‖ falls; ρ = 0 from the
+/// same start: no dissipation and ‖W̃_g‖ barely moves. The identity holds in both.
+#[test]
+fn g_net_leakage_dissipates_far_from_the_ideal_weights() {
+    let far = |name: &str| {
+        let mut s = load_scenario(name);
+        let (ControllerConfig::DiscreteFbOneLayer(c) | ControllerConfig::DiscreteFbOneLayerPe(c)) =
+            &mut s.controller
+        else {
+            unreachable!()
+        };
+        c.switching.g_init = 6.0;
+        s
+    };
+    let w_g_norm = {
+        let s = load_scenario(CH8_G);
+        let shared_types::config::PlantConfig::DiscreteBrunovsky(p) = &s.plant else {
+            unreachable!()
+        };
+        let m = plant_service::discrete_brunovsky::DiscreteBrunovsky::from_config(p);
+        let w = m.nonlinearity.teacher_g_weights().unwrap();
+        w.iter().map(|x| x * x).sum::<f64>().sqrt()
+    };
+    let (mut outside, mut positive_outside) = (0u64, 0u64);
+    let (leaky, leaky_seen) = run_g(&far(CH8_G), |g| {
+        if g.weight_error >= 2.0 * w_g_norm {
+            outside += 1;
+            positive_outside += u64::from(g.dissipation > 0.0);
+        }
+    });
+    let (lossless, lossless_seen) = run_g(&far(CH8_G_LOSSLESS), |g| {
+        assert_eq!(g.dissipation, 0.0);
+    });
+    let (gl, gp) = (g_figures(&leaky), g_figures(&lossless));
+    eprintln!("‖W_g‖ = {w_g_norm:.3}; {positive_outside} of {outside} steps with ‖W̃_g‖ ≥ 2‖W_g‖ dissipate");
+    print_g("ρ = 1e-5, ĝ(0) = 6", &gl, &leaky_seen);
+    print_g("ρ = 0, ĝ(0) = 6", &gp, &lossless_seen);
+    assert!(gl.weight_error_initial > 2.0 * w_g_norm);
+    assert!(
+        outside > 1000 && positive_outside == outside,
+        "{positive_outside} of {outside}"
+    );
+    assert!(gl.dissipation_total > 1.0, "{gl:?}");
+    assert!(
+        gl.weight_error_final < 0.7 * gl.weight_error_initial,
+        "{gl:?}"
+    );
+    assert_eq!(gp.dissipation_total, 0.0);
+    assert!(
+        gp.weight_error_final > 0.9 * gp.weight_error_initial,
+        "{gp:?}"
+    );
+    for seen in [&leaky_seen, &lossless_seen] {
+        assert!(
+            seen.with_projection < 1e-12 && seen.unprojected < 1e-12,
+            "{seen:?}"
+        );
+    }
+}
+
+/// With a small switching level (s = 0.3) |u_c| > s on part of the run: I = 0 there, u_r
+/// carries the loop and the g-net is frozen — those steps have supply = dissipation = 0 and
+/// ΔL_g is the projection's alone (checked per step in `run_g`); the identity holds throughout.
+#[test]
+fn g_net_steps_with_the_indicator_off_have_no_supply_and_no_dissipation() {
+    let mut s = load_scenario(CH8_G);
+    let ControllerConfig::DiscreteFbOneLayer(c) = &mut s.controller else {
+        unreachable!()
+    };
+    c.switching.s = 0.3;
+    let (f, seen) = run_g(&s, |_| {});
+    let g = g_figures(&f);
+    print_g("s = 0.3", &g, &seen);
+    assert!(seen.frozen > 500, "{seen:?}");
+    assert_eq!(g.steps - g.updated_steps, seen.frozen);
+    assert!(
+        seen.with_projection < 1e-12 && seen.unprojected < 1e-12,
+        "{seen:?}"
+    );
+}
+
+/// `simulate` writes the g-net figures under summary.json's `passivity.g_net`, equal to the
+/// direct run's; a teacher f with the usual g has no `g_net`.
+#[test]
+fn summary_reports_the_g_net_figures() {
+    let s = load_scenario(CH8_G);
+    let summary = simulate(&s, None, |_| {}).unwrap();
+    let p = &summary.extra["passivity"]["g_net"];
+    let g = g_figures(&run(&s, |_| {}));
+    for (key, value) in [
+        ("storage_initial", g.storage_initial),
+        ("storage_final", g.storage_final),
+        ("storage_max", g.storage_max),
+        ("supply_total", g.supply_total),
+        ("dissipation_total", g.dissipation_total),
+        ("balance_residual", g.balance_residual),
+        (
+            "identity_max_relative_residual",
+            g.identity_max_relative_residual,
+        ),
+        ("projection_storage_change", g.projection_storage_change),
+    ] {
+        assert_eq!(p[key].as_f64(), Some(value), "{key}");
+    }
+    assert_eq!(p["projected_steps"].as_u64(), Some(g.projected_steps));
+    assert_eq!(p["updated_steps"].as_u64(), Some(g.updated_steps));
+    let plain = simulate(&load_scenario(CH8), None, |_| {}).unwrap();
+    assert!(plain.extra["passivity"].get("g_net").is_none());
+}
+
+/// Bad teacher-g configurations are refused at load naming file, key and value.
+#[test]
+fn bad_teacher_g_configurations_are_refused_naming_file_key_and_value() {
+    let text = std::fs::read_to_string(tests::scenario_path(CH8_G)).unwrap();
+    let g = "g_bias = 1.5, g_weight_seed = 3, g_weight_half_width = 0.02";
+    assert!(text.contains(g));
+    let replace = |to: &str| text.replacen(g, to, 1);
+    let cases = [
+        (
+            replace("g_bias = 1.2, g_weight_seed = 3, g_weight_half_width = 0.02"),
+            "`plant.teacher.g_bias` = 1.2",
+            "controller.switching.g_low = 0.5",
+        ),
+        (
+            replace("g_bias = 0.5, g_weight_seed = 3, g_weight_half_width = 0.2"),
+            "`plant.teacher.g_bias` = 0.5",
+            "must stay > 0",
+        ),
+        (
+            replace("g_bias = 1.5, g_weight_seed = 3, g_weight_half_width = -0.02"),
+            "`plant.teacher.g_weight_half_width` = -0.02",
+            ">= 0",
+        ),
+        (
+            replace("g_weight_seed = 3"),
+            "`plant.teacher.g_weight_seed` = 3",
+            "g_bias",
+        ),
+        (
+            replace("g_weight_half_width = 0.02"),
+            "`plant.teacher.g_weight_half_width` = 0.02",
+            "g_bias",
+        ),
+        (
+            text.replacen("x0 = [0.5, -0.5]", "g_amplitude = 0.5\nx0 = [0.5, -0.5]", 1),
+            "`plant.g_amplitude` = 0.5",
+            "not used with the teacher g",
+        ),
+        (
+            text.replacen("x0 = [0.5, -0.5]", "g_bias = 1.5\nx0 = [0.5, -0.5]", 1),
+            "`plant.g_bias` = 1.5",
+            "not used with the teacher g",
+        ),
+    ];
+    for (to, key, why) in cases {
+        let e = load_err(&to);
+        assert!(
+            e.contains("bad74.toml") && e.contains(key) && e.contains(why),
+            "{key}: {e}"
+        );
+    }
 }

@@ -47,6 +47,80 @@ pub struct TeacherNetConfig {
     pub weight_seed: u64,
     /// W ~ U(±weight_half_width), > 0.
     pub weight_half_width: f64,
+    /// **[rec]** A teacher g (§8.5, the g-net block): with `g_bias` set, the plant's input gain
+    /// is g(x) = W_gᵀφ(x) on the same basis, W_g = [g_bias, w_1, …, w_hidden] with
+    /// w_i ~ U(±`g_weight_half_width`) from the stream `g_weight_seed`, instead of
+    /// `plant.g_bias` + `plant.g_amplitude` sin x1 (those must then be left at their defaults).
+    /// Since 0 < σ < 1, g(x) > g_bias − hidden · g_weight_half_width, which must be > 0, and
+    /// above the controller's `switching.g_low` under a Table 8.3.x controller. Absent: the
+    /// usual g.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub g_bias: Option<f64>,
+    /// Seed of W_g's hidden weights (default 0; only with `g_bias`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub g_weight_seed: Option<u64>,
+    /// Their half width, ≥ 0 (default 0: g = g_bias; only with `g_bias`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub g_weight_half_width: Option<f64>,
+}
+
+impl TeacherNetConfig {
+    /// The guaranteed lower bound g_bias − hidden · g_weight_half_width of the teacher g
+    /// (None: no teacher g).
+    pub fn g_lower_bound(&self) -> Option<f64> {
+        self.g_bias
+            .map(|b| b - self.hidden as f64 * self.g_weight_half_width.unwrap_or(0.0))
+    }
+
+    fn validate_g(
+        &self,
+        v: &Validator<'_>,
+        plant: &DiscreteBrunovskyConfig,
+    ) -> Result<(), ConfigError> {
+        let Some(bias) = self.g_bias else {
+            if let Some(seed) = self.g_weight_seed {
+                return Err(v.err(
+                    "plant.teacher.g_weight_seed",
+                    seed,
+                    "is only used with plant.teacher.g_bias (the teacher g)",
+                ));
+            }
+            if let Some(w) = self.g_weight_half_width {
+                return Err(v.err(
+                    "plant.teacher.g_weight_half_width",
+                    num(w),
+                    "is only used with plant.teacher.g_bias (the teacher g)",
+                ));
+            }
+            return Ok(());
+        };
+        v.finite("plant.teacher.g_bias", bias)?;
+        let hw = self.g_weight_half_width.unwrap_or(0.0);
+        v.finite("plant.teacher.g_weight_half_width", hw)?;
+        if hw < 0.0 {
+            return Err(v.err("plant.teacher.g_weight_half_width", num(hw), "must be >= 0"));
+        }
+        let low = self.g_lower_bound().unwrap_or(bias);
+        if low <= 0.0 {
+            return Err(v.err(
+                "plant.teacher.g_bias",
+                num(bias),
+                &format!(
+                    "must exceed hidden * g_weight_half_width = {} (g(x) > g_bias - hidden * g_weight_half_width must stay > 0: the plant must stay controllable)",
+                    num(self.hidden as f64 * hw)
+                ),
+            ));
+        }
+        let why =
+            "is not used with the teacher g (plant.teacher.g_bias): g(x) = W_g^T phi(x); remove it";
+        if plant.g_amplitude != 0.0 {
+            return Err(v.err("plant.g_amplitude", num(plant.g_amplitude), why));
+        }
+        if plant.g_bias != d_one() {
+            return Err(v.err("plant.g_bias", num(plant.g_bias), why));
+        }
+        Ok(())
+    }
 }
 
 /// The bounded disturbance d(k) = amplitude · sin(2π t_k / period) added to x_n(k+1).
@@ -132,7 +206,8 @@ impl DiscreteBrunovskyConfig {
                     ));
                 }
                 v.positive("plant.teacher.v0_half_width", t.v0_half_width)?;
-                v.positive("plant.teacher.weight_half_width", t.weight_half_width)
+                v.positive("plant.teacher.weight_half_width", t.weight_half_width)?;
+                t.validate_g(v, self)
             }
             (DiscreteNonlinearity::TeacherNet, None) => Err(v.err(
                 "plant.teacher",
@@ -185,6 +260,34 @@ impl DiscreteBrunovskyConfig {
                 "plant.teacher.basis_seed",
                 t.basis_seed,
                 &format!("must equal controller.seed = {seed}: {why}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// A teacher g under a Table 8.3.x controller must stay above the controller's known lower
+    /// bound `g_low` (the design assumption g ≥ g_low of Theorem 8.3.2).
+    pub(crate) fn validate_teacher_g_low(
+        &self,
+        v: &Validator<'_>,
+        g_low: f64,
+    ) -> Result<(), ConfigError> {
+        let Some((t, low)) = self
+            .teacher
+            .as_ref()
+            .and_then(|t| t.g_lower_bound().map(|l| (t, l)))
+        else {
+            return Ok(());
+        };
+        if low <= g_low {
+            return Err(v.err(
+                "plant.teacher.g_bias",
+                num(t.g_bias.unwrap_or(low)),
+                &format!(
+                    "gives g(x) > g_bias - hidden * g_weight_half_width = {}, which must exceed controller.switching.g_low = {} (Theorem 8.3.2 assumes g >= g_low)",
+                    num(low),
+                    num(g_low)
+                ),
             ));
         }
         Ok(())

@@ -214,6 +214,7 @@ impl Scenario {
                 ControllerConfig::DiscreteOneLayer(c) => Some((c.hidden, c.v0_half_width, c.seed)),
                 ControllerConfig::DiscreteFbOneLayerPe(c)
                 | ControllerConfig::DiscreteFbOneLayer(c) => {
+                    p.validate_teacher_g_low(&v, c.switching.g_low)?;
                     Some((c.hidden, c.v0_half_width, c.seed))
                 }
                 _ => None,
