@@ -516,6 +516,7 @@ fn open_error(name: &str, e: impl Debug) -> IpcError {
 fn holders(
     node: &Node<Svc>,
     service: &impl iceoryx2::service::port_factory::PortFactory<Service = Svc>,
+    role: Role,
 ) -> Option<String> {
     use iceoryx2::node::NodeView;
     let own = node.id().value();
@@ -527,15 +528,26 @@ fn holders(
                     .details()
                     .as_ref()
                     .map_or_else(|| "?".to_owned(), |d| d.name().as_str().to_owned());
-                found.push(match NodeLabel::parse(&name) {
-                    Some(l) => format!("{} process {} (scenario {})", l.role, l.pid, l.scenario),
-                    None => format!("process {name}"),
-                });
+                found.extend(slot_holder(&name, role));
             }
         }
         CallbackProgression::Continue
     });
     (!found.is_empty()).then(|| found.join(", "))
+}
+
+/// The live node `name` as the holder of a `role` port of a run, or None if it cannot be one:
+/// the only other port on a service is the peer's, so a node labelled with the other role is
+/// the peer, not the holder of this side's port (which then belongs to a dead process).
+fn slot_holder(name: &str, role: Role) -> Option<String> {
+    match NodeLabel::parse(name) {
+        Some(l) if l.role == role.name() => Some(format!(
+            "{} process {} (scenario {})",
+            l.role, l.pid, l.scenario
+        )),
+        Some(_) => None,
+        None => Some(format!("process {name}")),
+    }
 }
 
 /// Describes the payload type of an existing service (to explain a mismatch).
@@ -698,25 +710,29 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         };
         // A port left by a dead holder is removed with it; a live holder keeps the run id.
         let publisher = match tx_service.publisher_builder().create() {
-            Err(PubErr::ExceedsMaxSupportedPublishers) if holders(node, &tx_service).is_none() => {
+            Err(PubErr::ExceedsMaxSupportedPublishers)
+                if holders(node, &tx_service, role).is_none() =>
+            {
                 bounded_cleanup(CLEANUP_WAIT, cleanup_all_dead_nodes);
                 tx_service.publisher_builder().create()
             }
             r => r,
         }
         .map_err(|e| match e {
-            PubErr::ExceedsMaxSupportedPublishers => taken(tx, holders(node, &tx_service)),
+            PubErr::ExceedsMaxSupportedPublishers => taken(tx, holders(node, &tx_service, role)),
             e => iox(format!("create a publisher on {tx}"), e),
         })?;
         let subscriber = match rx_service.subscriber_builder().create() {
-            Err(SubErr::ExceedsMaxSupportedSubscribers) if holders(node, &rx_service).is_none() => {
+            Err(SubErr::ExceedsMaxSupportedSubscribers)
+                if holders(node, &rx_service, role).is_none() =>
+            {
                 bounded_cleanup(CLEANUP_WAIT, cleanup_all_dead_nodes);
                 rx_service.subscriber_builder().create()
             }
             r => r,
         }
         .map_err(|e| match e {
-            SubErr::ExceedsMaxSupportedSubscribers => taken(rx, holders(node, &rx_service)),
+            SubErr::ExceedsMaxSupportedSubscribers => taken(rx, holders(node, &rx_service, role)),
             e => iox(format!("create a subscriber on {rx}"), e),
         })?;
         let notifier = tx_event
@@ -1011,7 +1027,24 @@ pub fn quiet_iceoryx2_logging() {
 
 #[cfg(test)]
 mod tests {
-    use super::NodeLabel;
+    use super::{slot_holder, NodeLabel, Role};
+
+    #[test]
+    fn the_peer_is_never_named_as_the_holder_of_this_sides_port() {
+        let plant = label("ex4_3_1_two_layer_nn").node_name();
+        // a restarted controller whose publisher slot is held: the live plant on the service
+        // is its peer, so the slot belongs to a dead controller (cleanup and retry)
+        assert_eq!(slot_holder(&plant, Role::Controller), None);
+        assert_eq!(
+            slot_holder(&plant, Role::Plant).as_deref(),
+            Some("plant process 4242 (scenario ex4_3_1_two_layer_nn)")
+        );
+        // a node of another program may hold anything
+        assert_eq!(
+            slot_holder("someone-else", Role::Controller).as_deref(),
+            Some("process someone-else")
+        );
+    }
 
     fn label(scenario: &str) -> NodeLabel {
         NodeLabel {
