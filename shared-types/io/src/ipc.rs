@@ -391,6 +391,15 @@ pub fn list_nodes() -> Result<Vec<ListedNode>, IpcError> {
 
 /// How long opening a run waits for a dead-node cleanup before going on without it.
 const CLEANUP_WAIT: Duration = Duration::from_millis(300);
+/// Clears its flag when dropped.
+struct ClearOnDrop(Arc<AtomicBool>);
+
+impl Drop for ClearOnDrop {
+    fn drop(&mut self) {
+        self.0.store(false, Ordering::Release);
+    }
+}
+
 /// How often [`Endpoint::wait_for_peer`] starts a cleanup of a dead peer's ports.
 const PEER_CLEANUP_INTERVAL: Duration = Duration::from_millis(100);
 
@@ -646,6 +655,9 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         wait: WaitStrategy,
     ) -> Result<Self, IpcError> {
         let services = names.services();
+        // the repair and the opens below can wait on what a killed creator left (see
+        // `AbandonedSweeper`); sweeping beside them bounds that wait
+        let _sweeper = crate::stale::AbandonedSweeper::start();
         let mut attempt = 1;
         loop {
             crate::stale::remove_abandoned_dynamic_configs(
@@ -831,10 +843,11 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
                         crate::stale::ABANDONED_AFTER,
                     );
                     if !cleaning.swap(true, Ordering::AcqRel) {
-                        let done = Arc::clone(&cleaning);
+                        // cleared when the cleanup ends or is dropped unrun (no thread, no node)
+                        let done = ClearOnDrop(Arc::clone(&cleaning));
                         bounded_cleanup(Duration::ZERO, move |n| {
+                            let _done = done;
                             cleanup_all_dead_nodes(n);
-                            done.store(false, Ordering::Release);
                         });
                     }
                 }

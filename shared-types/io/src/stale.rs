@@ -312,10 +312,50 @@ pub fn remove_abandoned_dynamic_configs(config: &Config, older_than: Duration) -
     removed
 }
 
+/// How often an [`AbandonedSweeper`] sweeps.
+const SWEEP_INTERVAL: Duration = Duration::from_millis(250);
+
+/// Sweeps abandoned dynamic configs ([`remove_abandoned_dynamic_configs`]) on a thread of its
+/// own until dropped. Opening a run can itself wait forever on a segment a creator killed
+/// between `shm_open` and `ftruncate` left empty (iceoryx2 0.10's open retries a zero-sized
+/// mapping without looking at its timeout), and a restart right after the kill meets such a
+/// segment while it is younger than [`ABANDONED_AFTER`]: the sweeper removes it once it is old
+/// enough, and the blocked open then finds it gone and goes on.
+pub struct AbandonedSweeper {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+}
+
+impl AbandonedSweeper {
+    pub fn start() -> Self {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let stop = std::sync::Arc::new(AtomicBool::new(false));
+        let flag = std::sync::Arc::clone(&stop);
+        let spawned = std::thread::Builder::new()
+            .name("iceoryx2-sweep".into())
+            .spawn(move || {
+                while !flag.load(Ordering::Acquire) {
+                    remove_abandoned_dynamic_configs(Config::global_config(), ABANDONED_AFTER);
+                    std::thread::sleep(SWEEP_INTERVAL);
+                }
+            });
+        if let Err(e) = spawned {
+            tracing::debug!("no sweeper thread for abandoned dynamic configs: {e}");
+        }
+        Self { stop }
+    }
+}
+
+impl Drop for AbandonedSweeper {
+    fn drop(&mut self) {
+        self.stop.store(true, std::sync::atomic::Ordering::Release);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::ffi::CString;
+    use std::sync::Arc;
 
     /// A shared-memory object named as iceoryx2 names a dynamic config, created with `mode`
     /// and last changed `age` ago (what a creator leaves when it dies right after `shm_open`).
@@ -374,5 +414,27 @@ mod tests {
             "the abandoned segment is removed"
         );
         assert_eq!(kept, (true, true), "a young or a readable segment is kept");
+    }
+
+    #[test]
+    fn the_sweeper_removes_what_appears_while_it_runs_and_stops_when_dropped() {
+        let config = Config::global_config();
+        let cfg = dynamic_config_storage(config);
+        let base = u128::from(std::process::id()) * 1_000_000_000 + 987_654_400;
+        let sweeper = AbandonedSweeper::start();
+        let abandoned = segment(&cfg, base, 0o200, Duration::from_secs(60));
+        let start = std::time::Instant::now();
+        while exists(&cfg, &abandoned) && start.elapsed() < Duration::from_secs(10) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        assert!(!exists(&cfg, &abandoned), "removed while the sweeper runs");
+        let stop = Arc::clone(&sweeper.stop);
+        drop(sweeper);
+        // the thread sees the flag within one interval and lets go of it
+        let start = std::time::Instant::now();
+        while Arc::strong_count(&stop) > 1 && start.elapsed() < Duration::from_secs(10) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        assert_eq!(Arc::strong_count(&stop), 1, "the sweeper thread ended");
     }
 }
