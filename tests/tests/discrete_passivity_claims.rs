@@ -602,6 +602,41 @@ fn summary_reports_the_g_net_figures() {
     assert!(plain.extra["passivity"].get("g_net").is_none());
 }
 
+/// A teacher g below g_low is refused under the multilayer Tables 8.4.x too (they assume
+/// g ≥ g_low like Tables 8.3.x).
+#[test]
+fn a_teacher_g_below_g_low_is_refused_under_the_multilayer_tables() {
+    let teacher = std::fs::read_to_string(tests::scenario_path(CH8_G)).unwrap();
+    let multilayer = std::fs::read_to_string(tests::scenario_path("ex8_4_2_multilayer")).unwrap();
+    let head = &teacher[..teacher.find("[controller]").unwrap()];
+    let tail = &multilayer[multilayer.find("[controller]").unwrap()..];
+    let g = "g_bias = 1.5, g_weight_seed = 3, g_weight_half_width = 0.02";
+    let dir = tests::temp_dir("teacher-g-multilayer");
+    let ok = dir.join("ok.toml");
+    std::fs::write(&ok, format!("{head}{tail}")).unwrap();
+    assert!(
+        Scenario::load(&ok).is_ok(),
+        "{:?}",
+        Scenario::load(&ok).err()
+    );
+    let low = dir.join("low.toml");
+    let text = format!("{head}{tail}").replacen(
+        g,
+        "g_bias = 1.2, g_weight_seed = 3, g_weight_half_width = 0.02",
+        1,
+    );
+    std::fs::write(&low, text).unwrap();
+    let err = Scenario::load(&low).unwrap_err().to_string();
+    for part in [
+        "low.toml",
+        "`plant.teacher.g_bias` = 1.2",
+        "controller.switching.g_low",
+    ] {
+        assert!(err.contains(part), "{err}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// Bad teacher-g configurations are refused at load naming file, key and value.
 #[test]
 fn bad_teacher_g_configurations_are_refused_naming_file_key_and_value() {

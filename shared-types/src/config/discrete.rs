@@ -52,7 +52,7 @@ pub struct TeacherNetConfig {
     /// w_i ~ U(±`g_weight_half_width`) from the stream `g_weight_seed`, instead of
     /// `plant.g_bias` + `plant.g_amplitude` sin x1 (those must then be left at their defaults).
     /// Since 0 < σ < 1, g(x) > g_bias − hidden · g_weight_half_width, which must be > 0, and
-    /// above the controller's `switching.g_low` under a Table 8.3.x controller. Absent: the
+    /// above the controller's `switching.g_low` under a Table 8.3.x or 8.4.x controller. Absent: the
     /// usual g.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub g_bias: Option<f64>,
@@ -265,7 +265,7 @@ impl DiscreteBrunovskyConfig {
         Ok(())
     }
 
-    /// A teacher g under a Table 8.3.x controller must stay above the controller's known lower
+    /// A teacher g under a Table 8.3.x/8.4.x controller must stay above the controller's known lower
     /// bound `g_low` (the design assumption g ≥ g_low of Theorem 8.3.2).
     pub(crate) fn validate_teacher_g_low(
         &self,

@@ -217,6 +217,11 @@ impl Scenario {
                     p.validate_teacher_g_low(&v, c.switching.g_low)?;
                     Some((c.hidden, c.v0_half_width, c.seed))
                 }
+                ControllerConfig::DiscreteFbMultilayerPe(c)
+                | ControllerConfig::DiscreteFbMultilayer(c) => {
+                    p.validate_teacher_g_low(&v, c.switching.g_low)?;
+                    None
+                }
                 _ => None,
             };
             if let Some(basis) = basis {
