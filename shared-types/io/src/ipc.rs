@@ -660,10 +660,6 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         let _sweeper = crate::stale::AbandonedSweeper::start();
         let mut attempt = 1;
         loop {
-            crate::stale::remove_abandoned_dynamic_configs(
-                node.config(),
-                crate::stale::ABANDONED_AFTER,
-            );
             let repaired = crate::stale::repair(node, &services);
             if !repaired.is_empty() {
                 tracing::info!(
@@ -830,18 +826,16 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         // one cleanup at a time, on a helper thread: iceoryx2's cleanup can wait without a
         // bound (see `create_node`), and this thread must keep its timeout
         let cleaning = Arc::new(AtomicBool::new(false));
-        let mut last_sweep: Option<Instant> = None;
+        let mut last_try: Option<Instant> = None;
+        let mut sweeper = None;
         loop {
             if self.peer_dead() {
                 // Ports of a crashed earlier run are no peer: remove them (before the run, so
                 // the file removals cost nothing that matters) and keep waiting.
-                if last_sweep.is_none_or(|t| t.elapsed() >= PEER_CLEANUP_INTERVAL) {
-                    last_sweep = Some(Instant::now());
-                    // frees a cleanup stuck on what a killed creator left
-                    crate::stale::remove_abandoned_dynamic_configs(
-                        Config::global_config(),
-                        crate::stale::ABANDONED_AFTER,
-                    );
+                // frees a cleanup stuck on what a killed creator left
+                sweeper.get_or_insert_with(crate::stale::AbandonedSweeper::start);
+                if last_try.is_none_or(|t| t.elapsed() >= PEER_CLEANUP_INTERVAL) {
+                    last_try = Some(Instant::now());
                     if !cleaning.swap(true, Ordering::AcqRel) {
                         // cleared when the cleanup ends or is dropped unrun (no thread, no node)
                         let done = ClearOnDrop(Arc::clone(&cleaning));
