@@ -298,11 +298,9 @@ mod tests {
         assert_eq!(m.next(3.0, &x, u)[0], 0.2);
     }
 
-    /// The teacher's f is Wᵀφ with φ the controllers' basis of the same seed and width, bit
-    /// for bit (ε_N = 0), and W is U(±a) from its own stream, bias weight first.
-    #[test]
-    fn teacher_net_is_exactly_realizable_by_the_controllers_basis() {
-        let t = TeacherNetConfig {
+    /// The tests' teacher net: 10 hidden units, basis seed 1, W ~ U(±0.5) from seed 7, no g.
+    fn teacher() -> TeacherNetConfig {
+        TeacherNetConfig {
             hidden: 10,
             v0_half_width: 5.0,
             basis_seed: 1,
@@ -311,7 +309,14 @@ mod tests {
             g_bias: None,
             g_weight_seed: None,
             g_weight_half_width: None,
-        };
+        }
+    }
+
+    /// The teacher's f is Wᵀφ with φ the controllers' basis of the same seed and width, bit
+    /// for bit (ε_N = 0), and W is U(±a) from its own stream, bias weight first.
+    #[test]
+    fn teacher_net_is_exactly_realizable_by_the_controllers_basis() {
+        let t = teacher();
         let c = DiscreteBrunovskyConfig {
             nonlinearity: DiscreteNonlinearity::TeacherNet,
             teacher: Some(t),
@@ -359,14 +364,10 @@ mod tests {
     #[test]
     fn teacher_g_is_w_g_on_the_same_basis() {
         let t = TeacherNetConfig {
-            hidden: 10,
-            v0_half_width: 5.0,
-            basis_seed: 1,
-            weight_seed: 7,
-            weight_half_width: 0.5,
             g_bias: Some(1.5),
             g_weight_seed: Some(3),
             g_weight_half_width: Some(0.02),
+            ..teacher()
         };
         let c = DiscreteBrunovskyConfig {
             nonlinearity: DiscreteNonlinearity::TeacherNet,

@@ -684,7 +684,9 @@ mod tests {
         DiscreteBrunovskyConfig, DiscreteDisturbanceConfig, DiscreteNonlinearity, TeacherNetConfig,
     };
 
-    fn teacher_model() -> DiscreteBrunovsky {
+    /// The teacher plant of the tests; `g`: the teacher g's (g_bias, g_weight_seed,
+    /// g_weight_half_width), None for g = 1.
+    fn teacher_plant(g: Option<(f64, u64, f64)>) -> DiscreteBrunovsky {
         DiscreteBrunovsky::from_config(&DiscreteBrunovskyConfig {
             nonlinearity: DiscreteNonlinearity::TeacherNet,
             g_bias: 1.0,
@@ -700,11 +702,15 @@ mod tests {
                 basis_seed: 1,
                 weight_seed: 7,
                 weight_half_width: 0.5,
-                g_bias: None,
-                g_weight_seed: None,
-                g_weight_half_width: None,
+                g_bias: g.map(|g| g.0),
+                g_weight_seed: g.map(|g| g.1),
+                g_weight_half_width: g.map(|g| g.2),
             }),
         })
+    }
+
+    fn teacher_model() -> DiscreteBrunovsky {
+        teacher_plant(None)
     }
 
     /// Two samples of a one-layer law by hand: Ŵ(1) from the law's own `delta_update`, r(1)
@@ -797,28 +803,7 @@ mod tests {
 
     /// The teacher plant with a teacher g: W_g = [1.5, U(±0.02)] on the same basis.
     fn teacher_model_g() -> DiscreteBrunovsky {
-        let mut c = DiscreteBrunovskyConfig {
-            nonlinearity: DiscreteNonlinearity::TeacherNet,
-            g_bias: 1.0,
-            g_amplitude: 0.0,
-            disturbance: DiscreteDisturbanceConfig {
-                amplitude: 0.05,
-                period: 13.0,
-            },
-            x0: [0.0; 2],
-            teacher: None,
-        };
-        c.teacher = Some(TeacherNetConfig {
-            hidden: 10,
-            v0_half_width: 5.0,
-            basis_seed: 1,
-            weight_seed: 7,
-            weight_half_width: 0.5,
-            g_bias: Some(1.5),
-            g_weight_seed: Some(3),
-            g_weight_half_width: Some(0.02),
-        });
-        DiscreteBrunovsky::from_config(&c)
+        teacher_plant(Some((1.5, 3, 0.02)))
     }
 
     /// How the hand-made chapter 8 step runs and what its views claim.
