@@ -3,7 +3,7 @@
 //! `launch` use this one type, so a transport run reports the same keys as `simulate`.
 
 use crate::recorder::Summary;
-use shared_types::config::{ForceOutput, PlantConfig};
+use shared_types::config::{ControllerConfig, ForceOutput, PlantConfig};
 use shared_types::reference::Reference;
 use shared_types::sample::SampleView;
 use shared_types::Scenario;
@@ -29,10 +29,13 @@ impl FamilyFigures {
             _ => None,
         };
         Self {
-            currents: (scenario.plant.kind() == "rled_arm")
+            currents: matches!(scenario.plant, PlantConfig::RledArm(_))
                 .then(crate::rled_arm::CurrentFigures::default),
-            tip: (scenario.controller.kind() == "singular_perturbation_nn")
-                .then(crate::flexible_link::TipFigures::default),
+            tip: matches!(
+                scenario.controller,
+                ControllerConfig::SingularPerturbationNn(_)
+            )
+            .then(crate::flexible_link::TipFigures::default),
             force_output,
             reference: Reference::from_config(&scenario.reference),
             late_from: 0.5 * scenario.run.steps() as f64 * scenario.run.period,
