@@ -7,7 +7,10 @@
 //! The interleaved ratios are printed against two bare steps: the bare step takes q_d from the
 //! sin/cos the bench computes for q anyway (no reference evaluation at all), the bare step +
 //! reference evaluates the scenario's reference at t_k as the FMU and the in-process runner do
-//! on every step (two more `sin_cos`): the latter is the same work as the C-ABI period.
+//! on every step (two more `sin_cos`): the latter is the same work as the C-ABI period. Two more
+//! periods separate the adapter from the reference: the C ABI and the trait with the bare
+//! step's whole sample as inputs (`use_external_reference`: the same work as the bare step),
+//! and the scenario's reference alone.
 //!
 //! The library is `$FMI_WRAPPER_LIB`, else the `libfmi_wrapper.so` built with this bench
 //! (`target/release/deps/`; `target/release/` holds the copy `cargo build` makes, which
@@ -49,6 +52,8 @@ type SetReals = unsafe extern "C" fn(
     usize,
     *const fmi2Real,
 ) -> fmi2Status;
+type SetBools =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const i32) -> fmi2Status;
 type DoStep = unsafe extern "C" fn(fmi2Component, f64, f64, i32) -> fmi2Status;
 type Free = unsafe extern "C" fn(fmi2Component);
 
@@ -75,6 +80,7 @@ struct Fmi2 {
     exit: Symbol<'static, Mode>,
     get_real: Symbol<'static, Reals>,
     set_real: Symbol<'static, SetReals>,
+    set_boolean: Symbol<'static, SetBools>,
     do_step: Symbol<'static, DoStep>,
     free: Symbol<'static, Free>,
 }
@@ -95,6 +101,7 @@ impl Fmi2 {
                 exit: lib.get(b"fmi2ExitInitializationMode").unwrap(),
                 get_real: lib.get(b"fmi2GetReal").unwrap(),
                 set_real: lib.get(b"fmi2SetReal").unwrap(),
+                set_boolean: lib.get(b"fmi2SetBoolean").unwrap(),
                 do_step: lib.get(b"fmi2DoStep").unwrap(),
                 free: lib.get(b"fmi2FreeInstance").unwrap(),
             }
@@ -102,6 +109,11 @@ impl Fmi2 {
     }
 
     fn start(&self, name: &str, token: &str) -> fmi2Component {
+        self.start_with(name, token, &[])
+    }
+
+    /// [`Fmi2::start`] with Boolean parameters set (VR, value) before initialization.
+    fn start_with(&self, name: &str, token: &str, bools: &[(u32, bool)]) -> fmi2Component {
         let cb = fmi2CallbackFunctions {
             logger: None,
             allocateMemory: None,
@@ -121,6 +133,9 @@ impl Fmi2 {
                 0,
             );
             assert!(!c.is_null());
+            for &(vr, v) in bools {
+                assert_eq!((self.set_boolean)(c, &vr, 1, &i32::from(v)), 0);
+            }
             assert_eq!((self.setup)(c, 0, 0.0, 0.0, 0, 0.0), 0);
             assert_eq!((self.enter)(c), 0);
             assert_eq!((self.exit)(c), 0);
@@ -172,9 +187,27 @@ fn bare_step(reference: bool) -> impl FnMut() {
     }
 }
 
+/// The bare step's sample at t: q, dq, qd, dqd, ddqd (q_d from the same sin/cos as q); the
+/// first `N` values (4: q, dq; 10: the whole sample).
+#[inline(always)]
+fn sample<const N: usize>(t: f64) -> [f64; N] {
+    let (s, c) = (t.sin(), t.cos());
+    let full = [0.9 * s, 0.9 * c, 0.9 * c, -0.9 * s, s, c, c, -s, -s, -c];
+    std::array::from_fn(|i| full[i])
+}
+
+/// The inputs set per period: q, dq (`N` = 4) or, with `use_external_reference`, the whole
+/// sample (`N` = 10), as (var, elem).
+fn inputs<const N: usize>() -> [(usize, usize); N] {
+    use nn_controller::var as cv;
+    std::array::from_fn(|i| ([cv::Q, cv::DQ, cv::QD, cv::DQD, cv::DDQD][i / 2], i % 2))
+}
+
 /// The same period through the model's Rust trait (no C ABI): separates the model's own work
-/// (reference evaluation, lazy torque) from the adapter's.
-fn trait_step() -> impl FnMut() {
+/// (reference evaluation, lazy torque) from the adapter's. `N` = 4: q, dq set, the FMU's own
+/// reference; `N` = 10: the bare step's whole sample as inputs (`use_external_reference`), the
+/// model's bookkeeping over the bare step without reference or C ABI.
+fn trait_step<const N: usize>() -> impl FnMut() {
     use fmi_wrapper::{InstanceContext, Log};
     use nn_controller::var as cv;
     let ctx = InstanceContext {
@@ -184,6 +217,7 @@ fn trait_step() -> impl FnMut() {
     };
     let log = Log::discard();
     let mut m = NnController::new(&ctx).expect("model");
+    m.set_bool(cv::USE_EXTERNAL_REFERENCE, 0, N > 4).unwrap();
     m.enter_initialization(0.0, None, &log).unwrap();
     m.exit_initialization(&log).unwrap();
     let h = 0.001;
@@ -191,12 +225,8 @@ fn trait_step() -> impl FnMut() {
     move || {
         let log = Log::discard();
         let t = k as f64 * h;
-        let x = [t.sin() * 0.9, t.cos() * 0.9, t.cos() * 0.9, -t.sin() * 0.9];
-        for (i, (var, e)) in [(cv::Q, 0), (cv::Q, 1), (cv::DQ, 0), (cv::DQ, 1)]
-            .into_iter()
-            .enumerate()
-        {
-            m.set_f64(var, e, x[i]).unwrap();
+        for ((var, e), v) in inputs::<N>().into_iter().zip(sample::<N>(t)) {
+            m.set_f64(var, e, v).unwrap();
         }
         let tau = [
             m.get_f64(cv::TAU, 0).unwrap(),
@@ -208,26 +238,46 @@ fn trait_step() -> impl FnMut() {
     }
 }
 
-/// One controller period through the C ABI: set q, dq + get tau + doStep.
-fn c_abi_step(f: &'static Fmi2) -> impl FnMut() {
+/// The scenario's reference at t_k alone (`Reference::joint2`: two `sin_cos`), the work the FMU
+/// does on each step beyond the bare step.
+fn reference_only() -> impl FnMut() {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!(
+        "../scenarios/{}.toml",
+        nn_controller::DEFAULT_SCENARIO
+    ));
+    let s = shared_types::Scenario::load(p).expect("scenario loads");
+    let r = shared_types::reference::Reference::from_config(&s.reference);
+    let mut k = 0u64;
+    move || {
+        let t = k as f64 * 1e-3;
+        k += 1;
+        black_box(r.joint2(black_box(t)));
+    }
+}
+
+/// One controller period through the C ABI: set q, dq (`N` = 4) + get tau + doStep. With
+/// `N` = 10, the bare step's whole sample as inputs (`use_external_reference = true`): set q,
+/// dq, qd, dqd, ddqd + get tau + doStep, the same work as the bare step (which takes the same
+/// sample, q_d from the bench's sin/cos, no reference evaluation): the adapter's cost alone.
+fn c_abi_step<const N: usize>(f: &'static Fmi2) -> impl FnMut() {
     let cl = Layout::new(NnController::variables());
     use nn_controller::var as cv;
-    let c_in: [u32; 4] = [
-        cl.fmi2_vr(cv::Q, 0),
-        cl.fmi2_vr(cv::Q, 1),
-        cl.fmi2_vr(cv::DQ, 0),
-        cl.fmi2_vr(cv::DQ, 1),
-    ];
+    let c_in: [u32; N] = inputs::<N>().map(|(var, e)| cl.fmi2_vr(var, e));
     let c_tau: [u32; 2] = [cl.fmi2_vr(cv::TAU, 0), cl.fmi2_vr(cv::TAU, 1)];
+    let external = cl.fmi2_vr(cv::USE_EXTERNAL_REFERENCE, 0);
     let h = 0.001;
-    let ctrl = f.start("bench-controller", NnController::INSTANTIATION_TOKEN);
+    let ctrl = f.start_with(
+        &format!("bench-controller-{N}"),
+        NnController::INSTANTIATION_TOKEN,
+        &[(external, N > 4)],
+    );
     let mut k: u64 = 0;
     // the instance lives as long as the process (the library is never unloaded either)
     move || unsafe {
         let t = k as f64 * h;
-        let x = [t.sin() * 0.9, t.cos() * 0.9, t.cos() * 0.9, -t.sin() * 0.9];
+        let x = sample::<N>(t);
         let mut tau = [0.0; 2];
-        (f.set_real)(ctrl, c_in.as_ptr(), 4, x.as_ptr());
+        (f.set_real)(ctrl, c_in.as_ptr(), N, x.as_ptr());
         (f.get_real)(ctrl, c_tau.as_ptr(), 2, tau.as_mut_ptr());
         black_box(tau);
         let s = (f.do_step)(ctrl, t, h, 1);
@@ -241,11 +291,14 @@ fn c_abi_step(f: &'static Fmi2) -> impl FnMut() {
 /// not.
 fn interleaved_ratios(f: &'static Fmi2) {
     type Step = Box<dyn FnMut()>;
-    let mut steps: [(&str, Step); 4] = [
+    let mut steps: [(&str, Step); 7] = [
         ("bare step", Box::new(bare_step(false))),
         ("bare step + reference", Box::new(bare_step(true))),
-        ("FmuModel trait", Box::new(trait_step())),
-        ("C ABI", Box::new(c_abi_step(f))),
+        ("FmuModel trait", Box::new(trait_step::<4>())),
+        ("C ABI", Box::new(c_abi_step::<4>(f))),
+        ("C ABI, sample as inputs", Box::new(c_abi_step::<10>(f))),
+        ("trait, sample as inputs", Box::new(trait_step::<10>())),
+        ("reference alone", Box::new(reference_only())),
     ];
     let (rounds, n) = (101, 2000);
     let mut times = vec![Vec::with_capacity(rounds); steps.len()];
@@ -267,9 +320,15 @@ fn interleaved_ratios(f: &'static Fmi2) {
     let best = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
     // against the bare step (its q_d is the bench's own sin/cos of q, no reference evaluation),
     // then against the bare step + the scenario's reference at t_k: the same work as the FMU's
-    // step (and the in-process runner's, which evaluates the reference on every step too)
-    for base in [0, 1] {
-        for (i, (name, _)) in steps.iter().enumerate().skip(base + 1) {
+    // step (and the in-process runner's, which evaluates the reference on every step too): only
+    // the two periods that evaluate the scenario's reference (trait, C ABI)
+    for (base, compared) in [(0, 1..steps.len()), (1, 2..4)] {
+        for (i, (name, _)) in steps
+            .iter()
+            .enumerate()
+            .take(compared.end)
+            .skip(compared.start)
+        {
             let ratios: Vec<f64> = times[i]
                 .iter()
                 .zip(&times[base])
@@ -291,12 +350,7 @@ fn interleaved_ratios(f: &'static Fmi2) {
 fn per_call_costs(f: &'static Fmi2) {
     use nn_controller::var as cv;
     let cl = Layout::new(NnController::variables());
-    let c_in: [u32; 4] = [
-        cl.fmi2_vr(cv::Q, 0),
-        cl.fmi2_vr(cv::Q, 1),
-        cl.fmi2_vr(cv::DQ, 0),
-        cl.fmi2_vr(cv::DQ, 1),
-    ];
+    let c_in: [u32; 4] = inputs::<4>().map(|(var, e)| cl.fmi2_vr(var, e));
     let c_tau: [u32; 2] = [cl.fmi2_vr(cv::TAU, 0), cl.fmi2_vr(cv::TAU, 1)];
     let ctrl = f.start("per-call", NnController::INSTANTIATION_TOKEN);
     let x = [0.1, 0.2, 0.3, 0.4];
@@ -343,13 +397,18 @@ fn bench(c: &mut Criterion) {
     c.bench_function("bare controller step (torque + advance, L = 10)", |b| {
         b.iter(&mut step)
     });
-    let mut step = trait_step();
+    let mut step = trait_step::<4>();
     c.bench_function("NnController step via FmuModel trait (no C ABI)", |b| {
         b.iter(&mut step)
     });
-    let mut step = c_abi_step(f);
+    let mut step = c_abi_step::<4>(f);
     c.bench_function(
         "NnController FMU step via C ABI (set q,dq + get tau + doStep, L = 10)",
+        |b| b.iter(&mut step),
+    );
+    let mut step = c_abi_step::<10>(f);
+    c.bench_function(
+        "NnController FMU step via C ABI, sample as inputs (set q,dq,qd,dqd,ddqd + get tau + doStep)",
         |b| b.iter(&mut step),
     );
 
@@ -357,12 +416,7 @@ fn bench(c: &mut Criterion) {
     let pl = Layout::new(TwoLinkArmFmu::variables());
     use nn_controller::var as cv;
     use two_link_arm::var as pv;
-    let c_in: [u32; 4] = [
-        cl.fmi2_vr(cv::Q, 0),
-        cl.fmi2_vr(cv::Q, 1),
-        cl.fmi2_vr(cv::DQ, 0),
-        cl.fmi2_vr(cv::DQ, 1),
-    ];
+    let c_in: [u32; 4] = inputs::<4>().map(|(var, e)| cl.fmi2_vr(var, e));
     let c_tau: [u32; 2] = [cl.fmi2_vr(cv::TAU, 0), cl.fmi2_vr(cv::TAU, 1)];
     let p_out: [u32; 4] = [
         pl.fmi2_vr(pv::Q, 0),

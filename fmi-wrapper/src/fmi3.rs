@@ -460,6 +460,9 @@ pub mod imp {
                     // SAFETY: `values` has nValues writable elements (contract).
                     let out = unsafe { slice_mut_arg(values as *mut $raw, nValues, "values") };
                     let out = arg(core, f, out)?;
+                    if <$raw as Fmi3Direct>::fmi3_get_direct(core, vrs, out) {
+                        return Ok(());
+                    }
                     core.fmi3_get(f, vrs, |i, $g: $t| out[i] = $to_c)
                 })
             }
@@ -481,6 +484,9 @@ pub mod imp {
                     // SAFETY: `values` has nValues readable elements (contract).
                     let vals = unsafe { slice_arg(values as *const $raw, nValues, "values") };
                     let vals = arg(core, f, vals)?;
+                    if <$raw as Fmi3Direct>::fmi3_set_direct(core, vrs, vals) {
+                        return Ok(());
+                    }
                     core.fmi3_set(f, vrs, |_core, i| {
                         let $s = vals[i];
                         Ok($from_c)

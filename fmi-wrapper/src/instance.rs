@@ -199,12 +199,53 @@ value_type!(i32, i32, Int32, get_i32, set_i32);
 value_type!(bool, bool, Boolean, get_bool, set_bool);
 value_type!(String, &str, String, get_str, set_str);
 
+/// The FMI 3.0 per-step path of a C element type: Float64 values through the model's slices
+/// ([`Core::fmi3_set_f64_direct`], [`Core::fmi3_get_f64_direct`]); other types always take the
+/// per-value path. `false`: not taken (nothing decided).
+pub trait Fmi3Direct: Copy {
+    fn fmi3_set_direct(_core: &mut Core, _vrs: &[u32], _vals: &[Self]) -> bool {
+        false
+    }
+    fn fmi3_get_direct(_core: &mut Core, _vrs: &[u32], _out: &mut [Self]) -> bool {
+        false
+    }
+}
+impl Fmi3Direct for f64 {
+    #[inline]
+    fn fmi3_set_direct(core: &mut Core, vrs: &[u32], vals: &[f64]) -> bool {
+        core.fmi3_set_f64_direct(vrs, vals)
+    }
+    #[inline]
+    fn fmi3_get_direct(core: &mut Core, vrs: &[u32], out: &mut [f64]) -> bool {
+        core.fmi3_get_f64_direct(vrs, out)
+    }
+}
+impl Fmi3Direct for i32 {}
+impl Fmi3Direct for u8 {}
+
 /// What the per-call check of an FMI 2.0 Get/Set needs to know about one VR.
 #[derive(Debug, Clone, Copy)]
 struct Fmi2Access {
     kind: VarKind,
     /// [`Core::settable_in`] of its variable; none for time.
     settable_in: Mask,
+    /// Its position in the model's [`crate::FmuModel::f64_inputs`], or [`Fmi2Access::NO_INPUT`]
+    /// (not a Float64 input, or the model has no such slice).
+    input: u16,
+    /// Its position among the Float64 outputs ([`crate::FmuModel::f64_outputs`]), or
+    /// [`Fmi2Access::NO_INPUT`].
+    output: u16,
+}
+
+impl Fmi2Access {
+    const NO_INPUT: u16 = u16::MAX;
+}
+
+/// A position that fits the u16 of [`Fmi2Access`] (beyond it: the per-value path).
+fn access_position(p: Option<usize>) -> u16 {
+    p.and_then(|i| u16::try_from(i).ok())
+        .filter(|&i| i != Fmi2Access::NO_INPUT)
+        .unwrap_or(Fmi2Access::NO_INPUT)
 }
 
 pub const INSTANCE_MAGIC: u64 = 0x464d_4957_494e_5354; // "FMIWINST"
@@ -225,6 +266,10 @@ pub struct Core {
     /// Per FMI 2.0 VR (index = VR, 0 = time): its kind and the states in which it may be set,
     /// in two bytes: the whole per-VR check of a Get or Set is one lookup here.
     fmi2_access: Box<[Fmi2Access]>,
+    /// Per variable: where its elements start in the model's [`crate::FmuModel::f64_inputs`]
+    /// / [`crate::FmuModel::f64_outputs`] ([`Fmi2Access::NO_INPUT`]: not there), for FMI 3.0.
+    fmi3_inputs: Box<[u16]>,
+    fmi3_outputs: Box<[u16]>,
     pub ctx: InstanceContext,
     model: Box<dyn DynModel>,
     pub st: St,
@@ -305,12 +350,48 @@ impl Core {
                     .fold(0, |m, st| m | st.bit())
             })
             .collect::<Box<[Mask]>>();
+        let mut model = model;
+        // SetReal writes the inputs straight into the model's slice when it has one of the
+        // table's length (positions beyond u16 use set_f64, as a model without one does)
+        let inputs = layout.f64_input_count();
+        let direct = match model.f64_inputs().map(|s| s.len()) {
+            None => false,
+            Some(n) if n == inputs => true,
+            Some(n) => {
+                return refuse(format!(
+                    "model {}: f64_inputs has {n} values, its variable table declares {inputs} Float64 input scalars",
+                    entry.name
+                ))
+            }
+        };
+        // FMI 3.0: a variable's elements are consecutive in the slices, so its first element's
+        // position is the variable's
+        let per_var = |positions: &[u16]| -> Box<[u16]> {
+            (0..layout.vars.len())
+                .map(|var| positions[layout.fmi2_vr(var, 0) as usize])
+                .collect()
+        };
+        let inputs_at: Vec<u16> = layout
+            .fmi2_f64_positions(Causality::Input)
+            .into_iter()
+            .map(|p| access_position(p.filter(|_| direct)))
+            .collect();
+        let outputs_at: Vec<u16> = layout
+            .fmi2_f64_positions(Causality::Output)
+            .into_iter()
+            .map(access_position)
+            .collect();
+        let (fmi3_inputs, fmi3_outputs) = (per_var(&inputs_at), per_var(&outputs_at));
         let fmi2_access = layout
             .fmi2_slots()
             .iter()
-            .map(|s| Fmi2Access {
+            .zip(layout.fmi2_f64_positions(Causality::Input))
+            .zip(layout.fmi2_f64_positions(Causality::Output))
+            .map(|((s, input), output)| Fmi2Access {
                 kind: s.kind,
                 settable_in: settable_in.get(s.var as usize).copied().unwrap_or(0),
+                input: access_position(input.filter(|_| direct)),
+                output: access_position(output),
             })
             .collect();
         Some(Core {
@@ -322,6 +403,8 @@ impl Core {
             layout,
             settable_in,
             fmi2_access,
+            fmi3_inputs,
+            fmi3_outputs,
             ctx,
             model,
             st: St::Instantiated,
@@ -722,11 +805,24 @@ impl Core {
     /// [`Core::fmi2_get`] for Real, with one virtual model call for all VRs.
     #[inline]
     pub fn fmi2_get_f64(&mut self, fname: &str, vrs: &[u32], out: &mut [f64]) -> R {
-        if !vrs
-            .iter()
-            .all(|&vr| self.fmi2_gettable(vr, VarKind::Float64))
-        {
+        let (mut ok, mut direct) = (true, true);
+        for &vr in vrs {
+            match self.fmi2_access.get(vr as usize) {
+                Some(a) => {
+                    ok &= a.kind == VarKind::Float64;
+                    direct &= a.output != Fmi2Access::NO_INPUT;
+                }
+                None => ok = false,
+            }
+        }
+        if !ok {
             return Err(self.fmi2_refused(fname, vrs, VarKind::Float64));
+        }
+        if direct && self.fmi2_get_outputs(vrs, out) {
+            if out.iter().all(|v| v.is_finite()) {
+                return Ok(());
+            }
+            return Err(self.computed_non_finite(fname, vrs, out));
         }
         let r = self
             .model
@@ -736,6 +832,22 @@ impl Core {
             return Ok(());
         }
         Err(self.computed_non_finite(fname, vrs, out))
+    }
+
+    /// Outputs only: copied from the model's [`crate::FmuModel::f64_outputs`] if it has them
+    /// all (`false`: the per-value path reads them).
+    #[inline(always)]
+    fn fmi2_get_outputs(&mut self, vrs: &[u32], out: &mut [f64]) -> bool {
+        let Some(outputs) = self.model.f64_outputs() else {
+            return false;
+        };
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            match outputs.get(usize::from(self.fmi2_access[vr as usize].output)) {
+                Some(&v) => *o = v,
+                None => return false,
+            }
+        }
+        true
     }
 
     /// The first non-finite value a Get computed, logged.
@@ -759,12 +871,30 @@ impl Core {
     pub fn fmi2_set_f64(&mut self, fname: &str, vrs: &[u32], vals: &[f64]) -> R {
         // one pass over the VRs and values on the per-step path; the messages come from the
         // slow path, in the order of the checks of `fmi2_set`
-        let ok = vrs
-            .iter()
-            .zip(vals)
-            .all(|(&vr, v)| self.fmi2_settable(vr, VarKind::Float64) && v.is_finite());
+        let (mut ok, mut direct) = (true, true);
+        for (&vr, v) in vrs.iter().zip(vals) {
+            match self.fmi2_access.get(vr as usize) {
+                Some(a) => {
+                    ok &= a.kind == VarKind::Float64
+                        && a.settable_in & self.st.bit() != 0
+                        && v.is_finite();
+                    direct &= a.input != Fmi2Access::NO_INPUT;
+                }
+                None => ok = false,
+            }
+        }
         if !ok {
             return Err(self.fmi2_set_f64_refused(fname, vrs, vals));
+        }
+        if direct {
+            // the per-step case: inputs only, written into the model's input slice
+            if let Some(inputs) = self.model.f64_inputs() {
+                for (&vr, &v) in vrs.iter().zip(vals) {
+                    let at = self.fmi2_access[vr as usize].input;
+                    inputs[usize::from(at)] = v;
+                }
+                return Ok(());
+            }
         }
         let r = self.model.set_f64_vrs(self.layout.fmi2_slots(), vrs, vals);
         r.map_err(|e| self.model_fail(fname, e))
@@ -927,6 +1057,69 @@ impl Core {
             ));
         }
         Ok(())
+    }
+
+    /// FMI 3.0 SetFloat64 after [`Core::fmi3_count`], the per-step case: Float64 inputs only,
+    /// settable now, every value finite, written into the model's input slice. `false`: not
+    /// that case, nothing was written, and [`Core::fmi3_set`] decides (and reports).
+    #[inline]
+    pub fn fmi3_set_f64_direct(&mut self, vrs: &[u32], vals: &[f64]) -> bool {
+        for &vr in vrs {
+            match self.layout.fmi3_lookup(vr) {
+                Some(var)
+                    if self.fmi3_inputs[var] != Fmi2Access::NO_INPUT && self.settable(var) => {}
+                _ => return false,
+            }
+        }
+        if !vals.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        let Some(inputs) = self.model.f64_inputs() else {
+            return false;
+        };
+        let mut k = 0;
+        for &vr in vrs {
+            if let Some(var) = self.layout.fmi3_lookup(vr) {
+                let (at, n) = (
+                    usize::from(self.fmi3_inputs[var]),
+                    self.layout.vars[var].len,
+                );
+                inputs[at..at + n].copy_from_slice(&vals[k..k + n]);
+                k += n;
+            }
+        }
+        true
+    }
+
+    /// FMI 3.0 GetFloat64 after [`Core::fmi3_count`], the per-step case: outputs in the model's
+    /// output slice, all finite. `false`: not that case, and [`Core::fmi3_get`] reads (and
+    /// reports) value by value.
+    #[inline]
+    pub fn fmi3_get_f64_direct(&mut self, vrs: &[u32], out: &mut [f64]) -> bool {
+        for &vr in vrs {
+            match self.layout.fmi3_lookup(vr) {
+                Some(var) if self.fmi3_outputs[var] != Fmi2Access::NO_INPUT => {}
+                _ => return false,
+            }
+        }
+        let Some(outputs) = self.model.f64_outputs() else {
+            return false;
+        };
+        let mut k = 0;
+        for &vr in vrs {
+            if let Some(var) = self.layout.fmi3_lookup(vr) {
+                let (at, n) = (
+                    usize::from(self.fmi3_outputs[var]),
+                    self.layout.vars[var].len,
+                );
+                let Some(values) = outputs.get(at..at + n) else {
+                    return false;
+                };
+                out[k..k + n].copy_from_slice(values);
+                k += n;
+            }
+        }
+        out.iter().all(|v| v.is_finite())
     }
 
     /// FMI 3.0 Get* after [`Core::fmi3_count`]: arrays are serialized element by element.

@@ -312,6 +312,25 @@ pub trait FmuModel: Send + 'static {
         Ok(())
     }
 
+    /// The Float64 inputs as one slice, for the per-step Set path (FMI 2.0 SetReal): every
+    /// `Causality::Input` Float64 variable of the table, in table order, each one's elements
+    /// consecutive ([`crate::registry::Layout::f64_input_count`] values; an instance whose slice
+    /// has another length is refused at instantiation). Writing a value there must be exactly
+    /// [`FmuModel::set_f64`] of that input: handing the slice out is where the model drops what
+    /// it derived from its inputs. Default `None`: every value goes through `set_f64`.
+    fn f64_inputs(&mut self) -> Option<&mut [f64]> {
+        None
+    }
+
+    /// The first Float64 outputs as one slice, for the per-step Get path (FMI 2.0 GetReal): a
+    /// prefix of the `Causality::Output` Float64 variables of the table, in table order, each
+    /// one's elements consecutive, brought up to date for the current inputs and time. Each
+    /// value must be exactly what [`FmuModel::get_f64`] of that output returns now; an output
+    /// beyond the slice is read with `get_f64`. Default `None`: every value comes from `get_f64`.
+    fn f64_outputs(&mut self) -> Option<&[f64]> {
+        None
+    }
+
     /// Serialize the complete model state (the wrapper adds header+checksum).
     fn save_state(&self) -> Result<Vec<u8>, ModelError>;
     /// Restore a state produced by `save_state` (atomically, see above).

@@ -40,6 +40,10 @@ pub trait DynModel: Send {
         time: f64,
         out: &mut [f64],
     ) -> Result<(), ModelError>;
+    /// [`FmuModel::f64_inputs`].
+    fn f64_inputs(&mut self) -> Option<&mut [f64]>;
+    /// [`FmuModel::f64_outputs`].
+    fn f64_outputs(&mut self) -> Option<&[f64]>;
     /// FMI 2.0 SetReal in one virtual call; the VRs and their settability have been checked.
     fn set_f64_vrs(
         &mut self,
@@ -99,6 +103,14 @@ impl<M: FmuModel> DynModel for M {
     }
     fn table(&self) -> VariableTable {
         FmuModel::table(self)
+    }
+    #[inline]
+    fn f64_inputs(&mut self) -> Option<&mut [f64]> {
+        FmuModel::f64_inputs(self)
+    }
+    #[inline]
+    fn f64_outputs(&mut self) -> Option<&[f64]> {
+        FmuModel::f64_outputs(self)
     }
     #[inline]
     fn get_f64_vrs(
@@ -297,6 +309,11 @@ impl Fmi2Slot {
     }
 }
 
+/// A Float64 row of `causality` (of [`FmuModel::f64_inputs`] / [`FmuModel::f64_outputs`]).
+fn is_f64_of(v: &VariableDesc, causality: Causality) -> bool {
+    v.kind == VarKind::Float64 && v.causality == causality
+}
+
 impl Layout {
     /// The layout of a static table.
     pub fn new(vars: &'static [VariableDesc]) -> Layout {
@@ -338,6 +355,35 @@ impl Layout {
             vars: self.vars.clone(),
             strings: self.strings.clone(),
         }
+    }
+    /// The scalars of [`FmuModel::f64_inputs`]: the elements of the Float64 inputs.
+    pub fn f64_input_count(&self) -> usize {
+        self.vars
+            .iter()
+            .filter(|v| is_f64_of(v, Causality::Input))
+            .map(|v| v.len)
+            .sum()
+    }
+    /// Per FMI 2.0 VR (index = VR, 0 = time): its position among the elements of the Float64
+    /// variables of `causality` in table order ([`FmuModel::f64_inputs`] for inputs,
+    /// [`FmuModel::f64_outputs`] for outputs); `None` for any other VR.
+    pub fn fmi2_f64_positions(&self, causality: Causality) -> Vec<Option<usize>> {
+        let mut next = 0;
+        let mut first = Vec::with_capacity(self.vars.len());
+        for v in self.vars.iter() {
+            let of = is_f64_of(v, causality);
+            first.push(of.then_some(next));
+            if of {
+                next += v.len;
+            }
+        }
+        self.slots
+            .iter()
+            .map(|s| {
+                let (var, elem) = s.target()?;
+                first[var].map(|f| f + elem)
+            })
+            .collect()
     }
     pub fn fmi2_vr(&self, var: usize, elem: usize) -> u32 {
         (1 + self.offsets[var] + elem) as u32

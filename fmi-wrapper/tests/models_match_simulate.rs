@@ -27,6 +27,17 @@ fn hex(d: &[u8]) -> String {
     d.iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// FMI 2.0 callbacks without a logger (its C signature is variadic).
+fn no_callbacks() -> fmi_wrapper::fmi2::fmi2CallbackFunctions {
+    fmi_wrapper::fmi2::fmi2CallbackFunctions {
+        logger: None,
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: ptr::null_mut(),
+    }
+}
+
 /// One sample for the digest: t_k, q_k, q̇_k, τ_k as little-endian f64 (docs/semantics.md).
 fn hash_sample(h: &mut Sha256, t: f64, x: &[f64; 4], tau: &[f64; 2]) {
     h.update(t.to_le_bytes());
@@ -167,6 +178,62 @@ fn fmi3_c_abi_closed_loop_matches_simulate() {
     }
 }
 
+/// The FMI 2.0 per-step path (SetReal into the models' input slices, GetReal of τ from the
+/// controller's output slice) in closed loop: simulate's digest.
+#[test]
+fn fmi2_c_abi_closed_loop_matches_simulate() {
+    let s = scenario();
+    let cl = Layout::new(NnController::variables());
+    let pl = Layout::new(TwoLinkArmFmu::variables());
+    use nn_controller::var as cv;
+    use two_link_arm::var as pv;
+    let cb = no_callbacks();
+    unsafe {
+        let mk = |name: &std::ffi::CStr, token: &str| {
+            let token = std::ffi::CString::new(token).unwrap();
+            c_api::fmi2Instantiate(name.as_ptr(), 1, token.as_ptr(), ptr::null(), &cb, 0, 0)
+        };
+        let c = mk(c"controller", NnController::INSTANTIATION_TOKEN);
+        let p = mk(c"plant", TwoLinkArmFmu::INSTANTIATION_TOKEN);
+        assert!(!c.is_null() && !p.is_null());
+        for i in [c, p] {
+            assert_eq!(c_api::fmi2SetupExperiment(i, 0, 0.0, 0.0, 0, 0.0), 0);
+            assert_eq!(c_api::fmi2EnterInitializationMode(i), 0);
+            assert_eq!(c_api::fmi2ExitInitializationMode(i), 0);
+        }
+        let p_out: Vec<u32> = [(pv::Q, 0), (pv::Q, 1), (pv::DQ, 0), (pv::DQ, 1)]
+            .map(|(v, e)| pl.fmi2_vr(v, e))
+            .to_vec();
+        let c_in: Vec<u32> = [(cv::Q, 0), (cv::Q, 1), (cv::DQ, 0), (cv::DQ, 1)]
+            .map(|(v, e)| cl.fmi2_vr(v, e))
+            .to_vec();
+        let c_tau = [cl.fmi2_vr(cv::TAU, 0), cl.fmi2_vr(cv::TAU, 1)];
+        let p_tau = [pl.fmi2_vr(pv::TAU, 0), pl.fmi2_vr(pv::TAU, 1)];
+        let (h, n) = (s.run.period, s.steps());
+        let mut digest = Sha256::new();
+        for k in 0..=n {
+            let t = k as f64 * h;
+            let mut x = [0.0; 4];
+            assert_eq!(c_api::fmi2GetReal(p, p_out.as_ptr(), 4, x.as_mut_ptr()), 0);
+            assert_eq!(c_api::fmi2SetReal(c, c_in.as_ptr(), 4, x.as_ptr()), 0);
+            let mut tau = [0.0; 2];
+            assert_eq!(
+                c_api::fmi2GetReal(c, c_tau.as_ptr(), 2, tau.as_mut_ptr()),
+                0
+            );
+            hash_sample(&mut digest, t, &x, &tau);
+            if k < n {
+                assert_eq!(c_api::fmi2SetReal(p, p_tau.as_ptr(), 2, tau.as_ptr()), 0);
+                assert_eq!(c_api::fmi2DoStep(p, t, h, 1), 0);
+                assert_eq!(c_api::fmi2DoStep(c, t, h, 1), 0);
+            }
+        }
+        c_api::fmi2FreeInstance(c);
+        c_api::fmi2FreeInstance(p);
+        assert_eq!(hex(&digest.finalize()), simulate_digest(&s));
+    }
+}
+
 #[test]
 fn fmi2_c_abi_without_logger_and_version_strings() {
     unsafe {
@@ -188,13 +255,7 @@ fn fmi2_c_abi_without_logger_and_version_strings() {
                 .unwrap(),
             "3.0"
         );
-        let cb = fmi_wrapper::fmi2::fmi2CallbackFunctions {
-            logger: None,
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: ptr::null_mut(),
-        };
+        let cb = no_callbacks();
         let token = std::ffi::CString::new(NnController::INSTANTIATION_TOKEN).unwrap();
         let c = c_api::fmi2Instantiate(
             c"c".as_ptr(),

@@ -648,6 +648,13 @@ impl FmuModel for NnBrunovsky {
         Ok(())
     }
 
+    /// x, the one input (a new x invalidates u_k, as set_f64 does).
+    #[inline]
+    fn f64_inputs(&mut self) -> Option<&mut [f64]> {
+        self.is_current = false;
+        Some(&mut self.x)
+    }
+
     fn exit_initialization(&mut self, log: &Log) -> Result<(), ModelError> {
         let (file, text) = scenarios::read(self.scenario_name(), self.resource_dir.as_deref())?;
         let (lp, config) = build_loop(&file, &text, &self.overrides)?;

@@ -85,6 +85,10 @@ pub mod var {
 }
 
 const INPUTS: &[usize] = &[var::Q, var::DQ, var::QD, var::DQD, var::DDQD];
+/// The Float64 input scalars, two per input in table order ([`FmuModel::f64_inputs`]): input
+/// `var` (0..5) is `[2 var, 2 var + 1]`.
+const INPUT_SCALARS: usize = 2 * INPUTS.len();
+const _: () = assert!(var::Q == 0 && var::DDQD == INPUTS.len() - 1);
 
 /// The arm controller kinds NnController runs (the scenario model's list).
 pub fn controller_kinds() -> impl Iterator<Item = &'static str> {
@@ -393,7 +397,30 @@ impl DeclaredStarts {
 
 // ---- the model -----------------------------------------------------------------------------
 
-/// The arm inputs at the current communication point.
+impl ArmInputs {
+    fn from_scalars(x: &[f64; INPUT_SCALARS]) -> Self {
+        let two = |var: usize| [x[2 * var], x[2 * var + 1]];
+        ArmInputs {
+            q: two(var::Q),
+            dq: two(var::DQ),
+            qd: two(var::QD),
+            dqd: two(var::DQD),
+            ddqd: two(var::DDQD),
+        }
+    }
+    fn scalars(&self) -> [f64; INPUT_SCALARS] {
+        let mut x = [0.0; INPUT_SCALARS];
+        for (var, v) in [self.q, self.dq, self.qd, self.dqd, self.ddqd]
+            .into_iter()
+            .enumerate()
+        {
+            x[2 * var..2 * var + 2].copy_from_slice(&v);
+        }
+        x
+    }
+}
+
+/// The arm inputs at the current communication point, as the FMU state stores them.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 struct ArmInputs {
     q: [f64; 2],
@@ -468,15 +495,16 @@ struct RunningImage {
 /// The controller FMU. See the [module docs](self).
 #[derive(Debug, Clone)]
 pub struct NnController {
-    inputs: ArmInputs,
+    /// q, dq, qd, dqd, ddqd ([`INPUT_SCALARS`]; the slice SetReal writes).
+    inputs: [f64; INPUT_SCALARS],
     overrides: ParameterOverrides,
     /// The parameters' declared start values (this FMU's default scenario).
     starts: DeclaredStarts,
     resource_dir: Option<PathBuf>,
     running: Option<Running>,
     clock: SampleClock,
-    tau: [f64; 2],
-    r_norm: f64,
+    /// τ_k (two) and ‖r‖: the first Float64 outputs, the slice GetReal reads.
+    outputs: [f64; 3],
     /// τ_k and ‖r‖ have been computed from the current inputs at the current t_k.
     torque_is_current: bool,
     /// A communication step other than the scenario's period was reported (once per run).
@@ -493,14 +521,13 @@ impl NnController {
     /// A controller whose parameters start at `starts` (a dedicated FMU's scenario).
     pub fn with_starts(resource_dir: Option<PathBuf>, starts: DeclaredStarts) -> Self {
         NnController {
-            inputs: ArmInputs::default(),
+            inputs: [0.0; INPUT_SCALARS],
             overrides: ParameterOverrides::default(),
             starts,
             resource_dir,
             running: None,
             clock: SampleClock::new(0.0),
-            tau: [0.0; 2],
-            r_norm: 0.0,
+            outputs: [0.0; 3],
             torque_is_current: false,
             step_reported: false,
         }
@@ -564,22 +591,28 @@ impl NnController {
             return;
         };
         let i = &self.inputs;
+        let input = |var: usize| Vec2::new(i[2 * var], i[2 * var + 1]);
         let (qd, dqd, ddqd) = if self.overrides.use_external_reference {
-            (Vec2::from(i.qd), Vec2::from(i.dqd), Vec2::from(i.ddqd))
+            (input(var::QD), input(var::DQD), input(var::DDQD))
         } else {
             run.reference_at(self.clock.now())
         };
         let sample = ArmSample {
-            q: Vec2::from(i.q),
-            dq: Vec2::from(i.dq),
+            q: input(var::Q),
+            dq: input(var::DQ),
             qd,
             dqd,
             ddqd,
         };
         let tau = run.law.torque(&sample);
-        self.tau = [tau[0], tau[1]];
-        self.r_norm = run.law.r_norm();
+        self.outputs = [tau[0], tau[1], run.law.r_norm()];
         self.torque_is_current = true;
+    }
+
+    // off the per-step Get path (kept out of the inlined getter)
+    #[inline(never)]
+    fn tau(&self) -> [f64; 2] {
+        [self.outputs[0], self.outputs[1]]
     }
 
     fn named_state(&self, name: &str) -> f64 {
@@ -728,6 +761,7 @@ impl NnController {
 
     /// The effective value of Float64 parameter `i`: what the master set, else (after
     /// ExitInitializationMode) the value the controller uses, else the start value.
+    #[inline(never)]
     fn gain_value(&self, i: usize) -> f64 {
         if let Some(v) = self.overrides.gains[i] {
             return v;
@@ -767,12 +801,12 @@ impl NnController {
         let mut overrides = self.overrides.clone();
         overrides.scenario = Some(self.scenario_name().to_owned());
         Ok(Snapshot {
-            inputs: self.inputs,
+            inputs: ArmInputs::from_scalars(&self.inputs),
             overrides,
             running,
             clock: self.clock,
-            tau: self.tau,
-            r_norm: self.r_norm,
+            tau: self.tau(),
+            r_norm: self.outputs[2],
             torque_is_current: self.torque_is_current,
         })
     }
@@ -807,12 +841,11 @@ impl NnController {
             }
         };
         // assign only once everything decoded (atomic)
-        self.inputs = s.inputs;
+        self.inputs = s.inputs.scalars();
         self.overrides = s.overrides;
         self.running = running;
         self.clock = s.clock;
-        self.tau = s.tau;
-        self.r_norm = s.r_norm;
+        self.outputs = [s.tau[0], s.tau[1], s.r_norm];
         self.torque_is_current = s.torque_is_current;
         Ok(())
     }
@@ -858,13 +891,8 @@ impl FmuModel for NnController {
     // inlined into the per-step SetReal/GetReal loops (`DynModel::set_f64_vrs`)
     #[inline(always)]
     fn set_f64(&mut self, var: usize, elem: usize, v: f64) -> Result<(), ModelError> {
-        let i = &mut self.inputs;
         match var {
-            var::Q => i.q[elem] = v,
-            var::DQ => i.dq[elem] = v,
-            var::QD => i.qd[elem] = v,
-            var::DQD => i.dqd[elem] = v,
-            var::DDQD => i.ddqd[elem] = v,
+            var::Q..=var::DDQD if elem < 2 => self.inputs[2 * var + elem] = v,
             g if (var::FIRST_GAIN..var::HIDDEN).contains(&g) => {
                 // FMI: setting a parameter to its start value changes nothing
                 let i = g - var::FIRST_GAIN;
@@ -884,20 +912,15 @@ impl FmuModel for NnController {
     // inlined into the per-step SetReal/GetReal loops (`DynModel::set_f64_vrs`)
     #[inline(always)]
     fn get_f64(&mut self, var: usize, elem: usize) -> Result<f64, ModelError> {
-        let i = &self.inputs;
         Ok(match var {
-            var::Q => i.q[elem],
-            var::DQ => i.dq[elem],
-            var::QD => i.qd[elem],
-            var::DQD => i.dqd[elem],
-            var::DDQD => i.ddqd[elem],
+            var::Q..=var::DDQD if elem < 2 => self.inputs[2 * var + elem],
             var::TAU => {
                 self.ensure_torque();
-                self.tau[elem]
+                self.tau()[elem]
             }
             var::R_NORM => {
                 self.ensure_torque();
-                self.r_norm
+                self.outputs[2]
             }
             var::W_NORM => self.named_state("W_norm"),
             var::V_NORM => self.named_state("V_norm"),
@@ -1041,21 +1064,38 @@ impl FmuModel for NnController {
             }
         }
         self.ensure_torque();
-        if !(self.tau.iter().all(|v| v.is_finite()) && self.r_norm.is_finite()) {
+        if !self.outputs.iter().all(|v| v.is_finite()) {
             // Never let a non-finite sample into the learned weights.
             return Err(ModelError::NonFiniteStep {
                 t,
                 h,
-                what: format!("tau = {:?} (|r| = {})", self.tau, self.r_norm),
+                what: format!("tau = {:?} (|r| = {})", self.tau(), self.outputs[2]),
                 kept: "the weights are not advanced",
             });
         }
+        self.clock.advance(t, h);
         if let Some(run) = self.running.as_mut() {
+            if !self.overrides.use_external_reference {
+                run.reference_at(self.clock.now());
+            }
             run.law.advance(h);
         }
-        self.clock.advance(t, h);
         self.torque_is_current = false;
         Ok(())
+    }
+
+    #[inline]
+    fn f64_inputs(&mut self) -> Option<&mut [f64]> {
+        // a new input invalidates τ_k, as set_f64 does
+        self.torque_is_current = false;
+        Some(&mut self.inputs)
+    }
+
+    /// τ_k and ‖r‖ (W_norm and V_norm, the other outputs, through `get_f64`).
+    #[inline]
+    fn f64_outputs(&mut self) -> Option<&[f64]> {
+        self.ensure_torque();
+        Some(&self.outputs)
     }
 
     fn save_state(&self) -> Result<Vec<u8>, ModelError> {

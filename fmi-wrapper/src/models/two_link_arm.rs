@@ -237,6 +237,12 @@ impl FmuModel for TwoLinkArmFmu {
         }
     }
 
+    /// τ, the one input (held over the next step; nothing is derived from it before DoStep).
+    #[inline]
+    fn f64_inputs(&mut self) -> Option<&mut [f64]> {
+        Some(&mut self.tau)
+    }
+
     fn exit_initialization(&mut self, log: &Log) -> Result<(), ModelError> {
         self.setup.check()?;
         self.arm = Some(self.setup.build());

@@ -190,6 +190,12 @@ impl FmuModel for VanDerPolFmu {
         }
     }
 
+    /// u, the one input (held over the next step; nothing is derived from it before DoStep).
+    #[inline]
+    fn f64_inputs(&mut self) -> Option<&mut [f64]> {
+        Some(std::slice::from_mut(&mut self.u))
+    }
+
     fn exit_initialization(&mut self, log: &Log) -> Result<(), ModelError> {
         self.plant = Some(self.setup.build()?);
         log.info(&format!("VanDerPol: {:?}", self.setup));
