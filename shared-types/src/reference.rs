@@ -359,8 +359,13 @@ impl Reference {
     #[inline]
     pub fn joint2(&self, t: f64) -> (crate::Vec2, crate::Vec2, crate::Vec2) {
         use crate::Vec2;
-        let [p0, v0, a0] = self.derivatives::<3>(0, t);
-        let [p1, v1, a1] = self.derivatives::<3>(1, t);
+        let ([p0, v0, a0], [p1, v1, a1]) = match self {
+            // the per-step case, one match for both channels (the same numbers as below)
+            Reference::Sinusoid { channels, .. } => {
+                (channels[0].derivatives(t), channels[1].derivatives(t))
+            }
+            _ => (self.derivatives::<3>(0, t), self.derivatives::<3>(1, t)),
+        };
         (Vec2::new(p0, p1), Vec2::new(v0, v1), Vec2::new(a0, a1))
     }
 }
@@ -368,6 +373,44 @@ impl Reference {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `joint2`'s sinusoid case (both channels in one match) is the per-channel path, bit for
+    /// bit, and so is every other kind's.
+    #[test]
+    fn joint2_equals_the_per_channel_derivatives_bit_for_bit() {
+        let ch = |amplitude, omega, phase, offset| SineChannel {
+            amplitude,
+            omega,
+            phase,
+            offset,
+        };
+        let mut channels = [ch(1.0, 1.0, 0.0, 0.0); MAX_CHANNELS];
+        channels[1] = ch(0.7, 2.3, std::f64::consts::FRAC_PI_2, -0.1);
+        let refs = [
+            Reference::Sinusoid { channels, len: 2 },
+            Reference::SweepAndForce {
+                position: SweepThenHold {
+                    start: -1.5,
+                    amplitude: 0.9,
+                    omega: 1.26,
+                    switch_time: 2.5,
+                    hold: 0.26,
+                },
+                force: 10.0,
+            },
+        ];
+        for r in &refs {
+            for k in 0..3000 {
+                let t = k as f64 * 1.1e-3 + 1e3 * (k % 5) as f64;
+                let (p, v, a) = r.joint2(t);
+                for channel in 0..2 {
+                    let d = r.derivatives::<3>(channel, t);
+                    let got = [p[channel], v[channel], a[channel]];
+                    assert_eq!(got.map(f64::to_bits), d.map(f64::to_bits), "{r:?} t {t}");
+                }
+            }
+        }
+    }
 
     /// The one-`sin_cos` path is the per-order formula, bit for bit (digests depend on it).
     #[test]
