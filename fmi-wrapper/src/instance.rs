@@ -229,23 +229,58 @@ struct Fmi2Access {
     kind: VarKind,
     /// [`Core::settable_in`] of its variable; none for time.
     settable_in: Mask,
-    /// Its position in the model's [`crate::FmuModel::f64_inputs`], or [`Fmi2Access::NO_INPUT`]
-    /// (not a Float64 input, or the model has no such slice).
+    /// Its position in the model's [`crate::FmuModel::f64_inputs`], or [`ABSENT`] (not a
+    /// Float64 input, or the model has no such slice).
     input: u16,
     /// Its position among the Float64 outputs ([`crate::FmuModel::f64_outputs`]), or
-    /// [`Fmi2Access::NO_INPUT`].
+    /// [`ABSENT`].
     output: u16,
 }
 
 impl Fmi2Access {
-    const NO_INPUT: u16 = u16::MAX;
+    /// A Get of `kind` may read it (time, VR 0, is a Float64).
+    #[inline(always)]
+    fn gettable_as(&self, kind: VarKind) -> bool {
+        self.kind == kind
+    }
+    /// A Set of `kind` may write it in state `st` (never time).
+    #[inline(always)]
+    fn settable_as(&self, kind: VarKind, st: St) -> bool {
+        self.kind == kind && self.settable_in & st.bit() != 0
+    }
 }
 
-/// A position that fits the u16 of [`Fmi2Access`] (beyond it: the per-value path).
-fn access_position(p: Option<usize>) -> u16 {
-    p.and_then(|i| u16::try_from(i).ok())
-        .filter(|&i| i != Fmi2Access::NO_INPUT)
-        .unwrap_or(Fmi2Access::NO_INPUT)
+/// FMI 3.0: per VR, its variable and the range of the variable's elements in a value slice
+/// (`positions`: [`Core`]'s per-variable starts); `None` for time or a variable not there.
+fn fmi3_spans<'a>(
+    layout: &'a Layout,
+    positions: &'a [u16],
+    vrs: &'a [u32],
+) -> impl Iterator<Item = Option<(usize, std::ops::Range<usize>)>> + 'a {
+    vrs.iter().map(|&vr| {
+        let var = layout.fmi3_lookup(vr)?;
+        let at = positions[var];
+        (at != ABSENT).then(|| {
+            let at = usize::from(at);
+            (var, at..at + layout.vars[var].len)
+        })
+    })
+}
+
+/// A position in neither value slice of the model.
+const ABSENT: u16 = u16::MAX;
+
+/// Positions in a value slice as stored per VR / per variable: one that does not fit a u16 is
+/// [`ABSENT`] (the per-value path).
+fn slice_positions(positions: Vec<Option<usize>>) -> Vec<u16> {
+    positions
+        .into_iter()
+        .map(|p| {
+            p.and_then(|i| u16::try_from(i).ok())
+                .filter(|&i| i != ABSENT)
+                .unwrap_or(ABSENT)
+        })
+        .collect()
 }
 
 pub const INSTANCE_MAGIC: u64 = 0x464d_4957_494e_5354; // "FMIWINST"
@@ -267,7 +302,7 @@ pub struct Core {
     /// in two bytes: the whole per-VR check of a Get or Set is one lookup here.
     fmi2_access: Box<[Fmi2Access]>,
     /// Per variable: where its elements start in the model's [`crate::FmuModel::f64_inputs`]
-    /// / [`crate::FmuModel::f64_outputs`] ([`Fmi2Access::NO_INPUT`]: not there), for FMI 3.0.
+    /// / [`crate::FmuModel::f64_outputs`] ([`ABSENT`]: not there), for FMI 3.0.
     fmi3_inputs: Box<[u16]>,
     fmi3_outputs: Box<[u16]>,
     pub ctx: InstanceContext,
@@ -371,27 +406,21 @@ impl Core {
                 .map(|var| positions[layout.fmi2_vr(var, 0) as usize])
                 .collect()
         };
-        let inputs_at: Vec<u16> = layout
-            .fmi2_f64_positions(Causality::Input)
-            .into_iter()
-            .map(|p| access_position(p.filter(|_| direct)))
-            .collect();
-        let outputs_at: Vec<u16> = layout
-            .fmi2_f64_positions(Causality::Output)
-            .into_iter()
-            .map(access_position)
-            .collect();
+        let inputs_at = match direct {
+            true => slice_positions(layout.fmi2_f64_positions(Causality::Input)),
+            false => vec![ABSENT; layout.fmi2_slots().len()],
+        };
+        let outputs_at = slice_positions(layout.fmi2_f64_positions(Causality::Output));
         let (fmi3_inputs, fmi3_outputs) = (per_var(&inputs_at), per_var(&outputs_at));
         let fmi2_access = layout
             .fmi2_slots()
             .iter()
-            .zip(layout.fmi2_f64_positions(Causality::Input))
-            .zip(layout.fmi2_f64_positions(Causality::Output))
-            .map(|((s, input), output)| Fmi2Access {
+            .zip(inputs_at.iter().zip(&outputs_at))
+            .map(|(s, (&input, &output))| Fmi2Access {
                 kind: s.kind,
                 settable_in: settable_in.get(s.var as usize).copied().unwrap_or(0),
-                input: access_position(input.filter(|_| direct)),
-                output: access_position(output),
+                input,
+                output,
             })
             .collect();
         Some(Core {
@@ -687,7 +716,7 @@ impl Core {
     fn fmi2_gettable(&self, vr: u32, kind: VarKind) -> bool {
         self.fmi2_access
             .get(vr as usize)
-            .is_some_and(|a| a.kind == kind)
+            .is_some_and(|a| a.gettable_as(kind))
     }
 
     /// Is the FMI 2.0 VR a variable of `kind` that may be set now? (`false` for time.)
@@ -695,7 +724,7 @@ impl Core {
     fn fmi2_settable(&self, vr: u32, kind: VarKind) -> bool {
         self.fmi2_access
             .get(vr as usize)
-            .is_some_and(|a| a.kind == kind && a.settable_in & self.st.bit() != 0)
+            .is_some_and(|a| a.settable_as(kind, self.st))
     }
 
     #[cold]
@@ -809,8 +838,8 @@ impl Core {
         for &vr in vrs {
             match self.fmi2_access.get(vr as usize) {
                 Some(a) => {
-                    ok &= a.kind == VarKind::Float64;
-                    direct &= a.output != Fmi2Access::NO_INPUT;
+                    ok &= a.gettable_as(VarKind::Float64);
+                    direct &= a.output != ABSENT;
                 }
                 None => ok = false,
             }
@@ -875,10 +904,8 @@ impl Core {
         for (&vr, v) in vrs.iter().zip(vals) {
             match self.fmi2_access.get(vr as usize) {
                 Some(a) => {
-                    ok &= a.kind == VarKind::Float64
-                        && a.settable_in & self.st.bit() != 0
-                        && v.is_finite();
-                    direct &= a.input != Fmi2Access::NO_INPUT;
+                    ok &= a.settable_as(VarKind::Float64, self.st) && v.is_finite();
+                    direct &= a.input != ABSENT;
                 }
                 None => ok = false,
             }
@@ -1064,29 +1091,20 @@ impl Core {
     /// that case, nothing was written, and [`Core::fmi3_set`] decides (and reports).
     #[inline]
     pub fn fmi3_set_f64_direct(&mut self, vrs: &[u32], vals: &[f64]) -> bool {
-        for &vr in vrs {
-            match self.layout.fmi3_lookup(vr) {
-                Some(var)
-                    if self.fmi3_inputs[var] != Fmi2Access::NO_INPUT && self.settable(var) => {}
-                _ => return false,
-            }
-        }
-        if !vals.iter().all(|v| v.is_finite()) {
+        let spans = || fmi3_spans(&self.layout, &self.fmi3_inputs, vrs);
+        if !spans().all(|s| s.is_some_and(|(var, _)| self.settable(var)))
+            || !vals.iter().all(|v| v.is_finite())
+        {
             return false;
         }
         let Some(inputs) = self.model.f64_inputs() else {
             return false;
         };
         let mut k = 0;
-        for &vr in vrs {
-            if let Some(var) = self.layout.fmi3_lookup(vr) {
-                let (at, n) = (
-                    usize::from(self.fmi3_inputs[var]),
-                    self.layout.vars[var].len,
-                );
-                inputs[at..at + n].copy_from_slice(&vals[k..k + n]);
-                k += n;
-            }
+        for (_, at) in spans().flatten() {
+            let n = at.len();
+            inputs[at].copy_from_slice(&vals[k..k + n]);
+            k += n;
         }
         true
     }
@@ -1096,28 +1114,21 @@ impl Core {
     /// reports) value by value.
     #[inline]
     pub fn fmi3_get_f64_direct(&mut self, vrs: &[u32], out: &mut [f64]) -> bool {
-        for &vr in vrs {
-            match self.layout.fmi3_lookup(vr) {
-                Some(var) if self.fmi3_outputs[var] != Fmi2Access::NO_INPUT => {}
-                _ => return false,
-            }
+        let spans = || fmi3_spans(&self.layout, &self.fmi3_outputs, vrs);
+        if !spans().all(|s| s.is_some()) {
+            return false;
         }
         let Some(outputs) = self.model.f64_outputs() else {
             return false;
         };
         let mut k = 0;
-        for &vr in vrs {
-            if let Some(var) = self.layout.fmi3_lookup(vr) {
-                let (at, n) = (
-                    usize::from(self.fmi3_outputs[var]),
-                    self.layout.vars[var].len,
-                );
-                let Some(values) = outputs.get(at..at + n) else {
-                    return false;
-                };
-                out[k..k + n].copy_from_slice(values);
-                k += n;
-            }
+        for (_, at) in spans().flatten() {
+            let n = at.len();
+            let Some(values) = outputs.get(at) else {
+                return false;
+            };
+            out[k..k + n].copy_from_slice(values);
+            k += n;
         }
         out.iter().all(|v| v.is_finite())
     }
