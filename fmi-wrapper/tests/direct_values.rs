@@ -3,8 +3,9 @@
 //! GetReal give the same values whether they take the slices or the per-value path, and a slice
 //! that does not match the variable table refuses the instance.
 
+mod common;
+use common::{log3, no_callbacks};
 use fmi_wrapper::__fmi_exports as c_api;
-use fmi_wrapper::fmi2::fmi2CallbackFunctions;
 use fmi_wrapper::fmi3::imp as fmi3;
 use fmi_wrapper::models::{nn_controller, NnController};
 use fmi_wrapper::{
@@ -89,13 +90,7 @@ fn every_models_slices_hold_what_set_f64_and_get_f64_do() {
 fn setreal_and_getreal_through_the_slices_match_the_trait_value_by_value() {
     let cl = Layout::new(NnController::variables());
     use nn_controller::var as cv;
-    let cb = fmi2CallbackFunctions {
-        logger: None,
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: ptr::null_mut(),
-    };
+    let cb = no_callbacks();
     let token = std::ffi::CString::new(NnController::INSTANTIATION_TOKEN).unwrap();
     let kv = cl
         .vars
@@ -242,16 +237,6 @@ impl FmuModel for ShortInputs {
 }
 
 static MODELS: [ModelEntry; 1] = [ModelEntry::of::<ShortInputs>()];
-
-unsafe extern "C" fn log3(
-    env: *mut c_void,
-    _status: i32,
-    _cat: *const std::ffi::c_char,
-    msg: *const std::ffi::c_char,
-) {
-    let v = &mut *(env as *mut Vec<String>);
-    v.push(std::ffi::CStr::from_ptr(msg).to_string_lossy().into_owned());
-}
 
 #[test]
 fn an_input_slice_that_does_not_match_the_table_refuses_the_instance() {

@@ -1,6 +1,8 @@
 //! The FMU models reproduce `plant_service::simulate` bit for bit (its `trajectory_digest`),
 //! driven through their `FmuModel` trait and through the exported FMI 2.0 / 3.0 C ABI.
 
+mod common;
+use common::{log3, no_callbacks};
 use fmi_wrapper::__fmi_exports as c_api;
 use fmi_wrapper::models::{nn_controller, two_link_arm, NnController, TwoLinkArmFmu};
 use fmi_wrapper::{FmuModel, InstanceContext, Layout, Log};
@@ -25,17 +27,6 @@ fn simulate_digest(s: &Scenario) -> String {
 
 fn hex(d: &[u8]) -> String {
     d.iter().map(|b| format!("{b:02x}")).collect()
-}
-
-/// FMI 2.0 callbacks without a logger (its C signature is variadic).
-fn no_callbacks() -> fmi_wrapper::fmi2::fmi2CallbackFunctions {
-    fmi_wrapper::fmi2::fmi2CallbackFunctions {
-        logger: None,
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: ptr::null_mut(),
-    }
 }
 
 /// One sample for the digest: t_k, q_k, q̇_k, τ_k as little-endian f64 (docs/semantics.md).
@@ -94,16 +85,6 @@ fn models_through_the_trait_match_simulate() {
         }
     }
     assert_eq!(hex(&digest.finalize()), simulate_digest(&s));
-}
-
-unsafe extern "C" fn log3(
-    env: *mut c_void,
-    _status: i32,
-    _cat: *const std::ffi::c_char,
-    msg: *const std::ffi::c_char,
-) {
-    let v = &mut *(env as *mut Vec<String>);
-    v.push(std::ffi::CStr::from_ptr(msg).to_string_lossy().into_owned());
 }
 
 #[test]

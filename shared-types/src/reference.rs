@@ -374,6 +374,20 @@ impl Reference {
 mod tests {
     use super::*;
 
+    /// The Ex 5.1.1 kind of reference: a cosine sweep, then a hold, and a force set-point.
+    fn sweep_and_force() -> Reference {
+        Reference::SweepAndForce {
+            position: SweepThenHold {
+                start: -1.5,
+                amplitude: 0.9,
+                omega: 1.26,
+                switch_time: 2.5,
+                hold: 0.26,
+            },
+            force: 10.0,
+        }
+    }
+
     /// `joint2`'s sinusoid case (both channels in one match) is the per-channel path, bit for
     /// bit, and so is every other kind's.
     #[test]
@@ -386,19 +400,7 @@ mod tests {
         };
         let mut channels = [ch(1.0, 1.0, 0.0, 0.0); MAX_CHANNELS];
         channels[1] = ch(0.7, 2.3, std::f64::consts::FRAC_PI_2, -0.1);
-        let refs = [
-            Reference::Sinusoid { channels, len: 2 },
-            Reference::SweepAndForce {
-                position: SweepThenHold {
-                    start: -1.5,
-                    amplitude: 0.9,
-                    omega: 1.26,
-                    switch_time: 2.5,
-                    hold: 0.26,
-                },
-                force: 10.0,
-            },
-        ];
+        let refs = [Reference::Sinusoid { channels, len: 2 }, sweep_and_force()];
         for r in &refs {
             for k in 0..3000 {
                 let t = k as f64 * 1.1e-3 + 1e3 * (k % 5) as f64;
@@ -436,16 +438,7 @@ mod tests {
                 );
             }
         }
-        let sweep = Reference::SweepAndForce {
-            position: SweepThenHold {
-                start: -1.5,
-                amplitude: 0.9,
-                omega: 1.26,
-                switch_time: 2.5,
-                hold: 0.26,
-            },
-            force: 10.0,
-        };
+        let sweep = sweep_and_force();
         for k in 0..4000 {
             let t = k as f64 * 1.3e-3;
             for channel in 0..2 {

@@ -10,6 +10,7 @@
 //! counted as its own term.
 
 use plant_service::closed_loop::run_in_process;
+use plant_service::discrete_brunovsky::Nonlinearity;
 use plant_service::discrete_passivity::{
     run_monitored, GNetFigures, GStepBalance, Monitored, OneLayerPassivity, PassivityFigures,
     StepBalance,
@@ -31,6 +32,17 @@ fn with_steps(name: &str, steps: f64) -> Scenario {
     let mut s = load_scenario(name);
     s.run.duration = steps;
     s
+}
+
+/// ‖W‖ of one of the teacher plant's ideal weight sets (f-net or g-net) in scenario `name`.
+fn teacher_norm(name: &str, weights: fn(&Nonlinearity) -> Option<&[f64]>) -> f64 {
+    let s = load_scenario(name);
+    let shared_types::config::PlantConfig::DiscreteBrunovsky(p) = &s.plant else {
+        unreachable!("{name} is not a discrete Brunovsky scenario")
+    };
+    let m = plant_service::discrete_brunovsky::DiscreteBrunovsky::from_config(p);
+    let w = weights(&m.nonlinearity).expect("a teacher plant");
+    w.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 /// ΔL_r = 2(k_v r)ζ + ζ² − (1 − k_v²)r² and ΔL_W = −2r₊ψ + α‖φ‖²r₊² − g_W (module doc of
@@ -81,15 +93,7 @@ fn storage_identities_hold_to_round_off_at_every_sample() {
 /// (only the directions the reference excites learn).
 #[test]
 fn leakage_makes_the_weight_block_dissipative_and_its_absence_lossless() {
-    let w_norm = {
-        let s = load_scenario(LEAKY);
-        let shared_types::config::PlantConfig::DiscreteBrunovsky(p) = &s.plant else {
-            unreachable!()
-        };
-        let m = plant_service::discrete_brunovsky::DiscreteBrunovsky::from_config(p);
-        let w = m.nonlinearity.teacher_weights().unwrap();
-        w.iter().map(|x| x * x).sum::<f64>().sqrt()
-    };
+    let w_norm = teacher_norm(LEAKY, Nonlinearity::teacher_weights);
     let (mut outside, mut positive_outside) = (0u64, 0u64);
     let leaky = run(&load_scenario(LEAKY), |b| {
         if b.weight_error >= 1.5 * w_norm {
@@ -506,15 +510,7 @@ fn g_net_leakage_dissipates_far_from_the_ideal_weights() {
         c.switching.g_init = 6.0;
         s
     };
-    let w_g_norm = {
-        let s = load_scenario(CH8_G);
-        let shared_types::config::PlantConfig::DiscreteBrunovsky(p) = &s.plant else {
-            unreachable!()
-        };
-        let m = plant_service::discrete_brunovsky::DiscreteBrunovsky::from_config(p);
-        let w = m.nonlinearity.teacher_g_weights().unwrap();
-        w.iter().map(|x| x * x).sum::<f64>().sqrt()
-    };
+    let w_g_norm = teacher_norm(CH8_G, Nonlinearity::teacher_g_weights);
     let (mut outside, mut positive_outside) = (0u64, 0u64);
     let (leaky, leaky_seen) = run_g(&far(CH8_G), |g| {
         if g.weight_error >= 2.0 * w_g_norm {
