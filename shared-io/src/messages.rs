@@ -9,7 +9,7 @@
 use iceoryx2::prelude::*;
 
 /// Version of the message layout; part of every type name.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 /// Most plant state entries a message carries (arm: 4; Brunovsky plants up to 8).
 pub const MAX_STATE_DIM: usize = shared_types::sample::MAX_DIM;
 /// Most control inputs a message carries.
@@ -71,7 +71,7 @@ pub mod reason {
 
 /// Plant → controller: the state x_k at t_k.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
-#[type_name("nncontrol.StateMsg.v2")]
+#[type_name("nncontrol.StateMsg.v3")]
 #[repr(C)]
 pub struct StateMsg {
     /// Sequence number k.
@@ -124,7 +124,7 @@ impl Default for StateMsg {
 
 /// Controller → plant: u_k answering state k, with diagnostics.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
-#[type_name("nncontrol.CommandMsg.v2")]
+#[type_name("nncontrol.CommandMsg.v3")]
 #[repr(C)]
 pub struct CommandMsg {
     /// Sequence number of the state this answers.

@@ -2,7 +2,7 @@
 //! iceoryx2, published on `nncontrol/<run id>/state` and `…/command` between two zenoh peers
 //! (no router, multicast scouting off, explicit `--listen` / `--connect` endpoints).
 //!
-//! * **Schema**: every message carries its versioned type name (`nncontrol.StateMsg.v2`) as a
+//! * **Schema**: every message carries its versioned type name (`nncontrol.StateMsg.v3`) as a
 //!   zenoh attachment; the first one received is checked against ours (name and size), so a
 //!   peer built with another [`crate::messages::SCHEMA_VERSION`] is refused with
 //!   [`IpcError::SchemaMismatch`] naming both versions.

@@ -21,11 +21,11 @@ fn message_type_names_carry_the_schema_version() {
     // Fixed layout: no padding surprises between separately built binaries.
     assert_eq!(
         std::mem::size_of::<StateMsg>(),
-        8 * 4 + 4 * 4 + 8 * 8 + 8 + 8 + 4 * 2
+        8 * 4 + 4 * 4 + 8 * 24 + 8 + 8 + 4 * 2
     );
     assert_eq!(
         std::mem::size_of::<CommandMsg>(),
-        8 + 4 * 4 + 8 * 4 + 8 + 8 * 4 + 8 + 8
+        8 + 4 * 4 + 8 * 12 + 8 + 8 * 4 + 8 + 8
     );
 }
 

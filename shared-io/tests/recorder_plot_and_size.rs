@@ -150,9 +150,9 @@ fn the_plot_draws_extreme_and_degenerate_data() {
     let point = |t: f64, v: f64| {
         let mut p = PlotPoint {
             t,
-            y: [0.0; 8],
-            yd: [0.0; 8],
-            u: [0.0; 8],
+            y: [0.0; shared_types::sample::MAX_DIM],
+            yd: [0.0; shared_types::sample::MAX_DIM],
+            u: [0.0; shared_types::sample::MAX_DIM],
             r_norm: v,
             controller_state: [0.0; 4],
         };

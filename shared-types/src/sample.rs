@@ -1,10 +1,14 @@
 //! One closed-loop sample as every runner hands it on, and the fixed maxima that size every
 //! per-step buffer (and the iceoryx2 messages, which carry arrays of these lengths).
 
-/// Most plant states any plant of this project has.
-pub const MAX_DIM: usize = 8;
-/// Most control inputs any plant has.
-pub const MAX_INPUTS: usize = 4;
+/// Most joints of a serial arm (URDF plants, the n-joint laws). Twelve covers the 6- and 7-joint
+/// industrial arms and a 7-joint arm on a linear axis or with a 2-joint gripper/turret, while keeping the fixed-size messages and per-step buffers small (a state message
+/// is 264 bytes).
+pub const MAX_JOINTS: usize = 12;
+/// Most plant states any plant of this project has: [q, q̇] of [`MAX_JOINTS`] joints.
+pub const MAX_DIM: usize = 2 * MAX_JOINTS;
+/// Most control inputs any plant has: a torque per joint.
+pub const MAX_INPUTS: usize = MAX_JOINTS;
 /// Most named controller state values (weight norms, estimates) a controller reports.
 pub const MAX_STATE_VALUES: usize = 4;
 

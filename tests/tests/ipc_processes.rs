@@ -463,7 +463,7 @@ fn other_schema_version_is_refused_with_a_clear_error() {
     let err = String::from_utf8_lossy(&result.stderr);
     assert!(err.contains("schema version mismatch"), "{err}");
     assert!(
-        err.contains("nncontrol.StateMsg.v2") && err.contains("nncontrol.StateMsg.v0"),
+        err.contains("nncontrol.StateMsg.v3") && err.contains("nncontrol.StateMsg.v0"),
         "{err}"
     );
     std::fs::remove_dir_all(&out).ok();

@@ -417,7 +417,7 @@ fn a_peer_without_credentials_cannot_connect_or_publish_a_command() {
     while started.elapsed() < Duration::from_secs(2) {
         for s in &sessions {
             s.put(format!("nncontrol/{id}/command"), command.clone())
-                .attachment("nncontrol.CommandMsg.v2")
+                .attachment("nncontrol.CommandMsg.v3")
                 .wait()
                 .unwrap();
             assert_eq!(

@@ -22,9 +22,9 @@ pub mod urdf;
 use nalgebra::{SMatrix, SVector, Vector3};
 use spatial::{axis_rotation, Pose, Spatial, Spatial6, Transform};
 
-/// Most joints a chain may have: 12 covers the 6- and 7-joint industrial arms and a 7-joint arm
-/// on a linear axis or with a 2-joint gripper/turret, while the 12×12 matrices stay on the stack.
-pub const MAX_JOINTS: usize = 12;
+/// Most joints a chain may have (the messages and per-step buffers are sized by the same
+/// maximum); the 12×12 matrices stay on the stack.
+pub use crate::sample::MAX_JOINTS;
 
 /// Joint-space vector (only the first [`Chain::joints`] entries are used; the rest are zero).
 pub type JointVec = SVector<f64, MAX_JOINTS>;
