@@ -31,14 +31,21 @@ trap 'rm -rf "$work"' EXIT
 
 # The one build: libraries (with the FMU cdylib), binaries, unit and integration test
 # executables, and the criterion benches (compile-checked here, never run). Everything below
-# runs what this produced: no other cargo build/test/run (clippy only checks, the doc-tests
-# must find the libraries fresh, and maturin builds only the Python extension module).
-echo "== cargo build --release --workspace --all-targets"
-cargo build --release --workspace --all-targets --message-format=json-render-diagnostics >"$work/build.json"
+# runs what this produced: no other cargo build/test/run (the doc-tests must find the libraries
+# fresh, and maturin builds only the Python extension module). The build is also the lint:
+# clippy-driver stands in for rustc on the workspace's own crates (what `cargo clippy` does
+# under `cargo check`), so clippy's lints with -D warnings run while the code is compiled for
+# real instead of in a second pass that checks every dependency again (~1 min on 2 cores).
+# Both variables stay set for the doc-tests and maturin: they are part of cargo's fingerprint.
+clippy_driver=$(dirname "$(rustup which rustc 2>/dev/null || command -v rustc)")/clippy-driver
+[ -x "$clippy_driver" ] || clippy_driver=$(command -v clippy-driver || true)
+[ -x "$clippy_driver" ] || { echo "run-all: clippy-driver is missing (rustup component add clippy)" >&2; exit 1; }
+export RUSTC_WORKSPACE_WRAPPER="$clippy_driver"
+export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
+echo "== cargo build --release --workspace --all-targets (linted by clippy -D warnings)"
+cargo build --release --workspace --all-targets --message-format=json-render-diagnostics >"$work/build.json" ||
+  { echo "run-all: the build or clippy failed (the errors are above)" >&2; exit 1; }
 
-echo "== cargo clippy --release --workspace --all-targets -- -D warnings"
-cargo clippy --release --workspace --all-targets -- -D warnings ||
-  { echo "run-all: clippy found problems" >&2; exit 1; }
 # The README's first command builds the processes without the two-host transport (the
 # workspace build above has it, through the tests crate): lint that feature set too.
 echo "== cargo clippy --release -p shared-io -p controller-service -p plant-service --all-targets -- -D warnings"

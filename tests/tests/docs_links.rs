@@ -437,3 +437,77 @@ fn the_wire_contract_tables_are_the_message_layouts() {
         );
     }
 }
+
+/// The CLI reference is the binaries' own `-h`: every `## binary [subcommand]` section's first
+/// ```` ```text ```` block equals what `binary [subcommand] -h` prints (trailing spaces aside),
+/// and every binary and subcommand `-h` lists has its section.
+#[test]
+fn the_cli_reference_is_what_the_binaries_print() {
+    let text = std::fs::read_to_string(root().join("docs/reference/cli.md")).expect("cli.md");
+    let mut sections: Vec<(Vec<String>, String)> = Vec::new();
+    let mut lines = text.lines();
+    while let Some(line) = lines.next() {
+        let Some(title) = line.strip_prefix("## ") else {
+            continue;
+        };
+        if title == "Exit codes" {
+            continue;
+        }
+        let words: Vec<String> = title.split_whitespace().map(str::to_owned).collect();
+        let mut block = None;
+        for l in lines.by_ref() {
+            if l.starts_with("## ") {
+                panic!("cli.md: section {title:?} has no ```text block");
+            }
+            if l == "```text" {
+                let body: Vec<&str> = lines.by_ref().take_while(|l| *l != "```").collect();
+                block = Some(body.join("\n"));
+                break;
+            }
+        }
+        sections.push((words, block.expect("a ```text block")));
+    }
+    let norm = |s: &str| {
+        s.lines()
+            .map(str::trim_end)
+            .collect::<Vec<_>>()
+            .join("\n")
+            .trim()
+            .to_owned()
+    };
+    let documented: BTreeSet<Vec<String>> = sections.iter().map(|(w, _)| w.clone()).collect();
+    let mut failures = Vec::new();
+    for (words, block) in &sections {
+        let out = std::process::Command::new(tests::binary(&words[0]))
+            .args(&words[1..])
+            .arg("-h")
+            .output()
+            .expect("run the binary");
+        let printed = String::from_utf8_lossy(&out.stdout);
+        if norm(&printed) != norm(block) {
+            failures.push(format!(
+                "`{} -h` differs from docs/reference/cli.md; it prints:\n{printed}",
+                words.join(" ")
+            ));
+        }
+        // Every subcommand the binary lists is documented.
+        if words.len() == 1 {
+            let commands = printed
+                .split("Commands:\n")
+                .nth(1)
+                .map(|rest| rest.split("\n\n").next().unwrap_or(""));
+            for line in commands.unwrap_or("").lines() {
+                let Some(sub) = line.split_whitespace().next() else {
+                    continue;
+                };
+                if sub != "help" && !documented.contains(&vec![words[0].clone(), sub.to_owned()]) {
+                    failures.push(format!(
+                        "docs/reference/cli.md has no section `## {} {sub}`",
+                        words[0]
+                    ));
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+}
