@@ -3,7 +3,8 @@
 
 use clap::{Args, Parser, Subcommand};
 use plant_service::process::serve::{serve, ServeOptions};
-use plant_service::process::simulate::{simulate, with_overrides, OutputPaths};
+use controller_service::process::initial_state::InitialState;
+use plant_service::process::simulate::{simulate_from, with_overrides, OutputPaths};
 use shared_io::cli::{parse_seconds, scenario_path};
 use shared_io::ipc::WaitStrategy;
 use shared_io::rt::RtRequest;
@@ -97,6 +98,12 @@ struct CommonArgs {
     /// trajectory, the controller state and, in realtime mode, the latency samples.
     #[arg(long, value_name = "FILE")]
     mcap: Option<PathBuf>,
+    /// Warm start: load this controller_state.bin (written at the end of a run of the same
+    /// scenario) into the controller before the first sample. A file of another scenario,
+    /// controller or size, a damaged one or one holding a non-finite number is refused (exit
+    /// 2). serve: the controller process loads it (pass it to controller-service).
+    #[arg(long, value_name = "FILE")]
+    initial_state: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -353,10 +360,30 @@ fn load_scenario(path: &Path, args: &CommonArgs) -> Result<Scenario, ExitCode> {
     Ok(scenario)
 }
 
+/// The `--initial-state` file checked against `scenario` (exit 2 naming the file and what
+/// differs).
+fn load_initial_state(
+    args: &CommonArgs,
+    scenario: &Scenario,
+) -> Result<Option<InitialState>, ExitCode> {
+    args.initial_state
+        .as_deref()
+        .map(|f| InitialState::load(f, scenario))
+        .transpose()
+        .map_err(|e| {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        })
+}
+
 fn run_simulate(args: CommonArgs) -> ExitCode {
     let path = scenario_path(args.scenario.clone());
     let scenario = match load_scenario(&path, &args) {
         Ok(s) => s,
+        Err(code) => return code,
+    };
+    let initial = match load_initial_state(&args, &scenario) {
+        Ok(i) => i,
         Err(code) => return code,
     };
     let out = OutputPaths::new(
@@ -379,7 +406,7 @@ fn run_simulate(args: CommonArgs) -> ExitCode {
     let steps = scenario.steps();
     let started = Instant::now();
     let mut bar: Option<indicatif::ProgressBar> = None;
-    let result = simulate(&scenario, Some(&out), |k| {
+    let progress = |k| {
         // Show a progress bar only for runs that take longer than about a second.
         if bar.is_none() && started.elapsed() > Duration::from_millis(700) {
             let b = indicatif::ProgressBar::new(steps + 1);
@@ -392,7 +419,11 @@ fn run_simulate(args: CommonArgs) -> ExitCode {
         if let Some(b) = &bar {
             b.set_position(k);
         }
-    });
+    };
+    let result = simulate_from(&scenario, initial.as_ref(), Some(&out), progress, |_| {
+        std::ops::ControlFlow::Continue(())
+    })
+    .map(|run| run.summary);
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -432,6 +463,17 @@ fn run_serve(args: ServeArgs, launch: bool) -> ExitCode {
         Ok(s) => s,
         Err(code) => return code,
     };
+    if !launch && args.common.initial_state.is_some() {
+        eprintln!(
+            "error: --initial-state: the plant has no learned state to load; pass it to \
+             controller-service (launch passes it to the controller it spawns)"
+        );
+        return ExitCode::from(2);
+    }
+    // Checked here, so that a refused file ends the run before a controller is spawned.
+    if let Err(code) = load_initial_state(&args.common, &scenario) {
+        return code;
+    }
     let run_id = args.run_id.clone().unwrap_or_else(|| {
         if launch {
             format!("{}-{}", scenario.name, std::process::id())
@@ -631,6 +673,9 @@ fn spawn_controller(
         .arg(format!("{}", args.common.record_every));
     if args.common.allow_large_output {
         cmd.arg("--allow-large-output");
+    }
+    if let Some(f) = &args.common.initial_state {
+        cmd.arg("--initial-state").arg(f);
     }
     cmd.env(PARENT_PID_ENV, format!("{}", std::process::id()));
     if let Some(c) = args.pin_core {

@@ -12,6 +12,7 @@
 //! * [`sample`]: one closed-loop sample and the fixed maxima that size per-step buffers.
 //! * [`rng`]: the seeded PRNG of random initial weights.
 //! * [`saved_state`]: the one state-save mechanism of every controller and plant.
+//! * [`state_file`]: `controller_state.bin`, a learned state with the scenario it belongs to.
 //! * [`float_fields`]: every float field of a value by name (the finite check of saved states).
 //! * [`error`]: typed errors.
 
@@ -27,6 +28,7 @@ pub mod rigid_body;
 pub mod rng;
 pub mod sample;
 pub mod saved_state;
+pub mod state_file;
 pub mod two_link_arm;
 
 pub use config::Scenario;

@@ -2,6 +2,7 @@
 //! `plant-service launch` (as its own hidden `controller` subcommand, so the controller it
 //! spawns is always built from the same sources as the plant).
 
+pub mod initial_state;
 pub mod serve;
 
 use crate::process::serve::{run_controller, ControllerOptions};
@@ -77,6 +78,11 @@ pub struct ControllerCli {
     /// checked).
     #[arg(long)]
     pub allow_large_output: bool,
+    /// Warm start: load this controller_state.bin (written at the end of a run of the same
+    /// scenario) before the first sample. A file of another scenario, controller or size, a
+    /// damaged one or one holding a non-finite number is refused (exit 2).
+    #[arg(long, value_name = "FILE")]
+    pub initial_state: Option<PathBuf>,
 }
 
 /// Parses the process's command line and runs it.
@@ -132,6 +138,18 @@ pub fn run(cli: ControllerCli) -> ExitCode {
         eprintln!("error: {e}");
         return ExitCode::from(2);
     }
+    let initial_state = match cli
+        .initial_state
+        .as_deref()
+        .map(|f| initial_state::InitialState::load(f, &scenario))
+        .transpose()
+    {
+        Ok(i) => i,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
     let opts = ControllerOptions {
         run_id,
         transport: cli.transport,
@@ -145,6 +163,7 @@ pub fn run(cli: ControllerCli) -> ExitCode {
         connect_timeout: cli.connect_timeout,
         peer_timeout: cli.peer_timeout,
         zenoh: cli.zenoh,
+        initial_state,
     };
     match run_controller(&scenario, &opts) {
         Ok(report) => {

@@ -8,7 +8,6 @@
 //! computed so far.
 
 use crate::from_scenario::build_loop_controller;
-use crate::loop_controller::LoopController;
 use serde_json::{json, Map};
 use shared_io::ipc::{
     create_node, new_waitset, node_label, quiet_iceoryx2_logging, termination_requested,
@@ -43,6 +42,8 @@ pub struct ControllerOptions {
     pub peer_timeout: Duration,
     /// Endpoints and security of `--transport zenoh`.
     pub zenoh: shared_io::zenoh_args::ZenohArgs,
+    /// The learned state to start from (`--initial-state`, checked against the scenario).
+    pub initial_state: Option<crate::process::initial_state::InitialState>,
 }
 
 /// How the controller's run ended.
@@ -87,6 +88,9 @@ pub enum ControllerError {
     Ipc(#[from] IpcError),
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// The `--initial-state` file does not fit this controller.
+    #[error(transparent)]
+    InitialState(#[from] crate::process::initial_state::InitialStateError),
 }
 
 /// The outcome; `summary` is `None` if no state ever arrived (nothing to record).
@@ -149,6 +153,10 @@ fn control_over(
     rt: RtReport,
 ) -> Result<ControllerReport, ControllerError> {
     let mut ctrl = build_loop_controller(scenario)?;
+    if let Some(initial) = &opts.initial_state {
+        initial.apply(ctrl.as_mut())?;
+        tracing::info!(file = %initial.file.display(), "warm start: the learned state loaded");
+    }
     let layout = scenario.plant.layout();
     let fingerprint = scenario.fingerprint();
     let h = scenario.run.period;
@@ -383,6 +391,13 @@ fn control_over(
             extra.insert("wait".into(), json!(opts.wait.name()));
             extra.insert("rejected_messages".into(), json!(r.rejected));
             extra.insert("seq_gaps".into(), json!(r.seq_gaps));
+            extra.insert(
+                "initial_state".into(),
+                json!(opts
+                    .initial_state
+                    .as_ref()
+                    .map(|i| i.file.display().to_string())),
+            );
             ctrl.run_figures(&mut |name, value| {
                 extra.insert(name.into(), json!(value));
             });
@@ -394,7 +409,11 @@ fn control_over(
                         source,
                     })?;
             // The checkpoint before summary.json, which is written last with every outcome.
-            let checkpoint = write_checkpoint(&opts.out, ctrl.as_ref());
+            let checkpoint = crate::process::initial_state::write_state_file(
+                &opts.out.dir,
+                scenario,
+                ctrl.as_ref(),
+            );
             match &checkpoint {
                 Ok(true) => summary.output_written("controller_state.bin"),
                 Ok(false) => {}
@@ -499,28 +518,4 @@ fn new_recorder(
         )
         .expect("a recorder without a file cannot fail")
     })
-}
-
-/// Writes the controller's learned state at the end of the run (`controller_state.bin`: a
-/// bincode [`crate::SavedState`], the state-save mechanism the FMU state uses too), so that
-/// weights learned over a run are kept even when the run ended early. `Ok(false)`: nothing to
-/// keep (a diverged state). Written atomically, like summary.json.
-fn write_checkpoint(out: &OutputPaths, ctrl: &dyn LoopController) -> Result<bool, OutputError> {
-    let path = out.dir.join("controller_state.bin");
-    let io = |source| OutputError::Io {
-        path: path.clone(),
-        source,
-    };
-    let saved = match ctrl.save_state() {
-        Ok(saved) => saved,
-        // A diverged controller has no learned state worth keeping (and none may hold a NaN).
-        Err(crate::saved_state::StateError::NonFinite { .. }) => {
-            tracing::warn!("no controller_state.bin: the controller's state is not finite");
-            return Ok(false);
-        }
-        Err(e) => return Err(io(std::io::Error::other(e.to_string()))),
-    };
-    let bytes = bincode::serialize(&saved).map_err(|e| io(std::io::Error::other(e.to_string())))?;
-    shared_io::recorder::write_atomically(&path, &bytes).map_err(io)?;
-    Ok(true)
 }

@@ -3,6 +3,9 @@
 use crate::closed_loop::{run_in_process, LoopEnd};
 use crate::from_scenario::{build_controller, build_plant};
 use crate::process::figures::FamilyFigures;
+use controller_service::process::initial_state::{
+    write_state_file, InitialState, InitialStateError, STATE_FILE_NAME,
+};
 use shared_io::recorder::{Layout, Recorder, RunInfo, Summary};
 use shared_types::reference::Reference;
 use shared_types::Scenario;
@@ -20,6 +23,9 @@ pub enum SimError {
     /// The recorder's: a path that cannot be written, or the plot.
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// The `--initial-state` file does not fit this controller.
+    #[error(transparent)]
+    InitialState(#[from] InitialStateError),
 }
 pub use shared_io::recorder::{write_outputs, OutputPaths};
 
@@ -67,11 +73,28 @@ pub struct ObservedRun {
 pub fn simulate_observed(
     scenario: &Scenario,
     out: Option<&OutputPaths>,
+    on_progress: impl FnMut(u64),
+    on_sample: impl FnMut(&crate::closed_loop::SampleView<'_>) -> ControlFlow<String>,
+) -> Result<ObservedRun, SimError> {
+    simulate_from(scenario, None, out, on_progress, on_sample)
+}
+
+/// [`simulate_observed`] with the controller's learned state first restored from `initial`
+/// (the warm start, `--initial-state`; summary.json's `initial_state` names its file). With
+/// `out`, the learned state at the end is written to `controller_state.bin` beside
+/// summary.json.
+pub fn simulate_from(
+    scenario: &Scenario,
+    initial: Option<&InitialState>,
+    out: Option<&OutputPaths>,
     mut on_progress: impl FnMut(u64),
     mut on_sample: impl FnMut(&crate::closed_loop::SampleView<'_>) -> ControlFlow<String>,
 ) -> Result<ObservedRun, SimError> {
     let mut plant = build_plant(scenario);
     let mut controller = build_controller(scenario)?;
+    if let Some(initial) = initial {
+        initial.apply(controller.as_mut())?;
+    }
     let layout = Layout {
         state_names: plant.state_names(),
         output_names: plant.output_names(),
@@ -133,6 +156,12 @@ pub fn simulate_observed(
         tracing::warn!(k = d.k, "stopping: {d}");
     }
     let mut extra = serde_json::Map::new();
+    if let Some(initial) = initial {
+        extra.insert(
+            "initial_state".into(),
+            serde_json::json!(initial.file.display().to_string()),
+        );
+    }
     figures.sample_figures(&mut extra);
     if let Some(m) = &passivity {
         if let Ok(value) = serde_json::to_value(m.figures()) {
@@ -155,7 +184,15 @@ pub fn simulate_observed(
         })?;
     figures.summary_figures(&mut summary);
     if let Some(o) = out {
+        // The learned state before summary.json, which is written last with every outcome.
+        let state = write_state_file(&o.dir, scenario, controller.as_ref());
+        match &state {
+            Ok(true) => summary.output_written(STATE_FILE_NAME),
+            Ok(false) => {}
+            Err(e) => summary.output_failed(STATE_FILE_NAME, e),
+        }
         write_outputs(o, &mut summary, &rec)?;
+        state?;
     }
     Ok(ObservedRun {
         summary,

@@ -254,6 +254,13 @@ impl Scenario {
     /// compute: plant, reference, controller, period and sub-steps. Duration, timing mode and
     /// name are left out, so a plant run shortened with `--duration` still matches its controller.
     pub fn fingerprint(&self) -> u64 {
+        fnv1a(self.design_toml().as_bytes())
+    }
+
+    /// The TOML text [`Scenario::fingerprint`] hashes (period, sub-steps, plant, reference,
+    /// controller): a saved controller state carries it, so that a refusal can name the keys
+    /// that differ.
+    pub fn design_toml(&self) -> String {
         #[derive(Serialize)]
         struct Numbers<'a> {
             period: f64,
@@ -262,19 +269,23 @@ impl Scenario {
             reference: &'a ReferenceConfig,
             controller: &'a ControllerConfig,
         }
-        let text = toml::to_string(&Numbers {
+        toml::to_string(&Numbers {
             period: self.run.period,
             substeps: self.run.substeps,
             plant: &self.plant,
             reference: &self.reference,
             controller: &self.controller,
         })
-        .unwrap_or_default();
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in text.bytes() {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-        h
+        .unwrap_or_default()
     }
+}
+
+/// 64-bit FNV-1a of `bytes` (the scenario fingerprint; the saved-state file's checksum).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
 }
