@@ -1,6 +1,7 @@
 //! Helpers for the cross-crate integration tests: where the workspace, its scenarios and its
-//! binaries are; the latency harness ([`latency`]).
+//! binaries are; the latency harness ([`latency`]); chapter 8's long runs ([`ch8_long_run`]).
 
+pub mod ch8_long_run;
 pub mod latency;
 pub mod soak;
 

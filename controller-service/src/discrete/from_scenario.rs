@@ -104,6 +104,7 @@ fn fb_design(
             DiscreteGProjectionKind::Floor => Some(switching.g_projection_margin),
             DiscreteGProjectionKind::None => None,
         },
+        g_ceiling: switching.g_high,
     })
 }
 

@@ -91,6 +91,12 @@ pub struct SwitchingConfig {
     pub g_projection_margin: f64,
     /// ĝ(0): the g-net's initial bias (output) weight, ≥ g_low (the sheet's 1.5).
     pub g_init: f64,
+    /// A known upper bound of g(x): before each control the g-net's output weights take the
+    /// smallest change that makes ĝ(x(k)) ≤ g_high (absent: no ceiling, the tables as printed;
+    /// see docs/book/ch8.md for why it bounds ĝ over long runs). Must exceed the floor and
+    /// g_init.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub g_high: Option<f64>,
 }
 
 fn d_mu() -> f64 {
@@ -291,6 +297,24 @@ impl SwitchingConfig {
             }
         }
         v.finite("controller.switching.g_init", self.g_init)?;
+        if let Some(high) = self.g_high {
+            v.finite("controller.switching.g_high", high)?;
+            let floor = match self.g_projection {
+                DiscreteGProjectionKind::Floor => (1.0 + self.g_projection_margin) * self.g_low,
+                DiscreteGProjectionKind::None => self.g_low,
+            };
+            if high <= floor.max(self.g_init) {
+                return Err(v.err(
+                    "controller.switching.g_high",
+                    num(high),
+                    &format!(
+                        "must be > the floor {} and g_init {} (an upper bound of g above its lower bound)",
+                        num(floor),
+                        num(self.g_init)
+                    ),
+                ));
+            }
+        }
         if self.g_init < self.g_low {
             return Err(v.err(
                 "controller.switching.g_init",

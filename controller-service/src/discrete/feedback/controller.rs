@@ -24,6 +24,13 @@
 //! ([`crate::discrete::feedback::switching::project_floor`]): ĝ is linear in them, so the projection is
 //! exact, and I = 0 then only means |u_c| > s. `None` is the tables as printed.
 //!
+//! **ĝ ≤ g_high** **\[rec\]** (`g_ceiling`, off by default): the same projection from above onto
+//! a known upper bound of g. Without it ĝ drifts over long runs (to 10²–10³ over 10⁶ steps,
+//! docs/book/ch8.md): f̂ and ĝu_c are poorly separable along one reference, so nothing in the
+//! error r(k+1) holds ĝ to g; with the bound, the set the weights are projected onto still
+//! holds the ideal weights, so the projection cannot increase the W̃_g term of the Lyapunov
+//! function (the floor's argument).
+//!
 //! **Rates**: β is normalised on the g-net's regressor φ_g u_c: β = ξ_g/(ζ + ‖φ_g‖²u_c²), so
 //! condition (1) β‖φ_g u_c‖² < ξ_g < 1 holds at every sample ("α, β and η depend upon the
 //! trajectory" [book]). The g-net's leakage −ρ‖I − βψψᵀ‖Ŵ_g (Tables 8.3.2 / 8.4.2) takes its
@@ -106,6 +113,10 @@ pub trait FbNets: Clone + Send {
     /// Makes ĝ ≥ `floor` at this forward pass by the smallest change of the g-net's output
     /// weights, and updates the pass to match.
     fn project_g_floor(&mut self, e: &mut Self::Eval, floor: f64);
+    /// Makes ĝ ≤ `ceiling` at this forward pass by the smallest change of the g-net's output
+    /// weights, and updates the pass to match; `after_floor`: [`FbNets::project_g_floor`] ran
+    /// at this pass just before.
+    fn project_g_ceiling(&mut self, e: &mut Self::Eval, ceiling: f64, after_floor: bool);
     /// The rates [α_1, α_2, α_3] (f-net) and [β_1, β_2, β_3] (g-net) chosen at step k (a
     /// one-layer net uses the last entry only).
     fn rates(&self, e: &Self::Eval, u_c: f64) -> ([f64; 3], [f64; 3]);
@@ -162,6 +173,8 @@ pub struct FbDesign {
     pub leakage: Option<FbLeakage>,
     /// The ĝ floor margin (module docs), or none.
     pub g_floor: Option<f64>,
+    /// The ĝ ceiling g_high (module docs), or none.
+    pub g_ceiling: Option<f64>,
 }
 
 /// What the update at step k + 1 needs from step k.
@@ -257,6 +270,10 @@ impl<N: FbNets> DiscreteLaw for FbController<N> {
         if let Some(margin) = d.g_floor {
             self.nets
                 .project_g_floor(&mut p.eval, (1.0 + margin) * d.switching.g_low);
+        }
+        if let Some(ceiling) = d.g_ceiling {
+            self.nets
+                .project_g_ceiling(&mut p.eval, ceiling, d.g_floor.is_some());
         }
         let NetOutputs { f_hat, g_hat } = N::outputs(&p.eval);
         let sw = d.switching.switch(-f_hat + s.v, g_hat, s.r);

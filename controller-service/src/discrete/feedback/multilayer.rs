@@ -25,7 +25,7 @@
 
 use crate::design_error::DesignError;
 use crate::discrete::feedback::controller::{FbLeakage, FbNets, NetOutputs};
-use crate::discrete::feedback::switching::{project_floor, UpdateConditions};
+use crate::discrete::feedback::switching::{project_ceiling, project_floor, UpdateConditions};
 use crate::nets::discrete::{InnerLayerGains, LayerRates, Rate, ThreeLayerEval, ThreeLayerNet};
 use nalgebra::{Vector1, Vector3};
 use serde::{Deserialize, Serialize};
@@ -111,6 +111,12 @@ impl<const NH: usize, const NP: usize> FbNets for MultilayerFbNets<NH, NP> {
     fn project_g_floor(&mut self, e: &mut MultilayerEval<NH, NP>, floor: f64) {
         // ĝ is linear in the output layer Ŵ_3g: the projection there is exact.
         if project_floor(self.weights.g.w3.as_mut_slice(), e.g.phi3.as_slice(), floor) {
+            e.g.out = self.weights.g.w3.tr_mul(&e.g.phi3);
+        }
+    }
+
+    fn project_g_ceiling(&mut self, e: &mut MultilayerEval<NH, NP>, ceiling: f64, _after_floor: bool) {
+        if project_ceiling(self.weights.g.w3.as_mut_slice(), e.g.phi3.as_slice(), ceiling) {
             e.g.out = self.weights.g.w3.tr_mul(&e.g.phi3);
         }
     }

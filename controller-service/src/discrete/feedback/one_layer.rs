@@ -19,7 +19,7 @@
 
 use crate::design_error::DesignError;
 use crate::discrete::feedback::controller::{FbLeakage, FbNets, NetOutputs};
-use crate::discrete::feedback::switching::{project_floor, UpdateConditions};
+use crate::discrete::feedback::switching::{project_ceiling, project_floor, UpdateConditions};
 use crate::nets::discrete::{
     Leakage, LeakageRegressor, OneLayerNet, RandomSigmoidBasis, Rate, Regressor,
 };
@@ -129,6 +129,19 @@ impl<const NH: usize, const NP: usize> FbNets for OneLayerFbNets<NH, NP> {
         if project_floor(self.weights.g.w.as_mut_slice(), phi.as_slice(), floor) {
             e.g_hat = self.weights.g.output(phi)[0];
             self.g_unprojected = Some(before);
+        }
+    }
+
+    fn project_g_ceiling(&mut self, e: &mut OneLayerEval<NP>, ceiling: f64, after_floor: bool) {
+        let phi = &e.regressor.phi;
+        let before = self.weights.g;
+        if !after_floor {
+            self.g_unprojected = None;
+        }
+        if project_ceiling(self.weights.g.w.as_mut_slice(), phi.as_slice(), ceiling) {
+            e.g_hat = self.weights.g.output(phi)[0];
+            // The weights before every projection of this control (the floor's, if it acted).
+            self.g_unprojected.get_or_insert(before);
         }
     }
 

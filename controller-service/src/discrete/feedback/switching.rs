@@ -249,6 +249,25 @@ pub fn project_floor(w: &mut [f64], phi: &[f64], floor: f64) -> bool {
     true
 }
 
+/// The ceiling projection of a net linear in its output weights: the smallest change of W with
+/// Wᵀφ ≤ `ceiling`, i.e. W ← W − max(0, Wᵀφ − ceiling) φ/‖φ‖² ([`project_floor`] mirrored:
+/// the projection onto the half-space {W : Wᵀφ ≤ ceiling}, which holds the ideal weights
+/// wherever g(x) ≤ ceiling up to the approximation error). Returns whether it changed W.
+#[inline]
+pub fn project_ceiling(w: &mut [f64], phi: &[f64], ceiling: f64) -> bool {
+    let y: f64 = w.iter().zip(phi).map(|(a, b)| a * b).sum();
+    let norm_sq: f64 = phi.iter().map(|p| p * p).sum();
+    let excess = y - ceiling;
+    if not_below(0.0, excess) || not_below(0.0, norm_sq) {
+        return false;
+    }
+    let step = excess / norm_sq;
+    for (wi, pi) in w.iter_mut().zip(phi) {
+        *wi -= step * pi;
+    }
+    true
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -394,6 +413,22 @@ mod tests {
         assert_eq!(c.samples_after_warmup, 100);
         assert_eq!(c.on_fraction_after_warmup(), Some(0.5));
         assert_eq!(IndicatorCounts::default().on_fraction_after_warmup(), None);
+    }
+
+    #[test]
+    fn ceiling_projection_is_the_minimum_norm_correction() {
+        let phi = [1.0, 0.5, -0.25];
+        let mut w = [3.0, 1.0, 0.0];
+        assert!(project_ceiling(&mut w, &phi, 2.0));
+        let y: f64 = w.iter().zip(&phi).map(|(a, b)| a * b).sum();
+        assert!((y - 2.0).abs() < 1e-12);
+        let dw = [w[0] - 3.0, w[1] - 1.0, w[2]];
+        assert!((dw[1] / dw[0] - 0.5).abs() < 1e-12 && dw[0] < 0.0);
+        let before = w;
+        assert!(!project_ceiling(&mut w, &phi, 2.5));
+        assert_eq!(w, before);
+        assert!(!project_ceiling(&mut w, &[0.0; 3], -10.0));
+        assert_eq!(w, before);
     }
 
     #[test]
