@@ -16,11 +16,13 @@ pub const TABLES: &[&str] = &[
     "ex8_4_2_multilayer",
 ];
 
-/// A reading of u_r and an optional ceiling g_high (None: the scenario's switching as written).
+/// A reading of u_r, an optional ceiling g_high and, for the multilayer tables, an optional
+/// fixed rate of both nets' inner layers (None: the scenario's, 1e-4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Variant {
     pub robust: RobustControlKind,
     pub g_high: Option<f64>,
+    pub inner_rate: Option<f64>,
 }
 
 impl Variant {
@@ -31,10 +33,14 @@ impl Variant {
             RobustControlKind::CeFloored => "ce_floored",
             RobustControlKind::Sign => "sign",
         };
-        match self.g_high {
-            Some(h) => format!("{robust}, g_high = {h}"),
-            None => robust.to_owned(),
+        let mut label = robust.to_owned();
+        if let Some(h) = self.g_high {
+            label += &format!(", g_high = {h}");
         }
+        if let Some(a) = self.inner_rate {
+            label += &format!(", inner rates {a:e}");
+        }
+        label
     }
 }
 
@@ -65,6 +71,10 @@ pub struct LongRun {
     pub w_g: [f64; 4],
     /// ‖Ŵ_f‖ at the end.
     pub w_f: f64,
+    /// rms ‖r‖ of each quarter (the tracking over time).
+    pub r_rms: [f64; 4],
+    /// Fraction of the samples with ĝ on the ceiling (0 without one).
+    pub at_ceiling: f64,
     /// rms and max |e| over the second half (summary.json's `*_late`).
     pub rms_late: f64,
     pub max_late: f64,
@@ -85,6 +95,18 @@ pub fn long_run(scenario: &str, variant: Variant, steps: u64) -> Result<LongRun,
     let sw = switching(&mut s).ok_or_else(|| format!("{scenario}: not a chapter 8 table"))?;
     sw.robust = variant.robust;
     sw.g_high = variant.g_high;
+    if let Some(a) = variant.inner_rate {
+        use shared_types::config::RateConfig;
+        match &mut s.controller {
+            ControllerConfig::DiscreteFbMultilayer(c)
+            | ControllerConfig::DiscreteFbMultilayerPe(c) => {
+                for r in c.rates_f[..2].iter_mut().chain(c.rates_g[..2].iter_mut()) {
+                    *r = RateConfig::Fixed { alpha: a };
+                }
+            }
+            _ => return Err(format!("{scenario}: inner rates are the multilayer tables'")),
+        }
+    }
     s.run.duration = steps as f64 * s.run.period;
     s.validate(&crate::scenario_path(scenario))
         .map_err(|e| e.to_string())?;
@@ -103,6 +125,9 @@ pub fn long_run(scenario: &str, variant: Variant, steps: u64) -> Result<LongRun,
     let mut w_g = [0.0; 4];
     let mut g_min_late = f64::INFINITY;
     let mut w_f = 0.0;
+    let mut r_sq = [0.0; 4];
+    let mut n_q = [0u64; 4];
+    let mut on_ceiling = 0u64;
     let run = simulate_observed(
         &s,
         None,
@@ -116,6 +141,9 @@ pub fn long_run(scenario: &str, variant: Variant, steps: u64) -> Result<LongRun,
             }
             w_g[q] = v.controller_state[iwg];
             w_f = v.controller_state[iwf];
+            r_sq[q] += v.r_norm * v.r_norm;
+            n_q[q] += 1;
+            on_ceiling += u64::from(variant.g_high.is_some_and(|h| g >= h * (1.0 - 1e-12)));
             ControlFlow::Continue(())
         },
     )
@@ -128,6 +156,8 @@ pub fn long_run(scenario: &str, variant: Variant, steps: u64) -> Result<LongRun,
         g_hat_min_late: g_min_late,
         w_g,
         w_f,
+        r_rms: std::array::from_fn(|q| (r_sq[q] / n_q[q].max(1) as f64).sqrt()),
+        at_ceiling: on_ceiling as f64 / (steps + 1) as f64,
         rms_late: run.summary.rms_error_late[0],
         max_late: run.summary.max_abs_error_late[0],
         ended: run.summary.ended,
@@ -135,24 +165,26 @@ pub fn long_run(scenario: &str, variant: Variant, steps: u64) -> Result<LongRun,
 }
 
 /// The markdown header of [`table_row`].
-pub const TABLE_HEADER: &str = "| table | u_r, ceiling | ĝ max per quarter | ĝ min (k > N/4) | ‖Ŵ_g‖ per quarter | ‖Ŵ_f‖ end | late rms / max \\|e\\| | ĝ bounded |\n|---|---|---|---|---|---|---|---|";
+pub const TABLE_HEADER: &str = "| table | variant | ĝ max per quarter | ĝ min (k > N/4) | on the ceiling | ‖Ŵ_g‖ per quarter | ‖Ŵ_f‖ end | rms ‖r‖ per quarter | late rms / max \\|e\\| | ĝ bounded |\n|---|---|---|---|---|---|---|---|---|---|";
 
 /// One row of the docs' table.
 pub fn table_row(r: &LongRun) -> String {
-    let list = |v: &[f64; 4]| {
+    let list = |v: &[f64; 4], digits: usize| {
         v.iter()
-            .map(|x| format!("{x:.2}"))
+            .map(|x| format!("{x:.digits$}"))
             .collect::<Vec<_>>()
             .join(" / ")
     };
     format!(
-        "| {} | {} | {} | {:.3} | {} | {:.2} | {:.3} / {:.3} | {} |",
+        "| {} | {} | {} | {:.3} | {:.1} % | {} | {:.2} | {} | {:.3} / {:.3} | {} |",
         r.scenario,
         r.variant.label(),
-        list(&r.g_hat_max),
+        list(&r.g_hat_max, 2),
         r.g_hat_min_late,
-        list(&r.w_g),
+        100.0 * r.at_ceiling,
+        list(&r.w_g, 2),
         r.w_f,
+        list(&r.r_rms, 3),
         r.rms_late,
         r.max_late,
         if r.ended != "completed" {

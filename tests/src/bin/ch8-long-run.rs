@@ -2,7 +2,7 @@
 //! process under each u_r reading, with and without the ĝ ceiling, printed as the markdown
 //! table of docs/book/ch8.md (`tests::ch8_long_run`). Exits 2 on a usage or setup error.
 //!
-//! `cargo run --release -p tests --bin ch8-long-run -- [--steps 1000000] [--g-high 3] [--only ex8_3_1_one_layer_pe,...]`
+//! `cargo run --release -p tests --bin ch8-long-run -- [--steps 1000000] [--g-high 3 ...] [--inner-rate 1e-6] [--only ex8_3_1_one_layer_pe,...]`
 
 use shared_types::config::RobustControlKind;
 use tests::ch8_long_run::{long_run, table_row, Variant, TABLES, TABLE_HEADER};
@@ -17,6 +17,9 @@ struct Cli {
     /// The ceilings g_high to try besides none (repeatable).
     #[arg(long = "g-high", default_values_t = [3.0])]
     g_high: Vec<f64>,
+    /// Also run the multilayer tables with both nets' inner layers at this fixed rate.
+    #[arg(long)]
+    inner_rate: Option<f64>,
     /// Only these tables (scenario file stems, comma-separated).
     #[arg(long, value_delimiter = ',')]
     only: Vec<String>,
@@ -46,10 +49,23 @@ fn main() {
         .iter()
         .filter(|t| cli.only.is_empty() || cli.only.iter().any(|n| n == *t))
     {
-        for g_high in &ceilings {
-            for robust in [RobustControlKind::CeGLow, RobustControlKind::CeFloored] {
+        let mut inner = vec![None];
+        if table.contains("multilayer") && cli.inner_rate.is_some() {
+            inner.push(cli.inner_rate);
+        }
+        for (inner_rate, g_high, robust) in inner.iter().flat_map(|i| {
+            ceilings.iter().flat_map(move |g| {
+                [RobustControlKind::CeGLow, RobustControlKind::CeFloored].map(|r| (*i, *g, r))
+            })
+        }) {
+            {
                 let started = std::time::Instant::now();
-                match long_run(table, Variant { robust, g_high: *g_high }, cli.steps) {
+                let variant = Variant {
+                    robust,
+                    g_high,
+                    inner_rate,
+                };
+                match long_run(table, variant, cli.steps) {
                     Ok(r) => println!(
                         "{} <!-- {:.1} s -->",
                         table_row(&r),
