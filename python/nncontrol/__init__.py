@@ -47,19 +47,24 @@ def _finish(raw: Any, on_diverged: str) -> Run:
 
 
 def simulate(scenario: Scenario, duration: Optional[float] = None, period: Optional[float] = None,
-             *, out: Union[str, "os.PathLike[str]", None] = None, on_diverged: str = "raise") -> Run:
+             *, out: Union[str, "os.PathLike[str]", None] = None, on_diverged: str = "raise",
+             initial_state: Union[str, "os.PathLike[str]", None] = None) -> Run:
     """Runs ``scenario`` in process, as ``plant-service simulate`` does, and returns a
     :class:`Run` (summary dict + numpy arrays of every sample).
 
     ``duration`` / ``period`` override run.duration / run.period (seconds). ``out``: also
-    write trajectory.csv, summary.json and tracking.png to that folder. A run that
+    write trajectory.csv, summary.json, tracking.png and controller_state.bin to that folder.
+    ``initial_state``: a controller_state.bin to start the controller from (the warm start of
+    ``--initial-state``); one of another scenario, kind or size, a damaged one or one holding
+    a NaN raises :class:`StateError` naming the file and what differs. A run that
     diverges raises :class:`Diverged` (its ``run`` holds the samples before it) unless
     ``on_diverged="return"``. Ctrl-C stops the run (KeyboardInterrupt). The GIL is released
     while it runs.
     """
     _check_on_diverged(on_diverged)
     outs = None if out is None else [os.fspath(out)]
-    (raw,) = _simulate_batch([scenario], duration, period, outs, 1, None)
+    state = None if initial_state is None else os.fspath(initial_state)
+    (raw,) = _simulate_batch([scenario], duration, period, outs, 1, None, state)
     return _finish(raw, on_diverged)
 
 

@@ -12,7 +12,8 @@ from ._run import Run as Run
 Scenario = Union[str, PathLike[str], dict[str, Any]]
 
 def simulate(scenario: Scenario, duration: Optional[float] = None, period: Optional[float] = None, *,
-             out: Union[str, PathLike[str], None] = None, on_diverged: str = "raise") -> Run: ...
+             out: Union[str, PathLike[str], None] = None, on_diverged: str = "raise",
+             initial_state: Union[str, PathLike[str], None] = None) -> Run: ...
 def simulate_many(scenarios: Iterable[Scenario], workers: Optional[int] = None,
                   duration: Optional[float] = None, period: Optional[float] = None, *,
                   progress: Union[bool, Callable[[int], None], None] = None,

@@ -11,7 +11,8 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2};
 use plant_service::closed_loop::LoopEnd;
 use plant_service::closed_loop::SampleView;
-use plant_service::process::simulate::{simulate_observed, OutputPaths, SimError};
+use controller_service::process::initial_state::InitialState;
+use plant_service::process::simulate::{simulate_from, OutputPaths, SimError};
 use plant_service::recorder::Layout;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -76,6 +77,7 @@ struct RawRun {
 
 fn run_one(
     scenario: &Scenario,
+    initial: Option<&InitialState>,
     out: Option<&PathBuf>,
     cancel: &AtomicBool,
 ) -> Result<RawRun, Failure> {
@@ -86,8 +88,9 @@ fn run_one(
         let mut s = Samples::default();
         let mut refused = None;
         let out = out.map(OutputPaths::new);
-        let run = simulate_observed(
+        let run = simulate_from(
             scenario,
+            initial,
             out.as_ref(),
             |_| {},
             |v| {
@@ -108,6 +111,7 @@ fn run_one(
         .map_err(|e| match e {
             SimError::Build(b) => Failure::Build(b),
             SimError::Output(o) => Failure::Output(o.to_string()),
+            SimError::InitialState(i) => Failure::State(i.to_string()),
         })?;
         if let Some(f) = refused {
             return Err(f);
@@ -123,11 +127,13 @@ fn run_one(
     })
 }
 
-/// `_simulate_batch(scenarios, duration, period, outs, workers, progress)`: runs every scenario
-/// and returns, in order, a dict of arrays per run or the exception of a failed one. `progress`
-/// is called with the number of finished runs (from the calling thread).
+/// `_simulate_batch(scenarios, duration, period, outs, workers, progress, initial_state)`: runs
+/// every scenario and returns, in order, a dict of arrays per run or the exception of a failed
+/// one. `progress` is called with the number of finished runs (from the calling thread).
+/// `initial_state`: a controller_state.bin every run starts from (checked against each scenario
+/// before anything runs; a refusal raises StateError naming the file and what differs).
 #[pyfunction]
-#[pyo3(signature = (scenarios, duration=None, period=None, outs=None, workers=None, progress=None))]
+#[pyo3(signature = (scenarios, duration=None, period=None, outs=None, workers=None, progress=None, initial_state=None))]
 pub fn _simulate_batch<'py>(
     py: Python<'py>,
     scenarios: Vec<Bound<'py, PyAny>>,
@@ -136,6 +142,7 @@ pub fn _simulate_batch<'py>(
     outs: Option<Vec<Option<PathBuf>>>,
     workers: Option<usize>,
     progress: Option<Bound<'py, PyAny>>,
+    initial_state: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyList>> {
     let mut jobs = Vec::with_capacity(scenarios.len());
     for (i, obj) in scenarios.iter().enumerate() {
@@ -145,7 +152,15 @@ pub fn _simulate_batch<'py>(
             e
         })?;
         let out = outs.as_ref().and_then(|o| o.get(i).cloned().flatten());
-        jobs.push((scenario, out));
+        let initial = match &initial_state {
+            Some(f) => Some(InitialState::load(f, &scenario).map_err(|e| {
+                let e = Failure::State(e.to_string()).into_pyerr(py);
+                let _ = e.value(py).setattr("index", i);
+                e
+            })?),
+            None => None,
+        };
+        jobs.push((scenario, initial, out));
     }
     if workers == Some(0) {
         return Err(pyo3::exceptions::PyValueError::new_err(
@@ -170,8 +185,8 @@ pub fn _simulate_batch<'py>(
     let mut raised: Option<PyErr> = None;
     let results = std::thread::scope(|scope| {
         let worker = scope.spawn(|| {
-            let one = |(s, out): &(Scenario, Option<PathBuf>)| {
-                let r = run_one(s, out.as_ref(), &cancel);
+            let one = |(s, initial, out): &(Scenario, Option<InitialState>, Option<PathBuf>)| {
+                let r = run_one(s, initial.as_ref(), out.as_ref(), &cancel);
                 finished.fetch_add(1, Ordering::Relaxed);
                 r
             };

@@ -152,7 +152,8 @@ impl Controller {
             .map_err(|f| f.into_pyerr(py))
     }
 
-    /// The learned state as bytes (a bincode SavedState, as in controller_state.bin).
+    /// The learned state as bytes (a bincode SavedState, the state controller_state.bin carries
+    /// after its header).
     fn save_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
         let bytes = self
             .with_core(|c| state_bytes::to_bytes(&c.save_state()?))

@@ -1,5 +1,6 @@
-//! A [`SavedState`] as bytes: bincode of the struct, the encoding of the controller process's
-//! `controller_state.bin` (the FMU state carries the same `SavedState` inside its blob).
+//! A [`SavedState`] as bytes: bincode of the struct, the state the controller process's
+//! `controller_state.bin` carries after its header (`shared_types::state_file`; the FMU state
+//! carries the same `SavedState` inside its blob).
 //! Decoding is bounded by the input length and refuses trailing bytes.
 
 use crate::failure::Failure;

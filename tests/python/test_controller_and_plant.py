@@ -52,7 +52,7 @@ def test_saved_state_continues_bit_for_bit_and_is_the_process_encoding():
     x, u = python_loop(b_ctrl, b_plant, 300, h, k0=300)
     assert np.array_equal(x, want_x) and np.array_equal(u, want_u)
 
-    # bincode of SavedState { kind: String, version: u32, data: Vec<u8> }, as controller_state.bin
+    # bincode of SavedState { kind: String, version: u32, data: Vec<u8> }, as inside controller_state.bin
     (n,) = struct.unpack_from("<Q", blob, 0)
     assert blob[8:8 + n].decode() == a_ctrl.kind == "two_layer_nn"
     (version, m) = struct.unpack_from("<IQ", blob, 8 + n)

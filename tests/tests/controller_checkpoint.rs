@@ -1,8 +1,10 @@
 //! The controller process keeps what it learned: at the end of a run over iceoryx2 it writes
-//! `controller/controller_state.bin`, the same `SavedState` the FMU state uses, and a fresh
+//! `controller/controller_state.bin`, the same `SavedState` the FMU state uses (with the
+//! scenario it was learned in, `shared_types::state_file`), and a fresh
 //! controller of the same scenario restored from it holds exactly those weights.
 
 use controller_service::{build_loop_controller, SavedState};
+use shared_types::state_file::StateFileBody;
 use std::process::{Command, Stdio};
 use tests::{binary, load_scenario, scenario_path, temp_dir};
 
@@ -34,9 +36,12 @@ fn launch_writes_a_controller_checkpoint_that_restores() {
         String::from_utf8_lossy(&result.stderr)
     );
     let bytes = std::fs::read(out.join("controller").join("controller_state.bin")).unwrap();
-    let saved: SavedState = bincode::deserialize(&bytes).unwrap();
-    assert_eq!(saved.kind, "two_layer_nn");
     let s = load_scenario(name);
+    let body = StateFileBody::decode(&bytes).unwrap();
+    assert_eq!(body.check_scenario(&s), Ok(()));
+    assert_eq!(body.scenario, name);
+    let saved: SavedState = body.state;
+    assert_eq!(saved.kind, "two_layer_nn");
     let mut fresh = build_loop_controller(&s).unwrap();
     let untrained = fresh.save_state().unwrap();
     assert_ne!(untrained, saved, "the run learned nothing");
