@@ -33,6 +33,7 @@ fn design(g_floor: Option<f64>, s: f64) -> FbDesign {
         },
         leakage: None,
         g_floor,
+        g_ceiling: None,
     }
 }
 
@@ -119,6 +120,31 @@ fn floor_projection_keeps_g_hat_above_g_low_at_every_sample() {
     let mut law = FbController::new(design(None, 10.0), nets);
     law.control(&GAINS.sample([0.5, -0.5], 0.0, 0.1, 0.2));
     assert!(!law.last().unwrap().0.indicator);
+}
+
+/// A g-net pushed above g_high is lowered to g_high at the sample it controls, with or without
+/// the floor, and the §8.5 monitor sees the weights from before both projections.
+#[test]
+fn ceiling_projection_keeps_g_hat_below_g_high_at_every_sample() {
+    for g_floor in [Some(0.05), None] {
+        let mut nets = one_layer();
+        nets.weights.g.w *= 10.0; // ĝ ≈ 15 > g_high everywhere
+        let before = nets.weights.g.w;
+        let mut d = design(g_floor, 10.0);
+        d.g_ceiling = Some(4.0);
+        let mut law = FbController::new(d, nets);
+        for k in 0..50 {
+            let t = k as f64;
+            let x = [(0.3 * t).sin(), (0.3 * t + 0.3).sin()];
+            law.control(&GAINS.sample(x, 0.0, 0.1, 0.2));
+            let (_, _, g_hat) = law.last().unwrap();
+            assert!(g_hat <= 4.0 * (1.0 + 1e-12), "k = {k}: {g_hat}");
+            if k == 0 {
+                let (_, unprojected) = law.nets.g_net_view().unwrap();
+                assert_eq!(unprojected, Some(before.as_slice()), "{g_floor:?}");
+            }
+        }
+    }
 }
 
 /// The multilayer nets: ĝ(0) = g_init exactly (Ŵ_3g(0) = bias weight only), f̂(0) = 0, and the

@@ -2,8 +2,8 @@
 //! iceoryx2).
 
 use clap::{Args, Parser, Subcommand};
-use plant_service::process::serve::{serve, ServeOptions};
 use controller_service::process::initial_state::InitialState;
+use plant_service::process::serve::{serve, ServeOptions};
 use plant_service::process::simulate::{simulate_from, with_overrides, OutputPaths};
 use shared_io::cli::{parse_seconds, scenario_path};
 use shared_io::ipc::WaitStrategy;

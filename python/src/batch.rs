@@ -7,11 +7,11 @@
 use crate::failure::{guarded, Failure};
 use crate::scenario_source::load_scenario;
 use crate::test_hooks;
+use controller_service::process::initial_state::InitialState;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2};
 use plant_service::closed_loop::LoopEnd;
 use plant_service::closed_loop::SampleView;
-use controller_service::process::initial_state::InitialState;
 use plant_service::process::simulate::{simulate_from, OutputPaths, SimError};
 use plant_service::recorder::Layout;
 use pyo3::prelude::*;
@@ -75,6 +75,15 @@ struct RawRun {
     layout: Layout,
 }
 
+/// The Python exception of a run that could not run or write its outputs.
+fn sim_failure(e: SimError) -> Failure {
+    match e {
+        SimError::Build(b) => Failure::Build(b),
+        SimError::Output(o) => Failure::Output(o.to_string()),
+        SimError::InitialState(i) => Failure::State(i.to_string()),
+    }
+}
+
 fn run_one(
     scenario: &Scenario,
     initial: Option<&InitialState>,
@@ -108,11 +117,7 @@ fn run_one(
                 ControlFlow::Continue(())
             },
         )
-        .map_err(|e| match e {
-            SimError::Build(b) => Failure::Build(b),
-            SimError::Output(o) => Failure::Output(o.to_string()),
-            SimError::InitialState(i) => Failure::State(i.to_string()),
-        })?;
+        .map_err(sim_failure)?;
         if let Some(f) = refused {
             return Err(f);
         }
@@ -134,6 +139,7 @@ fn run_one(
 /// before anything runs; a refusal raises StateError naming the file and what differs).
 #[pyfunction]
 #[pyo3(signature = (scenarios, duration=None, period=None, outs=None, workers=None, progress=None, initial_state=None))]
+#[allow(clippy::too_many_arguments)] // Python's keyword arguments, each with its default
 pub fn _simulate_batch<'py>(
     py: Python<'py>,
     scenarios: Vec<Bound<'py, PyAny>>,
@@ -311,10 +317,7 @@ pub fn _time_rust_simulate(
     py.detach(|| {
         guarded(|| {
             let started = std::time::Instant::now();
-            plant_service::process::simulate::simulate(&s, None, |_| {}).map_err(|e| match e {
-                SimError::Build(b) => Failure::Build(b),
-                SimError::Output(o) => Failure::Output(o.to_string()),
-            })?;
+            plant_service::process::simulate::simulate(&s, None, |_| {}).map_err(sim_failure)?;
             Ok(started.elapsed().as_secs_f64())
         })
     })

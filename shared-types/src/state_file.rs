@@ -83,7 +83,9 @@ pub enum StateFileError {
     #[error("cannot be encoded: {0}")]
     Encode(String),
     /// Learned in another scenario (another fingerprint).
-    #[error("learned in scenario {saved:?}, which differs from this scenario {ours:?}: {differences}")]
+    #[error(
+        "learned in scenario {saved:?}, which differs from this scenario {ours:?}: {differences}"
+    )]
     OtherScenario {
         saved: String,
         ours: String,
@@ -197,10 +199,7 @@ fn is_bare_saved_state(bytes: &[u8]) -> bool {
 /// The keys whose values differ between two design texts, `key = saved in the file, ours
 /// here`, at most [`MAX_LISTED`] of them.
 fn differences(saved: &str, ours: &str) -> String {
-    let (Ok(a), Ok(b)) = (
-        saved.parse::<toml::Table>(),
-        ours.parse::<toml::Table>(),
-    ) else {
+    let (Ok(a), Ok(b)) = (saved.parse::<toml::Table>(), ours.parse::<toml::Table>()) else {
         return "its design does not parse".to_owned();
     };
     let (mut fa, mut fb) = (BTreeMap::new(), BTreeMap::new());
@@ -323,7 +322,10 @@ init = "deterministic"
         );
         let mut other_period = scenario(10);
         other_period.run.period = 0.002;
-        let text = body().check_scenario(&other_period).unwrap_err().to_string();
+        let text = body()
+            .check_scenario(&other_period)
+            .unwrap_err()
+            .to_string();
         assert!(
             text.contains("run.period = 0.001 in the file, 0.002 here"),
             "{text}"

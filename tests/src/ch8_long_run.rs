@@ -104,7 +104,11 @@ pub fn long_run(scenario: &str, variant: Variant, steps: u64) -> Result<LongRun,
                     *r = RateConfig::Fixed { alpha: a };
                 }
             }
-            _ => return Err(format!("{scenario}: inner rates are the multilayer tables'")),
+            _ => {
+                return Err(format!(
+                    "{scenario}: inner rates are the multilayer tables'"
+                ))
+            }
         }
     }
     s.run.duration = steps as f64 * s.run.period;

@@ -30,9 +30,17 @@ fn the_cli_reference_is_the_binaries_help() {
     let page = std::fs::read_to_string(workspace_root().join("docs/reference/cli.md")).unwrap();
     for (heading, bin, args) in [
         ("plant-service", "plant-service", &["-h"][..]),
-        ("plant-service simulate", "plant-service", &["simulate", "-h"][..]),
+        (
+            "plant-service simulate",
+            "plant-service",
+            &["simulate", "-h"][..],
+        ),
         ("plant-service serve", "plant-service", &["serve", "-h"][..]),
-        ("plant-service launch", "plant-service", &["launch", "-h"][..]),
+        (
+            "plant-service launch",
+            "plant-service",
+            &["launch", "-h"][..],
+        ),
         ("controller-service", "controller-service", &["-h"][..]),
     ] {
         let doc = documented(&page, heading);

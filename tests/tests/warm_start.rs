@@ -48,7 +48,14 @@ fn launch(tag: &str, duration: &str, out: &Path, initial: Option<&Path>) -> Outp
     let mut cmd = Command::new(binary("plant-service"));
     cmd.arg("launch")
         .arg(scenario_path(SCENARIO))
-        .args(["--run-id", &id, "--duration", duration, "--peer-timeout", "5"])
+        .args([
+            "--run-id",
+            &id,
+            "--duration",
+            duration,
+            "--peer-timeout",
+            "5",
+        ])
         .arg("--out")
         .arg(out);
     if let Some(i) = initial {
@@ -95,9 +102,15 @@ fn a_warm_start_cuts_the_first_seconds_error_fivefold_through_simulate_and_launc
     // The learning run, in process and over two processes: the same learned state, byte for byte.
     ok(&simulate("20", &dir.join("cold"), None));
     let state = dir.join("cold").join("controller_state.bin");
-    assert_eq!(summary(&dir.join("cold"))["files"]["controller_state.bin"], "written");
+    assert_eq!(
+        summary(&dir.join("cold"))["files"]["controller_state.bin"],
+        "written"
+    );
     ok(&launch("cold", "20", &dir.join("cold-launch"), None));
-    let launched_state = dir.join("cold-launch").join("controller").join("controller_state.bin");
+    let launched_state = dir
+        .join("cold-launch")
+        .join("controller")
+        .join("controller_state.bin");
     assert_eq!(
         std::fs::read(&state).unwrap(),
         std::fs::read(&launched_state).unwrap(),
@@ -112,7 +125,12 @@ fn a_warm_start_cuts_the_first_seconds_error_fivefold_through_simulate_and_launc
     assert_eq!(s["initial_state"], state.display().to_string());
 
     // Over two processes, from the file the launched controller wrote: the same run bit for bit.
-    ok(&launch("warm", "2", &dir.join("warm-launch"), Some(&launched_state)));
+    ok(&launch(
+        "warm",
+        "2",
+        &dir.join("warm-launch"),
+        Some(&launched_state),
+    ));
     let plant = summary(&dir.join("warm-launch"));
     assert_eq!(plant["trajectory_digest"], s["trajectory_digest"]);
     let controller = summary(&dir.join("warm-launch").join("controller"));
@@ -216,20 +234,39 @@ fn a_state_of_another_scenario_kind_or_size_or_a_damaged_one_is_refused_naming_w
     );
     // Damaged files.
     let truncated = write(&dir, "truncated.bin", &good[..good.len() - 5]);
-    refused(&simulate_with(&ours, &truncated), &truncated, &["truncated"]);
+    refused(
+        &simulate_with(&ours, &truncated),
+        &truncated,
+        &["truncated"],
+    );
     let mut flipped = good.clone();
     let mid = flipped.len() / 2;
     flipped[mid] ^= 0x04;
     let corrupt = write(&dir, "corrupt.bin", &flipped);
-    refused(&simulate_with(&ours, &corrupt), &corrupt, &["corrupt", "checksum"]);
+    refused(
+        &simulate_with(&ours, &corrupt),
+        &corrupt,
+        &["corrupt", "checksum"],
+    );
     let nan = write(&dir, "nan.bin", &with_nan_inside(&good));
     refused(&simulate_with(&ours, &nan), &nan, &["non-finite"]);
     let body = StateFileBody::decode(&good).unwrap();
     let bare = write(&dir, "bare.bin", &bincode::serialize(&body.state).unwrap());
-    refused(&simulate_with(&ours, &bare), &bare, &["bare controller state"]);
+    refused(
+        &simulate_with(&ours, &bare),
+        &bare,
+        &["bare controller state"],
+    );
     let missing = dir.join("missing.bin");
-    refused(&simulate_with(&ours, &missing), &missing, &["cannot read it"]);
-    assert!(!dir.join("run").join("summary.json").exists(), "a refused run ran");
+    refused(
+        &simulate_with(&ours, &missing),
+        &missing,
+        &["cannot read it"],
+    );
+    assert!(
+        !dir.join("run").join("summary.json").exists(),
+        "a refused run ran"
+    );
 
     // The controller process refuses it before it waits for a plant, launch before it spawns
     // one, and serve (the plant alone) says where the file belongs.

@@ -115,8 +115,17 @@ impl<const NH: usize, const NP: usize> FbNets for MultilayerFbNets<NH, NP> {
         }
     }
 
-    fn project_g_ceiling(&mut self, e: &mut MultilayerEval<NH, NP>, ceiling: f64, _after_floor: bool) {
-        if project_ceiling(self.weights.g.w3.as_mut_slice(), e.g.phi3.as_slice(), ceiling) {
+    fn project_g_ceiling(
+        &mut self,
+        e: &mut MultilayerEval<NH, NP>,
+        ceiling: f64,
+        _after_floor: bool,
+    ) {
+        if project_ceiling(
+            self.weights.g.w3.as_mut_slice(),
+            e.g.phi3.as_slice(),
+            ceiling,
+        ) {
             e.g.out = self.weights.g.w3.tr_mul(&e.g.phi3);
         }
     }
