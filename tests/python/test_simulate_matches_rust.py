@@ -55,11 +55,12 @@ def test_overrides_match_the_command_line_flags(tmp_path):
 
 def test_out_writes_the_command_line_outputs(tmp_path):
     run = nc.simulate(EX431, duration=0.2, out=tmp_path)
-    for f in ("trajectory.csv", "summary.json", "tracking.png"):
+    for f in ("trajectory.csv", "summary.json", "tracking.png", "controller_state.bin"):
         assert (tmp_path / f).is_file(), f
     rows = (tmp_path / "trajectory.csv").read_text().splitlines()
     assert len(rows) == 1 + len(run.t)
-    assert run.summary["files"] == {"trajectory.csv": "written", "tracking.png": "written"}
+    assert run.summary["files"] == {"trajectory.csv": "written", "tracking.png": "written",
+                                    "controller_state.bin": "written"}
 
 
 def test_diverged_run_raises_with_t_signal_and_the_samples_before(rust_summaries):
