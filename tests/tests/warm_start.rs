@@ -1,6 +1,7 @@
 //! The warm start (`--initial-state FILE`): a run that starts from the learned state a first run
 //! wrote (`controller_state.bin`) tracks far better from its first second, through `simulate`
-//! and through `launch` (two processes, bit for bit the same run), and a file of another
+//! and through `launch` and `serve` + `controller-service` (two processes, bit for bit the same
+//! run), and a file of another
 //! scenario, another controller kind or size, a damaged file or one holding a NaN is refused
 //! with exit 2 naming the file and what differs.
 //!
@@ -97,7 +98,7 @@ fn assert_five_times_better(cold: (f64, f64), warm: (f64, f64), how: &str) {
 }
 
 #[test]
-fn a_warm_start_cuts_the_first_seconds_error_fivefold_through_simulate_and_launch() {
+fn a_warm_start_cuts_the_first_seconds_error_fivefold_through_simulate_launch_and_serve() {
     let dir = temp_dir("warm-start");
     // The learning run, in process and over two processes: the same learned state, byte for byte.
     ok(&simulate("20", &dir.join("cold"), None));
@@ -139,6 +140,35 @@ fn a_warm_start_cuts_the_first_seconds_error_fivefold_through_simulate_and_launc
         launched_state.display().to_string()
     );
     assert_five_times_better(cold, first_second_error(&dir.join("warm-launch")), "launch");
+    // serve and controller-service started on their own: the controller loads the file.
+    let id = format!("t-warm-serve-{}", std::process::id());
+    let controller = Command::new(binary("controller-service"))
+        .arg(scenario_path(SCENARIO))
+        .args(["--run-id", &id, "--duration", "2", "--peer-timeout", "5"])
+        .arg("--out")
+        .arg(dir.join("warm-serve").join("controller"))
+        .arg("--initial-state")
+        .arg(&state)
+        .spawn()
+        .unwrap();
+    let served = Command::new(binary("plant-service"))
+        .arg("serve")
+        .arg(scenario_path(SCENARIO))
+        .args(["--run-id", &id, "--duration", "2", "--peer-timeout", "5"])
+        .arg("--out")
+        .arg(dir.join("warm-serve"))
+        .output()
+        .unwrap();
+    let controller = controller.wait_with_output().unwrap();
+    ok(&served);
+    assert!(
+        controller.status.success(),
+        "controller-service: {controller:?}"
+    );
+    assert_eq!(
+        summary(&dir.join("warm-serve"))["trajectory_digest"],
+        s["trajectory_digest"]
+    );
     // A cold run of the same length is not warm: the gain is the learned state's.
     ok(&simulate("2", &dir.join("cold-short"), None));
     assert_eq!(first_second_error(&dir.join("cold-short")), cold);
