@@ -1,9 +1,8 @@
 //! The warm start (`--initial-state FILE`): a run that starts from the learned state a first run
 //! wrote (`controller_state.bin`) tracks far better from its first second, through `simulate`
 //! and through `launch` and `serve` + `controller-service` (two processes, bit for bit the same
-//! run), and a file of another
-//! scenario, another controller kind or size, a damaged file or one holding a NaN is refused
-//! with exit 2 naming the file and what differs.
+//! run), and a file of another scenario, another controller kind or size, a damaged file or one
+//! holding a NaN is refused with exit 2 naming the file and what differs.
 //!
 //! Scenario: Ex 6.3.3 case 1 (the CSTR under the Table 6.3.1 NN with unknown f and g), which
 //! starts on its set-point, so its first second's error is what the untrained nets cost. The
