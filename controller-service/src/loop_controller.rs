@@ -40,6 +40,11 @@ pub trait LoopController: Send {
     /// another kind, a corrupted one or one with a non-finite number is refused and leaves the
     /// controller unchanged.
     fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError>;
+    /// Starts a new run from the restored learned state (the warm start): forgets what the
+    /// last sample of the saved run left for its next one (an update waiting for r(k+1), a
+    /// prediction) and the run's own counts, keeps the weights and estimates. Nothing to forget
+    /// by default (the continuous-time laws overwrite it at their first sample).
+    fn begin_new_run(&mut self) {}
     /// Whole-run figures for summary.json that are not per-sample values — e.g. counts of the
     /// samples that violated a state-dependent design condition (Theorem 8.3.2), an
     /// identifier's late relative error — as `(name, value)` pairs; none by default. Called

@@ -14,7 +14,7 @@ use controller_service::build_loop_controller;
 use controller_service::saved_state::StateError;
 use shared_types::state_file::StateFileBody;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
 use tests::{binary, load_scenario, scenario_path, summary, temp_dir};
 
 const SCENARIO: &str = "ex6_3_3_cstr_case1";
@@ -148,6 +148,8 @@ fn a_warm_start_cuts_the_first_seconds_error_fivefold_through_simulate_launch_an
         .arg(dir.join("warm-serve").join("controller"))
         .arg("--initial-state")
         .arg(&state)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     let served = Command::new(binary("plant-service"))
@@ -333,4 +335,53 @@ fn a_state_of_another_scenario_kind_or_size_or_a_damaged_one_is_refused_naming_w
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("controller-service"));
+}
+
+/// A discrete law (chapters 7–9) leaves an update waiting for r(k+1) after its last sample: a
+/// warm start begins a new run, so the saved run's last sample is not paired with the new run's
+/// first (which would be a spurious update), and the run's counts start afresh.
+#[test]
+fn a_warm_start_of_a_discrete_law_does_not_apply_the_saved_runs_pending_update() {
+    use controller_service::process::initial_state::InitialState;
+    let mut s = load_scenario("ex8_3_1_one_layer_pe");
+    s.run.duration = 200.0;
+    let mut plant = plant_service::from_scenario::build_plant(&s);
+    let mut cold = build_loop_controller(&s).unwrap();
+    plant_service::closed_loop::run_in_process(
+        plant.as_mut(),
+        cold.as_mut(),
+        s.run.period,
+        s.run.steps(),
+        |_| std::ops::ControlFlow::Continue(()),
+    );
+    let initial = InitialState {
+        file: PathBuf::from("in-memory"),
+        learned_in: s.name.clone(),
+        state: cold.save_state().unwrap(),
+    };
+    let names = cold.state_names();
+    let w_f = names.iter().position(|n| *n == "W_f_norm").unwrap();
+    let mut saved = vec![0.0; names.len()];
+    cold.state_values(&mut saved);
+    let first = |c: &mut dyn controller_service::LoopController| {
+        let x0 = plant_service::from_scenario::build_plant(&s)
+            .state()
+            .to_vec();
+        let mut u = [0.0; 12];
+        c.control(0.0, &x0, &mut u);
+        let mut v = vec![0.0; names.len()];
+        c.state_values(&mut v);
+        v[w_f]
+    };
+    let mut warm = build_loop_controller(&s).unwrap();
+    initial.apply(warm.as_mut()).unwrap();
+    assert_eq!(
+        first(warm.as_mut()),
+        saved[w_f],
+        "an update ran at the first sample"
+    );
+    // A plain restore (the FMU state: the same run continued) applies the pending update.
+    let mut continued = build_loop_controller(&s).unwrap();
+    continued.restore_state(&initial.state).unwrap();
+    assert_ne!(first(continued.as_mut()), saved[w_f]);
 }

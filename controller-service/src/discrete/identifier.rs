@@ -243,6 +243,13 @@ impl<const NH: usize, const NP: usize> LoopController for IdentifierLoop<NH, NP>
         Ok(())
     }
 
+    fn begin_new_run(&mut self) {
+        // x̂(0) = x(0) again (module docs), no update across the two runs, figures afresh.
+        self.state.pending = None;
+        self.state.x_hat_next = None;
+        self.state.figures = IdentifierFigures::default();
+    }
+
     fn run_figures(&self, out: &mut dyn FnMut(&'static str, f64)) {
         let f = self.state.figures;
         out(

@@ -127,6 +127,10 @@ impl<const NH: usize, const NP: usize> DiscreteLaw for OneLayerNn<NH, NP> {
     fn set_learned(&mut self, l: Self::Learned) {
         self.learned = l;
     }
+    fn begin_new_run(&mut self) {
+        self.learned.pending = None;
+        self.learned.condition_violations = 0;
+    }
     fn one_layer_view(&self, v: f64) -> Option<crate::nets::one_layer_view::OneLayerView<'_>> {
         self.view(v)
     }

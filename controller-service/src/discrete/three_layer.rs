@@ -136,4 +136,8 @@ impl<const N: usize, const P: usize> DiscreteLaw for ThreeLayerNn<N, P> {
     fn set_learned(&mut self, l: Self::Learned) {
         self.learned = l;
     }
+    fn begin_new_run(&mut self) {
+        self.learned.pending = None;
+        self.learned.condition_violations = 0;
+    }
 }

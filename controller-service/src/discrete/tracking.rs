@@ -91,6 +91,8 @@ pub trait DiscreteLaw: Send {
     fn set_learned(&mut self, l: Self::Learned);
     /// Whole-run figures for summary.json ([`LoopController::run_figures`]); none by default.
     fn run_figures(&self, _out: &mut dyn FnMut(&'static str, f64)) {}
+    /// [`LoopController::begin_new_run`]: drops the pending update and the run's counts.
+    fn begin_new_run(&mut self) {}
     /// [`LoopController::one_layer_view`] with the sample's v(k) = `v`; None by default.
     fn one_layer_view(&self, _v: f64) -> Option<crate::nets::one_layer_view::OneLayerView<'_>> {
         None
@@ -217,6 +219,9 @@ impl<L: DiscreteLaw> LoopController for DiscreteLoop<L> {
     }
     fn run_figures(&self, out: &mut dyn FnMut(&'static str, f64)) {
         self.law.run_figures(out)
+    }
+    fn begin_new_run(&mut self) {
+        self.law.begin_new_run()
     }
     fn one_layer_view(&self) -> Option<crate::nets::one_layer_view::OneLayerView<'_>> {
         self.law.one_layer_view(self.last.v)

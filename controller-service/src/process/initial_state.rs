@@ -87,14 +87,17 @@ impl InitialState {
         Ok(loaded)
     }
 
-    /// Restores the state into `ctrl` (built from the scenario it was checked against); on an
-    /// error `ctrl` is unchanged.
+    /// Restores the state into `ctrl` (built from the scenario it was checked against) and
+    /// starts a new run from it ([`LoopController::begin_new_run`]: no update pending from the
+    /// saved run's last sample, the run's counts afresh); on an error `ctrl` is unchanged.
     pub fn apply(&self, ctrl: &mut dyn LoopController) -> Result<(), InitialStateError> {
         ctrl.restore_state(&self.state)
             .map_err(|source| InitialStateError::State {
                 file: self.file.clone(),
                 source,
-            })
+            })?;
+        ctrl.begin_new_run();
+        Ok(())
     }
 }
 

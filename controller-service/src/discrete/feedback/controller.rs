@@ -354,6 +354,13 @@ impl<N: FbNets> DiscreteLaw for FbController<N> {
         })
     }
 
+    fn begin_new_run(&mut self) {
+        self.pending = None;
+        self.last = None;
+        self.conditions = ConditionCounts::default();
+        self.indicator = IndicatorCounts::default();
+    }
+
     fn run_figures(&self, out: &mut dyn FnMut(&'static str, f64)) {
         let c = self.conditions;
         out("violations_beta_phi_g_uc", c.beta_phi_g_uc as f64);
