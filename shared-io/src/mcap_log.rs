@@ -153,9 +153,7 @@ impl McapLog {
         });
         log.tail_at = head.len() as u64;
         head.extend_from_slice(&tail(0));
-        log.file
-            .write_all_at(&head, 0)
-            .map_err(|e| log.error(&e))?;
+        log.file.write_all_at(&head, 0).map_err(|e| log.error(&e))?;
 
         let with_k = |names: &[String]| -> Vec<String> {
             std::iter::once("k".to_owned())
@@ -170,7 +168,12 @@ impl McapLog {
             .collect();
         let mut channels = vec![
             ("/trajectory", "nncontrol.Trajectory", traj_names, false),
-            ("/controller", "nncontrol.ControllerState", ctrl_names, false),
+            (
+                "/controller",
+                "nncontrol.ControllerState",
+                ctrl_names,
+                false,
+            ),
         ];
         if latency {
             let names = ["k", "t", "rtt_ns", "compute_ns", "lateness_ns"];
@@ -358,7 +361,8 @@ impl McapLog {
         // 3: the old footer becomes a record every reader skips
         let mut skip = [0u8; TAIL_BYTES];
         skip[0] = op::FILLER;
-        skip[1..RECORD_HEADER].copy_from_slice(&((TAIL_BYTES - RECORD_HEADER) as u64).to_le_bytes());
+        skip[1..RECORD_HEADER]
+            .copy_from_slice(&((TAIL_BYTES - RECORD_HEADER) as u64).to_le_bytes());
         self.file
             .write_all_at(&skip, old_tail)
             .map_err(|e| self.error(&e))?;
@@ -564,7 +568,11 @@ mod tests {
                 assert_eq!(file[log.tail_at as usize], op::FOOTER);
                 assert_eq!(&file[file.len() - 8..], &MAGIC);
                 let start = log.tail_at % PAGE;
-                assert!(start + TAIL_BYTES as u64 <= PAGE, "footer at {}", log.tail_at);
+                assert!(
+                    start + TAIL_BYTES as u64 <= PAGE,
+                    "footer at {}",
+                    log.tail_at
+                );
             }
         }
         assert!(flushes > 10, "{flushes} flushes");

@@ -45,6 +45,9 @@ pub mod reason {
     pub const MISMATCH_SUBSTEPS: u32 = 7;
     /// The peer uses another `--wait` strategy.
     pub const MISMATCH_WAIT: u32 = 8;
+    /// The sender could not write its outputs (a full disk) and stopped at the first failed
+    /// write.
+    pub const OUTPUT: u32 = 9;
 
     /// True for every mismatch code.
     pub fn is_mismatch(code: u32) -> bool {
@@ -64,6 +67,7 @@ pub mod reason {
             MISMATCH_PERIOD => "found a configuration mismatch (another run.period)",
             MISMATCH_SUBSTEPS => "found a configuration mismatch (another run.substeps)",
             MISMATCH_WAIT => "found a configuration mismatch (another --wait)",
+            OUTPUT => "could not write its outputs",
             _ => "stopped",
         }
     }

@@ -194,7 +194,12 @@ pub struct Recorder {
     last_controller_state: [f64; MAX_STATE_VALUES],
     plot_every: u64,
     plot: Vec<PlotPoint>,
-    io_error: Option<std::io::Error>,
+    /// The first failed write (of trajectory.csv or the MCAP log): nothing is written after it.
+    io_error: Option<WriteFailure>,
+    /// trajectory.csv's path, to name it in a failure.
+    csv_path: Option<PathBuf>,
+    /// summary.json's space, taken when the run starts (see [`SummarySlot`]).
+    summary_slot: std::sync::Mutex<Option<SummarySlot>>,
     /// Samples of a complete run (N + 1).
     expected_samples: u64,
     csv_every: u64,
@@ -262,6 +267,10 @@ impl Recorder {
             plot_every,
             plot: Vec::with_capacity((samples / plot_every + 1) as usize),
             io_error: None,
+            csv_path: csv_path.map(Path::to_path_buf),
+            summary_slot: std::sync::Mutex::new(
+                csv_path.and_then(|p| SummarySlot::reserve(&p.with_file_name("summary.json"))),
+            ),
             expected_samples: samples,
             csv_every: 1,
             non_finite: 0,
@@ -320,7 +329,7 @@ impl Recorder {
         let t = k as f64 * self.info.period_s;
         if let (Some(m), None) = (self.mcap.as_mut(), self.io_error.as_ref()) {
             if let Err(e) = m.write_latency(k, t, rtt_ns, compute_ns, lateness_ns) {
-                self.io_error = Some(std::io::Error::other(e));
+                self.io_error = Some(WriteFailure::mcap(&e));
             }
         }
     }
@@ -332,8 +341,9 @@ impl Recorder {
         self
     }
 
-    /// Records one sample. I/O errors are kept and reported by [`finish`](Self::finish) so that
-    /// the loop itself never stops on a full disk without saying so.
+    /// Records one sample. The first failed write is kept ([`write_failure`](Self::write_failure):
+    /// the runners stop there) and reported in the summary by [`finish`](Self::finish); nothing is
+    /// written after it.
     pub fn record(&mut self, s: &SampleView<'_>) {
         let index = self.samples;
         let n_y = self.layout.output_names.len();
@@ -398,7 +408,7 @@ impl Recorder {
         if let (true, Some(w)) = (write, self.csv.as_mut()) {
             if self.io_error.is_none() {
                 if let Err(err) = write_row(w, s, &yd[..n_y], &e[..n_y]) {
-                    self.io_error = Some(err);
+                    self.io_error = Some(WriteFailure::csv(self.csv_path.as_deref(), err));
                 }
             }
         }
@@ -408,10 +418,16 @@ impl Recorder {
                 if let Err(err) =
                     m.write_sample(index, s.t, values.copied(), s.r_norm, s.controller_state)
                 {
-                    self.io_error = Some(std::io::Error::other(err));
+                    self.io_error = Some(WriteFailure::mcap(&err));
                 }
             }
         }
+    }
+
+    /// The first write that failed (a full disk, a file size limit), if any: a runner stops the
+    /// run there ("output error: …") instead of going on without its outputs.
+    pub fn write_failure(&self) -> Option<&WriteFailure> {
+        self.io_error.as_ref()
     }
 
     /// Samples recorded so far.
@@ -428,20 +444,27 @@ impl Recorder {
         &self.layout
     }
 
-    /// Flushes trajectory.csv and returns the summary.
+    /// Flushes trajectory.csv and the MCAP log and returns the summary. A write that failed,
+    /// during the run or in this flush, is in the summary: `files` says `failed: …` and `ended`
+    /// `output error: …` (see [`Summary::output_failed`]); the process then exits 1.
     pub fn finish(
         &mut self,
         ended: &str,
         extra: serde_json::Map<String, serde_json::Value>,
     ) -> std::io::Result<Summary> {
-        if let Some(err) = self.io_error.take() {
-            return Err(err);
+        if self.io_error.is_none() {
+            if let Some(w) = self.csv.as_mut() {
+                if let Err(err) = w.flush() {
+                    self.io_error = Some(WriteFailure::csv(self.csv_path.as_deref(), err));
+                }
+            }
         }
-        if let Some(w) = self.csv.as_mut() {
-            w.flush()?;
-        }
-        if let Some(m) = self.mcap.as_mut() {
-            m.finish().map_err(std::io::Error::other)?;
+        if self.io_error.is_none() {
+            if let Some(m) = self.mcap.as_mut() {
+                if let Err(err) = m.finish() {
+                    self.io_error = Some(WriteFailure::mcap(&err));
+                }
+            }
         }
         let n_y = self.layout.output_names.len();
         let n_u = self.layout.input_names.len();
@@ -487,7 +510,110 @@ impl Recorder {
             indicator: self.indicator.map(|stats| stats.summary(self.samples)),
             extra,
         })
+        .map(|mut summary| {
+            if let Some(f) = &self.io_error {
+                summary.output_failed(&f.file, &f.message);
+            }
+            summary
+        })
     }
+}
+
+/// A write of a run's streamed outputs that failed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct WriteFailure {
+    /// The file as summary.json's `files` names it (`trajectory.csv`, the MCAP log's path).
+    pub file: String,
+    /// `cannot write <path>: <the OS's reason>`, e.g. `… No space left on device (os error 28)`.
+    pub message: String,
+    /// The OS error's kind.
+    pub kind: std::io::ErrorKind,
+}
+
+impl WriteFailure {
+    fn csv(path: Option<&Path>, err: std::io::Error) -> Self {
+        let shown = path.map_or_else(|| "trajectory.csv".into(), |p| p.display().to_string());
+        Self {
+            file: "trajectory.csv".to_owned(),
+            message: format!("cannot write {shown}: {err}"),
+            kind: err.kind(),
+        }
+    }
+
+    fn mcap(err: &crate::mcap_log::McapError) -> Self {
+        Self {
+            file: err.path.display().to_string(),
+            message: err.to_string(),
+            kind: std::io::ErrorKind::Other,
+        }
+    }
+}
+
+impl std::fmt::Display for WriteFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+/// summary.json's space, taken when a run starts: its temporary file (as [`write_atomically`]
+/// names it), with [`SUMMARY_RESERVE`] bytes allocated. A disk that fills during the run then
+/// still takes the summary that says so: it is written into space the file already holds,
+/// truncated to its length, synced and renamed over summary.json.
+struct SummarySlot {
+    tmp: PathBuf,
+    file: File,
+}
+
+/// Bytes reserved for summary.json (a summary is a few KiB).
+const SUMMARY_RESERVE: usize = 256 * 1024;
+
+impl SummarySlot {
+    /// `None` if the space cannot be taken (the summary is then written the ordinary way).
+    fn reserve(summary: &Path) -> Option<Self> {
+        let tmp = temporary_sibling(summary);
+        let reserved = (|| {
+            let file = File::create(&tmp)?;
+            let zeros = vec![0u8; SUMMARY_RESERVE];
+            (&file).write_all(&zeros)?;
+            Ok::<_, std::io::Error>(file)
+        })();
+        match reserved {
+            Ok(file) => Some(Self { tmp, file }),
+            Err(e) => {
+                tracing::debug!("no reserved space for {}: {e}", summary.display());
+                let _ = std::fs::remove_file(&tmp);
+                None
+            }
+        }
+    }
+
+    /// Writes `bytes` as `path` (the summary this slot was reserved for).
+    fn write(self, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+        use std::os::unix::fs::FileExt;
+        let written = (|| {
+            self.file.write_all_at(bytes, 0)?;
+            self.file.set_len(bytes.len() as u64)?;
+            self.file.sync_all()?;
+            std::fs::rename(&self.tmp, path)
+        })();
+        if written.is_err() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+        written
+    }
+}
+
+impl Drop for SummarySlot {
+    fn drop(&mut self) {
+        // renamed away when used; removed when the run wrote no summary
+        let _ = std::fs::remove_file(&self.tmp);
+    }
+}
+
+/// The temporary file beside `path` that [`write_atomically`] writes first.
+fn temporary_sibling(path: &Path) -> PathBuf {
+    let name = path.file_name().unwrap_or_default().to_string_lossy();
+    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
 /// Groups `x[1]`, `x[2]` names into an array `x`; other names map to numbers.
@@ -554,15 +680,26 @@ fn write_row(w: &mut impl Write, s: &SampleView<'_>, yd: &[f64], e: &[f64]) -> s
 /// directory, synced, then renamed over `path`. A failure (a full disk) leaves no partial or
 /// empty summary.json, only the one before if there was one.
 pub fn write_summary(path: &Path, summary: &Summary) -> std::io::Result<()> {
+    write_summary_into(path, summary, None)
+}
+
+/// [`write_summary`], into the space `slot` holds if it was reserved for `path`.
+fn write_summary_into(
+    path: &Path,
+    summary: &Summary,
+    slot: Option<SummarySlot>,
+) -> std::io::Result<()> {
     let text = serde_json::to_string_pretty(summary).map_err(std::io::Error::other)? + "\n";
-    write_atomically(path, text.as_bytes())
+    match slot {
+        Some(slot) if slot.tmp == temporary_sibling(path) => slot.write(path, text.as_bytes()),
+        _ => write_atomically(path, text.as_bytes()),
+    }
 }
 
 /// Writes `bytes` to `path` through a temporary sibling and a rename (same file system, so the
 /// rename is atomic); the temporary file is removed on any failure.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let name = path.file_name().unwrap_or_default().to_string_lossy();
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    let tmp = temporary_sibling(path);
     let written = (|| {
         let mut f = File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -588,6 +725,9 @@ pub enum OutputError {
     Plot(#[from] PlotError),
     #[error(transparent)]
     Mcap(#[from] crate::mcap_log::McapError),
+    /// A streamed output (trajectory.csv, the MCAP log) stopped being written during the run.
+    #[error("{0}")]
+    Write(WriteFailure),
 }
 
 /// Where a run writes: trajectory.csv, summary.json, tracking.png.
@@ -649,11 +789,17 @@ pub fn write_outputs(
     summary: &mut Summary,
     rec: &Recorder,
 ) -> Result<(), OutputError> {
+    // a failed one was recorded by `Recorder::finish`
+    let mut written = |file: String| {
+        if !summary.files.contains_key(&file) {
+            summary.output_written(&file);
+        }
+    };
     if rec.csv.is_some() {
-        summary.output_written("trajectory.csv");
+        written("trajectory.csv".to_owned());
     }
     if let Some(m) = &out.mcap {
-        summary.output_written(&m.display().to_string());
+        written(m.display().to_string());
     }
     let figure = draw_outputs_figure(out, summary, rec);
     match &figure {
@@ -661,8 +807,13 @@ pub fn write_outputs(
         Err(e) => summary.output_failed("tracking.png", e),
     }
     let path = out.summary();
-    write_summary(&path, summary).map_err(|source| OutputError::Io { path, source })?;
-    figure.map_err(OutputError::from)
+    let slot = rec.summary_slot.lock().ok().and_then(|mut s| s.take());
+    write_summary_into(&path, summary, slot).map_err(|source| OutputError::Io { path, source })?;
+    figure.map_err(OutputError::from)?;
+    match rec.write_failure() {
+        Some(f) => Err(OutputError::Write(f.clone())),
+        None => Ok(()),
+    }
 }
 
 fn draw_outputs_figure(

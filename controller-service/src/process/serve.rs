@@ -54,6 +54,9 @@ pub enum ControllerEnd {
     Mismatch(String),
     /// A value this controller computed, or the plant state, became non-finite.
     Diverged(String),
+    /// This side's outputs could not be written (a full disk): `output error: cannot write …`.
+    /// The run stops at the first failed write.
+    Output(String),
 }
 
 impl ControllerEnd {
@@ -62,15 +65,17 @@ impl ControllerEnd {
             ControllerEnd::Completed => "completed".into(),
             ControllerEnd::PeerLost(s)
             | ControllerEnd::Mismatch(s)
-            | ControllerEnd::Diverged(s) => s.clone(),
+            | ControllerEnd::Diverged(s)
+            | ControllerEnd::Output(s) => s.clone(),
             ControllerEnd::Interrupted => "interrupted (SIGINT/SIGTERM)".into(),
         }
     }
-    /// 0 completed, 1 peer lost, 2 configuration mismatch, 3 diverged, 130 interrupted.
+    /// 0 completed, 1 peer lost or an output not written, 2 configuration mismatch,
+    /// 3 diverged, 130 interrupted.
     pub fn exit_code(&self) -> u8 {
         match self {
             ControllerEnd::Completed => 0,
-            ControllerEnd::PeerLost(_) => 1,
+            ControllerEnd::PeerLost(_) | ControllerEnd::Output(_) => 1,
             ControllerEnd::Mismatch(_) => 2,
             ControllerEnd::Diverged(_) => 3,
             ControllerEnd::Interrupted => 130,
@@ -365,6 +370,13 @@ fn control_over(
             r_norm: c.r_norm,
             controller_state: &values[..n_c],
         });
+        if let Some(f) = r.rec.write_failure() {
+            // The first failed write ends the run: the plant applies the safe torque.
+            let why = format!("{}{f}", shared_io::recorder::OUTPUT_ERROR);
+            tracing::error!(k = s.seq, "{why}; stopping the run");
+            let _ = ep.send(abort(reason::OUTPUT, s.seq + 1));
+            break ControllerEnd::Output(why);
+        }
         if s.seq < s.steps {
             ctrl.advance(h);
         }

@@ -76,6 +76,9 @@ pub enum ServeEnd {
     Diverged(String),
     /// The controller refused this plant's configuration (period, sub-steps, scenario, wait).
     Mismatch(String),
+    /// An output could not be written (a full disk): `output error: cannot write …`. The run
+    /// stops at the first failed write.
+    Output(String),
 }
 
 impl ServeEnd {
@@ -86,12 +89,13 @@ impl ServeEnd {
             ServeEnd::PeerLost(s)
             | ServeEnd::Fault(s)
             | ServeEnd::Diverged(s)
-            | ServeEnd::Mismatch(s) => s.clone(),
+            | ServeEnd::Mismatch(s)
+            | ServeEnd::Output(s) => s.clone(),
             ServeEnd::Interrupted => "interrupted (SIGINT/SIGTERM)".to_owned(),
         }
     }
-    /// The process exit code: 0, 1 (peer lost, fault), 2 (mismatch), 3 (diverged),
-    /// 130 (interrupted).
+    /// The process exit code: 0, 1 (peer lost, fault, an output not written), 2 (mismatch),
+    /// 3 (diverged), 130 (interrupted).
     pub fn exit_code(&self) -> u8 {
         match self {
             ServeEnd::Completed => 0,
@@ -137,6 +141,8 @@ struct LinkStats {
     safe_torque_steps: u64,
     stale_messages: u64,
     rejected_messages: u64,
+    /// The first failed write of latency.csv (nothing is written after it).
+    latency_error: Option<std::io::Error>,
     warmup_steps: u64,
     loop_seconds: f64,
     /// CLOCK_MONOTONIC (ns) at which the loop stopped commanding: from then on the safe torque
@@ -157,6 +163,7 @@ impl LinkStats {
             safe_torque_steps: 0,
             stale_messages: 0,
             rejected_messages: 0,
+            latency_error: None,
             warmup_steps,
             loop_seconds: 0.0,
             stopped_at_ns: 0,
@@ -365,6 +372,7 @@ pub fn serve_over(
             ServeEnd::Fault(_) => reason::FAULT,
             ServeEnd::Diverged(_) => reason::DIVERGED,
             ServeEnd::Mismatch(_) => reason::MISMATCH,
+            ServeEnd::Output(_) => reason::OUTPUT,
         },
         ..StateMsg::default()
     };
@@ -377,7 +385,10 @@ pub fn serve_over(
             end.describe()
         );
     }
-    let latency_written = stats.per_step.as_mut().map(|w| w.flush());
+    let latency_written = match stats.latency_error.take() {
+        Some(e) => Some(Err(e)),
+        None => stats.per_step.as_mut().map(|w| w.flush()),
+    };
     let mut extra = stats.summary_fields(opts, rec.samples(), &rt);
     figures.sample_figures(&mut extra);
     let mut summary = rec
@@ -558,7 +569,10 @@ fn run_loop(
                     stats.compute.saturating_record(compute);
                 }
                 if let Some(w) = stats.per_step.as_mut() {
-                    let _ = writeln!(w, "{k},{rtt},{compute},{}", stats.last_lateness);
+                    if stats.latency_error.is_none() {
+                        let row = writeln!(w, "{k},{rtt},{compute},{}", stats.last_lateness);
+                        stats.latency_error = row.err();
+                    }
                     rec.record_latency(k, Some(rtt), Some(compute), stats.last_lateness);
                 }
                 if c.flags & COMMAND_REJECTED_STATE != 0 || !c.is_finite() || c.dim as usize != n_u
@@ -576,7 +590,9 @@ fn run_loop(
                     stats.missed_deadlines += 1;
                 }
                 if let Some(w) = stats.per_step.as_mut() {
-                    let _ = writeln!(w, "{k},,,{}", stats.last_lateness);
+                    if stats.latency_error.is_none() {
+                        stats.latency_error = writeln!(w, "{k},,,{}", stats.last_lateness).err();
+                    }
                     rec.record_latency(k, None, None, stats.last_lateness);
                 }
                 let silent = silence
@@ -664,8 +680,29 @@ fn run_loop(
         if let Some(f) = fault {
             return Ok(f);
         }
+        if let Some(why) = output_failure(rec, stats, opts) {
+            // The first failed write ends the run (safe torque, the controller told why): a
+            // run that goes on without its outputs would end with nothing to show for it.
+            tracing::error!(k, "{why}; stopping the run");
+            return Ok(ServeEnd::Output(why));
+        }
     }
     Ok(ServeEnd::Completed)
+}
+
+/// `output error: …` once a write of trajectory.csv, the MCAP log or latency.csv has failed.
+#[inline]
+fn output_failure(rec: &Recorder, stats: &LinkStats, opts: &ServeOptions) -> Option<String> {
+    if let Some(f) = rec.write_failure() {
+        return Some(format!("{}{f}", shared_io::recorder::OUTPUT_ERROR));
+    }
+    stats.latency_error.as_ref().map(|e| {
+        format!(
+            "{}cannot write {}: {e}",
+            shared_io::recorder::OUTPUT_ERROR,
+            opts.out.dir.join("latency.csv").display()
+        )
+    })
 }
 
 /// How the run ends when the controller sends ABORT before answering state `k`.

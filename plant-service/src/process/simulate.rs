@@ -106,6 +106,12 @@ pub fn simulate_observed(
         if s.k % 1024 == 0 {
             on_progress(s.k);
         }
+        if let Some(f) = rec.write_failure() {
+            // The first failed write (a full disk) ends the run, as under `serve`.
+            let why = format!("{}{f}", shared_io::recorder::OUTPUT_ERROR);
+            tracing::error!(k = s.k, "{why}; stopping the run");
+            return ControlFlow::Break(why);
+        }
         on_sample(s)
     };
     let end = match passivity.as_mut() {
