@@ -138,6 +138,9 @@ pub enum IpcError {
     },
     #[error("zenoh config file {file}: {why}")]
     ZenohConfig { file: String, why: String },
+    /// This user's iceoryx2 namespace cannot be used (another user's file in it, …).
+    #[error(transparent)]
+    Namespace(#[from] crate::ipc_namespace::NamespaceError),
 }
 
 fn iox(what: impl Into<String>, e: impl Debug) -> IpcError {
@@ -242,29 +245,21 @@ pub fn termination_requested() -> bool {
 /// Creates this process's node (which installs the SIGINT/SIGTERM handler; iceoryx2 removes the
 /// resources of dead nodes of crashed processes on creation) and starts loading the plot's font.
 pub fn create_node(name: &str) -> Result<Node<Svc>, IpcError> {
-    // Not on destruction: a dead peer's resources are removed by the next start (and the repair
-    // of `Endpoint::open`), so a run that lost its peer exits right after writing its outputs
-    // instead of spending tens of ms of file removals with fsyncs on it.
-    let mut config = Config::global_config().clone();
-    config.global.node.cleanup_dead_nodes_on_destruction = false;
-    // Nor on creation in this thread: iceoryx2 0.10's cleanup of a dead node waits without a
-    // bound on a service whose dynamic config that node left half-created (seen after kills in
-    // the middle of start-up), and would hang every later start on the machine. The cleanup
-    // runs on a helper thread instead, through a node of its own; if it hangs there, it hangs
-    // alone and ends with the process. This run's own services are repaired by
-    // `Endpoint::open`.
-    config.global.node.cleanup_dead_nodes_on_creation = false;
-    // Nor when a service is opened (iceoryx2 then cleans the service's dead nodes on the
-    // opening thread, with the same unbounded wait): `Endpoint::open` runs those cleanups on
-    // helper threads.
-    config.global.service.cleanup_dead_nodes_on_open = false;
+    // This user's namespace (crate::ipc_namespace); iceoryx2 cleans up no dead node inside its
+    // own calls there (its cleanup can wait without a bound): the cleanup runs on a helper
+    // thread instead, through a node of its own; if it hangs there, it hangs alone and ends
+    // with the process. This run's own services are repaired by `Endpoint::open`.
+    let config = crate::ipc_namespace::iceoryx2_config()?;
+    crate::ipc_namespace::defend_shared_memory()?;
     bounded_cleanup(Duration::ZERO, cleanup_all_dead_nodes);
     let node = NodeBuilder::new()
-        .config(&config)
+        .config(config)
         .name(&NodeName::new(name).map_err(|e| iox("name the node", e))?)
         .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
         .create::<Svc>()
         .map_err(|e| iox("create the node", e))?;
+    // iceoryx2 creates the node counter world-writable
+    crate::ipc_namespace::defend_shared_memory()?;
     // Installs iceoryx2's SIGINT/SIGTERM handler now (it is otherwise installed lazily), so
     // Ctrl-C ends the run cleanly instead of killing the process mid-write.
     let _ = termination_requested();
@@ -363,7 +358,7 @@ pub struct ListedNode {
 pub fn list_nodes() -> Result<Vec<ListedNode>, IpcError> {
     use iceoryx2::node::NodeView;
     let mut found = Vec::new();
-    Node::<Svc>::list(Config::global_config(), |state| {
+    Node::<Svc>::list(crate::ipc_namespace::iceoryx2_config()?, |state| {
         let (details, alive) = match &state {
             NodeState::Alive(v) => (v.details(), true),
             NodeState::Dead(v) => (v.details(), false),
@@ -447,11 +442,8 @@ fn cleanup_all_dead_nodes(node: &Node<Svc>) {
 
 /// A node for cleanups only (no signal handling, no cleanup of its own).
 fn cleanup_node() -> Option<Node<Svc>> {
-    let mut config = Config::global_config().clone();
-    config.global.node.cleanup_dead_nodes_on_creation = false;
-    config.global.node.cleanup_dead_nodes_on_destruction = false;
     NodeBuilder::new()
-        .config(&config)
+        .config(crate::ipc_namespace::iceoryx2_config().ok()?)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<Svc>()
         .ok()
@@ -561,11 +553,10 @@ fn slot_holder(name: &str, role: Role) -> Option<String> {
 /// Describes the payload type of an existing service (to explain a mismatch).
 fn existing_payload(name: &ServiceName) -> String {
     use iceoryx2::service::Service as _;
-    match Svc::details(
-        name,
-        Config::global_config(),
-        MessagingPattern::PublishSubscribe,
-    ) {
+    let Ok(config) = crate::ipc_namespace::iceoryx2_config() else {
+        return "an unreadable service".to_owned();
+    };
+    match Svc::details(name, config, MessagingPattern::PublishSubscribe) {
         Ok(Some(d)) => {
             let p = &d
                 .static_details

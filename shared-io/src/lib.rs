@@ -4,6 +4,7 @@
 //! * [`messages`]: the versioned `#[repr(C)]` messages exchanged every control period.
 //! * [`ipc`]: the iceoryx2 link (publish-subscribe, events, dead-node detection).
 //! * [`service_flavour`]: the iceoryx2 service type of every run.
+//! * [`ipc_namespace`]: this user's own iceoryx2 namespace and the one iceoryx2 config.
 //! * [`stale`]: repair of services left half-created by a process killed during start-up.
 //! * [`transport`]: the [`transport::Link`] trait over iceoryx2 and the socket baselines.
 //! * [`rt`]: real-time settings (CPU pinning, SCHED_FIFO, mlockall).
@@ -16,6 +17,7 @@
 
 pub mod cli;
 pub mod ipc;
+pub mod ipc_namespace;
 pub mod mcap_log;
 pub mod messages;
 pub mod plot;

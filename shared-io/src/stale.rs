@@ -333,8 +333,11 @@ impl AbandonedSweeper {
         let spawned = std::thread::Builder::new()
             .name("iceoryx2-sweep".into())
             .spawn(move || {
+                let Ok(config) = crate::ipc_namespace::iceoryx2_config() else {
+                    return;
+                };
                 while !flag.load(Ordering::Acquire) {
-                    remove_abandoned_dynamic_configs(Config::global_config(), ABANDONED_AFTER);
+                    remove_abandoned_dynamic_configs(config, ABANDONED_AFTER);
                     std::thread::sleep(SWEEP_INTERVAL);
                 }
             });
@@ -392,7 +395,7 @@ mod tests {
 
     #[test]
     fn only_old_unreadable_dynamic_configs_are_removed() {
-        let config = Config::global_config();
+        let config = crate::ipc_namespace::iceoryx2_config().unwrap();
         let cfg = dynamic_config_storage(config);
         let base = u128::from(std::process::id()) * 1_000_000_000 + 987_654_321;
         let abandoned = segment(&cfg, base, 0o200, Duration::from_secs(60));
@@ -418,7 +421,7 @@ mod tests {
 
     #[test]
     fn the_sweeper_removes_what_appears_while_it_runs_and_stops_when_dropped() {
-        let config = Config::global_config();
+        let config = crate::ipc_namespace::iceoryx2_config().unwrap();
         let cfg = dynamic_config_storage(config);
         let base = u128::from(std::process::id()) * 1_000_000_000 + 987_654_400;
         let sweeper = AbandonedSweeper::start();
