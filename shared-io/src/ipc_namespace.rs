@@ -161,23 +161,19 @@ fn user_name(uid: u32) -> String {
 }
 
 impl Namespace {
-    fn new() -> Result<Self, NamespaceError> {
+    /// The namespace `name` of this user (`None`: the default one), its directory prepared.
+    pub fn of(name: Option<&str>) -> Result<Self, NamespaceError> {
         // SAFETY: geteuid has no preconditions.
         let uid = unsafe { libc::geteuid() };
-        let name = match std::env::var(NAMESPACE_ENV) {
-            Ok(n) if n.is_empty() => None,
-            Ok(n) => {
-                let ok = n.len() <= 16
-                    && n
-                        .chars()
-                        .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
-                if !ok {
-                    return Err(NamespaceError::InvalidName(n));
-                }
-                Some(n)
+        if let Some(n) = name {
+            let ok = !n.is_empty()
+                && n.len() <= 16
+                && n.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+            if !ok {
+                return Err(NamespaceError::InvalidName(n.to_owned()));
             }
-            Err(_) => None,
-        };
+        }
         let private_dir = private_dir()?;
         let (root, prefix) = match &name {
             None => (private_dir.join("iceoryx2"), format!("nnc{uid}_")),
@@ -195,7 +191,7 @@ impl Namespace {
     }
 
     /// The iceoryx2 config of this namespace (see [`iceoryx2_config`]).
-    fn config(&self) -> Result<Config, NamespaceError> {
+    pub fn config(&self) -> Result<Config, NamespaceError> {
         let bad = |why: String| NamespaceError::Io {
             path: self.root.clone(),
             why,
@@ -203,10 +199,9 @@ impl Namespace {
         let mut config = Config::default();
         // iceoryx2 joins file names to the root path as they are: it must end with '/'
         let root = format!("{}/", self.root.display());
-        config.global.set_root_path(
-            &IoxPath::new(root.as_bytes())
-                .map_err(|e| bad(format!("{e:?}")))?,
-        );
+        config
+            .global
+            .set_root_path(&IoxPath::new(root.as_bytes()).map_err(|e| bad(format!("{e:?}")))?);
         config.global.prefix =
             FileName::new(self.prefix.as_bytes()).map_err(|e| bad(format!("{e:?}")))?;
         // Not on destruction: a dead peer's resources are removed by the next start (and the
@@ -266,7 +261,9 @@ impl Namespace {
                             Err(e) => {
                                 return Err(NamespaceError::Io {
                                     path,
-                                    why: format!("an unfinished node counter cannot be removed: {e:?}"),
+                                    why: format!(
+                                        "an unfinished node counter cannot be removed: {e:?}"
+                                    ),
                                 })
                             }
                         }
@@ -303,7 +300,8 @@ static NAMESPACE: OnceLock<Result<(Namespace, Config), NamespaceError>> = OnceLo
 fn prepared() -> Result<&'static (Namespace, Config), NamespaceError> {
     NAMESPACE
         .get_or_init(|| {
-            let ns = Namespace::new()?;
+            let name = std::env::var(NAMESPACE_ENV).ok();
+            let ns = Namespace::of(name.as_deref().filter(|n| !n.is_empty()))?;
             let config = ns.config()?;
             Ok((ns, config))
         })
