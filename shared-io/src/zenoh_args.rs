@@ -15,14 +15,15 @@ use std::path::PathBuf;
 pub struct ZenohArgs {
     /// zenoh: an endpoint to listen on, e.g. tcp/127.0.0.1:7447 or tls/0.0.0.0:7447 (repeatable;
     /// `none`: listen nowhere). Replaces the --zenoh-config file's listen.endpoints. Default
-    /// (no endpoint given by a flag or the file): the plant listens on a loopback port derived
-    /// from the run id.
+    /// (no endpoint given by a flag or the file): the plant listens on a Unix socket in
+    /// /tmp/nncontrol-<uid>/zenoh/, which only this user can reach (with --insecure: on a
+    /// loopback TCP port derived from the run id, which every local user can reach).
     #[arg(long = "listen", value_name = "ENDPOINT")]
     pub listen: Vec<String>,
     /// zenoh: an endpoint of the peer to connect to, e.g. tls/192.0.2.10:7447 (repeatable;
     /// `none`: connect nowhere). Replaces the --zenoh-config file's connect.endpoints. Default
     /// (no endpoint given by a flag or the file): the controller connects to the plant's
-    /// default loopback port.
+    /// default endpoint (see --listen).
     #[arg(long = "connect", value_name = "ENDPOINT")]
     pub connect: Vec<String>,
     /// zenoh: a zenoh JSON5 configuration file. Its listen/connect endpoints, mode (peer or
@@ -37,8 +38,10 @@ pub struct ZenohArgs {
     #[arg(long, value_name = "DIR")]
     pub tls_dir: Option<PathBuf>,
     /// zenoh: allow plaintext tcp/ endpoints that are not loopback, TLS without client
-    /// certificates and multicast scouting from a --zenoh-config file (each logs a warning):
-    /// anyone on the network could then read the state and send torques.
+    /// certificates, Unix sockets in a directory others can enter and multicast scouting from a
+    /// --zenoh-config file (each logs a warning): anyone on the network could then read the
+    /// state and send torques. Without endpoints: the run id's loopback TCP port (every local
+    /// user can connect to it) instead of the private Unix socket.
     #[arg(long)]
     pub insecure: bool,
 }

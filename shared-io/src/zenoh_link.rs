@@ -13,9 +13,13 @@
 //! * **One plant, one controller**: a process accepts the first peer token it sees; a second
 //!   process of that role on the same run id is sent `nncontrol/<run id>/refused/<its id>` and
 //!   stops with [`IpcError::RunIdTaken`].
-//! * **Security**: plaintext TCP only between loopback endpoints, or with `--insecure` (logged as
-//!   a warning); otherwise `tls/…` endpoints with mutual TLS from `--tls-dir` (a CA and the two
-//!   certificates made by [`write_certificates`]).
+//! * **Security**: by default (no endpoint given) the pair meets on a Unix socket in a directory
+//!   only this user can enter ([`private_endpoint`]), so another local user can act as neither
+//!   side; plaintext TCP only between loopback endpoints (logged as reachable by every local
+//!   user), or anywhere with `--insecure` (logged as a warning; with no endpoint given it also
+//!   brings back the run id's loopback TCP port, [`default_endpoint`]); otherwise `tls/…`
+//!   endpoints with mutual TLS from `--tls-dir` (a CA and the two certificates made by
+//!   [`write_certificates`]).
 //! * **Configuration**: a `--zenoh-config` file's settings stand unless the matching flag is
 //!   given; our defaults fill only what neither sets ([`resolve`], [`session_config`]). The
 //!   file's endpoints and TLS settings obey the same security rules as the flags'.
@@ -78,8 +82,29 @@ impl ZenohArgs {
     }
 }
 
-/// The plant's default endpoint: a loopback TCP port derived from the run id (parallel runs
-/// with different ids rarely collide; give --listen/--connect to be sure).
+/// The plant's default endpoint: a Unix socket `<private dir>/zenoh/<run id>.sock`, in the
+/// directory only this user can enter (`/tmp/nncontrol-<uid>`, see
+/// [`crate::ipc_namespace::private_dir`]): no other local user can listen there first or connect.
+pub fn private_endpoint(run_id: &str) -> Result<String, IpcError> {
+    use std::os::unix::fs::DirBuilderExt;
+    let dir = crate::ipc_namespace::private_dir()?.join("zenoh");
+    match std::fs::DirBuilder::new().mode(0o700).create(&dir) {
+        Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists => {
+            return Err(zerr(format!("create {}", dir.display()), e))
+        }
+        _ => {}
+    }
+    Ok(format!(
+        "{UNIXSOCK}/{}",
+        dir.join(format!("{run_id}.sock")).display()
+    ))
+}
+
+/// zenoh's Unix-socket protocol.
+const UNIXSOCK: &str = "unixsock-stream";
+
+/// The run id's loopback TCP port: the default endpoint with `--insecure` (the behaviour before
+/// [`private_endpoint`]; parallel runs with different ids rarely collide).
 pub fn default_endpoint(run_id: &str) -> String {
     let mut h: u32 = 2166136261;
     for b in run_id.bytes() {
@@ -113,6 +138,39 @@ fn split_endpoint<'a>(ep: &'a str, origin: &Origin) -> Result<(&'a str, &'a str)
         return Err(bad());
     }
     Ok((proto, host))
+}
+
+/// A Unix socket at `path` can be reached by this user only: its directory is ours and closed to
+/// everyone else, and the directory above cannot be replaced by someone else (ours or root's
+/// without write access for others, or sticky like /tmp). Otherwise the reason.
+fn private_socket_dir(path: &Path) -> Result<(), String> {
+    use std::os::unix::fs::MetadataExt;
+    // SAFETY: geteuid has no preconditions.
+    let uid = unsafe { libc::geteuid() };
+    let dir = path.parent().unwrap_or(Path::new("/"));
+    let meta = std::fs::symlink_metadata(dir)
+        .map_err(|e| format!("the socket's directory {}: {e}", dir.display()))?;
+    if !meta.is_dir() || meta.uid() != uid || meta.mode() & 0o077 != 0 {
+        return Err(format!(
+            "the socket's directory {} is not yours alone (mode {:o}, uid {}): other local users \
+             could connect to it or listen there first",
+            dir.display(),
+            meta.mode() & 0o7777,
+            meta.uid()
+        ));
+    }
+    if let Some(up) = dir.parent() {
+        if let Ok(m) = std::fs::metadata(up) {
+            let sticky = m.mode() & 0o1000 != 0;
+            if !sticky && m.mode() & 0o022 != 0 && m.uid() != uid {
+                return Err(format!(
+                    "{} above the socket's directory is writable by others: they could replace it",
+                    up.display()
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn is_loopback(host: &str) -> bool {
@@ -309,9 +367,14 @@ pub fn resolve(args: &ZenohArgs, run_id: &str, role: Role) -> Result<Resolved, I
     let (mut listen, listen_origin) = pick("--listen", &args.listen, "listen.endpoints");
     let (mut connect, connect_origin) = pick("--connect", &args.connect, "connect.endpoints");
     if listen_origin == Origin::RunIdDefault && connect_origin == Origin::RunIdDefault {
+        let endpoint = if args.insecure {
+            default_endpoint(run_id)
+        } else {
+            private_endpoint(run_id)?
+        };
         match role {
-            Role::Plant => listen.push(default_endpoint(run_id)),
-            Role::Controller => connect.push(default_endpoint(run_id)),
+            Role::Plant => listen.push(endpoint),
+            Role::Controller => connect.push(endpoint),
         }
     }
     Ok(Resolved {
@@ -340,9 +403,32 @@ pub fn check_security(
             origin: ep.origin.to_string(),
             why,
         };
+        if let Some(path) = ep
+            .endpoint
+            .strip_prefix(UNIXSOCK)
+            .and_then(|r| r.strip_prefix('/'))
+        {
+            match private_socket_dir(Path::new(path)) {
+                Ok(()) => {}
+                Err(why) if args.insecure => tracing::warn!(
+                    endpoint = %ep.endpoint,
+                    "--insecure: {why}"
+                ),
+                Err(why) => return Err(refuse(format!("{why}; or pass --insecure"))),
+            }
+            continue;
+        }
         let (proto, host) = split_endpoint(ep.endpoint, ep.origin)?;
         match proto {
-            "tcp" if is_loopback(host) => {}
+            "tcp" if is_loopback(host) => {
+                if !args.insecure {
+                    tracing::warn!(
+                        endpoint = %ep.endpoint,
+                        "plaintext tcp/ on loopback: every local user can connect to it as the \
+                         peer (the default, a Unix socket only you can reach, or tls/ keeps them out)"
+                    );
+                }
+            }
             "tcp" if args.insecure => {
                 tracing::warn!(
                     endpoint = %ep.endpoint,
@@ -594,7 +680,10 @@ impl<Tx: Pod + ZeroCopySend, Rx: Pod + ZeroCopySend> ZenohLink<Tx, Rx> {
             let detail = e.to_string();
             // Only the plant listens by default: a second plant of this run id finds the run
             // id's port taken, and says so as over iceoryx2 (one plant per run id).
-            if detail.contains("Address already in use") {
+            // (a Unix socket's listener holds a lock beside it)
+            if detail.contains("Address already in use")
+                || detail.contains("Unable to acquire lock")
+            {
                 return IpcError::RunIdTaken {
                     run_id: run_id.to_owned(),
                     role: role.name(),
@@ -1080,6 +1169,14 @@ mod tests {
         let a = default_endpoint("run-a");
         assert!(a.starts_with("tcp/127.0.0.1:"), "{a}");
         assert_ne!(a, default_endpoint("run-b"));
+        // without --insecure: a socket in the directory only this user can enter
+        let private = private_endpoint("run-a").unwrap();
+        // SAFETY: geteuid has no preconditions.
+        let uid = unsafe { libc::geteuid() };
+        assert_eq!(
+            private,
+            format!("unixsock-stream//tmp/nncontrol-{uid}/zenoh/run-a.sock")
+        );
         let launched = ZenohArgs {
             listen: vec!["tls/0.0.0.0:7000".into()],
             tls_dir: Some("/c".into()),
@@ -1166,10 +1263,16 @@ mod tests {
     fn defaults_fill_only_what_neither_the_file_nor_a_flag_sets() {
         let f = config_file("defaults", "z.json5", "{ mode: 'peer' }");
         let plant = resolve(&with_file(&f), "run-d", Role::Plant).unwrap();
-        assert_eq!(plant.listen, [default_endpoint("run-d")]);
+        assert_eq!(plant.listen, [private_endpoint("run-d").unwrap()]);
         assert_eq!(plant.listen_origin, Origin::RunIdDefault);
         let ctrl = resolve(&with_file(&f), "run-d", Role::Controller).unwrap();
-        assert_eq!(ctrl.connect, [default_endpoint("run-d")]);
+        assert_eq!(ctrl.connect, [private_endpoint("run-d").unwrap()]);
+        let insecure = ZenohArgs {
+            insecure: true,
+            ..ZenohArgs::default()
+        };
+        let old = resolve(&insecure, "run-d", Role::Plant).unwrap();
+        assert_eq!(old.listen, [default_endpoint("run-d")]);
         assert!(ctrl.listen.is_empty());
         // A file that connects only: the plant does not also listen on the default.
         let c = config_file(

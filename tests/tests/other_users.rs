@@ -256,3 +256,116 @@ fn an_object_another_user_plants_under_the_prefix_refuses_the_start_naming_it() 
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// `plant-service serve` over zenoh as `user` (None: this test's own user).
+fn zenoh_serve(user: Option<&OtherUser>, id: &str, out: &str, extra: &[&str]) -> Command {
+    let plant = binary("plant-service");
+    let mut c = match user {
+        Some(u) => u.command(&plant),
+        None => Command::new(&plant),
+    };
+    c.arg("serve")
+        .arg(scenario_path("ex4_no_nn"))
+        .args(["--transport", "zenoh", "--run-id", id, "--out", out])
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    c
+}
+
+#[test]
+fn another_user_can_act_as_neither_side_of_a_one_host_zenoh_run() {
+    let other = match OtherUser::create("z") {
+        Ok(u) => u,
+        Err(why) => {
+            eprintln!("skipped: {why}");
+            return;
+        }
+    };
+    let id = format!("users-zenoh-{}", std::process::id());
+    let out = temp_dir("users-zenoh");
+
+    // 1. The other user's plant listens first where the old default was (the run id's
+    //    loopback port): this user's pair meets on its private socket and completes without it.
+    let mut intruder = zenoh_serve(
+        Some(&other),
+        &id,
+        "intruder",
+        &["--insecure", "--connect-timeout", "20"],
+    )
+    .spawn()
+    .unwrap();
+    tests::wait_for_stderr_line(
+        &mut intruder,
+        "waiting for the controller",
+        Duration::from_secs(20),
+        "the other user's plant never listened",
+    );
+    let own = Command::new(binary("plant-service"))
+        .arg("launch")
+        .arg(scenario_path("ex4_no_nn"))
+        .args(["--transport", "zenoh", "--run-id", &id, "--duration", "0.3"])
+        .arg("--out")
+        .arg(out.join("own"))
+        .output()
+        .unwrap();
+    // SAFETY: SIGINT to the child this test started, by its id.
+    unsafe { libc::kill(intruder.id() as i32, libc::SIGINT) };
+    let _ = wait_within(
+        &mut intruder,
+        Duration::from_secs(20),
+        "the other user's plant",
+    );
+    assert_eq!(
+        own.status.code(),
+        Some(0),
+        "this user's launch did not complete beside the other user's plant: {}",
+        String::from_utf8_lossy(&own.stderr)
+    );
+    assert_eq!(tests::summary(&out.join("own"))["ended"], "completed");
+
+    // 2. The other user's controller aimed at this user's plant cannot reach it: the plant ends
+    //    for want of a controller, never driven by it.
+    let mut plant = zenoh_serve(
+        None,
+        &id,
+        out.join("lonely").to_str().unwrap(),
+        &["--connect-timeout", "3"],
+    )
+    .spawn()
+    .unwrap();
+    tests::wait_for_stderr_line(
+        &mut plant,
+        "waiting for the controller",
+        Duration::from_secs(20),
+        "this user's plant never listened",
+    );
+    // SAFETY: geteuid has no preconditions.
+    let socket = format!(
+        "unixsock-stream//tmp/nncontrol-{}/zenoh/{id}.sock",
+        unsafe { libc::geteuid() }
+    );
+    let intruder = other
+        .command(&binary("controller-service"))
+        .arg(scenario_path("ex4_no_nn"))
+        .args(["--transport", "zenoh", "--run-id", &id, "--out", "ctrl"])
+        .args(["--connect", &socket, "--insecure", "--connect-timeout", "2"])
+        .output()
+        .unwrap();
+    let (status, _) = wait_within(&mut plant, Duration::from_secs(20), "this user's plant");
+    assert_ne!(
+        intruder.status.code(),
+        Some(0),
+        "the other user's controller ran"
+    );
+    assert_eq!(status.code(), Some(1));
+    let lonely = tests::summary(&out.join("lonely"));
+    assert!(
+        lonely["ended"]
+            .as_str()
+            .is_some_and(|e| e.starts_with("no controller connected")),
+        "{}",
+        lonely["ended"]
+    );
+    assert_eq!(lonely["steps"], 0);
+}
