@@ -130,7 +130,7 @@ impl McapLog {
             path: path.to_owned(),
             file,
             tail_at: 0,
-            pending: Vec::with_capacity(FLUSH_BYTES + PAGE as usize + 1024),
+            pending: Vec::with_capacity(2 * FLUSH_BYTES + PAGE as usize),
             trajectory: 0,
             controller: 1,
             latency: latency.then_some(2),
