@@ -58,7 +58,7 @@ pub struct McapColumns {
 }
 
 /// Messages are flushed to the file once this many bytes of them are pending: a kill loses at
-/// most this much (about 30 samples of the two-link arm; trajectory.csv's buffer is 64 KiB).
+/// most this much (about 18 samples of the two-link arm; trajectory.csv's buffer is 64 KiB).
 pub const FLUSH_BYTES: usize = 8 * 1024;
 
 /// MCAP's magic, at the start and at the end of a file.
