@@ -48,6 +48,10 @@ enum Command {
     /// The co-simulations running on this host over iceoryx2: run ids, scenario, which sides
     /// are up, mode (from iceoryx2's node discovery; socket transports are not listed).
     List(ListArgs),
+    /// What a plant written elsewhere (another language, MuJoCo) needs to take this plant's
+    /// place in a run of the scenario, as JSON on stdout: the scenario fingerprint, period,
+    /// sub-steps, steps, signal names, initial state and message types (docs/guide/foreign-plant.md).
+    Contract(ContractArgs),
     /// Makes a CA and the plant's and controller's certificates for `--transport zenoh` with
     /// tls/ endpoints (mutual TLS): copy the folder to both machines, pass it as --tls-dir.
     Certs(CertsArgs),
@@ -70,6 +74,18 @@ struct CertsArgs {
     /// are valid for these). localhost, 127.0.0.1 and ::1 are always included.
     #[arg(long = "host", value_name = "NAME_OR_IP")]
     hosts: Vec<String>,
+}
+
+#[derive(Args, Debug)]
+struct ContractArgs {
+    /// Scenario file (TOML). Default: scenarios/ex4_3_1_two_layer_nn.toml.
+    scenario: Option<PathBuf>,
+    /// Override the scenario's run.duration, as the plant's and controller's --duration.
+    #[arg(long, allow_negative_numbers = true, value_parser = shared_io::cli::parse_time)]
+    duration: Option<f64>,
+    /// Override the scenario's run.period, as the plant's and controller's --period.
+    #[arg(long, allow_negative_numbers = true, value_parser = shared_io::cli::parse_time)]
+    period: Option<f64>,
 }
 
 #[derive(Args, Debug)]
@@ -170,6 +186,21 @@ fn main() -> ExitCode {
             controller_service::process::run(args)
         }
         Command::Certs(args) => run_certs(args),
+        Command::Contract(args) => run_contract(args),
+    }
+}
+
+fn run_contract(args: ContractArgs) -> ExitCode {
+    let path = scenario_path(args.scenario);
+    match Scenario::load(&path).and_then(|s| with_overrides(s, args.duration, args.period, &path)) {
+        Ok(s) => {
+            println!("{:#}", plant_service::process::contract::contract(&s));
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
     }
 }
 

@@ -18,6 +18,7 @@ pub mod cli;
 pub mod ipc;
 pub mod mcap_log;
 pub mod messages;
+pub mod payload_types;
 pub mod plot;
 pub mod recorder;
 pub mod rt;
