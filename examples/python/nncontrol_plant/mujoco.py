@@ -8,10 +8,8 @@ docs/reference/wire-contract.md; guide: docs/guide/foreign-plant.md). The run's 
 scenario fingerprint, period, sub-steps, steps, initial state) come from
 `plant-service contract SCENARIO`, so no TOML is read here.
 
-Each control period h the torque u_k is held (zero-order hold) over `substeps` MuJoCo steps of
-h / substeps with MuJoCo's RK4 integrator, which is the Rust plant's own scheme (classical RK4,
-`run.substeps` sub-steps of a held input): the two trajectories then differ only by the
-dynamics' rounding and the models' differences, not by the integrator.
+The model is stepped as `nncontrol_plant.arm` says: MuJoCo's RK4 with `run.substeps` steps of
+h / substeps per period, the Rust plant's own scheme.
 
 Exit codes as plant-service serve: 0 completed, 1 controller lost or an iceoryx2 failure,
 2 bad input or a mismatch refused, 3 diverged, 130 interrupted.
@@ -31,7 +29,8 @@ from pathlib import Path
 from typing import Optional
 
 from . import wire
-from .wire import (ABORT, COMMAND_REJECTED_STATE, MAX_INPUT_DIM, MAX_STATE_DIM, STATE_END,
+from .arm import ModelError, MujocoArm
+from .wire import (ABORT, COMMAND_REJECTED_STATE, MAX_INPUT_DIM, STATE_END,
                    CommandMsg, Reason, StateMsg, WireError)
 
 EXIT_COMPLETED, EXIT_LOST, EXIT_REFUSED, EXIT_DIVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
@@ -79,7 +78,8 @@ def load_contract(args) -> dict:
         except OSError as e:
             raise PlantError(f"cannot run {exe}: {e.strerror}") from e
         if r.returncode != 0:
-            raise PlantError(r.stderr.strip() or f"{' '.join(cmd)} exited with {r.returncode}")
+            why = r.stderr.strip().removeprefix("error: ")
+            raise PlantError(why or f"{' '.join(cmd)} exited with {r.returncode}")
         text, origin = r.stdout, " ".join(cmd)
     try:
         contract = json.loads(text)
@@ -102,91 +102,6 @@ def load_contract(args) -> dict:
 
 # -- the MuJoCo model ------------------------------------------------------------------------
 
-class MujocoArm:
-    """The MJCF model as the plant: x = [q1..qn, q̇1..q̇n] over its n hinge/slide joints in
-    model order, u = the n joint torques (forces), applied through one motor per joint when the
-    model has actuators (their gear and ctrlrange apply: the twins' effort limits) or as
-    generalized forces when it has none."""
-
-    def __init__(self, path: str, integrator: str):
-        import mujoco
-        self.mj = mujoco
-        p = Path(path)
-        if not p.is_file():
-            raise PlantError(f"MJCF model {path}: no such file")
-        try:
-            self.model = mujoco.MjModel.from_xml_path(str(p))
-        except Exception as e:  # mujoco raises ValueError with the parser's message
-            raise PlantError(f"MJCF model {path}: {e}") from e
-        m = self.model
-        self.path = str(p)
-        names = []
-        for j in range(m.njnt):
-            kind = int(m.jnt_type[j])
-            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint #{j}"
-            if kind not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
-                raise PlantError(f"MJCF model {path}: joint {name!r} is a "
-                                 f"{mujoco.mjtJoint(kind).name}; an arm plant has hinge and "
-                                 "slide joints only")
-            names.append(name)
-        self.joint_names = names
-        self.n = len(names)
-        if self.n == 0:
-            raise PlantError(f"MJCF model {path}: no joints")
-        if self.n > MAX_INPUT_DIM or 2 * self.n > MAX_STATE_DIM:
-            raise PlantError(f"MJCF model {path}: {self.n} joints, more than a message carries "
-                             f"({MAX_INPUT_DIM})")
-        self.qpos = [int(m.jnt_qposadr[j]) for j in range(self.n)]
-        self.dof = [int(m.jnt_dofadr[j]) for j in range(self.n)]
-        # actuator a drives joint self.act_joint[a]
-        self.act = None
-        if m.nu:
-            act = [None] * self.n
-            for a in range(m.nu):
-                aname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or f"actuator #{a}"
-                motor = (int(m.actuator_trntype[a]) == int(mujoco.mjtTrn.mjTRN_JOINT)
-                         and int(m.actuator_dyntype[a]) == int(mujoco.mjtDyn.mjDYN_NONE)
-                         and int(m.actuator_gaintype[a]) == int(mujoco.mjtGain.mjGAIN_FIXED)
-                         and int(m.actuator_biastype[a]) == int(mujoco.mjtBias.mjBIAS_NONE))
-                if not motor:
-                    raise PlantError(f"MJCF model {path}: actuator {aname!r} is not a <motor> "
-                                     "on a joint; give one motor per joint, or none")
-                j = int(m.actuator_trnid[a, 0])
-                if act[j] is not None:
-                    raise PlantError(f"MJCF model {path}: joint {names[j]!r} has two motors")
-                act[j] = (a, float(m.actuator_gear[a, 0]) * float(m.actuator_gainprm[a, 0]))
-            missing = [names[j] for j in range(self.n) if act[j] is None]
-            if missing:
-                raise PlantError(f"MJCF model {path}: no motor on joint(s) {', '.join(missing)}; "
-                                 "give one motor per joint, or none")
-            self.act = act
-        if integrator == "rk4":
-            m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
-        self.data = mujoco.MjData(m)
-
-    def start(self, x0, h: float, substeps: int) -> None:
-        self.model.opt.timestep = h / substeps
-        self.substeps = substeps
-        for i in range(self.n):
-            self.data.qpos[self.qpos[i]] = x0[i]
-            self.data.qvel[self.dof[i]] = x0[self.n + i]
-        self.mj.mj_forward(self.model, self.data)
-
-    def state(self) -> list[float]:
-        d = self.data
-        return [float(d.qpos[a]) for a in self.qpos] + [float(d.qvel[a]) for a in self.dof]
-
-    def step(self, u) -> None:
-        d = self.data
-        if self.act is None:
-            for i in range(self.n):
-                d.qfrc_applied[self.dof[i]] = u[i]
-        else:
-            for i, (a, gain) in enumerate(self.act):
-                d.ctrl[a] = u[i] / gain
-        self.mj.mj_step(self.model, d, nstep=self.substeps)
-
-
 # -- the run ---------------------------------------------------------------------------------
 
 class Stats:
@@ -199,7 +114,7 @@ def run(args) -> int:
     try:
         arm = MujocoArm(args.model, args.integrator)
         contract = load_contract(args)
-    except PlantError as e:
+    except (ModelError, PlantError) as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_REFUSED
     n = arm.n

@@ -191,11 +191,18 @@ MESSAGE, TIMED_OUT, PEER_DIED, PEER_LEFT, INTERRUPTED = (
 
 
 def _node_label(state) -> str:
+    """A node as a message names it: `plant process 4242 (scenario NAME)` for a node named by
+    `node_name`, `process NAME` for any other."""
     details = state._0.details if hasattr(state, "_0") else None
     if details is None:
-        return "?"
+        return "a process whose node details are unreadable"
     name = details.name
-    return name.as_str() if hasattr(name, "as_str") else str(name)
+    name = name.as_str() if hasattr(name, "as_str") else str(name)
+    parts = name.split(" ", 5)
+    if len(parts) == 6 and parts[0] == "nncontrol" and parts[2].startswith("pid=") \
+            and parts[5].startswith("scenario="):
+        return f"{parts[1]} process {parts[2][4:]} ({parts[5].replace('=', ' ', 1)})"
+    return f"process {name}"
 
 
 class PlantLink:
@@ -253,7 +260,7 @@ class PlantLink:
         if details is None:
             return "a service that has disappeared"
         # The bindings expose the static config only through its debug text.
-        text = repr(details)
+        text = str(details)
         try:
             payload = text[text.index("payload: TypeDetail"):]
             name = payload.split('data: "', 1)[1].split('"', 1)[0]
@@ -288,7 +295,8 @@ class PlantLink:
                 if "ExceedsMaxSupported" not in repr(e):
                     raise WireError(f"iceoryx2 failed to create a {kind} on {name}: {e!r}",
                                     1) from e
-                holders = [h for h in self._holders(service) if " controller " not in h]
+                # the peer's node is on the service too; only another plant holds this slot
+                holders = [h for h in self._holders(service) if not h.startswith("controller ")]
                 if holders or attempt == 2:
                     raise WireError(
                         f"run id {self.run_id} already has a plant: "
@@ -318,7 +326,7 @@ class PlantLink:
         """The dead node(s) on the command service, for the message."""
         dead = [_node_label(s) for s in self.command_service.nodes
                 if isinstance(s, iox.NodeState.Dead)]
-        return f"dead iceoryx2 node {', '.join(dead)}" if dead else "its ports are gone"
+        return f"dead iceoryx2 node: {', '.join(dead)}" if dead else "its ports are gone"
 
     def wait_for_peer(self, timeout_s: float, interrupt: Interrupt) -> str:
         end = time.monotonic() + timeout_s
