@@ -330,6 +330,50 @@ def test_the_contract_is_what_the_controller_checks(tmp_path):
     assert (pc, cc) == (0, 0), (plog, clog)
 
 
+def saved_contract(tmp_path, scenario, name, *args, change=None):
+    r = subprocess.run([str(PLANT_SERVICE), "contract", str(scenario), *args],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    contract = json.loads(r.stdout)
+    if change:
+        change(contract)
+    path = tmp_path / name
+    path.write_text(json.dumps(contract))
+    return path
+
+
+def test_a_bad_contract_is_refused_naming_the_key(tmp_path):
+    scenario = urdf_scenario(tmp_path)
+    cases = {
+        "period = -1.0": lambda c: c.update(period=-1.0),
+        "substeps = 0": lambda c: c.update(substeps=0),
+        "initial_state = [nan,": lambda c: c["initial_state"].__setitem__(0, float("nan")),
+        "nncontrol.StateMsg.v2": lambda c: c["messages"]["state"].update(
+            type_name="nncontrol.StateMsg.v2"),
+    }
+    for i, (expected, change) in enumerate(cases.items()):
+        path = saved_contract(tmp_path, scenario, f"c{i}.json", change=change)
+        code, log = finish(start_plant(ROBOTS / "two_link.xml", run_id("contract"),
+                                       tmp_path / "p", contract=path))
+        assert code == 2 and expected in log, log
+
+
+def test_a_mujoco_divergence_ends_both_sides_with_exit_3(tmp_path):
+    """MuJoCo resets a state whose velocity or acceleration passes 1e10 to qpos0 and only warns;
+    the plant reports that as a divergence instead of sending the reset state."""
+    scenario = urdf_scenario(tmp_path)
+    path = saved_contract(tmp_path, scenario, "fast.json", "--duration", "1",
+                          change=lambda c: c["initial_state"].__setitem__(2, 1e6))
+    rid = run_id("diverge")
+    plant = start_plant(ROBOTS / "two_link.xml", rid, tmp_path / "p", contract=path)
+    ctrl = start_controller(scenario, rid, tmp_path / "c", "--duration", "1")
+    (pc, plog), (cc, clog) = finish(plant), finish(ctrl)
+    assert (pc, cc) == (3, 3), (plog, clog)
+    assert "MuJoCo found a non-finite or huge" in plog, plog
+    summary = json.loads((tmp_path / "p" / "summary.json").read_text())
+    assert summary["ended"].startswith("diverged at t = "), summary
+
+
 ARM3 = ROOT / "scenarios" / "arm3_two_layer_nn.toml"
 
 

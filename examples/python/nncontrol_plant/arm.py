@@ -82,6 +82,11 @@ class MujocoArm:
         if integrator == "rk4":
             m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
         self.data = mujoco.MjData(m)
+        w = mujoco.mjtWarning
+        self.bad_warnings = [int(w.mjWARN_BADQPOS), int(w.mjWARN_BADQVEL), int(w.mjWARN_BADQACC)]
+        self.bad_count = 0
+        # set when MuJoCo reset a diverged state (see step)
+        self.diverged = False
 
     def initial_state(self) -> list[float]:
         """The model's own start: its reference configuration qpos0, at rest."""
@@ -108,3 +113,10 @@ class MujocoArm:
             for i, (a, gain) in enumerate(self.act):
                 d.ctrl[a] = u[i] / gain
         self.mj.mj_step(self.model, d, nstep=self.substeps)
+        # MuJoCo answers a non-finite or huge (> 1e10) position, velocity or acceleration by
+        # resetting the state to qpos0 (warnings mjWARN_BADQPOS/BADQVEL/BADQACC), which would
+        # pass for a valid state: it is a divergence.
+        bad = sum(d.warning[w].number for w in self.bad_warnings)
+        if bad > self.bad_count:
+            self.bad_count = bad
+            self.diverged = True

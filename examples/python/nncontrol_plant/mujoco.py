@@ -89,6 +89,20 @@ def load_contract(args) -> dict:
             contract[key]
     except (ValueError, KeyError, TypeError) as e:
         raise PlantError(f"{origin}: not a run contract ({e!r})") from e
+    h, substeps, steps = contract["period"], contract["substeps"], contract["steps"]
+    x0 = contract["initial_state"]
+    bad = None
+    if not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
+        bad = f"period = {h!r} (a finite number of seconds > 0)"
+    elif not (isinstance(substeps, int) and substeps >= 1):
+        bad = f"substeps = {substeps!r} (an integer >= 1)"
+    elif not (isinstance(steps, int) and steps >= 0):
+        bad = f"steps = {steps!r} (an integer >= 0)"
+    elif len(x0) != len(contract["state_names"]) or not all(
+            isinstance(v, (int, float)) and math.isfinite(v) for v in x0):
+        bad = f"initial_state = {x0!r} ({len(contract['state_names'])} finite numbers)"
+    if bad:
+        raise PlantError(f"{origin}: {bad}")
     ours = {"state": (StateMsg.type_name(), 264), "command": (CommandMsg.type_name(), 176)}
     for side, (name, size) in ours.items():
         theirs = contract["messages"][side]
@@ -243,6 +257,7 @@ def loop(link, arm, contract, mode, wait, peer_timeout, interrupt, stats, csv):
 
     missed_in_a_row = 0
     silent_since = None
+    last_death_check = time.monotonic()
     x = arm.state()
     for k in range(steps + 1):
         if interrupt.requested:
@@ -294,7 +309,12 @@ def loop(link, arm, contract, mode, wait, peer_timeout, interrupt, stats, csv):
                 stats.safe_torque_steps += 1
             now = time.monotonic()
             silent_since = silent_since or now
-            if link.peer_dead():
+            # the death check reads iceoryx2's node files: at most every LIVENESS_CHECK, or a
+            # plant that fell behind would never catch up
+            look = now - last_death_check >= wire.LIVENESS_CHECK_NS / 1e9
+            if look:
+                last_death_check = now
+            if look and link.peer_dead():
                 return (EXIT_LOST, Reason.PEER_LOST, "the controller process died "
                         f"({link.dead_peer()}) before answering state {k}"), k
             if now - silent_since >= peer_timeout:
@@ -315,6 +335,10 @@ def loop(link, arm, contract, mode, wait, peer_timeout, interrupt, stats, csv):
                   + ",".join(repr(v) for v in u) + "\n")
         if k < steps:
             arm.step(u)
+            if arm.diverged:
+                return (EXIT_DIVERGED, Reason.DIVERGED, f"diverged at t = {(k + 1) * h}: MuJoCo "
+                        "found a non-finite or huge position, velocity or acceleration "
+                        "(mjWARN_BADQPOS/BADQVEL/BADQACC) and reset its state"), k + 1
             x = arm.state()
             if not realtime:
                 fault = publish(k + 1, x)
