@@ -114,8 +114,6 @@ def load_contract(args) -> dict:
     return contract
 
 
-# -- the MuJoCo model ------------------------------------------------------------------------
-
 # -- the run ---------------------------------------------------------------------------------
 
 class Stats:
@@ -168,8 +166,11 @@ def run(args) -> int:
     samples = 0
     outcome = link.wait_for_peer(args.connect_timeout, interrupt)
     if outcome == wire.MESSAGE:
-        end, samples = loop(link, arm, contract, mode, args.wait, peer_timeout, interrupt,
-                            stats, csv)
+        try:
+            end, samples = loop(link, arm, contract, mode, args.wait, peer_timeout, interrupt,
+                                stats, csv)
+        except Exception as e:  # iceoryx2 or MuJoCo failed: end as a fault, outputs written
+            end = (EXIT_LOST, Reason.FAULT, f"fault: {e!r}")
     elif outcome == wire.INTERRUPTED:
         end = (EXIT_INTERRUPTED, Reason.INTERRUPTED, "interrupted (SIGINT/SIGTERM)")
     else:
