@@ -23,11 +23,10 @@ import time
 from itertools import count
 from pathlib import Path
 
+import iceoryx2 as iox
 import pytest
 
 from conftest import ROOT, TARGET
-
-iox = pytest.importorskip("iceoryx2")
 
 PLANT_SERVICE = TARGET / "release" / "plant-service"
 CONTROLLER = TARGET / "release" / "controller-service"
@@ -149,14 +148,15 @@ def test_lockstep_mujoco_plant_tracks_and_equals_simulate_on_the_urdf_twin(tmp_p
         assert abs(late - reference) < Q_TOL, (ctrl["max_abs_error_late"], sim["max_abs_error_late"])
 
 
-@pytest.mark.parametrize("wait", ["spin", "spin-yield"])
-def test_lockstep_polling_wait_strategies_give_the_same_trajectory(tmp_path, wait):
-    """The polling strategies (2 s: polling is slow on a loaded machine, the numbers are not)."""
+@pytest.mark.parametrize("wait, duration", [("spin", "0.3"), ("spin-yield", "2")])
+def test_lockstep_polling_wait_strategies_give_the_same_trajectory(tmp_path, wait, duration):
+    """The polling strategies, on short runs: two processes polling on a loaded 2-core machine
+    are slow (2000 steps with `spin` took 28 s at load 10), the numbers are the same."""
     scenario = urdf_scenario(tmp_path)
     plant, ctrl = co_simulate(tmp_path, scenario, ROBOTS / "two_link.xml", "lockstep", wait,
-                              "--duration", "2")
+                              "--duration", duration)
     assert plant["ended"] == ctrl["ended"] == "completed" and plant["wait"] == wait
-    simulate(scenario, tmp_path / "sim", "--duration", "2")
+    simulate(scenario, tmp_path / "sim", "--duration", duration)
     d = largest_difference(rows(tmp_path / "sim" / "trajectory.csv"),
                            rows(tmp_path / "controller" / "trajectory.csv"), ["q1", "q2", "tau1"])
     assert max(d["q1"], d["q2"]) < Q_TOL and d["tau1"] < TAU_TOL, d

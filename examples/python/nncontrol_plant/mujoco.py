@@ -162,9 +162,9 @@ def run(args) -> int:
     stats = Stats()
     print(f"mujoco plant: {arm.path} ({n} joints) for {contract['scenario']}, run {run_id}, "
           f"{mode}, --wait {args.wait}; waiting for the controller", file=sys.stderr)
-    started = time.monotonic()
     samples = 0
     outcome = link.wait_for_peer(args.connect_timeout, interrupt)
+    started = time.monotonic()
     if outcome == wire.MESSAGE:
         try:
             end, samples = loop(link, arm, contract, mode, args.wait, peer_timeout, interrupt,
