@@ -306,6 +306,11 @@ def test_a_second_plant_of_a_run_id_is_refused_naming_the_first(tmp_path):
             time.sleep(0.2)
         assert code == 2, log
         assert f"already has a plant: plant process {first.pid} (scenario ex4_3_1_urdf)" in log, log
+        # its node name is the binaries': plant-service list shows it
+        listed = subprocess.run([str(PLANT_SERVICE), "list"], capture_output=True, text=True,
+                                timeout=60).stdout
+        row = next((line.split() for line in listed.splitlines() if line.startswith(rid)), None)
+        assert row is not None and row[1:4] == ["ex4_3_1_urdf", "lockstep", str(first.pid)], listed
     finally:
         first.send_signal(signal.SIGINT)
         code, log = finish(first)
