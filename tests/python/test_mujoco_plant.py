@@ -111,10 +111,11 @@ def simulate(scenario, out, *args):
     return json.loads((Path(out) / "summary.json").read_text())
 
 
-def co_simulate(tmp_path, scenario, model, mode, wait, *args):
+def co_simulate(tmp_path, scenario, model, mode, wait, *args, plant_args=()):
+    """Both processes with `args` (flags both take), the plant also with `plant_args`."""
     rid = run_id(mode)
     plant = start_plant(model, rid, tmp_path / "plant", "--mode", mode, "--wait", wait, *args,
-                        scenario=scenario)
+                        *plant_args, scenario=scenario)
     ctrl = start_controller(scenario, rid, tmp_path / "controller", "--wait", wait, *args)
     (pc, plog), (cc, clog) = finish(plant), finish(ctrl)
     assert (pc, cc) == (0, 0), f"plant {pc}: {plog}\ncontroller {cc}: {clog}"
@@ -146,6 +147,25 @@ def test_lockstep_mujoco_plant_tracks_and_equals_simulate_on_the_urdf_twin(tmp_p
     for late, reference in zip(ctrl["max_abs_error_late"], sim["max_abs_error_late"]):
         assert late < LATE_BOUND, ctrl["max_abs_error_late"]
         assert abs(late - reference) < Q_TOL, (ctrl["max_abs_error_late"], sim["max_abs_error_late"])
+
+
+def test_the_models_own_euler_integrator_differs_by_order_h(tmp_path):
+    """`--integrator model` keeps the MJCF's integrator: with MuJoCo's semi-implicit Euler the
+    run still tracks but leaves simulate's RK4 trajectory by O(h) (1.7e-3 rad over 10 s,
+    measured), ten orders of magnitude above the RK4 runs' difference: why RK4 is the default."""
+    scenario = urdf_scenario(tmp_path)
+    euler = tmp_path / "two_link_euler.xml"
+    text = (ROBOTS / "two_link.xml").read_text()
+    assert 'integrator="RK4"' in text
+    euler.write_text(text.replace('integrator="RK4"', 'integrator="Euler"'))
+    plant, ctrl = co_simulate(tmp_path, scenario, euler, "lockstep", "event",
+                              plant_args=["--integrator", "model"])
+    assert plant["integrator"] == "the model's" and plant["ended"] == "completed"
+    simulate(scenario, tmp_path / "sim")
+    d = largest_difference(rows(tmp_path / "sim" / "trajectory.csv"),
+                           rows(tmp_path / "controller" / "trajectory.csv"), ["q1", "q2"])
+    assert 1e-4 < max(d.values()) < 1e-2, d
+    assert max(ctrl["max_abs_error_late"]) < LATE_BOUND, ctrl["max_abs_error_late"]
 
 
 @pytest.mark.parametrize("wait, duration", [("spin", "0.3"), ("spin-yield", "2")])
