@@ -239,6 +239,28 @@ def test_kill_9_of_either_side_is_survived(tmp_path, mode, victim):
     assert summary["samples"] > 20, summary["samples"]  # it ran before the kill
 
 
+def test_a_run_id_whose_two_processes_were_killed_runs_again(tmp_path):
+    """kill -9 of both sides leaves their ports on the run id's services; the next MuJoCo
+    plant removes them (a dead holder's slot) and the run completes, no /dev/shm touched."""
+    scenario = urdf_scenario(tmp_path)
+    rid = run_id("restart")
+    plant = start_plant(ROBOTS / "two_link.xml", rid, tmp_path / "p1", "--duration", "120",
+                        scenario=scenario)
+    ctrl = start_controller(scenario, rid, tmp_path / "c1", "--duration", "120")
+    csv_file, deadline = tmp_path / "p1" / "trajectory.csv", time.monotonic() + 60
+    while not (csv_file.is_file() and csv_file.stat().st_size > 0):
+        assert time.monotonic() < deadline and plant.poll() is None, finish(plant)
+        time.sleep(0.05)
+    for p in (plant, ctrl):
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+    plant = start_plant(ROBOTS / "two_link.xml", rid, tmp_path / "p2", "--duration", "1",
+                        scenario=scenario)
+    ctrl = start_controller(scenario, rid, tmp_path / "c2", "--duration", "1")
+    (pc, plog), (cc, clog) = finish(plant, timeout=60), finish(ctrl, timeout=60)
+    assert (pc, cc) == (0, 0), (plog, clog)
+
+
 def test_a_model_of_another_joint_count_is_refused_naming_both(tmp_path):
     scenario = urdf_scenario(tmp_path)
     code, log = finish(start_plant(ROBOTS / "planar3.xml", run_id("joints"), tmp_path / "p",

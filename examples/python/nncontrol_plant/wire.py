@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import ctypes
 import signal
+import subprocess
+import sys
 import time
 from dataclasses import dataclass
 from typing import Callable, Optional
@@ -173,6 +175,44 @@ def create_node(name: str):
         raise WireError(f"iceoryx2 failed to create the node {name!r}: {e!r}", 1) from e
 
 
+# Removes the resources of every dead node; run in a child process (see DeadNodeCleanup).
+_CLEANUP = """
+import sys
+sys.path.insert(0, sys.argv[1])
+from nncontrol_plant.wire import create_node
+create_node("nncontrol cleanup").try_cleanup_dead_nodes()
+"""
+
+
+class DeadNodeCleanup:
+    """The resources a dead process left (ports holding a slot, a dead node the peer would be
+    mistaken for) removed without ever holding up the plant: iceoryx2 0.10's cleanup can wait
+    without a bound on a service a process killed during start-up left half-created, so it runs
+    in a child process that is given `timeout_s` and then abandoned (killed), one at a time."""
+
+    def __init__(self):
+        self.child = None
+
+    def start(self) -> None:
+        if self.child is not None and self.child.poll() is None:
+            return
+        package_dir = str(__import__("pathlib").Path(__file__).resolve().parents[1])
+        self.child = subprocess.Popen([sys.executable, "-c", _CLEANUP, package_dir],
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def wait(self, timeout_s: float) -> None:
+        self.start()
+        try:
+            self.child.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            self.stop()
+
+    def stop(self) -> None:
+        if self.child is not None and self.child.poll() is None:
+            self.child.kill()
+            self.child.wait()
+
+
 class Interrupt:
     """SIGINT/SIGTERM as a flag the loops look at (the run then ends with INTERRUPTED)."""
 
@@ -205,6 +245,15 @@ def _node_label(state) -> str:
     return f"process {name}"
 
 
+def _half_created(e) -> str:
+    """What to do about a service a process killed while creating it left behind."""
+    if any(k in repr(e) for k in ("HangsInCreation", "CorruptedState", "MarkedForDestruction")):
+        return (" (left half-created by a process killed while creating it: start the "
+                "controller-service of the run first, it repairs the run id, or choose another "
+                "--run-id)")
+    return ""
+
+
 class PlantLink:
     """The plant side of run `run_id`: publishes StateMsg on `…/state` (notifying
     `…/state_event` under `event`), subscribes to CommandMsg on `…/command` (listening on
@@ -215,6 +264,7 @@ class PlantLink:
         if wait not in WAIT_CODES:
             raise WireError(f"unknown wait strategy {wait!r} (expected spin, spin-yield or event)")
         self.node, self.run_id, self.wait = node, run_id, wait
+        self.cleanup = DeadNodeCleanup()
         self.names = ServiceNames.of(run_id)
         self.state_service = self._open_pubsub(self.names.state, StateMsg)
         self.command_service = self._open_pubsub(self.names.command, CommandMsg)
@@ -248,7 +298,8 @@ class PlantLink:
                     f"{payload.type_name()} ({ctypes.sizeof(payload)} bytes), the running peer "
                     f"uses {self._existing_payload(service_name)}; use the same schema version "
                     "on both sides") from e
-            raise WireError(f"iceoryx2 failed to open service {name}: {e!r}", 1) from e
+            raise WireError(f"iceoryx2 failed to open service {name}: {e!r}{_half_created(e)}",
+                            1) from e
 
     def _existing_payload(self, service_name) -> str:
         try:
@@ -274,7 +325,8 @@ class PlantLink:
             return (self.node.service_builder(iox.ServiceName.new(name)).event()
                     .max_notifiers(2).max_listeners(2).max_nodes(4).open_or_create())
         except Exception as e:
-            raise WireError(f"iceoryx2 failed to open service {name}: {e!r}", 1) from e
+            raise WireError(f"iceoryx2 failed to open service {name}: {e!r}{_half_created(e)}",
+                            1) from e
 
     def _holders(self, service) -> list[str]:
         """The live nodes of other processes attached to `service`."""
@@ -304,7 +356,7 @@ class PlantLink:
                         f"holds {name}; a run id has exactly one plant and one controller (stop "
                         "that process or choose another --run-id)") from e
                 # The slot is held by a dead process: remove what it left and try again.
-                service.try_cleanup_dead_nodes()
+                self.cleanup.wait(2.0)
         raise AssertionError("unreachable")
 
     # -- the peer --------------------------------------------------------------------------
@@ -333,13 +385,13 @@ class PlantLink:
         while True:
             if self.peer_dead():
                 # A dead earlier controller's ports are no peer: remove them, keep waiting.
-                self.command_service.try_cleanup_dead_nodes()
+                self.cleanup.start()
             elif self.peer_present():
+                self.cleanup.stop()
                 return MESSAGE
-            if interrupt.requested:
-                return INTERRUPTED
-            if time.monotonic() >= end:
-                return TIMED_OUT
+            if interrupt.requested or time.monotonic() >= end:
+                self.cleanup.stop()
+                return INTERRUPTED if interrupt.requested else TIMED_OUT
             time.sleep(0.001)
 
     # -- messages --------------------------------------------------------------------------
