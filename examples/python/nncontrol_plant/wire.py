@@ -15,6 +15,7 @@ import subprocess
 import sys
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Callable, Optional
 
 import iceoryx2 as iox
@@ -196,7 +197,7 @@ class DeadNodeCleanup:
     def start(self) -> None:
         if self.child is not None and self.child.poll() is None:
             return
-        package_dir = str(__import__("pathlib").Path(__file__).resolve().parents[1])
+        package_dir = str(Path(__file__).resolve().parents[1])
         self.child = subprocess.Popen([sys.executable, "-c", _CLEANUP, package_dir],
                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
