@@ -267,6 +267,13 @@ def test_a_model_of_another_joint_count_is_refused_naming_both(tmp_path):
                                    scenario=scenario))
     assert code == 2, log
     assert "has 3 joints (joint1, joint2, joint3)" in log and "plant 2 (tau1, tau2" in log, log
+    # a twin whose gravity is not the scenario's: the trajectories would differ, silently
+    sideways = urdf_scenario(tmp_path, tweak=lambda t: t.replace(
+        "gravity = [0.0, -9.8, 0.0]", "gravity = [0.0, 0.0, -9.8]", 1))
+    code, log = finish(start_plant(ROBOTS / "two_link.xml", run_id("gravity"), tmp_path / "p",
+                                   scenario=sideways))
+    assert code == 2, log
+    assert "has gravity [0.0, -9.8, 0.0]" in log and "plant [0.0, 0.0, -9.8]" in log, log
 
 
 class OldStateMsg(ctypes.Structure):

@@ -137,6 +137,14 @@ def run(args) -> int:
               f"{n_u} ({', '.join(contract['input_names'])}; {n_x} states): give the MJCF "
               "twin of the scenario's arm", file=sys.stderr)
         return EXIT_REFUSED
+    gravity = contract.get("gravity")
+    if gravity is not None:
+        ours = [float(g) for g in arm.model.opt.gravity]
+        if any(abs(a - b) > 1e-12 * max(1.0, abs(b)) for a, b in zip(ours, gravity)):
+            print(f"error: the MuJoCo model {args.model} has gravity {ours}, the scenario "
+                  f"{contract['scenario']}'s plant {gravity} (plant.gravity): make them the "
+                  "same", file=sys.stderr)
+            return EXIT_REFUSED
     mode = args.mode or contract["mode"]
     h, substeps, steps = float(contract["period"]), int(contract["substeps"]), int(contract["steps"])
     run_id = args.run_id or contract["scenario"]

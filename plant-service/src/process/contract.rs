@@ -10,7 +10,7 @@ use shared_io::messages::{
     CommandMsg, StateMsg, MAX_DIAG, MAX_INPUT_DIM, MAX_STATE_DIM, SCHEMA_VERSION,
 };
 use shared_io::payload_types::{command_type_name, state_type_name};
-use shared_types::config::TimingMode;
+use shared_types::config::{PlantConfig, TimingMode};
 use shared_types::Scenario;
 
 /// The run contract of `scenario` (after any `--period` / `--duration` override).
@@ -35,6 +35,12 @@ pub fn contract(scenario: &Scenario) -> Value {
         "output_names": plant.output_names(),
         "input_names": plant.input_names(),
         "initial_state": plant.state(),
+        // a URDF arm's base-frame gravity, so that a plant of another simulator can check its
+        // own model's against it (its model file may say otherwise)
+        "gravity": match &scenario.plant {
+            PlantConfig::Urdf(cfg) => json!(cfg.gravity),
+            _ => Value::Null,
+        },
         "messages": {
             "schema_version": SCHEMA_VERSION,
             "state": message(state_type_name(), size_of::<StateMsg>(), align_of::<StateMsg>()),
@@ -77,5 +83,7 @@ mod tests {
             "nncontrol.CommandMsg.v3"
         );
         assert_eq!(c["messages"]["command"]["size"], 176);
+        // the closed-form arm has no gravity vector of its own
+        assert!(c["gravity"].is_null());
     }
 }
