@@ -18,7 +18,7 @@ pub mod cli;
 pub mod ipc;
 pub mod mcap_log;
 pub mod messages;
-pub mod payload_types;
+pub mod peer_facts;
 pub mod plot;
 pub mod recorder;
 pub mod rt;

@@ -16,6 +16,7 @@ import csv
 import ctypes
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -300,6 +301,11 @@ def test_a_peer_of_another_schema_is_refused_naming_both(tmp_path):
         from nncontrol_plant import wire
     finally:
         sys.path.remove(str(EXAMPLES))
+    # the binaries' iceoryx2 namespace, as their contract says
+    namespace = json.loads(subprocess.run([str(PLANT_SERVICE), "contract", str(scenario)],
+                                          capture_output=True, text=True, check=True,
+                                          timeout=60).stdout)["iceoryx2"]
+    wire.use_namespace(namespace["root_path"], namespace["prefix"])
     node = wire.create_node("nncontrol test pid=0 run=schema mode=lockstep scenario=old")
     old = (node.service_builder(iox.ServiceName.new(f"nncontrol/{rid}/state"))
            .publish_subscribe(OldStateMsg).max_publishers(1).max_subscribers(1).max_nodes(4)
@@ -386,6 +392,27 @@ def test_bad_input_is_refused_with_its_cause(tmp_path):
     r = subprocess.run([sys.executable, "-m", "nncontrol_plant.mujoco", "--help"], env=env(),
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and "--run-id" in r.stdout and "--scenario" in r.stdout, r.stdout
+
+
+def test_the_plant_lives_in_the_contracts_iceoryx2_namespace(tmp_path):
+    """The contract names the binaries' iceoryx2 root path and prefix; the plant's node and
+    services go there (created owner-only where missing), so a contract of another namespace
+    never meets this one's controller."""
+    scenario = urdf_scenario(tmp_path)
+    # short: iceoryx2's event sockets live under the root path (108-byte socket paths)
+    private = Path(f"/tmp/mjt-{os.getpid()}-{next(_ids)}")
+    root = private / "iceoryx2"
+    path = saved_contract(tmp_path, scenario, "ns.json", change=lambda c: c.update(
+        # one fixed prefix: iceoryx2 keeps a 16-byte node counter per prefix in /dev/shm
+        iceoryx2={"root_path": f"{root}/", "prefix": "nncmjtest_"}))
+    try:
+        code, log = finish(start_plant(ROBOTS / "two_link.xml", run_id("ns"), tmp_path / "p",
+                                       "--connect-timeout", "1", contract=path))
+        assert code == 1 and "no controller connected" in log, log
+        assert (root.stat().st_mode & 0o777, private.stat().st_mode & 0o777) == (0o700, 0o700)
+        assert any(root.rglob("*")), "iceoryx2 wrote nothing under the contract's root path"
+    finally:
+        shutil.rmtree(private, ignore_errors=True)
 
 
 def test_the_contract_is_what_the_controller_checks(tmp_path):

@@ -154,6 +154,9 @@ def run(args) -> int:
     arm.start(contract["initial_state"], h, substeps)
     interrupt = wire.Interrupt()
     try:
+        namespace = contract.get("iceoryx2")
+        if namespace is not None:
+            wire.use_namespace(namespace["root_path"], namespace["prefix"])
         node = wire.create_node(wire.node_name("plant", run_id, mode, contract["scenario"],
                                                os.getpid()))
         link = wire.PlantLink(node, run_id, args.wait)

@@ -149,14 +149,44 @@ def node_name(role: str, run_id: str, mode: str, scenario: str, pid: int) -> str
     return raw[:limit].decode(errors="ignore") if len(raw) > limit else name
 
 
+# The iceoryx2 namespace (root path, prefix) of this process: the binaries' as their run
+# contract says (`plant-service contract`: "iceoryx2"), set by `use_namespace`.
+_namespace: Optional[tuple[str, str]] = None
+
+
+def use_namespace(root_path: str, prefix: str) -> None:
+    """Makes every node of this process live in the binaries' iceoryx2 namespace. The root path
+    is created owner-only (0700) where missing: it holds the run's node and service files."""
+    if not (root_path.startswith("/") and root_path.endswith("/")) or not prefix \
+            or "/" in prefix:
+        raise WireError(f"invalid iceoryx2 namespace: root path {root_path!r} (absolute, ending "
+                        f"in '/'), prefix {prefix!r} (a file-name prefix)")
+    missing = []
+    path = Path(root_path)
+    while not path.exists():
+        missing.append(path)
+        path = path.parent
+    try:
+        for d in reversed(missing):
+            d.mkdir(mode=0o700)
+    except OSError as e:
+        raise WireError(f"cannot create the iceoryx2 root path {root_path}: {e.strerror}") from e
+    global _namespace
+    _namespace = (root_path, prefix)
+
+
 def iceoryx2_config():
-    """The iceoryx2 configuration of every node of this process: the one place to change the
-    root path or prefix (both sides of a run must use the same, or they never see each other).
+    """The iceoryx2 configuration of every node of this process, the one place it is made: the
+    binaries' root path and prefix (`use_namespace`; iceoryx2's defaults until then); both sides
+    of a run must use the same, or they never see each other.
 
     The cleanups of dead nodes are switched off as in the Rust processes: iceoryx2 0.10's can
     wait without a bound on what a process killed during start-up left half-created. A port a
     dead process still holds is removed when opening it needs the slot (see `PlantLink`)."""
     config = iox.config.global_config()
+    if _namespace is not None:
+        config.global_cfg.root_path = iox.Path.new(_namespace[0])
+        config.global_cfg.prefix = iox.FileName.new(_namespace[1])
     config.global_cfg.node.cleanup_dead_nodes_on_creation = False
     config.global_cfg.node.cleanup_dead_nodes_on_destruction = False
     config.global_cfg.service.cleanup_dead_nodes_on_open = False
@@ -180,8 +210,10 @@ def create_node(name: str):
 _CLEANUP = """
 import sys
 sys.path.insert(0, sys.argv[1])
-from nncontrol_plant.wire import create_node
-create_node("nncontrol cleanup").try_cleanup_dead_nodes()
+from nncontrol_plant import wire
+if len(sys.argv) > 3:
+    wire.use_namespace(sys.argv[2], sys.argv[3])
+wire.create_node("nncontrol cleanup").try_cleanup_dead_nodes()
 """
 
 
@@ -198,7 +230,8 @@ class DeadNodeCleanup:
         if self.child is not None and self.child.poll() is None:
             return
         package_dir = str(Path(__file__).resolve().parents[1])
-        self.child = subprocess.Popen([sys.executable, "-c", _CLEANUP, package_dir],
+        namespace = list(_namespace) if _namespace is not None else []
+        self.child = subprocess.Popen([sys.executable, "-c", _CLEANUP, package_dir, *namespace],
                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
     def wait(self, timeout_s: float) -> None:

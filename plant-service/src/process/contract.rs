@@ -9,7 +9,7 @@ use serde_json::{json, Value};
 use shared_io::messages::{
     CommandMsg, StateMsg, MAX_DIAG, MAX_INPUT_DIM, MAX_STATE_DIM, SCHEMA_VERSION,
 };
-use shared_io::payload_types::{command_type_name, state_type_name};
+use shared_io::peer_facts::{command_type_name, iceoryx2_namespace, state_type_name};
 use shared_types::config::{PlantConfig, TimingMode};
 use shared_types::Scenario;
 
@@ -20,6 +20,7 @@ pub fn contract(scenario: &Scenario) -> Value {
         TimingMode::Lockstep => "lockstep",
         TimingMode::Realtime => "realtime",
     };
+    let (root_path, prefix) = iceoryx2_namespace();
     let message = |type_name: &str, size: usize, alignment: usize| json!({ "type_name": type_name, "size": size, "alignment": alignment });
     json!({
         "scenario": scenario.name,
@@ -53,6 +54,7 @@ pub fn contract(scenario: &Scenario) -> Value {
             "max_input_dim": MAX_INPUT_DIM,
             "max_diag": MAX_DIAG,
         },
+        "iceoryx2": { "root_path": root_path, "prefix": prefix },
     })
 }
 
@@ -85,5 +87,9 @@ mod tests {
         assert_eq!(c["messages"]["command"]["size"], 176);
         // the closed-form arm has no gravity vector of its own
         assert!(c["gravity"].is_null());
+        assert!(c["iceoryx2"]["root_path"]
+            .as_str()
+            .unwrap()
+            .starts_with('/'));
     }
 }
