@@ -193,10 +193,16 @@ fn main() -> ExitCode {
 fn run_contract(args: ContractArgs) -> ExitCode {
     let path = scenario_path(args.scenario);
     match Scenario::load(&path).and_then(|s| with_overrides(s, args.duration, args.period, &path)) {
-        Ok(s) => {
-            println!("{:#}", plant_service::process::contract::contract(&s));
-            ExitCode::SUCCESS
-        }
+        Ok(s) => match plant_service::process::contract::contract(&s) {
+            Ok(contract) => {
+                println!("{contract:#}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(2)

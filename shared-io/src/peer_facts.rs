@@ -3,8 +3,8 @@
 //! (with size and alignment) when a service is opened, and the iceoryx2 namespace (root path
 //! and prefix) this process's nodes live in.
 
+use crate::ipc::{create_node, IpcError};
 use crate::messages::{CommandMsg, StateMsg};
-use iceoryx2::config::Config;
 use iceoryx2::prelude::{SemanticString, ZeroCopySend};
 
 /// `T`'s iceoryx2 type name (`#[type_name(...)]` of its definition).
@@ -23,15 +23,17 @@ pub fn command_type_name() -> &'static str {
     type_name_of::<CommandMsg>()
 }
 
-/// The iceoryx2 root path and prefix of the config [`crate::ipc::create_node`] gives every
-/// node of this process: a peer must use the same, or it never sees the run's services.
-pub fn iceoryx2_namespace() -> (String, String) {
-    let global = &Config::global_config().global;
+/// The iceoryx2 root path and prefix every node of this process lives in: read from a node
+/// made by [`crate::ipc::create_node`] itself, so that it is whatever configuration the plant
+/// and controller processes use. A peer must use the same, or it never sees the run's services.
+pub fn iceoryx2_namespace() -> Result<(String, String), IpcError> {
+    let node = create_node(&format!("nncontrol contract pid={}", std::process::id()))?;
+    let global = &node.config().global;
     let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
-    (
+    Ok((
         text(global.root_path().as_bytes()),
         text(global.prefix.as_bytes()),
-    )
+    ))
 }
 
 #[cfg(test)]
@@ -41,7 +43,7 @@ mod tests {
 
     #[test]
     fn the_namespace_is_the_one_nodes_are_made_with() {
-        let (root, prefix) = iceoryx2_namespace();
+        let (root, prefix) = iceoryx2_namespace().unwrap();
         assert!(root.starts_with('/') && root.ends_with('/'), "{root}");
         assert!(!prefix.is_empty() && !prefix.contains('/'), "{prefix}");
     }

@@ -6,6 +6,7 @@
 
 use crate::from_scenario::build_plant;
 use serde_json::{json, Value};
+use shared_io::ipc::IpcError;
 use shared_io::messages::{
     CommandMsg, StateMsg, MAX_DIAG, MAX_INPUT_DIM, MAX_STATE_DIM, SCHEMA_VERSION,
 };
@@ -13,16 +14,17 @@ use shared_io::peer_facts::{command_type_name, iceoryx2_namespace, state_type_na
 use shared_types::config::{PlantConfig, TimingMode};
 use shared_types::Scenario;
 
-/// The run contract of `scenario` (after any `--period` / `--duration` override).
-pub fn contract(scenario: &Scenario) -> Value {
+/// The run contract of `scenario` (after any `--period` / `--duration` override); fails only if
+/// iceoryx2 cannot make a node (the namespace is read from one).
+pub fn contract(scenario: &Scenario) -> Result<Value, IpcError> {
     let plant = build_plant(scenario);
     let mode = match scenario.run.mode {
         TimingMode::Lockstep => "lockstep",
         TimingMode::Realtime => "realtime",
     };
-    let (root_path, prefix) = iceoryx2_namespace();
+    let (root_path, prefix) = iceoryx2_namespace()?;
     let message = |type_name: &str, size: usize, alignment: usize| json!({ "type_name": type_name, "size": size, "alignment": alignment });
-    json!({
+    Ok(json!({
         "scenario": scenario.name,
         // hexadecimal: a u64 does not survive JSON readers that parse numbers as doubles
         "fingerprint": format!("{:016x}", scenario.fingerprint()),
@@ -55,7 +57,7 @@ pub fn contract(scenario: &Scenario) -> Value {
             "max_diag": MAX_DIAG,
         },
         "iceoryx2": { "root_path": root_path, "prefix": prefix },
-    })
+    }))
 }
 
 #[cfg(test)]
@@ -68,7 +70,7 @@ mod tests {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../scenarios/ex4_3_1_two_layer_nn.toml");
         let s = Scenario::load(&path).unwrap();
-        let c = contract(&s);
+        let c = contract(&s).unwrap();
         assert_eq!(c["fingerprint"], format!("{:016x}", s.fingerprint()));
         assert_eq!(c["period"], s.run.period);
         assert_eq!(c["steps"], s.steps());
