@@ -488,7 +488,7 @@ def test_lockstep_mujoco_plant_tracks_the_three_link_arm(tmp_path):
     """The three-link arm: MuJoCo's frictionloss is a constraint force, not the URDF plant's
     sgn(q̇) Coulomb term (see robots/planar3.xml), so the trajectories agree only roughly; the
     loop must track as simulate's does."""
-    plant, ctrl = co_simulate(tmp_path, ARM3, ROBOTS / "planar3.xml", "lockstep", "spin-yield")
+    plant, ctrl = co_simulate(tmp_path, ARM3, ROBOTS / "planar3.xml", "lockstep", "event")
     assert plant["ended"] == "completed" and len(plant["joints"]) == 3
     sim = simulate(ARM3, tmp_path / "sim")
     for late, reference in zip(ctrl["max_abs_error_late"], sim["max_abs_error_late"]):
