@@ -485,14 +485,22 @@ ARM3 = ROOT / "scenarios" / "arm3_two_layer_nn.toml"
 @pytest.mark.skipif(not ARM3.is_file(), reason="scenarios/arm3_two_layer_nn.toml (the n-joint "
                     "arm controllers on robots/planar3.urdf) is not in this tree yet")
 def test_lockstep_mujoco_plant_tracks_the_three_link_arm(tmp_path):
-    """The three-link arm: MuJoCo's frictionloss is a constraint force, not the URDF plant's
-    sgn(q̇) Coulomb term (see robots/planar3.xml), so the trajectories agree only roughly; the
-    loop must track as simulate's does."""
+    """The three-link arm, 30 s. MuJoCo's frictionloss is a constraint force (dry friction that
+    can hold a joint still), not the URDF plant's sgn(q̇) Coulomb term (see robots/planar3.xml),
+    so here the trajectories differ by more than rounding: 8e-5 rad in q, 5e-3 rad/s in q̇,
+    0.12 N m in τ, and the late errors by 2e-6 rad (measured against the n-joint controller).
+    The bounds allow ten times that; the loop must track as simulate's does."""
     plant, ctrl = co_simulate(tmp_path, ARM3, ROBOTS / "planar3.xml", "lockstep", "event")
-    assert plant["ended"] == "completed" and len(plant["joints"]) == 3
+    assert plant["ended"] == ctrl["ended"] == "completed" and len(plant["joints"]) == 3
     sim = simulate(ARM3, tmp_path / "sim")
+    d = largest_difference(rows(tmp_path / "sim" / "trajectory.csv"),
+                           rows(tmp_path / "controller" / "trajectory.csv"),
+                           ["q1", "q2", "q3", "tau1", "tau2", "tau3"])
+    assert max(d["q1"], d["q2"], d["q3"]) < 1e-3, d
+    assert max(d["tau1"], d["tau2"], d["tau3"]) < 1.5, d
     for late, reference in zip(ctrl["max_abs_error_late"], sim["max_abs_error_late"]):
-        assert late < 2 * reference + 0.01, (ctrl["max_abs_error_late"], sim["max_abs_error_late"])
+        assert abs(late - reference) < 1e-4, (ctrl["max_abs_error_late"], sim["max_abs_error_late"])
+        assert late < LATE_BOUND, ctrl["max_abs_error_late"]
 
 
 def test_fmpy_example_closes_the_loop_with_mujoco_as_simulate_does(tmp_path):
