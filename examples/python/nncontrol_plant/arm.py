@@ -10,6 +10,7 @@ models' differences only, not by the integrator.
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import mujoco
@@ -22,6 +23,12 @@ class ModelError(Exception):
     """An MJCF model that cannot be an arm plant (missing, unreadable, unsupported)."""
 
 
+def _warning_to_stderr(message: str) -> None:
+    # MuJoCo's default handler appends its warnings to MUJOCO_LOG.TXT in the working directory;
+    # here they go to stderr, and the divergence they announce is acted on in MujocoArm.step.
+    print(f"mujoco: {message}", file=sys.stderr)
+
+
 class MujocoArm:
     """The MJCF model as the plant: x = [q1..qn, q̇1..q̇n] over its n hinge/slide joints in
     model order, u = the n joint torques (forces), applied through one motor per joint when the
@@ -30,6 +37,7 @@ class MujocoArm:
 
     def __init__(self, path: str, integrator: str):
         self.mj = mujoco
+        mujoco.set_mju_user_warning(_warning_to_stderr)
         p = Path(path)
         if not p.is_file():
             raise ModelError(f"MJCF model {path}: no such file")
