@@ -345,27 +345,30 @@ def test_a_plant_of_another_scenario_or_period_is_refused_by_the_controller(tmp_
     assert "another control period" in plog, plog
 
 
+def listed_row(rid):
+    """`plant-service list`'s row of run `rid` (split), or None."""
+    listed = subprocess.run([str(PLANT_SERVICE), "list"], capture_output=True, text=True,
+                            timeout=60).stdout
+    return next((line.split() for line in listed.splitlines() if line.startswith(rid)), None)
+
+
 def test_a_second_plant_of_a_run_id_is_refused_naming_the_first(tmp_path):
     scenario = urdf_scenario(tmp_path)
     rid = run_id("twice")
     first = start_plant(ROBOTS / "two_link.xml", rid, tmp_path / "p1", scenario=scenario)
     try:
-        deadline = time.monotonic() + 20
-        code, log = None, ""
-        while time.monotonic() < deadline:  # until the first one holds the services
-            second = start_plant(ROBOTS / "two_link.xml", rid, tmp_path / "p2",
-                                 scenario=scenario)
-            code, log = finish(second)
-            if "already has a plant" in log:
-                break
-            time.sleep(0.2)
+        # until the first one holds the run id; its node name is the binaries', so
+        # plant-service list shows it
+        deadline, row = time.monotonic() + 30, None
+        while row is None:
+            assert time.monotonic() < deadline and first.poll() is None, finish(first)
+            time.sleep(0.1)
+            row = listed_row(rid)
+        assert row[1:4] == ["ex4_3_1_urdf", "lockstep", str(first.pid)], row
+        code, log = finish(start_plant(ROBOTS / "two_link.xml", rid, tmp_path / "p2",
+                                       scenario=scenario))
         assert code == 2, log
         assert f"already has a plant: plant process {first.pid} (scenario ex4_3_1_urdf)" in log, log
-        # its node name is the binaries': plant-service list shows it
-        listed = subprocess.run([str(PLANT_SERVICE), "list"], capture_output=True, text=True,
-                                timeout=60).stdout
-        row = next((line.split() for line in listed.splitlines() if line.startswith(rid)), None)
-        assert row is not None and row[1:4] == ["ex4_3_1_urdf", "lockstep", str(first.pid)], listed
     finally:
         first.send_signal(signal.SIGINT)
         code, log = finish(first)
