@@ -395,6 +395,10 @@ def test_bad_input_is_refused_with_its_cause(tmp_path):
     r = subprocess.run([sys.executable, "-m", "nncontrol_plant.mujoco", "--help"], env=env(),
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and "--run-id" in r.stdout and "--scenario" in r.stdout, r.stdout
+    # the script form needs no PYTHONPATH
+    r = subprocess.run([sys.executable, str(EXAMPLES / "mujoco_plant.py"), "--help"],
+                       capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert r.returncode == 0 and "--run-id" in r.stdout, r.stdout + r.stderr
 
 
 def test_the_plant_lives_in_the_contracts_iceoryx2_namespace(tmp_path):
