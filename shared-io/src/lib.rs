@@ -20,6 +20,7 @@ pub mod ipc;
 pub mod ipc_namespace;
 pub mod mcap_log;
 pub mod messages;
+pub mod peer_facts;
 pub mod plot;
 pub mod recorder;
 pub mod rt;
