@@ -5,8 +5,8 @@ use crate::config::ReferenceConfig;
 
 /// Most derivatives a reference provides (y_d … y_d^(4)).
 pub const MAX_DERIVATIVE: usize = 4;
-/// Most reference channels.
-pub const MAX_CHANNELS: usize = 4;
+/// Most reference channels: one per joint of the largest arm.
+pub const MAX_CHANNELS: usize = crate::sample::MAX_JOINTS;
 
 /// One sinusoidal channel: `offset + amplitude · sin(omega · t + phase)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -368,6 +368,18 @@ impl Reference {
         };
         (Vec2::new(p0, p1), Vec2::new(v0, v1), Vec2::new(a0, a1))
     }
+
+    /// Position, velocity and acceleration of the first `qd.len()` channels at `t` (an n-joint
+    /// arm's q_d, q̇_d, q̈_d; each channel the numbers of [`Reference::derivatives`]).
+    #[inline]
+    pub fn joints(&self, t: f64, qd: &mut [f64], dqd: &mut [f64], ddqd: &mut [f64]) {
+        for (i, ((p, v), a)) in qd.iter_mut().zip(dqd).zip(ddqd).enumerate() {
+            [*p, *v, *a] = match self {
+                Reference::Sinusoid { channels, .. } => channels[i].derivatives(t),
+                _ => self.derivatives::<3>(i, t),
+            };
+        }
+    }
 }
 
 #[cfg(test)]
@@ -414,6 +426,43 @@ mod tests {
         }
     }
 
+    /// `joints` fills n channels with each channel's own derivatives, bit for bit, for every
+    /// kind an n-joint arm uses (sinusoid, constant, quintic).
+    #[test]
+    fn joints_equal_the_per_channel_derivatives() {
+        let n = 7;
+        let cfgs = [
+            ReferenceConfig::Sinusoid {
+                amplitude: (0..n).map(|i| 0.1 * i as f64).collect(),
+                omega: (0..n).map(|i| 1.0 + i as f64).collect(),
+                phase: Some((0..n).map(|i| 0.3 * i as f64).collect()),
+                offset: None,
+            },
+            ReferenceConfig::Constant {
+                value: (0..n).map(|i| -0.5 + 0.2 * i as f64).collect(),
+            },
+            ReferenceConfig::Quintic {
+                start: vec![0.0; n],
+                end: (0..n).map(|i| 0.1 * i as f64).collect(),
+                duration: 2.0,
+                start_time: 0.5,
+            },
+        ];
+        for cfg in &cfgs {
+            let r = Reference::from_config(cfg);
+            assert_eq!(r.len(), n);
+            for k in 0..400 {
+                let t = k as f64 * 7.3e-3;
+                let (mut p, mut v, mut a) = ([0.0; 7], [0.0; 7], [0.0; 7]);
+                r.joints(t, &mut p, &mut v, &mut a);
+                for i in 0..n {
+                    let d = r.derivatives::<3>(i, t);
+                    assert_eq!([p[i], v[i], a[i]].map(f64::to_bits), d.map(f64::to_bits));
+                }
+            }
+        }
+    }
+
     /// The one-`sin_cos` path is the per-order formula, bit for bit (digests depend on it).
     #[test]
     fn derivatives_equal_per_order_values_bit_for_bit() {
@@ -448,10 +497,9 @@ mod tests {
                 }
             }
         }
-        let c = Reference::Constant {
-            value: [0.5, -1.0, 0.0, 0.0],
-            len: 2,
-        };
+        let mut value = [0.0; MAX_CHANNELS];
+        value[..2].copy_from_slice(&[0.5, -1.0]);
+        let c = Reference::Constant { value, len: 2 };
         assert_eq!(c.derivatives::<3>(1, 3.0), [-1.0, 0.0, 0.0]);
     }
 

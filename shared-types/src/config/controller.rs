@@ -13,6 +13,7 @@ use super::force_position::ForcePositionNnConfig;
 use super::plant::PlantConfig;
 use super::rled::RledBacksteppingConfig;
 use super::singular_perturbation::SingularPerturbationNnConfig;
+use super::urdf_model::UrdfModelConfig;
 use super::validate::Validator;
 use crate::error::ConfigError;
 use crate::two_link_arm::ArmParams;
@@ -200,31 +201,40 @@ pub struct PlantContext<'a> {
 }
 
 /// Ex 3.3.1 PD computed torque: τ = M(q)(q̈_d + Kv ė + Kp e) + Vm q̇ + G.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PdComputedTorqueConfig {
     pub kp: f64,
     pub kv: f64,
     pub model: ModelConfig,
+    /// The arm believed on a URDF plant (default: the plant's own; see [`UrdfModelConfig`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf_model: Option<UrdfModelConfig>,
 }
 
 /// PID computed torque: adds Ki ∫e inside the outer loop (§3.3).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PidComputedTorqueConfig {
     pub kp: f64,
     pub kv: f64,
     pub ki: f64,
     pub model: ModelConfig,
+    /// The arm believed on a URDF plant (default: the plant's own; see [`UrdfModelConfig`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf_model: Option<UrdfModelConfig>,
 }
 
 /// PD-gravity (§3.3.3): τ = Kv ė + Kp e + G(q).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PdGravityConfig {
     pub kp: f64,
     pub kv: f64,
     pub model: ModelConfig,
+    /// The arm believed on a URDF plant (default: the plant's own; see [`UrdfModelConfig`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf_model: Option<UrdfModelConfig>,
 }
 
 /// Classical independent-joint PD (§3.3.3): τ = Kv ė + Kp e.
@@ -250,7 +260,7 @@ pub struct AdaptiveConfig {
 }
 
 /// Robust saturation controller (3.4.16) with f̂ = G(q).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobustSaturationConfig {
     pub kv: f64,
@@ -259,6 +269,9 @@ pub struct RobustSaturationConfig {
     pub bound: f64,
     pub epsilon: f64,
     pub model: ModelConfig,
+    /// The arm believed on a URDF plant (default: the plant's own; see [`UrdfModelConfig`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf_model: Option<UrdfModelConfig>,
 }
 
 /// One-layer functional-link NN, Tables 4.2.1 / 4.2.2.
@@ -588,7 +601,7 @@ impl ControllerConfig {
             };
             return Err(v.err("controller.kind", format!("{:?}", self.kind()), &reason));
         }
-        match self {
+        let checked = match self {
             ControllerConfig::PdComputedTorque(c) => c.validate(v),
             ControllerConfig::PidComputedTorque(c) => c.validate(v),
             ControllerConfig::PdGravity(c) => c.validate(v),
@@ -617,6 +630,55 @@ impl ControllerConfig {
             ControllerConfig::DiscreteFbMultilayer(c) => c.validate(v, true),
             ControllerConfig::DiscreteIdentifier(c) => c.validate(v),
             ControllerConfig::ForcePositionNn(c) => c.validate(v),
+        };
+        checked?;
+        if let Some(m) = self.urdf_model() {
+            let plant = match ctx.plant {
+                PlantConfig::Urdf(u) => Some(u),
+                _ => None,
+            };
+            m.validate(v, plant)?;
+            if self.closed_form_model().is_some() {
+                return Err(v.err(
+                    "controller.urdf_model",
+                    "(a table)",
+                    "and `controller.model` both give the believed arm: keep one",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The believed URDF arm's table of a model-based law (`controller.urdf_model`).
+    pub fn urdf_model(&self) -> Option<&UrdfModelConfig> {
+        match self {
+            ControllerConfig::PdComputedTorque(c) => c.urdf_model.as_ref(),
+            ControllerConfig::PidComputedTorque(c) => c.urdf_model.as_ref(),
+            ControllerConfig::PdGravity(c) => c.urdf_model.as_ref(),
+            ControllerConfig::RobustSaturation(c) => c.urdf_model.as_ref(),
+            _ => None,
+        }
+    }
+
+    pub(crate) fn urdf_model_mut(&mut self) -> Option<&mut UrdfModelConfig> {
+        match self {
+            ControllerConfig::PdComputedTorque(c) => c.urdf_model.as_mut(),
+            ControllerConfig::PidComputedTorque(c) => c.urdf_model.as_mut(),
+            ControllerConfig::PdGravity(c) => c.urdf_model.as_mut(),
+            ControllerConfig::RobustSaturation(c) => c.urdf_model.as_mut(),
+            _ => None,
+        }
+    }
+
+    /// The closed-form two-link model a model-based law was given (`controller.model`).
+    pub fn closed_form_model(&self) -> Option<&ArmParams> {
+        match self {
+            ControllerConfig::PdComputedTorque(c) => c.model.as_ref(),
+            ControllerConfig::PidComputedTorque(c) => c.model.as_ref(),
+            ControllerConfig::PdGravity(c) => c.model.as_ref(),
+            ControllerConfig::Adaptive(c) => c.model.as_ref(),
+            ControllerConfig::RobustSaturation(c) => c.model.as_ref(),
+            _ => None,
         }
     }
 }
@@ -1209,17 +1271,20 @@ impl ControllerConfig {
                 kp: need("kp")?,
                 kv: need("kv")?,
                 model,
+                urdf_model: None,
             }),
             "pid_computed_torque" => ControllerConfig::PidComputedTorque(PidComputedTorqueConfig {
                 kp: need("kp")?,
                 kv: need("kv")?,
                 ki: need("ki")?,
                 model,
+                urdf_model: None,
             }),
             "pd_gravity" => ControllerConfig::PdGravity(PdGravityConfig {
                 kp: need("kp")?,
                 kv: need("kv")?,
                 model,
+                urdf_model: None,
             }),
             "independent_joint_pd" => {
                 ControllerConfig::IndependentJointPd(IndependentJointPdConfig {
@@ -1241,6 +1306,7 @@ impl ControllerConfig {
                 bound: need("bound")?,
                 epsilon: need("epsilon")?,
                 model,
+                urdf_model: None,
             }),
             "flnn" => ControllerConfig::Flnn(FlnnConfig {
                 kv: need("kv")?,

@@ -57,6 +57,7 @@ mod reference;
 mod rled;
 mod run;
 mod singular_perturbation;
+mod urdf_model;
 mod urdf_plant;
 mod validate;
 
@@ -69,6 +70,7 @@ pub use reference::*;
 pub use rled::*;
 pub use run::*;
 pub use singular_perturbation::*;
+pub use urdf_model::*;
 pub use urdf_plant::*;
 pub use validate::{GRAVITY_RANGE, LENGTH_RANGE, MASS_RANGE, MAX_MAGNITUDE, PERIOD_RANGE};
 
@@ -140,7 +142,10 @@ impl Scenario {
         }
         let controller_kind = parse::section_kind(text, "controller", ControllerConfig::KINDS)
             .map_err(parse_error)?;
-        let controller = ControllerConfig::parse(controller_kind, text).map_err(parse_error)?;
+        let mut controller = ControllerConfig::parse(controller_kind, text).map_err(parse_error)?;
+        if let Some(m) = controller.urdf_model_mut() {
+            m.load(file, &Validator { file })?;
+        }
         let scenario = Scenario {
             name: top.name.unwrap_or_else(|| default_name.to_owned()),
             description: top.description,

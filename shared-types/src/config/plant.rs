@@ -388,7 +388,7 @@ impl PlantConfig {
             PlantConfig::DcMotor(_) => DC_MOTOR_LAYOUT,
             PlantConfig::DiscreteBrunovsky(_) => super::discrete::DISCRETE_BRUNOVSKY_LAYOUT,
             PlantConfig::ConstrainedArm(_) => super::force_position::CONSTRAINED_ARM_LAYOUT,
-            PlantConfig::Urdf(_) => TWO_LINK_ARM_LAYOUT,
+            PlantConfig::Urdf(u) => super::urdf_plant::urdf_layout(u.joints()),
         }
     }
 }

@@ -20,7 +20,10 @@ pub enum ReferenceConfig {
     /// Rest-to-rest quintic per channel: `start` until `start_time`, then
     /// `start + (end − start)·(10s³ − 15s⁴ + 6s⁵)` with `s = (t − start_time)/duration`, `end`
     /// after `start_time + duration` (zero velocity and acceleration at both ends; §5.3's smooth
-    /// slew **[rec]**).
+    /// slew **[rec]**). This is the minimum-jerk point-to-point move (the quintic that
+    /// minimises ∫ (d³q/dt³)² over the move from rest to rest; q̈_d is continuous and zero at both
+    /// ends), so `kind = "minimum_jerk"` reads the same table.
+    #[serde(alias = "minimum_jerk")]
     Quintic {
         start: Vec<f64>,
         end: Vec<f64>,

@@ -5,21 +5,21 @@
 //! kind = "urdf"
 //! file = "../robots/two_link.urdf"   # relative to the scenario file's folder
 //! gravity = [0.0, -9.8, 0.0]         # base-frame gravity acceleration (m/s²)
-//! q0 = [0.0, 0.0]
+//! q0 = [0.0, 0.0]                   # one value per moving joint (default zeros)
 //! dq0 = [0.0, 0.0]
 //! ```
+//!
+//! Any serial chain of 1…[`MAX_JOINTS`] moving joints: the state is x = [q1…qn, q̇1…q̇n], the
+//! outputs q, the inputs τ ([`urdf_layout`]).
 
+use super::plant::PlantLayout;
 use super::validate::Validator;
 use crate::error::ConfigError;
 use crate::rigid_body::forward_dynamics::forward_dynamics;
 use crate::rigid_body::urdf::load_urdf;
-use crate::rigid_body::{Chain, JointVec};
+use crate::rigid_body::{Chain, JointVec, MAX_JOINTS};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-
-/// Joints a URDF plant must have: the robot-arm controllers and the arm's message layout are
-/// two-joint for now.
-pub const URDF_PLANT_JOINTS: usize = 2;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -28,56 +28,216 @@ pub struct UrdfPlantConfig {
     pub file: PathBuf,
     /// Gravity acceleration in the URDF's base frame (m/s²).
     pub gravity: [f64; 3],
-    /// Initial joint positions (default 0).
-    #[serde(default)]
-    pub q0: [f64; URDF_PLANT_JOINTS],
-    /// Initial joint velocities (default 0).
-    #[serde(default)]
-    pub dq0: [f64; URDF_PLANT_JOINTS],
+    /// Initial joint positions, one per moving joint (default: all 0).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub q0: Vec<f64>,
+    /// Initial joint velocities, one per moving joint (default: all 0).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub dq0: Vec<f64>,
+    /// Reflected rotor inertia J_m G² per moving joint (kg·m², kg for a prismatic joint), added
+    /// to M(q)'s diagonal: the drive inertia URDF has no element for (MuJoCo's joint
+    /// `armature`). Default: none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub armature: Vec<f64>,
     /// The arm read from `file` (by [`UrdfPlantConfig::load`], part of loading the scenario);
     /// boxed, the chain's fixed-size arrays being far larger than any other plant's table.
     #[serde(skip)]
     pub chain: Option<Box<Chain>>,
 }
 
+/// The signal names of an n-joint URDF arm (1 ≤ n ≤ [`MAX_JOINTS`]; n is clamped to that range).
+pub fn urdf_layout(n: usize) -> PlantLayout {
+    URDF_LAYOUTS[n.clamp(1, MAX_JOINTS) - 1]
+}
+
 impl UrdfPlantConfig {
+    /// Number of moving joints n (of the loaded chain; before loading, of `q0`, else 2).
+    pub fn joints(&self) -> usize {
+        match &self.chain {
+            Some(c) => c.joints(),
+            None if !self.q0.is_empty() => self.q0.len(),
+            None => 2,
+        }
+    }
+
+    /// The plant's arm: the chain read from `file` with `armature` applied (None before
+    /// loading).
+    pub fn plant_chain(&self) -> Option<Chain> {
+        let mut chain = self.chain.as_deref()?.clone();
+        chain.set_armature(&self.armature);
+        Some(chain)
+    }
+
+    /// q0 as a joint vector (zeros when not given).
+    pub fn q0_vec(&self) -> JointVec {
+        joint_vec(&self.q0)
+    }
+
+    /// q̇0 as a joint vector (zeros when not given).
+    pub fn dq0_vec(&self) -> JointVec {
+        joint_vec(&self.dq0)
+    }
+
     /// Resolves `file` against `scenario`'s folder and reads the arm; refuses a URDF that is
-    /// invalid or whose joint count is not [`URDF_PLANT_JOINTS`].
+    /// invalid (the reader's errors name the file, the element and the value).
     pub(crate) fn load(&mut self, scenario: &Path, v: &Validator<'_>) -> Result<(), ConfigError> {
         let dir = scenario.parent().unwrap_or(Path::new(""));
         self.file = dir.join(&self.file);
         let chain = load_urdf(&self.file)
             .map_err(|e| v.err("plant.file", self.file.display(), &e.to_string()))?;
-        if chain.joints() != URDF_PLANT_JOINTS {
-            return Err(v.err(
-                "plant.file",
-                self.file.display(),
-                &format!(
-                    "has {} moving joints ({}); a URDF plant has {URDF_PLANT_JOINTS} for now (the arm controllers are two-joint)",
-                    chain.joints(),
-                    chain.names().join(", ")
-                ),
-            ));
-        }
         self.chain = Some(Box::new(chain));
         Ok(())
     }
 
-    /// Checks the values and that the arm was loaded and can move from q0.
+    /// Checks the values (q0, dq0 one per joint of the file) and that the arm was loaded and
+    /// can move from q0.
     pub(crate) fn validate(&self, v: &Validator<'_>) -> Result<(), ConfigError> {
         v.finite_arr("plant.gravity", &self.gravity)?;
-        v.finite_arr("plant.q0", &self.q0)?;
-        v.finite_arr("plant.dq0", &self.dq0)?;
         let Some(chain) = &self.chain else {
             return Err(v.err("plant.file", self.file.display(), "was not loaded"));
         };
-        let (mut q, mut dq) = (JointVec::zeros(), JointVec::zeros());
-        q.as_mut_slice()[..URDF_PLANT_JOINTS].copy_from_slice(&self.q0);
-        dq.as_mut_slice()[..URDF_PLANT_JOINTS].copy_from_slice(&self.dq0);
+        let n = chain.joints();
+        let keys = [
+            ("plant.q0", &self.q0),
+            ("plant.dq0", &self.dq0),
+            ("plant.armature", &self.armature),
+        ];
+        for (key, xs) in keys {
+            if !xs.is_empty() && xs.len() != n {
+                return Err(v.err(
+                    key,
+                    format!("{xs:?}"),
+                    &format!(
+                        "needs exactly {n} values, one per moving joint of {} ({})",
+                        self.file.display(),
+                        chain.names().join(", ")
+                    ),
+                ));
+            }
+            v.finite_arr(key, xs)?;
+        }
+        v.nonneg_arr("plant.armature", &self.armature)?;
+        let chain = &self.plant_chain().unwrap_or_else(|| (**chain).clone());
         let g = nalgebra::Vector3::from(self.gravity);
-        if let Err(e) = forward_dynamics(chain, &g, &q, &dq, &JointVec::zeros()) {
+        if let Err(e) = forward_dynamics(
+            chain,
+            &g,
+            &self.q0_vec(),
+            &self.dq0_vec(),
+            &JointVec::zeros(),
+        ) {
             return Err(v.err("plant.file", self.file.display(), &format!("at q0: {e}")));
         }
         Ok(())
     }
 }
+
+fn joint_vec(xs: &[f64]) -> JointVec {
+    let mut out = JointVec::zeros();
+    for (o, x) in out.iter_mut().zip(xs) {
+        *o = *x;
+    }
+    out
+}
+
+/// The signal names of a URDF arm of n = index + 1 joints: x = [q1..qn, dq1..dqn], y = q, u = τ.
+const URDF_LAYOUTS: [PlantLayout; MAX_JOINTS] = [
+    PlantLayout {
+        state_names: &["q1", "dq1"],
+        output_names: &["q1"],
+        input_names: &["tau1"],
+    },
+    PlantLayout {
+        state_names: &["q1", "q2", "dq1", "dq2"],
+        output_names: &["q1", "q2"],
+        input_names: &["tau1", "tau2"],
+    },
+    PlantLayout {
+        state_names: &["q1", "q2", "q3", "dq1", "dq2", "dq3"],
+        output_names: &["q1", "q2", "q3"],
+        input_names: &["tau1", "tau2", "tau3"],
+    },
+    PlantLayout {
+        state_names: &["q1", "q2", "q3", "q4", "dq1", "dq2", "dq3", "dq4"],
+        output_names: &["q1", "q2", "q3", "q4"],
+        input_names: &["tau1", "tau2", "tau3", "tau4"],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "dq1", "dq2", "dq3", "dq4", "dq5",
+        ],
+        output_names: &["q1", "q2", "q3", "q4", "q5"],
+        input_names: &["tau1", "tau2", "tau3", "tau4", "tau5"],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "dq1", "dq2", "dq3", "dq4", "dq5", "dq6",
+        ],
+        output_names: &["q1", "q2", "q3", "q4", "q5", "q6"],
+        input_names: &["tau1", "tau2", "tau3", "tau4", "tau5", "tau6"],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "dq1", "dq2", "dq3", "dq4", "dq5", "dq6",
+            "dq7",
+        ],
+        output_names: &["q1", "q2", "q3", "q4", "q5", "q6", "q7"],
+        input_names: &["tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7"],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "dq1", "dq2", "dq3", "dq4", "dq5",
+            "dq6", "dq7", "dq8",
+        ],
+        output_names: &["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8"],
+        input_names: &[
+            "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8",
+        ],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "dq1", "dq2", "dq3", "dq4",
+            "dq5", "dq6", "dq7", "dq8", "dq9",
+        ],
+        output_names: &["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9"],
+        input_names: &[
+            "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8", "tau9",
+        ],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10", "dq1", "dq2", "dq3",
+            "dq4", "dq5", "dq6", "dq7", "dq8", "dq9", "dq10",
+        ],
+        output_names: &["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10"],
+        input_names: &[
+            "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8", "tau9", "tau10",
+        ],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10", "q11", "dq1", "dq2",
+            "dq3", "dq4", "dq5", "dq6", "dq7", "dq8", "dq9", "dq10", "dq11",
+        ],
+        output_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10", "q11",
+        ],
+        input_names: &[
+            "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8", "tau9", "tau10",
+            "tau11",
+        ],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10", "q11", "q12", "dq1",
+            "dq2", "dq3", "dq4", "dq5", "dq6", "dq7", "dq8", "dq9", "dq10", "dq11", "dq12",
+        ],
+        output_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10", "q11", "q12",
+        ],
+        input_names: &[
+            "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8", "tau9", "tau10",
+            "tau11", "tau12",
+        ],
+    },
+];

@@ -25,7 +25,7 @@ pub(crate) fn crba_at(chain: &Chain, x: &[Transform; MAX_JOINTS]) -> JointMat {
     let mut m = JointMat::zeros();
     for i in 0..n {
         let mut f: Spatial = ic[i] * chain.subspace(i);
-        m[(i, i)] = chain.subspace(i).dot(&f);
+        m[(i, i)] = chain.subspace(i).dot(&f) + chain.armature(i);
         for j in (0..i).rev() {
             f = x[j + 1].force_back(&f);
             let mij = chain.subspace(j).dot(&f);

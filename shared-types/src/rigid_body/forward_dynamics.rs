@@ -87,6 +87,37 @@ mod tests {
         }
     }
 
+    /// Armature adds J_i to M_ii and J_i q̈_i to the inverse dynamics; forward dynamics still
+    /// inverts inverse dynamics, and scaling the inertia by s scales M (without armature) by s.
+    #[test]
+    fn armature_and_inertia_scale_enter_m_and_the_inverse_dynamics() {
+        use super::super::crba::crba;
+        for (name, plain, g) in all() {
+            let mut chain = plain.clone();
+            let armature: Vec<f64> = (0..chain.joints()).map(|i| 0.1 + 0.05 * i as f64).collect();
+            chain.set_armature(&armature);
+            for seed in 0..20 {
+                let (q, dq, ddq) = random_state(&chain, seed);
+                let (m0, m1) = (crba(&plain, &q), crba(&chain, &q));
+                for i in 0..chain.joints() {
+                    assert_eq!(m1[(i, i)], m0[(i, i)] + armature[i], "{name}");
+                }
+                let tau = rnea(&chain, &g, &q, &dq, &ddq);
+                let extra = tau - rnea(&plain, &g, &q, &dq, &ddq);
+                for i in 0..chain.joints() {
+                    assert!((extra[i] - armature[i] * ddq[i]).abs() < 1e-9 * (1.0 + tau.amax()));
+                }
+                let back = forward_dynamics(&chain, &g, &q, &dq, &tau).unwrap();
+                assert!(relative_error(&back, &ddq) < 1e-9, "{name} seed {seed}");
+            }
+            let mut heavy = plain.clone();
+            heavy.scale_inertia(1.2);
+            let (q, _, _) = random_state(&plain, 7);
+            let d = crba(&heavy, &q) - crba(&plain, &q) * 1.2;
+            assert!(d.amax() < 1e-12 * crba(&plain, &q).amax(), "{name}");
+        }
+    }
+
     #[test]
     fn a_singular_matrix_is_refused_not_solved() {
         let mut m = JointMat::zeros();

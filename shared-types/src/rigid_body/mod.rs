@@ -71,6 +71,8 @@ pub struct Chain {
     damping: [f64; MAX_JOINTS],
     friction: [f64; MAX_JOINTS],
     effort: [f64; MAX_JOINTS],
+    /// Reflected rotor inertia J_m G² of each joint's drive (kg·m² or kg), added to M_ii.
+    armature: [f64; MAX_JOINTS],
     names: Vec<String>,
 }
 
@@ -103,6 +105,7 @@ impl Chain {
             damping: [0.0; MAX_JOINTS],
             friction: [0.0; MAX_JOINTS],
             effort: [f64::INFINITY; MAX_JOINTS],
+            armature: [0.0; MAX_JOINTS],
             names: joints.iter().map(|j| j.name.clone()).collect(),
         };
         for (i, j) in joints.iter().enumerate() {
@@ -134,6 +137,30 @@ impl Chain {
     /// Body `i`'s spatial inertia about its joint frame.
     pub fn inertia(&self, i: usize) -> &Spatial6 {
         &self.inertia[i]
+    }
+
+    /// Sets each joint's armature (the drive's reflected rotor inertia J_m G², MuJoCo's joint
+    /// `armature`): M(q) gains it on its diagonal and inverse dynamics the torque
+    /// `armature_i q̈_i`. URDF has no element for it; the scenario's `plant.armature` gives it.
+    /// Entries beyond the chain's joints are ignored.
+    pub fn set_armature(&mut self, armature: &[f64]) {
+        for (a, v) in self.armature.iter_mut().zip(armature).take(self.n) {
+            *a = *v;
+        }
+    }
+
+    /// Joint `i`'s armature (0 unless [`Chain::set_armature`] gave one).
+    pub fn armature(&self, i: usize) -> f64 {
+        self.armature[i]
+    }
+
+    /// Scales every body's spatial inertia (mass, first moment and rotational inertia) by
+    /// `s`: the same arm with every link `s` times as heavy (a model believed `s − 1` off).
+    /// Friction, effort and armature are kept.
+    pub fn scale_inertia(&mut self, s: f64) {
+        for i in 0..self.n {
+            self.inertia[i] *= s;
+        }
     }
 
     /// Joint `i`'s actuator limit |τ_i| ≤ effort (`f64::INFINITY` when unlimited).

@@ -42,7 +42,7 @@ pub(crate) fn rnea_at(
     }
     let mut tau = JointVec::zeros();
     for i in (0..n).rev() {
-        tau[i] = chain.subspace(i).dot(&f[i]);
+        tau[i] = chain.subspace(i).dot(&f[i]) + chain.armature(i) * ddq[i];
         if i > 0 {
             let back = x[i].force_back(&f[i]);
             f[i - 1] += back;

@@ -1,0 +1,445 @@
+//! Two-layer NN controller of section 4.3 (Tables 4.3.1, 4.3.2, 4.3.3) on an n-joint arm.
+//!
+//! NN input `x = [1, eᵀ, ėᵀ, q_dᵀ, q̇_dᵀ, q̈_dᵀ]ᵀ` of n_in = 1 + 5n entries (the leading 1 carries
+//! the hidden thresholds), L sigmoid hidden neurons, `σ̄ = [1; σ(Vᵀx)]`,
+//! `σ̂' = [0; diag(σ(1 − σ))]`; V is n_in × L, W is (L+1) × n (equation sheet, chapter 4):
+//!
+//! ```text
+//! τ = Wᵀ σ̄ + Kv r − v,   v = −Kz (‖Z‖_F + Z_B) r,   ‖Z‖_F² = ‖W‖_F² + ‖V‖_F²
+//! Table 4.3.1 (ideal, [rec]): Ẇ = F σ̄ rᵀ (or F (σ̄ − σ̂'Vᵀx) rᵀ), V̇ = G x (σ̂'ᵀ W r)ᵀ, v = 0
+//! Table 4.3.2:  Ẇ = F σ̄ rᵀ − F σ̂' Vᵀx rᵀ − κ F ‖r‖ W,   V̇ = G x (σ̂'ᵀ W r)ᵀ − κ G ‖r‖ V
+//! Table 4.3.3 ([rec]): Ẇ = F σ̄ rᵀ − κ F ‖r‖ W,   V̇ = G ‖r‖ x σᵀ − κ G ‖r‖ V
+//! ```
+//!
+//! The formulas, the initial weights (V(0) = 0.1·sin(1 + i + n_in·j) or seeded uniform, W(0) = 0)
+//! and the order of the updates are those of the two-link law
+//! ([`crate::arm::nn::two_layer`]); for n = 2 the two agree to rounding (a URDF of the book's
+//! arm reproduces the closed-form Ex 4.3.1 run to 1e-9, tested). ‖W‖_F and ‖V‖_F are summed
+//! while the weights are updated, so a step reads every weight twice (forward pass, update).
+
+use crate::arm::joints::joint_law::{JointLaw, JointSample, MAX_JOINTS};
+use crate::arm::nn::two_layer::{sigmoid, InitialWeights, TwoLayerGains};
+use nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
+use shared_types::config::{IdealWLaw, TwoLayerTuning, MAX_HIDDEN};
+use shared_types::rigid_body::JointVec;
+use shared_types::rng::SplitMix64;
+
+/// Most NN inputs: 1 + 5·[`MAX_JOINTS`].
+pub const MAX_N_IN: usize = 1 + 5 * MAX_JOINTS;
+/// Rows of W: MAX_HIDDEN + 1 (the output-threshold row).
+pub const W_ROWS: usize = MAX_HIDDEN + 1;
+
+pub type JointInput = SVector<f64, MAX_N_IN>;
+pub type JointHidden = SVector<f64, MAX_HIDDEN>;
+/// V: n_in × L used.
+pub type JointV = SMatrix<f64, MAX_N_IN, MAX_HIDDEN>;
+/// W: (L+1) × n used.
+pub type JointW = SMatrix<f64, W_ROWS, MAX_JOINTS>;
+
+/// Inputs of the net for `n` joints.
+#[inline]
+pub const fn n_in(n: usize) -> usize {
+    1 + 5 * n
+}
+
+/// The NN input x of the sample into `x[..1 + 5n]`.
+#[inline]
+pub fn joint_nn_input(s: &JointSample, x: &mut JointInput) {
+    let n = s.n;
+    x[0] = 1.0;
+    for i in 0..n {
+        x[1 + i] = s.qd[i] - s.q[i];
+        x[1 + n + i] = s.dqd[i] - s.dq[i];
+        x[1 + 2 * n + i] = s.qd[i];
+        x[1 + 3 * n + i] = s.dqd[i];
+        x[1 + 4 * n + i] = s.ddqd[i];
+    }
+}
+
+/// V(0) of `hidden` neurons on `inputs` inputs (the two-link rule with n_in = `inputs`).
+pub fn joint_v0(init: InitialWeights, inputs: usize, hidden: usize) -> JointV {
+    let mut v = JointV::zeros();
+    match init {
+        InitialWeights::Deterministic => {
+            for j in 0..hidden {
+                for i in 0..inputs {
+                    v[(i, j)] = 0.1 * (1.0 + i as f64 + (inputs * j) as f64).sin();
+                }
+            }
+        }
+        InitialWeights::Random { seed, scale } => {
+            let mut rng = SplitMix64::new(seed);
+            for j in 0..hidden {
+                for i in 0..inputs {
+                    v[(i, j)] = rng.uniform(-scale, scale);
+                }
+            }
+        }
+    }
+    v
+}
+
+/// Values of the sample at t_k that the tuning laws need.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Cache {
+    x: JointInput,
+    z: JointHidden,
+    sigma: JointHidden,
+    r: JointVec,
+    r_norm: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointTwoLayerNn {
+    pub gains: TwoLayerGains,
+    pub joints: usize,
+    pub hidden: usize,
+    pub tuning: TwoLayerTuning,
+    pub ideal_w_law: IdealWLaw,
+    /// Input-to-hidden weights (n_in × L used).
+    pub v: JointV,
+    /// Hidden-to-output weights ((L+1) × n used; row 0 the thresholds).
+    pub w: JointW,
+    /// ‖W‖_F², ‖V‖_F² of the current weights.
+    norms_sq: (f64, f64),
+    cache: Cache,
+}
+
+impl JointTwoLayerNn {
+    /// `joints` in 1..=MAX_JOINTS and `hidden` in 1..=MAX_HIDDEN (checked by the builder).
+    pub fn new(
+        gains: TwoLayerGains,
+        joints: usize,
+        hidden: usize,
+        tuning: TwoLayerTuning,
+        ideal_w_law: IdealWLaw,
+        init: InitialWeights,
+    ) -> Self {
+        let joints = joints.clamp(1, MAX_JOINTS);
+        let hidden = hidden.clamp(1, MAX_HIDDEN);
+        let mut nn = Self {
+            gains,
+            joints,
+            hidden,
+            tuning,
+            ideal_w_law,
+            v: joint_v0(init, n_in(joints), hidden),
+            w: JointW::zeros(),
+            norms_sq: (0.0, 0.0),
+            cache: Cache {
+                x: JointInput::zeros(),
+                z: JointHidden::zeros(),
+                sigma: JointHidden::zeros(),
+                r: JointVec::zeros(),
+                r_norm: 0.0,
+            },
+        };
+        nn.norms_sq = nn.norms_sq_of_weights();
+        nn
+    }
+
+    /// ‖W‖_F², ‖V‖_F² over the used block, summed afresh.
+    fn norms_sq_of_weights(&self) -> (f64, f64) {
+        let (ni, rows) = (n_in(self.joints), self.hidden + 1);
+        let mut w = 0.0;
+        for c in 0..self.joints {
+            for i in 0..rows {
+                w += self.w[(i, c)] * self.w[(i, c)];
+            }
+        }
+        let mut v = 0.0;
+        for j in 0..self.hidden {
+            for i in 0..ni {
+                v += self.v[(i, j)] * self.v[(i, j)];
+            }
+        }
+        (w, v)
+    }
+
+    /// ‖W‖_F over the used block.
+    pub fn w_norm(&self) -> f64 {
+        self.norms_sq.0.sqrt()
+    }
+
+    /// ‖V‖_F over the used block.
+    pub fn v_norm(&self) -> f64 {
+        self.norms_sq.1.sqrt()
+    }
+}
+
+impl JointLaw for JointTwoLayerNn {
+    #[inline]
+    fn torque(&mut self, s: &JointSample, tau: &mut JointVec) {
+        let g = self.gains;
+        let (n, l) = (self.joints, self.hidden);
+        let ni = n_in(n);
+        let r = s.r(g.lambda);
+        joint_nn_input(s, &mut self.cache.x);
+        let x = &self.cache.x.as_slice()[..ni];
+        let vs = self.v.as_slice();
+        for j in 0..l {
+            let col = &vs[j * MAX_N_IN..j * MAX_N_IN + ni];
+            let zj: f64 = col.iter().zip(x).map(|(a, b)| a * b).sum();
+            self.cache.z[j] = zj;
+            self.cache.sigma[j] = sigmoid(zj);
+        }
+        self.cache.r = r;
+        self.cache.r_norm = r.norm();
+        // −v = Kz (‖Z‖_F + Z_B) r (Tables 4.3.2/4.3.3; Table 4.3.1 has v = 0).
+        let robust = if self.tuning != TwoLayerTuning::Ideal {
+            g.kz * ((self.norms_sq.0 + self.norms_sq.1).sqrt() + g.zb)
+        } else {
+            0.0
+        };
+        let ws = self.w.as_slice();
+        let sigma = &self.cache.sigma.as_slice()[..l];
+        *tau = JointVec::zeros();
+        for c in 0..n {
+            let col = &ws[c * W_ROWS..c * W_ROWS + l + 1];
+            let y: f64 = col[0] + col[1..].iter().zip(sigma).map(|(w, s)| w * s).sum::<f64>();
+            tau[c] = y + r[c] * g.kv + r[c] * robust;
+        }
+    }
+
+    fn advance(&mut self, h: f64) {
+        let g = self.gains;
+        let (n, l) = (self.joints, self.hidden);
+        let ni = n_in(n);
+        let Cache {
+            x,
+            z,
+            sigma,
+            r,
+            r_norm,
+        } = &self.cache;
+        let r_norm = *r_norm;
+        let leak = match self.tuning {
+            TwoLayerTuning::Ideal => 0.0,
+            _ => g.kappa * r_norm,
+        };
+        let x = &x.as_slice()[..ni];
+        // V law first: it needs W_k r.
+        let hg = h * g.g;
+        let mut v_sq = 0.0;
+        for j in 0..l {
+            let sj = sigma[j];
+            let col = &mut self.v.as_mut_slice()[j * MAX_N_IN..j * MAX_N_IN + ni];
+            match self.tuning {
+                TwoLayerTuning::Ideal | TwoLayerTuning::AugmentedBackprop => {
+                    let mut wr = 0.0;
+                    for c in 0..n {
+                        wr += self.w[(j + 1, c)] * r[c];
+                    }
+                    // (σ̂'ᵀ W r)_j = σ_j (1 − σ_j) (W r)_{j+1}
+                    let back = sj * (1.0 - sj) * wr;
+                    for (vij, xi) in col.iter_mut().zip(x) {
+                        let v = *vij + hg * (xi * back - leak * *vij);
+                        *vij = v;
+                        v_sq += v * v;
+                    }
+                }
+                TwoLayerTuning::Hebbian => {
+                    let hgr = hg * r_norm;
+                    for (vij, xi) in col.iter_mut().zip(x) {
+                        let v = *vij + hgr * (xi * sj - g.kappa * *vij);
+                        *vij = v;
+                        v_sq += v * v;
+                    }
+                }
+            }
+        }
+        // W law. Row 0 (thresholds): σ̄_0 = 1, σ̂' row 0 = 0.
+        let taylor = match self.tuning {
+            TwoLayerTuning::AugmentedBackprop => true,
+            TwoLayerTuning::Ideal => self.ideal_w_law == IdealWLaw::TaylorCorrected,
+            TwoLayerTuning::Hebbian => false,
+        };
+        let mut a = [0.0; W_ROWS];
+        a[0] = 1.0;
+        for j in 0..l {
+            let sj = sigma[j];
+            a[j + 1] = if taylor {
+                sj - sj * (1.0 - sj) * z[j]
+            } else {
+                sj
+            };
+        }
+        let hf = h * g.f;
+        let mut w_sq = 0.0;
+        for c in 0..n {
+            let rc = r[c];
+            let col = &mut self.w.as_mut_slice()[c * W_ROWS..c * W_ROWS + l + 1];
+            for (wic, ai) in col.iter_mut().zip(&a[..l + 1]) {
+                let w = *wic + hf * (ai * rc - leak * *wic);
+                *wic = w;
+                w_sq += w * w;
+            }
+        }
+        self.norms_sq = (w_sq, v_sq);
+    }
+
+    fn r_norm(&self) -> f64 {
+        self.cache.r_norm
+    }
+
+    fn state_names(&self) -> &'static [&'static str] {
+        &["W_norm", "V_norm"]
+    }
+
+    fn state_values(&self, out: &mut [f64]) {
+        out[0] = self.w_norm();
+        out[1] = self.v_norm();
+    }
+}
+
+/// The mutable state of [`JointTwoLayerNn`]: the weights and the sample stored for `advance`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointTwoLayerLearned {
+    v: JointV,
+    w: JointW,
+    cache: Cache,
+}
+
+impl JointTwoLayerNn {
+    pub(crate) fn learned(&self) -> JointTwoLayerLearned {
+        JointTwoLayerLearned {
+            v: self.v,
+            w: self.w,
+            cache: self.cache.clone(),
+        }
+    }
+    pub(crate) fn set_learned(&mut self, s: JointTwoLayerLearned) {
+        self.v = s.v;
+        self.w = s.w;
+        self.cache = s.cache;
+        self.norms_sq = self.norms_sq_of_weights();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arm::law::{ArmControlLaw, ArmSample};
+    use crate::arm::nn::two_layer::TwoLayerNn;
+    use shared_types::Vec2;
+
+    fn gains() -> TwoLayerGains {
+        TwoLayerGains {
+            kv: 20.0,
+            lambda: 5.0,
+            f: 10.0,
+            g: 10.0,
+            kappa: 0.01,
+            kz: 0.1,
+            zb: 1.0,
+        }
+    }
+
+    /// For n = 2 the n-joint law is the two-link law of Table 4.3.2 (to rounding: only the
+    /// order of the sums differs) over many steps, for every tuning.
+    #[test]
+    fn two_joints_agree_with_the_two_link_law() {
+        for tuning in [
+            TwoLayerTuning::Ideal,
+            TwoLayerTuning::AugmentedBackprop,
+            TwoLayerTuning::Hebbian,
+        ] {
+            let init = InitialWeights::Deterministic;
+            let law = IdealWLaw::Sheet;
+            let mut a = TwoLayerNn::new(gains(), 10, tuning, law, init);
+            let mut b = JointTwoLayerNn::new(gains(), 2, 10, tuning, law, init);
+            assert_eq!(a.v_norm(), b.v_norm());
+            let mut worst = 0.0f64;
+            for k in 0..2000 {
+                let t = k as f64 * 1e-3;
+                let s2 = ArmSample {
+                    q: Vec2::new(0.3 * t.sin(), -0.2 * t),
+                    dq: Vec2::new(0.3 * t.cos(), -0.2),
+                    qd: Vec2::new(t.sin(), t.cos()),
+                    dqd: Vec2::new(t.cos(), -t.sin()),
+                    ddqd: Vec2::new(-t.sin(), -t.cos()),
+                };
+                let mut sn = JointSample::zeros(2);
+                for i in 0..2 {
+                    sn.q[i] = s2.q[i];
+                    sn.dq[i] = s2.dq[i];
+                    sn.qd[i] = s2.qd[i];
+                    sn.dqd[i] = s2.dqd[i];
+                    sn.ddqd[i] = s2.ddqd[i];
+                }
+                let ta = a.torque(&s2);
+                let mut tb = JointVec::zeros();
+                b.torque(&sn, &mut tb);
+                for i in 0..2 {
+                    worst = worst.max((ta[i] - tb[i]).abs() / (1.0 + ta[i].abs()));
+                }
+                a.advance(1e-3);
+                b.advance(1e-3);
+            }
+            assert!(worst < 1e-12, "{tuning:?}: {worst:e}");
+            assert!((a.w_norm() - b.w_norm()).abs() < 1e-12 * (1.0 + a.w_norm()));
+        }
+    }
+
+    /// Only the leading n_in × L and (L+1) × n blocks ever change; τ beyond n stays zero.
+    #[test]
+    fn unused_rows_and_columns_stay_untouched() {
+        let init = InitialWeights::Random {
+            seed: 3,
+            scale: 0.2,
+        };
+        let mut nn = JointTwoLayerNn::new(
+            gains(),
+            7,
+            20,
+            TwoLayerTuning::AugmentedBackprop,
+            IdealWLaw::Sheet,
+            init,
+        );
+        let mut s = JointSample::zeros(7);
+        for i in 0..7 {
+            s.qd[i] = 0.1 * (i + 1) as f64;
+            s.dqd[i] = -0.05 * i as f64;
+        }
+        let mut tau = JointVec::zeros();
+        for _ in 0..50 {
+            nn.torque(&s, &mut tau);
+            nn.advance(1e-3);
+        }
+        assert!(tau.iter().skip(7).all(|v| *v == 0.0));
+        assert!(tau.iter().take(7).all(|v| *v != 0.0));
+        for j in 0..MAX_HIDDEN {
+            for i in 0..MAX_N_IN {
+                if i >= n_in(7) || j >= 20 {
+                    assert_eq!(nn.v[(i, j)], 0.0);
+                }
+            }
+        }
+        for c in 0..MAX_JOINTS {
+            for i in 0..W_ROWS {
+                if c >= 7 || i > 20 {
+                    assert_eq!(nn.w[(i, c)], 0.0);
+                }
+            }
+        }
+        let (w, v) = nn.norms_sq_of_weights();
+        assert!((w.sqrt() - nn.w_norm()).abs() < 1e-12 && (v.sqrt() - nn.v_norm()).abs() < 1e-12);
+        // Saved and restored, the law continues bit for bit.
+        let mut copy = JointTwoLayerNn::new(
+            gains(),
+            7,
+            20,
+            TwoLayerTuning::AugmentedBackprop,
+            IdealWLaw::Sheet,
+            init,
+        );
+        copy.set_learned(nn.learned());
+        let (mut t1, mut t2) = (JointVec::zeros(), JointVec::zeros());
+        nn.advance(1e-3);
+        copy.advance(1e-3);
+        nn.torque(&s, &mut t1);
+        copy.torque(&s, &mut t2);
+        assert_eq!(t1, t2);
+    }
+}
