@@ -74,6 +74,9 @@ pub fn draw_tracking(
     let n_y = layout.output_names.len();
     let n_u = layout.input_names.len();
     let n_c = layout.controller_state_names.len();
+    if !figure.open_loop && n_y >= 3 && n_u == n_y {
+        return draw_joint_tracking(path, title, layout, points, figure);
+    }
 
     let mut series_y: Vec<Series> = Vec::new();
     for i in 0..n_y {
@@ -152,6 +155,91 @@ pub fn draw_tracking(
         .map_err(|e| wrap(&e))?;
     let panels = root.split_evenly((specs.len(), 1));
     for (area, (caption, series, settled)) in panels.iter().zip(specs.iter()) {
+        draw_panel(area, caption, series, figure.time_label, *settled).map_err(|e| wrap(&e))?;
+    }
+    root.present().map_err(|e| wrap(&e))?;
+    Ok(())
+}
+
+/// The tracking figure of an arm of n ≥ 3 joints: one row per joint with its own axes — q_i
+/// desired (dashed) and actual, the error e_i, the torque τ_i — so that a wrist joint's
+/// millimetre-scale error is not flattened by the shoulder's; below them the controller's
+/// state and ‖r‖.
+fn draw_joint_tracking(
+    path: &Path,
+    title: &str,
+    layout: &Layout,
+    points: &[PlotPoint],
+    figure: TrackingFigure,
+) -> Result<(), PlotError> {
+    let wrap = |e: &dyn std::fmt::Display| PlotError {
+        file: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let n = layout.output_names.len();
+    let n_c = layout.controller_state_names.len();
+    let series = |name: String, f: &dyn Fn(&PlotPoint) -> f64, dashed: bool, color: usize| {
+        (
+            name,
+            points.iter().map(|p| (p.t, f(p))).collect::<Vec<_>>(),
+            dashed,
+            color,
+        )
+    };
+    let mut rows: Vec<[(String, Vec<Series>, bool); 3]> = Vec::new();
+    for i in 0..n {
+        let (y, u) = (layout.output_names[i], layout.input_names[i]);
+        rows.push([
+            (
+                format!("{y}: desired (dashed) and actual"),
+                vec![
+                    series(format!("{y} desired"), &|p| p.yd[i], true, i),
+                    series(y.to_owned(), &|p| p.y[i], false, i),
+                ],
+                false,
+            ),
+            (
+                format!("e_{y} = {y}_d - {y}"),
+                vec![series(format!("e_{y}"), &|p| p.yd[i] - p.y[i], false, i)],
+                true,
+            ),
+            (
+                u.to_owned(),
+                vec![series(u.to_owned(), &|p| p.u[i], false, i)],
+                true,
+            ),
+        ]);
+    }
+    let mut bottom: Vec<(&str, Vec<Series>, bool)> = Vec::new();
+    if n_c > 0 {
+        let s = (0..n_c)
+            .map(|i| {
+                let name = layout.controller_state_names[i].to_string();
+                series(name, &|p| p.controller_state[i], false, i)
+            })
+            .collect();
+        bottom.push(("controller state", s, true));
+    }
+    bottom.push((
+        "filtered error |r|",
+        vec![series("|r|".to_owned(), &|p| p.r_norm, false, 0)],
+        false,
+    ));
+    let (row_h, bottom_h) = (230u32, 300u32);
+    let grid_h = row_h * n as u32;
+    let root = BitMapBackend::new(path, (1800, grid_h + bottom_h * bottom.len() as u32 + 60))
+        .into_drawing_area();
+    root.fill(&WHITE).map_err(|e| wrap(&e))?;
+    let root = root
+        .titled(title, ("sans-serif", 26))
+        .map_err(|e| wrap(&e))?;
+    let (grid, rest) = root.split_vertically(grid_h);
+    let cells = grid.split_evenly((n, 3));
+    for (cell, (caption, series, settled)) in cells.iter().zip(rows.iter().flatten()) {
+        draw_panel(cell, caption, series, figure.time_label, *settled).map_err(|e| wrap(&e))?;
+    }
+    let panels = rest.split_evenly((bottom.len(), 1));
+    for (area, (caption, series, settled)) in panels.iter().zip(bottom.iter()) {
         draw_panel(area, caption, series, figure.time_label, *settled).map_err(|e| wrap(&e))?;
     }
     root.present().map_err(|e| wrap(&e))?;
