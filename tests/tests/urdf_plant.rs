@@ -1,5 +1,6 @@
 //! `[plant] kind = "urdf"`: the book's arm read from robots/two_link.urdf reproduces the
-//! closed-form plant's Ex 4.3.1 trajectory, and unusable URDF plants are refused naming why.
+//! closed-form plant's Ex 4.3.1 trajectory (the shipped ex4_3_1_two_layer_nn_urdf, through the
+//! n-joint law family), and unusable URDF plants are refused naming why.
 
 use plant_service::closed_loop::{run_in_process, LoopEnd};
 use plant_service::from_scenario::{build_controller, build_plant};
@@ -53,8 +54,15 @@ fn trajectory(s: &Scenario) -> Vec<[f64; 4]> {
 #[test]
 fn two_link_urdf_reproduces_the_closed_form_ex4_3_1_trajectory() {
     let closed = tests::load_scenario("ex4_3_1_two_layer_nn");
-    let urdf = scenario(&ex4_3_1_with(TWO_LINK)).unwrap_or_else(|e| panic!("{e}"));
+    let urdf = tests::load_scenario("ex4_3_1_two_layer_nn_urdf");
     assert_eq!(build_plant(&urdf).kind(), "urdf");
+    // The same run but the plant: the shipped file is Ex 4.3.1 with its [plant] replaced.
+    assert_eq!(
+        (&urdf.run, &urdf.reference, &urdf.controller),
+        (&closed.run, &closed.reference, &closed.controller)
+    );
+    let same = scenario(&ex4_3_1_with(TWO_LINK)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(same.plant, urdf.plant);
     let (a, b) = (trajectory(&closed), trajectory(&urdf));
     assert_eq!(a.len(), 10_001);
     assert_eq!(a.len(), b.len());
@@ -74,16 +82,31 @@ fn refusal(plant: &str) -> String {
 }
 
 #[test]
-fn a_urdf_plant_of_another_joint_count_is_refused_naming_file_and_count() {
-    let m = refusal(&TWO_LINK.replace("two_link.urdf", "planar3.urdf"));
+fn initial_states_of_another_length_than_the_joints_are_refused_naming_file_key_and_value() {
+    let three = TWO_LINK.replace("two_link.urdf", "planar3.urdf");
+    let m = refusal(&three);
+    assert!(m.contains("`plant.q0`") && m.contains("[0.0, 0.0]"), "{m}");
     assert!(
-        m.contains("`plant.file`") && m.contains("planar3.urdf"),
+        m.contains("needs exactly 3 values, one per moving joint of")
+            && m.contains("planar3.urdf (joint1, joint2, joint3)"),
         "{m}"
     );
-    assert!(
-        m.contains("has 3 moving joints (joint1, joint2, joint3)"),
-        "{m}"
-    );
+    let m = refusal(&three.replacen("q0 = [0.0, 0.0]", "q0 = [0.0, 0.0, 0.0]", 1));
+    assert!(m.contains("`plant.dq0`"), "{m}");
+    let m = refusal(&format!(
+        "{}
+armature = [0.1, -0.2]",
+        TWO_LINK
+    ));
+    assert!(m.contains("plant.armature[1]") && m.contains("-0.2"), "{m}");
+    // Without q0/dq0 the arm starts at rest at q = 0, whatever its joint count.
+    let rest = three.replace("q0 = [0.0, 0.0]\ndq0 = [0.0, 0.0]", "");
+    let s = scenario(&ex4_3_1_with(&rest).replace(
+        "amplitude = [1.0, 1.0]\nomega = [1.0, 1.0]\nphase = [0.0, 1.5707963267948966]",
+        "amplitude = [1.0, 1.0, 0.5]\nomega = [1.0, 1.0, 2.0]\nphase = [0.0, 1.5707963267948966, 0.0]",
+    ))
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(build_plant(&s).state(), &[0.0; 6]);
 }
 
 #[test]
@@ -115,22 +138,52 @@ fn a_missing_or_bad_urdf_is_refused_naming_it() {
 }
 
 #[test]
-fn a_model_based_law_must_name_its_model_on_a_urdf_plant() {
+fn a_model_based_law_believes_the_plant_arm_unless_told_and_two_link_only_laws_say_so() {
     let text = ex4_3_1_with(TWO_LINK);
     let start = text.find("[controller]").unwrap();
     let ct = format!(
         "{}[controller]\nkind = \"pd_computed_torque\"\nkp = 100.0\nkv = 20.0\n",
         &text[..start]
     );
+    // No model named: the plant's own arm (as the closed-form arm's laws default to the plant).
     let s = scenario(&ct).unwrap_or_else(|e| panic!("{e}"));
-    let e = build_controller(&s).err().expect("refused").to_string();
-    assert!(
-        e.contains("pd_computed_torque") && e.contains("controller.model"),
-        "{e}"
-    );
+    assert!(build_controller(&s).is_ok());
     let with_model = format!("{ct}model = {{ m1 = 0.8, m2 = 2.3, a1 = 1.0, a2 = 1.0, g = 9.8 }}\n");
     let s = scenario(&with_model).unwrap_or_else(|e| panic!("{e}"));
     assert!(build_controller(&s).is_ok());
+    let both = format!("{with_model}urdf_model = {{ mass_scale = 1.2 }}\n");
+    let m = scenario(&both).unwrap_err().to_string();
+    assert!(
+        m.contains("controller.urdf_model") && m.contains("controller.model"),
+        "{m}"
+    );
+    let m = scenario(&format!("{ct}urdf_model = {{ mass_scale = -1.0 }}\n"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        m.contains("controller.urdf_model.mass_scale") && m.contains("-1"),
+        "{m}"
+    );
+    let m = scenario(&format!(
+        "{ct}urdf_model = {{ file = \"../robots/planar3.urdf\" }}\n"
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(
+        m.contains("controller.urdf_model.file") && m.contains("has 3 moving joints"),
+        "{m}"
+    );
+    // The adaptive law (Ex 3.4.1) is the closed-form arm's regression: it must name that arm.
+    let adaptive = format!(
+        "{}[controller]\nkind = \"adaptive\"\nkv = 20.0\nlambda = 5.0\ngamma = 10.0\n",
+        &text[..start]
+    );
+    let s = scenario(&adaptive).unwrap_or_else(|e| panic!("{e}"));
+    let e = build_controller(&s).err().expect("refused").to_string();
+    assert!(
+        e.contains("adaptive") && e.contains("controller.model"),
+        "{e}"
+    );
 }
 
 #[test]
