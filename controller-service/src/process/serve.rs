@@ -259,6 +259,17 @@ fn control_over(
                 reason::describe(s.reason)
             ));
         }
+        if s.dim as usize != n_x {
+            // Another arm (or another plant) on the other side: its state is not ours to read.
+            let _ = ep.send(abort(reason::MISMATCH, s.seq));
+            break ControllerEnd::Mismatch(format!(
+                "the plant sends states of {} values; this controller's plant ({} of {}) has {n_x} ({}): start both sides with the same scenario file",
+                s.dim,
+                scenario.plant.kind(),
+                scenario.name,
+                layout.state_names.join(", ")
+            ));
+        }
         if s.scenario_fingerprint != fingerprint {
             let (code, msg) = mismatch(scenario, &s);
             let _ = ep.send(abort(code, s.seq));
