@@ -1,6 +1,7 @@
 //! The URDF rigid-body dynamics per control period: the two-joint URDF plant beside the
-//! closed-form two-link arm (the same arm), and one RK4 period (four forward-dynamics
-//! evaluations: RNEA + CRBA + Cholesky) of the 6-joint robots/arm6.urdf.
+//! closed-form two-link arm (the same arm), one RK4 period (four forward-dynamics evaluations:
+//! RNEA + CRBA + Cholesky) of the 6-joint robots/arm6.urdf, and the whole URDF plant period of
+//! scenarios/arm6_two_layer_nn.toml (the same RK4 with friction, armature and effort clipping).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{SVector, Vector3};
@@ -37,7 +38,8 @@ fn benches(c: &mut Criterion) {
         })
     });
     let g = Vector3::new(0.0, -9.8, 0.0);
-    let mut urdf = UrdfArm::new(robot("two_link.urdf"), g, [0.0; 2], [0.0; 2], 1).unwrap();
+    let zero = JointVec::zeros();
+    let mut urdf = UrdfArm::new(robot("two_link.urdf"), g, &zero, &zero, 1);
     let mut k = 0u64;
     c.bench_function("two_link_urdf_period_1ms", |b| {
         b.iter(|| {
@@ -79,6 +81,31 @@ fn benches(c: &mut Criterion) {
                 x = SVector::zeros();
             }
             black_box(x[0])
+        })
+    });
+    let scenario = shared_types::Scenario::load(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/arm6_two_layer_nn.toml"),
+    )
+    .unwrap();
+    let shared_types::config::PlantConfig::Urdf(cfg) = &scenario.plant else {
+        panic!("arm6_two_layer_nn has a URDF plant")
+    };
+    let mut plant = UrdfArm::from_config(cfg, 1);
+    let start = plant.save_state();
+    let mut k = 0u64;
+    c.bench_function("arm6_urdf_plant_period_1ms", |b| {
+        b.iter(|| {
+            let t = k as f64 * 1e-3;
+            k += 1;
+            let mut tau = [0.0; 6];
+            for (i, v) in tau.iter_mut().enumerate() {
+                *v = 20.0 * (t + i as f64).sin();
+            }
+            plant.step(t, 1e-3, black_box(&tau));
+            if plant.state().iter().any(|v| v.abs() > 10.0) {
+                plant.restore_state(&start).unwrap();
+            }
+            black_box(plant.state()[0])
         })
     });
 }

@@ -312,7 +312,13 @@ fn every_scenario_file_is_in_the_readme_table_with_its_chapter_page() {
             .chars()
             .take_while(|c| c.is_ascii_digit())
             .collect();
-        let page = format!("(docs/book/ch{chapter}.md");
+        // A book example names its chapter (ex4_…: ch4); another scenario (arm6_…, the book's
+        // laws on another arm) links the chapter page it belongs to.
+        let page = if chapter.is_empty() {
+            "(docs/book/ch".to_owned()
+        } else {
+            format!("(docs/book/ch{chapter}.md")
+        };
         match rows.iter().find(|r| r.contains(&file)) {
             None => missing.push(format!("{stem}.toml: not in the README's scenario table")),
             Some(row) if !row.contains(&page) => missing.push(format!(

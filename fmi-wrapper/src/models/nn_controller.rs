@@ -1397,6 +1397,7 @@ mod tests {
                 kp,
                 kv,
                 model: Some(m),
+                ..
             }) => {
                 assert_eq!((*kp, *kv, m.m1, m.m2), (100.0, 20.0, 0.8, 2.0));
             }
