@@ -36,14 +36,14 @@ pub fn build_loop_controller(s: &Scenario) -> Result<Box<dyn LoopController>, Bu
 
 /// A URDF plant runs the n-joint family, except for the two-link laws that exist only for the
 /// closed-form arm, on a 2-joint URDF: a law given the closed-form `controller.model`, the
-/// adaptive law of Ex 3.4.1, the FLNN's physics/exact bases and the §4.4 partitioned NN (their
-/// regressions and partitions are that arm's).
+/// adaptive law of Ex 3.4.1 and the FLNN's physics/exact bases (their regressions are that
+/// arm's).
 fn runs_two_link_law_on_urdf(s: &Scenario) -> bool {
     let PlantConfig::Urdf(u) = &s.plant else {
         return false;
     };
     let two_link_only = match &s.controller {
-        ControllerConfig::Adaptive(_) | ControllerConfig::PartitionedNn(_) => true,
+        ControllerConfig::Adaptive(_) => true,
         ControllerConfig::Flnn(c) => c.basis != shared_types::config::FlnnBasis::RandomSigmoid,
         c => c.closed_form_model().is_some(),
     };

@@ -105,6 +105,7 @@ fn closed_loop_steps_do_not_allocate() {
         "kind = \"two_layer_nn\"\nkv = 20.0\nlambda = 5.0\nhidden = 50\nf = 10.0\ng = 10.0\nkappa = 0.01\nkz = 0.1\nzb = 10.0",
         "kind = \"two_layer_nn\"\ntuning = \"hebbian\"\nkv = 20.0\nlambda = 5.0\nhidden = 20\nf = 10.0\ng = 10.0\nkappa = 0.01",
         "kind = \"flnn\"\nbasis = \"random_sigmoid\"\nhidden = 30\ntuning = \"emod\"\nkv = 20.0\nlambda = 5.0\nf = 10.0\nkappa = 0.1",
+        "kind = \"partitioned_nn\"\ntuning = \"emod\"\nkv = 20.0\nlambda = 5.0\nf = 1.0\nf_g = 30.0\nkappa = 0.01\nhidden_m = 16\nhidden_v = 16\nhidden_g = 16",
         "kind = \"no_nn\"\nkv = 20.0\nlambda = 5.0",
         "kind = \"independent_joint_pd\"\nkp = 100.0\nkv = 20.0",
         "kind = \"pd_computed_torque\"\nkp = 100.0\nkv = 20.0\nurdf_model = { mass_scale = 1.2 }",

@@ -1439,12 +1439,15 @@ mod tests {
             if arm {
                 result.unwrap_or_else(|e| panic!("{file}: {e}"));
             } else {
-                // The ch. 2/6 scenarios (Brunovsky plants) are not for the arm controller FMU.
+                // The ch. 2/6 scenarios (Brunovsky plants) are not for the arm controller FMU,
+                // nor are the URDF arms (their URDF is not among the FMU's resources).
                 let e = result
                     .err()
                     .unwrap_or_else(|| panic!("{file}: accepted"))
                     .to_string();
-                assert!(e.contains("not the two-link arm"), "{file}: {e}");
+                let urdf =
+                    text.contains("kind = \"urdf\"") && e.contains(".urdf: cannot read the file");
+                assert!(e.contains("not the two-link arm") || urdf, "{file}: {e}");
             }
         }
     }

@@ -6,6 +6,7 @@ use crate::arm::joints::joint_law::{JointLaw, JointSample, MAX_JOINTS};
 use crate::arm::joints::joint_model_based::{
     BelievedArm, JointComputedTorque, JointModelLearned, JointPdGravity, JointRobustSaturation,
 };
+use crate::arm::joints::joint_partitioned::{JointPartitionedLearned, JointPartitionedNn};
 use crate::arm::joints::joint_pd::{JointNoNn, JointPd};
 use crate::arm::joints::joint_two_layer::{JointTwoLayerLearned, JointTwoLayerNn};
 use crate::arm::nn::two_layer::{InitialWeights, TwoLayerGains};
@@ -22,6 +23,7 @@ pub enum JointController {
     NoNn(JointNoNn),
     Flnn(Box<JointFlnn>),
     TwoLayerNn(Box<JointTwoLayerNn>),
+    PartitionedNn(Box<JointPartitionedNn>),
     PdComputedTorque(Box<JointComputedTorque>),
     PidComputedTorque(Box<JointComputedTorque>),
     PdGravity(Box<JointPdGravity>),
@@ -35,6 +37,7 @@ macro_rules! dispatch {
             JointController::NoNn($c) => $e,
             JointController::Flnn($c) => $e,
             JointController::TwoLayerNn($c) => $e,
+            JointController::PartitionedNn($c) => $e,
             JointController::PdComputedTorque($c) => $e,
             JointController::PidComputedTorque($c) => $e,
             JointController::PdGravity($c) => $e,
@@ -143,29 +146,35 @@ impl JointController {
             ControllerConfig::PdComputedTorque(c) => JointController::PdComputedTorque(Box::new(
                 JointComputedTorque::new(c.kp, c.kv, 0.0, believed()?),
             )),
-            ControllerConfig::PidComputedTorque(c) => JointController::PidComputedTorque(
-                Box::new(JointComputedTorque::new(c.kp, c.kv, c.ki, believed()?)),
-            ),
-            ControllerConfig::PdGravity(c) => JointController::PdGravity(Box::new(
-                JointPdGravity::new(c.kp, c.kv, believed()?),
+            ControllerConfig::PidComputedTorque(c) => JointController::PidComputedTorque(Box::new(
+                JointComputedTorque::new(c.kp, c.kv, c.ki, believed()?),
             )),
-            ControllerConfig::RobustSaturation(c) => {
-                JointController::RobustSaturation(Box::new(JointRobustSaturation::new(
-                    c.kv,
-                    c.lambda,
-                    c.bound,
-                    c.epsilon,
-                    believed()?,
-                )))
+            ControllerConfig::PdGravity(c) => {
+                JointController::PdGravity(Box::new(JointPdGravity::new(c.kp, c.kv, believed()?)))
             }
-            ControllerConfig::Adaptive(_) | ControllerConfig::PartitionedNn(_) => {
-                return Err(BuildError::Invalid(format!(
-                    "controller kind {} is written for the closed-form two-link arm (its regression / \
-                     partition is that arm's); it runs on a URDF plant of 2 joints with `controller.model`, \
-                     not on an arm of {joints} joints",
-                    cfg.kind()
-                )))
+            ControllerConfig::RobustSaturation(c) => JointController::RobustSaturation(Box::new(
+                JointRobustSaturation::new(c.kv, c.lambda, c.bound, c.epsilon, believed()?),
+            )),
+            ControllerConfig::PartitionedNn(c) => {
+                for h in [c.hidden_m, c.hidden_v, c.hidden_g] {
+                    if h > shared_types::config::MAX_SUBNET_HIDDEN {
+                        return Err(BuildError::Hidden {
+                            hidden: h,
+                            supported: format!(
+                                "0..={} per subnet",
+                                shared_types::config::MAX_SUBNET_HIDDEN
+                            ),
+                        });
+                    }
+                }
+                JointController::PartitionedNn(Box::new(JointPartitionedNn::from_config(c, joints)))
             }
+            ControllerConfig::Adaptive(_) => return Err(BuildError::Invalid(format!(
+                "controller kind {} is written for the closed-form two-link arm (its regression \
+                     matrix is that arm's, Ex 3.4.1); it runs on a URDF plant of 2 joints with \
+                     `controller.model`, not on an arm of {joints} joints",
+                cfg.kind()
+            ))),
             other => {
                 return Err(BuildError::WrongPlant {
                     controller: other.kind(),
@@ -182,6 +191,7 @@ impl JointController {
             JointController::NoNn(_) => "no_nn",
             JointController::Flnn(_) => "flnn",
             JointController::TwoLayerNn(_) => "two_layer_nn",
+            JointController::PartitionedNn(_) => "partitioned_nn",
             JointController::PdComputedTorque(_) => "pd_computed_torque",
             JointController::PidComputedTorque(_) => "pid_computed_torque",
             JointController::PdGravity(_) => "pd_gravity",
@@ -197,6 +207,7 @@ pub enum JointLearned {
     NoNn(f64),
     Flnn(Box<JointFlnnLearned>),
     TwoLayerNn(Box<JointTwoLayerLearned>),
+    PartitionedNn(Box<JointPartitionedLearned>),
     PdComputedTorque(JointModelLearned),
     PidComputedTorque(JointModelLearned),
     PdGravity(JointModelLearned),
@@ -211,6 +222,7 @@ impl JointController {
             JointController::NoNn(c) => JointLearned::NoNn(c.learned()),
             JointController::Flnn(c) => JointLearned::Flnn(Box::new(c.learned())),
             JointController::TwoLayerNn(c) => JointLearned::TwoLayerNn(Box::new(c.learned())),
+            JointController::PartitionedNn(c) => JointLearned::PartitionedNn(Box::new(c.learned())),
             JointController::PdComputedTorque(c) => JointLearned::PdComputedTorque(c.learned()),
             JointController::PidComputedTorque(c) => JointLearned::PidComputedTorque(c.learned()),
             JointController::PdGravity(c) => JointLearned::PdGravity(c.learned()),
@@ -227,6 +239,9 @@ impl JointController {
             (JointController::NoNn(c), JointLearned::NoNn(s)) => c.set_learned(s),
             (JointController::Flnn(c), JointLearned::Flnn(s)) => c.set_learned(*s),
             (JointController::TwoLayerNn(c), JointLearned::TwoLayerNn(s)) => c.set_learned(*s),
+            (JointController::PartitionedNn(c), JointLearned::PartitionedNn(s)) => {
+                c.set_learned(*s)
+            }
             (JointController::PdComputedTorque(c), JointLearned::PdComputedTorque(s))
             | (JointController::PidComputedTorque(c), JointLearned::PidComputedTorque(s)) => {
                 c.set_learned(s)

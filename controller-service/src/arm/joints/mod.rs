@@ -19,6 +19,7 @@ pub mod joint_controller;
 pub mod joint_functional_link;
 pub mod joint_law;
 pub mod joint_model_based;
+pub mod joint_partitioned;
 pub mod joint_pd;
 pub mod joint_tracking;
 pub mod joint_two_layer;
