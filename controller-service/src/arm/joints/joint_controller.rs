@@ -169,12 +169,14 @@ impl JointController {
                 }
                 JointController::PartitionedNn(Box::new(JointPartitionedNn::from_config(c, joints)))
             }
-            ControllerConfig::Adaptive(_) => return Err(BuildError::Invalid(format!(
+            ControllerConfig::Adaptive(_) => {
+                return Err(BuildError::Invalid(format!(
                 "controller kind {} is written for the closed-form two-link arm (its regression \
                      matrix is that arm's, Ex 3.4.1); it runs on a URDF plant of 2 joints with \
                      `controller.model`, not on an arm of {joints} joints",
                 cfg.kind()
-            ))),
+            )))
+            }
             other => {
                 return Err(BuildError::WrongPlant {
                     controller: other.kind(),

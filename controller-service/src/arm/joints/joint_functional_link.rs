@@ -15,7 +15,7 @@
 
 use crate::arm::joints::joint_law::{JointLaw, JointSample};
 use crate::arm::joints::joint_two_layer::{
-    joint_nn_input, n_in, JointInput, JointV, JointW, MAX_N_IN, W_ROWS,
+    dot4, joint_nn_input, n_in, JointInput, JointV, JointW, MAX_N_IN, W_ROWS,
 };
 use crate::arm::nn::two_layer::sigmoid;
 use serde::{Deserialize, Serialize};
@@ -102,17 +102,13 @@ impl JointLaw for JointFlnn {
         self.phi[0] = 1.0;
         for j in 0..l {
             let col = &vs[j * MAX_N_IN..j * MAX_N_IN + ni];
-            self.phi[j + 1] = sigmoid(col.iter().zip(x).map(|(a, b)| a * b).sum());
+            self.phi[j + 1] = sigmoid(dot4(col, x));
         }
         let ws = self.w.as_slice();
         *tau = JointVec::zeros();
         for c in 0..n {
             let col = &ws[c * W_ROWS..c * W_ROWS + l + 1];
-            let y: f64 = col
-                .iter()
-                .zip(&self.phi.as_slice()[..l + 1])
-                .map(|(w, p)| w * p)
-                .sum();
+            let y = dot4(col, &self.phi.as_slice()[..l + 1]);
             tau[c] = y + r[c] * self.gains.kv;
         }
     }

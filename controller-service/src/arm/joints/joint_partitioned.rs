@@ -22,6 +22,7 @@
 //! is the two-link law's, so the two agree to rounding (tested).
 
 use crate::arm::joints::joint_law::{JointLaw, JointSample, MAX_JOINTS};
+use crate::arm::joints::joint_two_layer::dot4;
 use crate::arm::nn::two_layer::sigmoid;
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -130,7 +131,7 @@ fn subnet_basis<const R: usize>(
     let vs = v.as_slice();
     for j in 0..hidden {
         let col = &vs[j * R..j * R + x.len()];
-        out[j + 1] = sigmoid(col.iter().zip(x).map(|(a, b)| a * b).sum());
+        out[j + 1] = sigmoid(dot4(col, x));
     }
 }
 
@@ -281,11 +282,7 @@ impl JointLaw for JointPartitionedNn {
         *tau = JointVec::zeros();
         for c in 0..self.layout.joints {
             let col = &ws[c * MAX_JOINT_PARTITIONED_BASIS..c * MAX_JOINT_PARTITIONED_BASIS + len];
-            let y: f64 = col
-                .iter()
-                .zip(&self.phi.as_slice()[..len])
-                .map(|(w, p)| w * p)
-                .sum();
+            let y = dot4(col, &self.phi.as_slice()[..len]);
             tau[c] = y + r[c] * self.gains.kv;
         }
     }

@@ -14,8 +14,9 @@
 //! The formulas, the initial weights (V(0) = 0.1·sin(1 + i + n_in·j) or seeded uniform, W(0) = 0)
 //! and the order of the updates are those of the two-link law
 //! ([`crate::arm::nn::two_layer`]); for n = 2 the two agree to rounding (a URDF of the book's
-//! arm reproduces the closed-form Ex 4.3.1 run to 1e-9, tested). ‖W‖_F and ‖V‖_F are summed
-//! while the weights are updated, so a step reads every weight twice (forward pass, update).
+//! arm reproduces the closed-form Ex 4.3.1 run to 1e-9, tested). ‖W‖_F and ‖V‖_F are summed in
+//! the forward pass that reads the weights anyway, so a step reads every weight twice (forward
+//! pass, update), and the sums run in four interleaved lanes ([`dot4`]).
 
 use crate::arm::joints::joint_law::{JointLaw, JointSample, MAX_JOINTS};
 use crate::arm::nn::two_layer::{sigmoid, InitialWeights, TwoLayerGains};
@@ -36,6 +37,66 @@ pub type JointHidden = SVector<f64, MAX_HIDDEN>;
 pub type JointV = SMatrix<f64, MAX_N_IN, MAX_HIDDEN>;
 /// W: (L+1) × n used.
 pub type JointW = SMatrix<f64, W_ROWS, MAX_JOINTS>;
+
+/// `Σ a_i b_i` in four interleaved partial sums (lane i mod 4, then (s0 + s1) + (s2 + s3)):
+/// four independent addition chains instead of one, which is what keeps an n = 7, L = 50 step
+/// near 1 µs (a single chain waits on every addition's latency).
+#[inline]
+pub fn dot4(a: &[f64], b: &[f64]) -> f64 {
+    let mut s = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (p, q) in ca.zip(cb) {
+        for k in 0..4 {
+            s[k] += p[k] * q[k];
+        }
+    }
+    for (k, (p, q)) in ra.iter().zip(rb).enumerate() {
+        s[k] += p * q;
+    }
+    (s[0] + s[1]) + (s[2] + s[3])
+}
+
+/// [`dot4`] of `a` and `b`, adding the squares of `a` to `sq` in the same pass (lane i mod 4):
+/// the forward pass reads each column of V once for both z_j and ‖V‖_F².
+#[inline]
+fn dot4_sq(a: &[f64], b: &[f64], sq: &mut [f64; 4]) -> f64 {
+    let mut s = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (p, q) in ca.zip(cb) {
+        for k in 0..4 {
+            s[k] += p[k] * q[k];
+            sq[k] += p[k] * p[k];
+        }
+    }
+    for (k, (p, q)) in ra.iter().zip(rb).enumerate() {
+        s[k] += p * q;
+        sq[k] += p * p;
+    }
+    (s[0] + s[1]) + (s[2] + s[3])
+}
+
+/// Adds the squares of `col` to the four lanes in [`dot4`]'s order (lane i mod 4).
+#[inline]
+fn add_squares(col: &[f64], lanes: &mut [f64; 4]) {
+    let c = col.chunks_exact(4);
+    let rest = c.remainder();
+    for p in c {
+        for k in 0..4 {
+            lanes[k] += p[k] * p[k];
+        }
+    }
+    for (k, p) in rest.iter().enumerate() {
+        lanes[k] += p * p;
+    }
+}
+
+/// The sum of the four lanes.
+#[inline]
+fn lanes_total(l: &[f64; 4]) -> f64 {
+    (l[0] + l[1]) + (l[2] + l[3])
+}
 
 /// Inputs of the net for `n` joints.
 #[inline]
@@ -101,7 +162,8 @@ pub struct JointTwoLayerNn {
     pub v: JointV,
     /// Hidden-to-output weights ((L+1) × n used; row 0 the thresholds).
     pub w: JointW,
-    /// ‖W‖_F², ‖V‖_F² of the current weights.
+    /// ‖W‖_F², ‖V‖_F² of the weights the last torque used (t_k), or of the weights as built
+    /// or restored before any torque.
     norms_sq: (f64, f64),
     cache: Cache,
 }
@@ -139,30 +201,27 @@ impl JointTwoLayerNn {
         nn
     }
 
-    /// ‖W‖_F², ‖V‖_F² over the used block, summed afresh.
+    /// ‖W‖_F², ‖V‖_F² over the used block, summed in the order [`JointLaw::torque`] sums them
+    /// (column by column, four lanes).
     fn norms_sq_of_weights(&self) -> (f64, f64) {
         let (ni, rows) = (n_in(self.joints), self.hidden + 1);
-        let mut w = 0.0;
+        let mut w = [0.0; 4];
         for c in 0..self.joints {
-            for i in 0..rows {
-                w += self.w[(i, c)] * self.w[(i, c)];
-            }
+            add_squares(&self.w.as_slice()[c * W_ROWS..c * W_ROWS + rows], &mut w);
         }
-        let mut v = 0.0;
+        let mut v = [0.0; 4];
         for j in 0..self.hidden {
-            for i in 0..ni {
-                v += self.v[(i, j)] * self.v[(i, j)];
-            }
+            add_squares(&self.v.as_slice()[j * MAX_N_IN..j * MAX_N_IN + ni], &mut v);
         }
-        (w, v)
+        (lanes_total(&w), lanes_total(&v))
     }
 
-    /// ‖W‖_F over the used block.
+    /// ‖W‖_F over the used block (of the weights at the last torque, t_k).
     pub fn w_norm(&self) -> f64 {
         self.norms_sq.0.sqrt()
     }
 
-    /// ‖V‖_F over the used block.
+    /// ‖V‖_F over the used block (of the weights at the last torque, t_k).
     pub fn v_norm(&self) -> f64 {
         self.norms_sq.1.sqrt()
     }
@@ -178,27 +237,33 @@ impl JointLaw for JointTwoLayerNn {
         joint_nn_input(s, &mut self.cache.x);
         let x = &self.cache.x.as_slice()[..ni];
         let vs = self.v.as_slice();
+        let mut v_sq = [0.0; 4];
         for j in 0..l {
             let col = &vs[j * MAX_N_IN..j * MAX_N_IN + ni];
-            let zj: f64 = col.iter().zip(x).map(|(a, b)| a * b).sum();
+            let zj = dot4_sq(col, x, &mut v_sq);
             self.cache.z[j] = zj;
             self.cache.sigma[j] = sigmoid(zj);
         }
         self.cache.r = r;
         self.cache.r_norm = r.norm();
+        let ws = self.w.as_slice();
+        let sigma = &self.cache.sigma.as_slice()[..l];
+        let (mut y, mut w_sq) = ([0.0; MAX_JOINTS], [0.0; 4]);
+        for (c, yc) in y.iter_mut().enumerate().take(n) {
+            let col = &ws[c * W_ROWS..c * W_ROWS + l + 1];
+            add_squares(col, &mut w_sq);
+            *yc = col[0] + dot4(&col[1..], sigma);
+        }
+        self.norms_sq = (lanes_total(&w_sq), lanes_total(&v_sq));
         // −v = Kz (‖Z‖_F + Z_B) r (Tables 4.3.2/4.3.3; Table 4.3.1 has v = 0).
         let robust = if self.tuning != TwoLayerTuning::Ideal {
             g.kz * ((self.norms_sq.0 + self.norms_sq.1).sqrt() + g.zb)
         } else {
             0.0
         };
-        let ws = self.w.as_slice();
-        let sigma = &self.cache.sigma.as_slice()[..l];
         *tau = JointVec::zeros();
         for c in 0..n {
-            let col = &ws[c * W_ROWS..c * W_ROWS + l + 1];
-            let y: f64 = col[0] + col[1..].iter().zip(sigma).map(|(w, s)| w * s).sum::<f64>();
-            tau[c] = y + r[c] * g.kv + r[c] * robust;
+            tau[c] = y[c] + r[c] * g.kv + r[c] * robust;
         }
     }
 
@@ -220,33 +285,28 @@ impl JointLaw for JointTwoLayerNn {
         };
         let x = &x.as_slice()[..ni];
         // V law first: it needs W_k r.
+        // Each law is V ← V (1 − h G κ‖r‖) + x (h G b_j)ᵀ column by column: one multiply and one
+        // multiply-add per weight.
         let hg = h * g.g;
-        let mut v_sq = 0.0;
         for j in 0..l {
             let sj = sigma[j];
             let col = &mut self.v.as_mut_slice()[j * MAX_N_IN..j * MAX_N_IN + ni];
-            match self.tuning {
+            let (decay, coef) = match self.tuning {
                 TwoLayerTuning::Ideal | TwoLayerTuning::AugmentedBackprop => {
                     let mut wr = 0.0;
                     for c in 0..n {
                         wr += self.w[(j + 1, c)] * r[c];
                     }
                     // (σ̂'ᵀ W r)_j = σ_j (1 − σ_j) (W r)_{j+1}
-                    let back = sj * (1.0 - sj) * wr;
-                    for (vij, xi) in col.iter_mut().zip(x) {
-                        let v = *vij + hg * (xi * back - leak * *vij);
-                        *vij = v;
-                        v_sq += v * v;
-                    }
+                    (1.0 - hg * leak, hg * (sj * (1.0 - sj) * wr))
                 }
                 TwoLayerTuning::Hebbian => {
                     let hgr = hg * r_norm;
-                    for (vij, xi) in col.iter_mut().zip(x) {
-                        let v = *vij + hgr * (xi * sj - g.kappa * *vij);
-                        *vij = v;
-                        v_sq += v * v;
-                    }
+                    (1.0 - hgr * g.kappa, hgr * sj)
                 }
+            };
+            for (vij, xi) in col.iter_mut().zip(x) {
+                *vij = *vij * decay + xi * coef;
             }
         }
         // W law. Row 0 (thresholds): σ̄_0 = 1, σ̂' row 0 = 0.
@@ -266,17 +326,14 @@ impl JointLaw for JointTwoLayerNn {
             };
         }
         let hf = h * g.f;
-        let mut w_sq = 0.0;
+        let decay = 1.0 - hf * leak;
         for c in 0..n {
-            let rc = r[c];
+            let coef = hf * r[c];
             let col = &mut self.w.as_mut_slice()[c * W_ROWS..c * W_ROWS + l + 1];
             for (wic, ai) in col.iter_mut().zip(&a[..l + 1]) {
-                let w = *wic + hf * (ai * rc - leak * *wic);
-                *wic = w;
-                w_sq += w * w;
+                *wic = *wic * decay + ai * coef;
             }
         }
-        self.norms_sq = (w_sq, v_sq);
     }
 
     fn r_norm(&self) -> f64 {
@@ -349,7 +406,7 @@ mod tests {
             let law = IdealWLaw::Sheet;
             let mut a = TwoLayerNn::new(gains(), 10, tuning, law, init);
             let mut b = JointTwoLayerNn::new(gains(), 2, 10, tuning, law, init);
-            assert_eq!(a.v_norm(), b.v_norm());
+            assert!((a.v_norm() - b.v_norm()).abs() < 1e-15 * a.v_norm());
             let mut worst = 0.0f64;
             for k in 0..2000 {
                 let t = k as f64 * 1e-3;
@@ -378,7 +435,8 @@ mod tests {
                 b.advance(1e-3);
             }
             assert!(worst < 1e-12, "{tuning:?}: {worst:e}");
-            assert!((a.w_norm() - b.w_norm()).abs() < 1e-12 * (1.0 + a.w_norm()));
+            let bw = b.norms_sq_of_weights().0.sqrt();
+            assert!((a.w_norm() - bw).abs() < 1e-12 * (1.0 + a.w_norm()));
         }
     }
 
@@ -423,6 +481,8 @@ mod tests {
                 }
             }
         }
+        // The norms are those of the weights the last torque used.
+        nn.torque(&s, &mut tau);
         let (w, v) = nn.norms_sq_of_weights();
         assert!((w.sqrt() - nn.w_norm()).abs() < 1e-12 && (v.sqrt() - nn.v_norm()).abs() < 1e-12);
         // Saved and restored, the law continues bit for bit.
