@@ -360,6 +360,113 @@ pub const DC_MOTOR_LAYOUT: PlantLayout = PlantLayout {
     input_names: &["u"],
 };
 
+/// The signal names of an n-joint URDF arm (1 ≤ n ≤ [`crate::sample::MAX_JOINTS`]; n is clamped to that range).
+pub fn urdf_layout(n: usize) -> PlantLayout {
+    URDF_LAYOUTS[n.clamp(1, crate::sample::MAX_JOINTS) - 1]
+}
+
+/// The signal names of a URDF arm of n = index + 1 joints: x = [q1..qn, dq1..dqn], y = q, u = τ.
+const URDF_LAYOUTS: [PlantLayout; crate::sample::MAX_JOINTS] = [
+    PlantLayout {
+        state_names: &["q1", "dq1"],
+        output_names: &["q1"],
+        input_names: &["tau1"],
+    },
+    PlantLayout {
+        state_names: &["q1", "q2", "dq1", "dq2"],
+        output_names: &["q1", "q2"],
+        input_names: &["tau1", "tau2"],
+    },
+    PlantLayout {
+        state_names: &["q1", "q2", "q3", "dq1", "dq2", "dq3"],
+        output_names: &["q1", "q2", "q3"],
+        input_names: &["tau1", "tau2", "tau3"],
+    },
+    PlantLayout {
+        state_names: &["q1", "q2", "q3", "q4", "dq1", "dq2", "dq3", "dq4"],
+        output_names: &["q1", "q2", "q3", "q4"],
+        input_names: &["tau1", "tau2", "tau3", "tau4"],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "dq1", "dq2", "dq3", "dq4", "dq5",
+        ],
+        output_names: &["q1", "q2", "q3", "q4", "q5"],
+        input_names: &["tau1", "tau2", "tau3", "tau4", "tau5"],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "dq1", "dq2", "dq3", "dq4", "dq5", "dq6",
+        ],
+        output_names: &["q1", "q2", "q3", "q4", "q5", "q6"],
+        input_names: &["tau1", "tau2", "tau3", "tau4", "tau5", "tau6"],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "dq1", "dq2", "dq3", "dq4", "dq5", "dq6",
+            "dq7",
+        ],
+        output_names: &["q1", "q2", "q3", "q4", "q5", "q6", "q7"],
+        input_names: &["tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7"],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "dq1", "dq2", "dq3", "dq4", "dq5",
+            "dq6", "dq7", "dq8",
+        ],
+        output_names: &["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8"],
+        input_names: &[
+            "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8",
+        ],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "dq1", "dq2", "dq3", "dq4",
+            "dq5", "dq6", "dq7", "dq8", "dq9",
+        ],
+        output_names: &["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9"],
+        input_names: &[
+            "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8", "tau9",
+        ],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10", "dq1", "dq2", "dq3",
+            "dq4", "dq5", "dq6", "dq7", "dq8", "dq9", "dq10",
+        ],
+        output_names: &["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10"],
+        input_names: &[
+            "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8", "tau9", "tau10",
+        ],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10", "q11", "dq1", "dq2",
+            "dq3", "dq4", "dq5", "dq6", "dq7", "dq8", "dq9", "dq10", "dq11",
+        ],
+        output_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10", "q11",
+        ],
+        input_names: &[
+            "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8", "tau9", "tau10",
+            "tau11",
+        ],
+    },
+    PlantLayout {
+        state_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10", "q11", "q12", "dq1",
+            "dq2", "dq3", "dq4", "dq5", "dq6", "dq7", "dq8", "dq9", "dq10", "dq11", "dq12",
+        ],
+        output_names: &[
+            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10", "q11", "q12",
+        ],
+        input_names: &[
+            "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8", "tau9", "tau10",
+            "tau11", "tau12",
+        ],
+    },
+];
+
 impl PlantConfig {
     pub fn kind(&self) -> &'static str {
         match self {
@@ -388,7 +495,7 @@ impl PlantConfig {
             PlantConfig::DcMotor(_) => DC_MOTOR_LAYOUT,
             PlantConfig::DiscreteBrunovsky(_) => super::discrete::DISCRETE_BRUNOVSKY_LAYOUT,
             PlantConfig::ConstrainedArm(_) => super::force_position::CONSTRAINED_ARM_LAYOUT,
-            PlantConfig::Urdf(u) => super::urdf_plant::urdf_layout(u.joints()),
+            PlantConfig::Urdf(u) => urdf_layout(u.joints()),
         }
     }
 }

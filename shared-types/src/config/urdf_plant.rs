@@ -9,15 +9,14 @@
 //! dq0 = [0.0, 0.0]
 //! ```
 //!
-//! Any serial chain of 1…[`MAX_JOINTS`] moving joints: the state is x = [q1…qn, q̇1…q̇n], the
-//! outputs q, the inputs τ ([`urdf_layout`]).
+//! Any serial chain of 1…[`crate::sample::MAX_JOINTS`] moving joints: the state is x = [q1…qn, q̇1…q̇n], the
+//! outputs q, the inputs τ ([`super::plant::urdf_layout`]).
 
-use super::plant::PlantLayout;
 use super::validate::Validator;
 use crate::error::ConfigError;
 use crate::rigid_body::forward_dynamics::forward_dynamics;
 use crate::rigid_body::urdf::load_urdf;
-use crate::rigid_body::{Chain, JointVec, MAX_JOINTS};
+use crate::rigid_body::{Chain, JointVec};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -43,11 +42,6 @@ pub struct UrdfPlantConfig {
     /// boxed, the chain's fixed-size arrays being far larger than any other plant's table.
     #[serde(skip)]
     pub chain: Option<Box<Chain>>,
-}
-
-/// The signal names of an n-joint URDF arm (1 ≤ n ≤ [`MAX_JOINTS`]; n is clamped to that range).
-pub fn urdf_layout(n: usize) -> PlantLayout {
-    URDF_LAYOUTS[n.clamp(1, MAX_JOINTS) - 1]
 }
 
 impl UrdfPlantConfig {
@@ -139,105 +133,3 @@ fn joint_vec(xs: &[f64]) -> JointVec {
     }
     out
 }
-
-/// The signal names of a URDF arm of n = index + 1 joints: x = [q1..qn, dq1..dqn], y = q, u = τ.
-const URDF_LAYOUTS: [PlantLayout; MAX_JOINTS] = [
-    PlantLayout {
-        state_names: &["q1", "dq1"],
-        output_names: &["q1"],
-        input_names: &["tau1"],
-    },
-    PlantLayout {
-        state_names: &["q1", "q2", "dq1", "dq2"],
-        output_names: &["q1", "q2"],
-        input_names: &["tau1", "tau2"],
-    },
-    PlantLayout {
-        state_names: &["q1", "q2", "q3", "dq1", "dq2", "dq3"],
-        output_names: &["q1", "q2", "q3"],
-        input_names: &["tau1", "tau2", "tau3"],
-    },
-    PlantLayout {
-        state_names: &["q1", "q2", "q3", "q4", "dq1", "dq2", "dq3", "dq4"],
-        output_names: &["q1", "q2", "q3", "q4"],
-        input_names: &["tau1", "tau2", "tau3", "tau4"],
-    },
-    PlantLayout {
-        state_names: &[
-            "q1", "q2", "q3", "q4", "q5", "dq1", "dq2", "dq3", "dq4", "dq5",
-        ],
-        output_names: &["q1", "q2", "q3", "q4", "q5"],
-        input_names: &["tau1", "tau2", "tau3", "tau4", "tau5"],
-    },
-    PlantLayout {
-        state_names: &[
-            "q1", "q2", "q3", "q4", "q5", "q6", "dq1", "dq2", "dq3", "dq4", "dq5", "dq6",
-        ],
-        output_names: &["q1", "q2", "q3", "q4", "q5", "q6"],
-        input_names: &["tau1", "tau2", "tau3", "tau4", "tau5", "tau6"],
-    },
-    PlantLayout {
-        state_names: &[
-            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "dq1", "dq2", "dq3", "dq4", "dq5", "dq6",
-            "dq7",
-        ],
-        output_names: &["q1", "q2", "q3", "q4", "q5", "q6", "q7"],
-        input_names: &["tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7"],
-    },
-    PlantLayout {
-        state_names: &[
-            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "dq1", "dq2", "dq3", "dq4", "dq5",
-            "dq6", "dq7", "dq8",
-        ],
-        output_names: &["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8"],
-        input_names: &[
-            "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8",
-        ],
-    },
-    PlantLayout {
-        state_names: &[
-            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "dq1", "dq2", "dq3", "dq4",
-            "dq5", "dq6", "dq7", "dq8", "dq9",
-        ],
-        output_names: &["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9"],
-        input_names: &[
-            "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8", "tau9",
-        ],
-    },
-    PlantLayout {
-        state_names: &[
-            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10", "dq1", "dq2", "dq3",
-            "dq4", "dq5", "dq6", "dq7", "dq8", "dq9", "dq10",
-        ],
-        output_names: &["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10"],
-        input_names: &[
-            "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8", "tau9", "tau10",
-        ],
-    },
-    PlantLayout {
-        state_names: &[
-            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10", "q11", "dq1", "dq2",
-            "dq3", "dq4", "dq5", "dq6", "dq7", "dq8", "dq9", "dq10", "dq11",
-        ],
-        output_names: &[
-            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10", "q11",
-        ],
-        input_names: &[
-            "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8", "tau9", "tau10",
-            "tau11",
-        ],
-    },
-    PlantLayout {
-        state_names: &[
-            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10", "q11", "q12", "dq1",
-            "dq2", "dq3", "dq4", "dq5", "dq6", "dq7", "dq8", "dq9", "dq10", "dq11", "dq12",
-        ],
-        output_names: &[
-            "q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10", "q11", "q12",
-        ],
-        input_names: &[
-            "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8", "tau9", "tau10",
-            "tau11", "tau12",
-        ],
-    },
-];
