@@ -19,10 +19,14 @@ const CONTROLLERS: &[&str] = &[
 ];
 
 fn controller(body: &str) -> ReferencedJointController {
+    on_arm(body, "planar3.urdf", "[0.5, 0.4, 0.3]", "[1.0, 1.5, 2.0]")
+}
+
+fn on_arm(body: &str, urdf: &str, amplitude: &str, omega: &str) -> ReferencedJointController {
     let text = format!(
-        "[run]\nperiod = 0.001\nduration = 1.0\n\n[plant]\nkind = \"urdf\"\nfile = \"../robots/planar3.urdf\"\n\
-         gravity = [0.0, 0.0, -9.81]\n\n[reference]\nkind = \"sinusoid\"\namplitude = [0.5, 0.4, 0.3]\n\
-         omega = [1.0, 1.5, 2.0]\n\n[controller]\n{body}\n"
+        "[run]\nperiod = 0.001\nduration = 1.0\n\n[plant]\nkind = \"urdf\"\nfile = \"../robots/{urdf}\"\n\
+         gravity = [0.0, 0.0, -9.81]\n\n[reference]\nkind = \"sinusoid\"\namplitude = {amplitude}\n\
+         omega = {omega}\n\n[controller]\n{body}\n"
     );
     let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/joint_state.toml");
     let s = Scenario::from_toml_str(&text, &file, "joint_state").unwrap_or_else(|e| panic!("{e}"));
@@ -78,4 +82,16 @@ fn every_n_joint_law_restores_and_continues_bit_for_bit() {
     let e = pd.restore_state(&nn).unwrap_err().to_string();
     assert!(e.contains("two_layer_nn") && e.contains("no_nn"), "{e}");
     assert_eq!(step(&mut pd, 7), before);
+    // A state of the same law on an arm of another joint count is refused naming both counts.
+    let mut six = on_arm(
+        CONTROLLERS[0],
+        "arm6.urdf",
+        "[0.1, 0.1, 0.1, 0.1, 0.1, 0.1]",
+        "[1.0, 1.0, 1.0, 1.0, 1.0, 1.0]",
+    );
+    let e = six.restore_state(&nn).unwrap_err().to_string();
+    assert!(
+        e.contains("arm of 3 joints") && e.contains("this arm has 6"),
+        "{e}"
+    );
 }

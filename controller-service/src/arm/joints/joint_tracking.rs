@@ -2,7 +2,7 @@
 //! q_d(t), q̇_d(t), q̈_d(t) of n channels, builds the [`JointSample`] of t_k from the plant state
 //! `[q1…qn, q̇1…q̇n]` and writes τ_k into `u[..n]`.
 
-use crate::arm::joints::joint_controller::JointController;
+use crate::arm::joints::joint_controller::{JointController, JointLearned};
 use crate::arm::joints::joint_law::{JointLaw, JointSample};
 use crate::arm::joints::joint_model_based::BelievedArm;
 use crate::build_error::BuildError;
@@ -109,10 +109,28 @@ impl LoopController for ReferencedJointController {
     fn kind(&self) -> &'static str {
         self.kind
     }
+    /// The law's state with the arm's joint count, so that a state of another arm is refused.
     fn save_state(&self) -> Result<SavedState, StateError> {
-        self.law.save_state()
+        crate::saved_state::encode(
+            self.law.kind_name(),
+            &(self.sample.n as u64, self.law.learned()),
+        )
     }
+    /// Refuses a state of another law or of an arm of another joint count (naming both
+    /// counts); on any error the law is unchanged.
     fn restore_state(&mut self, s: &SavedState) -> Result<(), StateError> {
-        self.law.restore_state(s)
+        let (joints, learned): (u64, JointLearned) =
+            crate::saved_state::decode(self.law.kind_name(), s)?;
+        if joints != self.sample.n as u64 {
+            return Err(StateError::Decode(format!(
+                "it is the state of a {} on an arm of {joints} joints; this arm has {}",
+                self.law.kind_name(),
+                self.sample.n
+            )));
+        }
+        let mut law = self.law.clone();
+        law.set_learned(learned)?;
+        self.law = law;
+        Ok(())
     }
 }
