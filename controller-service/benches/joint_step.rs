@@ -3,8 +3,8 @@
 //! Ex 4.3.1 (L = 10) in the same run: the cost should grow as O(n·L) and n = 2, L = 10 should
 //! cost what the two-link law costs.
 
-use controller_service::arm::joints::joint_law::{JointLaw, JointSample};
-use controller_service::arm::joints::joint_two_layer::JointTwoLayerNn;
+use controller_service::arm::joints::law::{JointLaw, JointSample};
+use controller_service::arm::joints::two_layer::JointTwoLayerNn;
 use controller_service::arm::nn::two_layer::{InitialWeights, TwoLayerGains, TwoLayerNn};
 use controller_service::{ArmControlLaw, ArmSample, Vec2};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};

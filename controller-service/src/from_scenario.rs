@@ -4,7 +4,7 @@
 use crate::arm::extensions::force_position::ForcePositionLoop;
 use crate::arm::extensions::rled_backstepping::RledLoop;
 use crate::arm::extensions::singular_perturbation::SingularPerturbationLoop;
-use crate::arm::joints::joint_tracking::ReferencedJointController;
+use crate::arm::joints::tracking::ReferencedJointController;
 use crate::arm::tracking::ReferencedArmController;
 use crate::build_error::BuildError;
 use crate::loop_controller::LoopController;

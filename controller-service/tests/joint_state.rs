@@ -2,7 +2,7 @@
 //! the same scenario, which then continues bit for bit; a state of another law is refused and
 //! leaves the law unchanged.
 
-use controller_service::arm::joints::joint_tracking::ReferencedJointController;
+use controller_service::arm::joints::tracking::ReferencedJointController;
 use controller_service::LoopController;
 use shared_types::Scenario;
 use std::path::Path;

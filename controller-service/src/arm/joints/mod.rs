@@ -1,11 +1,11 @@
 //! The chapter 3–4 robot-arm laws on a serial arm of n = 1…[`MAX_JOINTS`] joints (a URDF
-//! plant): the n-joint sample and law trait ([`joint_law`]), the model-free laws —
-//! independent-joint PD and the ch. 4 PD baseline ([`joint_pd`]), the FLNN of Tables
-//! 4.2.1/4.2.2 with the sigmoid basis ([`joint_functional_link`]), the two-layer NN of Tables
-//! 4.3.1–4.3.3 ([`joint_two_layer`]), — and the
+//! plant): the n-joint sample and law trait ([`law`]), the model-free laws —
+//! independent-joint PD and the ch. 4 PD baseline ([`pd`]), the FLNN of Tables
+//! 4.2.1/4.2.2 with the sigmoid basis ([`functional_link`]), the two-layer NN of Tables
+//! 4.3.1–4.3.3 ([`two_layer`]), — and the
 //! laws that believe a URDF model: computed torque (§3.3), PD-gravity, robust saturation
-//! (3.4.16) ([`joint_model_based`]); the closed set ([`joint_controller`]) and the loop that
-//! owns the reference ([`joint_tracking`]).
+//! (3.4.16) ([`model_based`]); the closed set ([`controller`]) and the loop that
+//! owns the reference ([`tracking`]).
 //!
 //! Storage is fixed-size (nalgebra vectors and matrices of [`MAX_JOINTS`] joints and
 //! `MAX_HIDDEN` neurons, the NN input of 1 + 5·[`MAX_JOINTS`] = 61 entries); only the leading n
@@ -15,11 +15,11 @@
 //!
 //! [`MAX_JOINTS`]: shared_types::sample::MAX_JOINTS
 
-pub mod joint_controller;
-pub mod joint_functional_link;
-pub mod joint_law;
-pub mod joint_model_based;
-pub mod joint_partitioned;
-pub mod joint_pd;
-pub mod joint_tracking;
-pub mod joint_two_layer;
+pub mod controller;
+pub mod functional_link;
+pub mod law;
+pub mod model_based;
+pub mod partitioned;
+pub mod pd;
+pub mod tracking;
+pub mod two_layer;

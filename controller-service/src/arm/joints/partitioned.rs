@@ -21,8 +21,8 @@
 //! x_M = x_G = [1, q], x_V = [1, q, q̇], φ_F = q̇. For n = 2 every input, basis row and random draw
 //! is the two-link law's, so the two agree to rounding (tested).
 
-use crate::arm::joints::joint_law::{JointLaw, JointSample, MAX_JOINTS};
-use crate::arm::joints::joint_two_layer::dot4;
+use crate::arm::joints::law::{JointLaw, JointSample, MAX_JOINTS};
+use crate::arm::joints::two_layer::dot4;
 use crate::arm::nn::two_layer::sigmoid;
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};

@@ -13,8 +13,8 @@
 //! and `exact` bases are the closed-form two-link regression (Ex 3.4.1) and do not generalise to
 //! an arbitrary chain; an n-joint arm takes `basis = "random_sigmoid"`.
 
-use crate::arm::joints::joint_law::{JointLaw, JointSample};
-use crate::arm::joints::joint_two_layer::{
+use crate::arm::joints::law::{JointLaw, JointSample};
+use crate::arm::joints::two_layer::{
     dot4, joint_nn_input, n_in, JointInput, JointV, JointW, MAX_N_IN, W_ROWS,
 };
 use crate::arm::nn::two_layer::sigmoid;

@@ -2,9 +2,9 @@
 //! q_d(t), q̇_d(t), q̈_d(t) of n channels, builds the [`JointSample`] of t_k from the plant state
 //! `[q1…qn, q̇1…q̇n]` and writes τ_k into `u[..n]`.
 
-use crate::arm::joints::joint_controller::{JointController, JointLearned};
-use crate::arm::joints::joint_law::{JointLaw, JointSample};
-use crate::arm::joints::joint_model_based::BelievedArm;
+use crate::arm::joints::controller::{JointController, JointLearned};
+use crate::arm::joints::law::{JointLaw, JointSample};
+use crate::arm::joints::model_based::BelievedArm;
 use crate::build_error::BuildError;
 use crate::loop_controller::LoopController;
 use crate::saved_state::{SavedState, StateError};

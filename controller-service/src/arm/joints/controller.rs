@@ -1,14 +1,14 @@
 //! [`JointController`]: the closed set of n-joint arm laws a scenario on a URDF plant can
 //! select, its builder from a `[controller]` table and its saved state ([`JointLearned`]).
 
-use crate::arm::joints::joint_functional_link::{JointFlnn, JointFlnnGains, JointFlnnLearned};
-use crate::arm::joints::joint_law::{JointLaw, JointSample, MAX_JOINTS};
-use crate::arm::joints::joint_model_based::{
+use crate::arm::joints::functional_link::{JointFlnn, JointFlnnGains, JointFlnnLearned};
+use crate::arm::joints::law::{JointLaw, JointSample, MAX_JOINTS};
+use crate::arm::joints::model_based::{
     BelievedArm, JointComputedTorque, JointModelLearned, JointPdGravity, JointRobustSaturation,
 };
-use crate::arm::joints::joint_partitioned::{JointPartitionedLearned, JointPartitionedNn};
-use crate::arm::joints::joint_pd::{JointNoNn, JointPd};
-use crate::arm::joints::joint_two_layer::{JointTwoLayerLearned, JointTwoLayerNn};
+use crate::arm::joints::partitioned::{JointPartitionedLearned, JointPartitionedNn};
+use crate::arm::joints::pd::{JointNoNn, JointPd};
+use crate::arm::joints::two_layer::{JointTwoLayerLearned, JointTwoLayerNn};
 use crate::arm::nn::two_layer::{InitialWeights, TwoLayerGains};
 use crate::build_error::BuildError;
 use crate::saved_state::{self, SavedState, StateError};

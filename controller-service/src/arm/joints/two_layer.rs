@@ -18,7 +18,7 @@
 //! the forward pass that reads the weights anyway, so a step reads every weight twice (forward
 //! pass, update), and the sums run in four interleaved lanes ([`dot4`]).
 
-use crate::arm::joints::joint_law::{JointLaw, JointSample, MAX_JOINTS};
+use crate::arm::joints::law::{JointLaw, JointSample, MAX_JOINTS};
 use crate::arm::nn::two_layer::{sigmoid, InitialWeights, TwoLayerGains};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};

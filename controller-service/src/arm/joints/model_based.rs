@@ -13,8 +13,8 @@
 //! * [`JointRobustSaturation`], eq. (3.4.16): `τ = f̂ + Kv r − v`, `−v = r F/max(‖r‖, ε)`,
 //!   with f̂ = Ĝ(q) and F a constant bound on ‖f − f̂‖ (the two-link law's simplification).
 
-use crate::arm::joints::joint_law::{JointLaw, JointSample};
-use crate::arm::joints::joint_pd::pd_r_norm;
+use crate::arm::joints::law::{JointLaw, JointSample};
+use crate::arm::joints::pd::pd_r_norm;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use shared_types::rigid_body::rnea::{gravity_torque, rnea};

@@ -6,7 +6,7 @@
 //!   baseline): `τ = Kv r`, `r = ė + Λ e` — the Table 4.3.2 controller with its net removed, so
 //!   the same Kv and Λ compare the two.
 
-use crate::arm::joints::joint_law::{JointLaw, JointSample};
+use crate::arm::joints::law::{JointLaw, JointSample};
 use serde::{Deserialize, Serialize};
 use shared_types::rigid_body::JointVec;
 
