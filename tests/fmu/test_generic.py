@@ -1,7 +1,7 @@
 """The generic scenario FMUs (`fmu-package --scenario FILE --generic`; the default run writes the
 pairs of `DEFAULT_GENERIC_SCENARIOS`): for each packaged pair and FMI 2.0 / 3.0 — fmpy
 validation, load/run/unload, a Python-master closed loop equal to `plant-service simulate` of
-the same scenario to 1e-12, FMU state get/set and serialize round trips that continue bit for
+the same scenario bit for bit, FMU state get/set and serialize round trips that continue bit for
 bit, and bad input (NaN, unknown value references) answered with Error and a logged reason.
 
 The variables are read from each modelDescription.xml: the master connects the plant's outputs
@@ -33,6 +33,8 @@ PAIRS = [
     ("ex7_3_2_three_layer", "DiscreteThreeLayer", 300.0),
     ("ex8_3_1_one_layer_pe", "DiscreteFbOneLayer", 300.0),
     ("ex9_3_1_identifier", "DiscreteIdentifier", 300.0),
+    # an n-joint URDF arm: the controller and plant FMUs each pack robots/planar3.urdf
+    ("arm3_two_layer_nn", "Arm3TwoLayerNn", 2.0),
 ]
 # learned-weight norms the generic controller outputs but trajectory.csv has no column for
 WEIGHT_NORMS = {"W_f_norm", "V_f_norm", "W_g_norm", "V_g_norm"}
@@ -178,7 +180,8 @@ def test_closed_loop_equals_simulate(generic_dirs, simulated, pair, version):
             assert np.all(np.isfinite(rows[:, j])) and np.ptp(rows[:, j]) > 0, col
             continue
         err = np.max(np.abs(rows[:, j] - ref[col]))
-        assert err <= 1e-12 * max(1.0, np.max(np.abs(ref[col]))), f"{stem} {col}: max |FMU - simulate| = {err}"
+        # bit for bit: trajectory.csv writes every value in its shortest round-trip form
+        assert err == 0.0, f"{stem} {col}: max |FMU - simulate| = {err}"
 
 
 @pytest.mark.parametrize("version", VERSIONS)

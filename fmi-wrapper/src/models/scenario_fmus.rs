@@ -65,9 +65,10 @@ pub struct ScenarioSource {
 }
 
 impl ScenarioSource {
-    /// Parses `text` as `resources/<file>`.
-    pub fn parse(file: &str, text: &str) -> Result<ScenarioSource, ModelError> {
-        let shown = PathBuf::from("resources").join(file);
+    /// Parses `text` as `<dir>/<file>` (`resources/<file>` without a folder): the files the
+    /// scenario names (a URDF plant's description) are read relative to `dir`.
+    pub fn parse(file: &str, text: &str, dir: Option<&Path>) -> Result<ScenarioSource, ModelError> {
+        let shown = dir.unwrap_or(Path::new("resources")).join(file);
         let scenario = Scenario::from_toml_str(text, &shown, file.trim_end_matches(".toml"))
             .map_err(|source| ModelError::Config {
                 source,
@@ -83,7 +84,9 @@ impl ScenarioSource {
     /// Scenario `name` from `resource_dir` (else the embedded copies).
     pub fn read(name: &str, resource_dir: Option<&Path>) -> Result<ScenarioSource, ModelError> {
         let (file, text) = scenarios::read(name, resource_dir)?;
-        Self::parse(&file, &text)
+        // The files it names are beside it when it came from the resources.
+        let dir = resource_dir.filter(|d| d.join(&file).is_file());
+        Self::parse(&file, &text, dir)
     }
 
     /// The scenario a generic FMU unpacked at `resource_dir` was packaged with.
@@ -195,7 +198,7 @@ impl Packaging {
         text: &str,
         table_of: fn(&ScenarioSource) -> Result<ScenarioTable, ModelError>,
     ) -> Result<ScenarioSource, ModelError> {
-        let s = ScenarioSource::parse(file, text)?;
+        let s = ScenarioSource::parse(file, text, self.resource_dir.as_deref())?;
         same_signals(&self.table, &table_of(&s)?, s.stem())?;
         Ok(s)
     }

@@ -441,6 +441,8 @@ pub const DEFAULT_GENERIC_SCENARIOS: &[(&str, &str)] = &[
     ("ex7_3_2_three_layer", "DiscreteThreeLayer"),
     ("ex8_3_1_one_layer_pe", "DiscreteFbOneLayer"),
     ("ex9_3_1_identifier", "DiscreteIdentifier"),
+    // Table 4.3.2 on a three-joint URDF arm: robots/planar3.urdf packed in resources/
+    ("arm3_two_layer_nn", "Arm3TwoLayerNn"),
 ];
 
 /// The default base name of a generic pair: the stem in UpperCamelCase
@@ -475,7 +477,19 @@ pub fn write_generic_fmus(
         .unwrap_or_default();
     let text = std::fs::read_to_string(scenario_file).map_err(io_err("read", scenario_file))?;
     let base = name.map_or_else(|| generic_base_name(&stem), str::to_owned);
-    write_generic_pair(models, lib, &stem, &text, &base, out, versions).map_err(|e| match e {
+    let origin = scenario_file.parent().filter(|d| !d.as_os_str().is_empty());
+    let origin = origin.unwrap_or(Path::new("."));
+    write_generic_pair(
+        models,
+        lib,
+        &stem,
+        &text,
+        Some(origin),
+        &base,
+        out,
+        versions,
+    )
+    .map_err(|e| match e {
         PackageError::UnsupportedScenario { reason, .. } => PackageError::UnsupportedScenario {
             file: scenario_file.to_path_buf(),
             reason,
@@ -494,11 +508,13 @@ pub fn write_generic_fmus(
 /// [`GENERIC_SCENARIO_FILE`]: crate::models::scenario_fmus::GENERIC_SCENARIO_FILE
 /// [`ScenarioSource::controller_table`]: crate::models::scenario_fmus::ScenarioSource::controller_table
 /// [`ScenarioSource::plant_table`]: crate::models::scenario_fmus::ScenarioSource::plant_table
+#[allow(clippy::too_many_arguments)]
 pub fn write_generic_pair(
     models: &[PackagedModel],
     lib: &Path,
     stem: &str,
     text: &str,
+    origin: Option<&Path>,
     base: &str,
     out: &Path,
     versions: &[u8],
@@ -518,7 +534,24 @@ pub fn write_generic_pair(
         ))
     })?;
     same_build(models, lib)?;
-    let source = ScenarioSource::parse(&file, text).map_err(|e| unsupported(e.to_string()))?;
+    // The robot descriptions it names go into resources/ beside it; the packed text is parsed
+    // from a folder laid out as the FMU's resources/ will be, so what is checked here is what
+    // the FMU loads.
+    let packed = crate::models::scenarios::pack(&file, text, origin)
+        .map_err(|e| unsupported(e.to_string()))?;
+    let text = packed.text.as_str();
+    let staged = std::env::temp_dir().join(format!("fmu-package-{}-{stem}", std::process::id()));
+    let stage = || -> std::io::Result<()> {
+        std::fs::create_dir_all(&staged)?;
+        for (name, bytes) in &packed.files {
+            std::fs::write(staged.join(name), bytes)?;
+        }
+        Ok(())
+    };
+    stage().map_err(io_err("write", &staged))?;
+    let source = ScenarioSource::parse(&file, text, Some(&staged));
+    let _ = std::fs::remove_dir_all(&staged);
+    let source = source.map_err(|e| unsupported(e.to_string()))?;
     let pairs = [
         (
             crate::ModelEntry::of::<ScenarioController>(),
@@ -565,13 +598,16 @@ pub fn write_generic_pair(
             fmi2_xml: fmi2_model_description(&d),
             fmi3_xml: fmi3_model_description(&d),
             problems,
-            resources: vec![
+            resources: [
                 (file.clone(), text.as_bytes().to_vec()),
                 (
                     GENERIC_SCENARIO_FILE.to_owned(),
                     format!("{stem}\n").into_bytes(),
                 ),
-            ],
+            ]
+            .into_iter()
+            .chain(packed.files.iter().cloned())
+            .collect(),
         };
         for &v in versions {
             written.push(write_fmu(&model, &so, out, v)?);
@@ -597,7 +633,7 @@ pub fn write_default_generic_fmus(
             }
         })?;
         written.extend(write_generic_pair(
-            models, lib, stem, &text, base, out, versions,
+            models, lib, stem, &text, None, base, out, versions,
         )?);
     }
     Ok(written)
@@ -638,7 +674,7 @@ pub fn write_dedicated_fmus(
     })?;
     let starts = DeclaredStarts::of(&scenario).map_err(|e| {
         unsupported(format!(
-            "{e} (dedicated FMUs are NnController FMUs of two-link-arm scenarios)"
+            "{e} (dedicated FMUs are NnController FMUs of two-link-arm scenarios; `--scenario FILE --generic` writes the controller and plant FMUs of any scenario, an n-joint URDF arm's among them)"
         ))
     })?;
     let entry = crate::ModelEntry::of::<NnController>();
