@@ -438,3 +438,32 @@ fn table_5_3_1_and_quintic_reference_are_validated() {
     );
     assert_eq!(key, "controller.kind");
 }
+
+/// A URDF scenario's fingerprint is its arm's, not its file's path: the same scenario loaded
+/// by a relative and an absolute path, or from a copy of the folders elsewhere, pairs with
+/// itself over a transport; another arm does not.
+#[test]
+fn a_urdf_scenarios_fingerprint_is_the_arm_not_the_path() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let abs = root
+        .join("scenarios/arm3_two_layer_nn.toml")
+        .canonicalize()
+        .unwrap();
+    let a = Scenario::load(&abs).unwrap();
+    let copy = std::env::temp_dir().join(format!("fp-urdf-{}", std::process::id()));
+    std::fs::create_dir_all(copy.join("scenarios")).unwrap();
+    std::fs::create_dir_all(copy.join("robots")).unwrap();
+    std::fs::copy(&abs, copy.join("scenarios/arm3_two_layer_nn.toml")).unwrap();
+    let urdf = std::fs::read_to_string(root.join("robots/planar3.urdf")).unwrap();
+    std::fs::write(copy.join("robots/planar3.urdf"), &urdf).unwrap();
+    let b = Scenario::load(copy.join("scenarios/arm3_two_layer_nn.toml")).unwrap();
+    assert_eq!(a.fingerprint(), b.fingerprint());
+    // another arm: the last link's mass changed
+    let at = urdf.rfind("<mass value=\"").unwrap() + "<mass value=\"".len();
+    let heavier = format!("{}1{}", &urdf[..at], &urdf[at..]);
+    assert_ne!(heavier, urdf);
+    std::fs::write(copy.join("robots/planar3.urdf"), heavier).unwrap();
+    let c = Scenario::load(copy.join("scenarios/arm3_two_layer_nn.toml")).unwrap();
+    let _ = std::fs::remove_dir_all(&copy);
+    assert_ne!(a.fingerprint(), c.fingerprint());
+}

@@ -25,7 +25,7 @@ def python_loop(ctrl, plant, steps, h, k0=0):
     return np.array(xs), np.array(us)
 
 
-@pytest.mark.parametrize("scenario", ["ex4_3_1_two_layer_nn", "ex5_4_1_rled_backstepping_nn",
+@pytest.mark.parametrize("scenario", ["ex4_3_1_two_layer_nn", "arm6_two_layer_nn", "ex5_4_1_rled_backstepping_nn",
                                       "ex6_3_1_van_der_pol", "ex7_2_2_one_layer"])
 def test_python_loop_equals_simulate_bit_for_bit(scenario):
     path = ROOT / "scenarios" / f"{scenario}.toml"

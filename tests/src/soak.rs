@@ -76,6 +76,10 @@ pub const LAWS: &[Law] = &[
     law("ex4_3_1_two_layer_nn", Bounded("κ, Table 4.3.2")),
     law("ex4_3_1_disturbance", Bounded("κ, Table 4.3.2")),
     law("ex4_3_1_hebbian", Bounded("κ, Table 4.3.3")),
+    // Table 4.3.2 on URDF arms (the n-joint laws)
+    law("ex4_3_1_two_layer_nn_urdf", Bounded("κ, Table 4.3.2")),
+    law("arm3_two_layer_nn", Bounded("κ, Table 4.3.2")),
+    law("arm6_two_layer_nn", Bounded("κ, Table 4.3.2")),
     Law {
         scenario: "ex4_3_1_hebbian",
         variant: "κ = 0",

@@ -274,12 +274,39 @@ impl Scenario {
             reference: &'a ReferenceConfig,
             controller: &'a ControllerConfig,
         }
+        // A URDF counts by the arm it describes, not by where the file is: the same scenario
+        // started from another folder, another host's checkout or an FMU's resources/ is the
+        // same run.
+        let arm =
+            |chain: &Option<Box<crate::rigid_body::Chain>>, file: &std::path::Path| match chain {
+                Some(c) => std::path::PathBuf::from(format!(
+                    "arm {:016x}",
+                    fnv1a(format!("{c:?}").as_bytes())
+                )),
+                None => file.to_path_buf(),
+            };
+        let mut plant = std::borrow::Cow::Borrowed(&self.plant);
+        if let PlantConfig::Urdf(u) = &self.plant {
+            let file = arm(&u.chain, &u.file);
+            if let PlantConfig::Urdf(u) = plant.to_mut() {
+                u.file = file;
+            }
+        }
+        let mut controller = std::borrow::Cow::Borrowed(&self.controller);
+        if let Some(m) = self.controller.urdf_model() {
+            if let Some(f) = &m.file {
+                let file = arm(&m.chain, f);
+                if let Some(m) = controller.to_mut().urdf_model_mut() {
+                    m.file = Some(file);
+                }
+            }
+        }
         toml::to_string(&Numbers {
             period: self.run.period,
             substeps: self.run.substeps,
-            plant: &self.plant,
+            plant: &plant,
             reference: &self.reference,
-            controller: &self.controller,
+            controller: &controller,
         })
         .unwrap_or_default()
     }
