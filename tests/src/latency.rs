@@ -335,3 +335,301 @@ pub fn table(configs: &[Value]) -> String {
     }
     s
 }
+
+/// The controller law of a scenario timed in this process, the way its criterion bench times
+/// it (`controller_step`: one step = the law and its update, here through the same
+/// [`LoopController`](controller_service::LoopController) the controller process drives):
+/// `step_ns` = `control` + `advance`, `control_ns` = `control` alone (the part of a step that
+/// lies between receiving x_k and sending u_k in the process). Medians of `batches` batches of
+/// 2000 steps each, so a loaded machine shifts them less than a single timing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LawBench {
+    pub step_ns: f64,
+    pub control_ns: f64,
+}
+
+/// Times the law of `scenario` ([`LawBench`]).
+pub fn law_bench(scenario: &Path, batches: usize) -> Result<LawBench, String> {
+    use std::hint::black_box;
+    let s = shared_types::Scenario::load(scenario).map_err(|e| e.to_string())?;
+    let mut ctrl =
+        controller_service::from_scenario::build_loop_controller(&s).map_err(|e| e.to_string())?;
+    let n_x = s.plant.layout().state_names.len();
+    let n_u = s.plant.layout().input_names.len();
+    let h = s.run.period;
+    const N: usize = 2000;
+    let mut x = [0.0; shared_io::messages::MAX_STATE_DIM];
+    let mut u = [0.0; shared_io::messages::MAX_INPUT_DIM];
+    let mut k = 0u64;
+    // A state that moves like a tracked trajectory (the bench's q = 0.9 sin t, q̇ = 0.9 cos t).
+    let state_at = |k: u64, x: &mut [f64]| {
+        let t = k as f64 * h;
+        for (i, v) in x.iter_mut().enumerate().take(n_x) {
+            *v = 0.9 * (t + i as f64).sin();
+        }
+        t
+    };
+    let (mut steps, mut controls) = (Vec::new(), Vec::new());
+    for _ in 0..batches.max(1) {
+        let t0 = std::time::Instant::now();
+        for _ in 0..N {
+            let t = state_at(k, &mut x);
+            ctrl.control(t, black_box(&x[..n_x]), &mut u[..n_u]);
+            ctrl.advance(h);
+            black_box(&u);
+            k += 1;
+        }
+        let with_update = t0.elapsed().as_secs_f64();
+        let t0 = std::time::Instant::now();
+        for _ in 0..N {
+            let t = state_at(k, &mut x);
+            ctrl.control(t, black_box(&x[..n_x]), &mut u[..n_u]);
+            black_box(&u);
+            k += 1;
+        }
+        let control_only = t0.elapsed().as_secs_f64();
+        // the state of the same batch alone, taken off both: what the harness adds
+        let t0 = std::time::Instant::now();
+        for _ in 0..N {
+            black_box(state_at(k, &mut x));
+            black_box(&x);
+            k += 1;
+        }
+        let harness = t0.elapsed().as_secs_f64();
+        steps.push((with_update - harness).max(0.0) / N as f64 * 1e9);
+        controls.push((control_only - harness).max(0.0) / N as f64 * 1e9);
+    }
+    Ok(LawBench {
+        step_ns: Spread::of(&steps).median,
+        control_ns: Spread::of(&controls).median,
+    })
+}
+
+/// The median and the range of a figure over rounds (`latency-report --rounds`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spread {
+    pub median: f64,
+    pub min: f64,
+    pub max: f64,
+    pub n: usize,
+}
+
+impl Spread {
+    /// Over the finite values of `v` (NaN for none); the median of an even count is the mean of
+    /// the two middle values.
+    pub fn of(v: &[f64]) -> Spread {
+        let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+        s.sort_by(f64::total_cmp);
+        let n = s.len();
+        if n == 0 {
+            return Spread {
+                median: f64::NAN,
+                min: f64::NAN,
+                max: f64::NAN,
+                n,
+            };
+        }
+        let median = if n % 2 == 1 {
+            s[n / 2]
+        } else {
+            (s[n / 2 - 1] + s[n / 2]) / 2.0
+        };
+        Spread {
+            median,
+            min: s[0],
+            max: s[n - 1],
+            n,
+        }
+    }
+
+    pub fn json(&self) -> Value {
+        let num = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
+        json!({ "median": num(self.median), "min": num(self.min), "max": num(self.max), "n": self.n })
+    }
+}
+
+/// One configuration measured over alternated rounds (loop, its floor, loop, …): per round the
+/// loop's and the floor's round-trip p50, the loop's compute p50, and the law's bench time
+/// taken in the same round; the medians and ranges of their ratios.
+pub fn rounds_summary(label: &str, rounds: &[(Value, Value, LawBench)]) -> Value {
+    let f = |v: &Value, a: &str, b: &str| v[a][b].as_f64().unwrap_or(f64::NAN);
+    let mut per_round = Vec::new();
+    let (mut rtt_ratio, mut p99_ratio, mut compute_ratio, mut compute_control_ratio) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut loop_p50, mut floor_p50, mut compute_p50, mut law_ns, mut missed) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (i, (l, fl, law)) in rounds.iter().enumerate() {
+        let failed = l.get("error").is_some() || fl.get("error").is_some();
+        let (lp, fp) = (f(l, "rtt_ns", "p50"), f(fl, "rtt_ns", "p50"));
+        let (lp99, fp99) = (f(l, "rtt_ns", "p99"), f(fl, "rtt_ns", "p99"));
+        let cp = f(l, "compute_ns", "p50");
+        let r = if failed { f64::NAN } else { lp / fp };
+        let r99 = if failed { f64::NAN } else { lp99 / fp99 };
+        rtt_ratio.push(r);
+        p99_ratio.push(r99);
+        compute_ratio.push(cp / law.step_ns);
+        compute_control_ratio.push(cp / law.control_ns);
+        loop_p50.push(lp);
+        floor_p50.push(fp);
+        compute_p50.push(cp);
+        law_ns.push(law.step_ns);
+        missed.push(l["missed_deadlines"].as_f64().unwrap_or(f64::NAN));
+        let num = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
+        per_round.push(json!({
+            "round": i + 1,
+            "loop_p50_ns": num(lp), "floor_p50_ns": num(fp), "p50_over_floor": num(r),
+            "loop_p99_ns": num(lp99), "floor_p99_ns": num(fp99), "p99_over_floor": num(r99),
+            "compute_p50_ns": num(cp), "law_step_ns": law.step_ns, "law_control_ns": law.control_ns,
+            "compute_over_law_step": num(cp / law.step_ns),
+            "missed_deadlines": l["missed_deadlines"],
+            "error": l.get("error").or(fl.get("error")),
+        }));
+    }
+    json!({
+        "label": label,
+        "rounds": per_round,
+        "p50_over_floor": Spread::of(&rtt_ratio).json(),
+        "p99_over_floor": Spread::of(&p99_ratio).json(),
+        "loop_p50_ns": Spread::of(&loop_p50).json(),
+        "floor_p50_ns": Spread::of(&floor_p50).json(),
+        "compute_p50_ns": Spread::of(&compute_p50).json(),
+        "law_step_ns": Spread::of(&law_ns).json(),
+        "compute_over_law_step": Spread::of(&compute_ratio).json(),
+        "compute_over_law_control": Spread::of(&compute_control_ratio).json(),
+        "missed_deadlines": Spread::of(&missed).json(),
+    })
+}
+
+/// The table of [`rounds_summary`] entries latency-report prints.
+pub fn rounds_table(summaries: &[Value]) -> String {
+    let x = |v: &Value| {
+        let g = |k: &str| v[k].as_f64();
+        match (g("median"), g("min"), g("max")) {
+            (Some(m), Some(lo), Some(hi)) => format!("{m:.2}x [{lo:.2}-{hi:.2}]"),
+            _ => "-".to_owned(),
+        }
+    };
+    let us = |v: &Value| {
+        v["median"]
+            .as_f64()
+            .map_or("-".to_owned(), |ns| format!("{:.1}µs", ns / 1e3))
+    };
+    let mut s = format!(
+        "{:<26} {:>6} {:>9} {:>9} {:>20} {:>9} {:>8} {:>20}\n",
+        "config (median of rounds)",
+        "rounds",
+        "loop p50",
+        "floor p50",
+        "loop/floor [range]",
+        "compute",
+        "law",
+        "compute/law [range]"
+    );
+    for v in summaries {
+        s += &format!(
+            "{:<26} {:>6} {:>9} {:>9} {:>20} {:>9} {:>8} {:>20}\n",
+            v["label"].as_str().unwrap_or("?"),
+            v["rounds"].as_array().map_or(0, Vec::len),
+            us(&v["loop_p50_ns"]),
+            us(&v["floor_p50_ns"]),
+            x(&v["p50_over_floor"]),
+            us(&v["compute_p50_ns"]),
+            v["law_step_ns"]["median"]
+                .as_f64()
+                .map_or("-".to_owned(), |ns| format!("{ns:.0}ns")),
+            x(&v["compute_over_law_step"]),
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_spread_is_the_median_and_range_of_the_finite_values() {
+        let s = Spread::of(&[3.0, 1.0, f64::NAN, 2.0]);
+        assert_eq!((s.median, s.min, s.max, s.n), (2.0, 1.0, 3.0, 3));
+        let s = Spread::of(&[4.0, 1.0, 2.0, 3.0]);
+        assert_eq!((s.median, s.min, s.max, s.n), (2.5, 1.0, 4.0, 4));
+        let s = Spread::of(&[]);
+        assert!(s.median.is_nan() && s.n == 0);
+        assert_eq!(s.json()["median"], Value::Null);
+    }
+
+    #[test]
+    fn rounds_summary_takes_the_median_of_the_per_round_ratios() {
+        let l = |p50: f64, c: f64| json!({"rtt_ns": {"p50": p50, "p99": 2.0 * p50}, "compute_ns": {"p50": c}, "missed_deadlines": 1});
+        let fl = |p50: f64| json!({"rtt_ns": {"p50": p50, "p99": p50}});
+        let law = LawBench {
+            step_ns: 100.0,
+            control_ns: 50.0,
+        };
+        let rounds = vec![
+            (l(30.0, 200.0), fl(10.0), law),
+            (l(12.0, 100.0), fl(10.0), law),
+            (l(20.0, 150.0), fl(10.0), law),
+            (json!({"error": "diverged"}), fl(10.0), law),
+        ];
+        let s = rounds_summary("iceoryx2-spin-1ms", &rounds);
+        // the failed round has no ratio: the median of 3.0, 1.2, 2.0
+        assert_eq!(s["p50_over_floor"]["median"], 2.0);
+        assert_eq!(s["p50_over_floor"]["min"], 1.2);
+        assert_eq!(s["p50_over_floor"]["max"], 3.0);
+        assert_eq!(s["p50_over_floor"]["n"], 3);
+        assert_eq!(s["p99_over_floor"]["median"], 4.0);
+        assert_eq!(s["compute_over_law_step"]["median"], 1.5);
+        assert_eq!(s["compute_over_law_control"]["median"], 3.0);
+        assert_eq!(s["rounds"].as_array().unwrap().len(), 4);
+        assert_eq!(s["rounds"][3]["error"], "diverged");
+        let t = rounds_table(&[s]);
+        assert!(
+            t.contains("iceoryx2-spin-1ms") && t.contains("2.00x [1.20-3.00]"),
+            "{t}"
+        );
+    }
+
+    #[test]
+    fn the_law_bench_times_the_scenarios_law() {
+        let b = law_bench(&crate::scenario_path("ex4_3_1_two_layer_nn"), 3).unwrap();
+        assert!(b.step_ns > 0.0 && b.control_ns > 0.0, "{b:?}");
+        assert!(law_bench(Path::new("/nonexistent.toml"), 1).is_err());
+    }
+}
+
+/// Threads that only spin (a machine under load) until dropped: `--busy-loops N` of the
+/// harnesses, and the load of the degradation tests.
+pub struct BusyLoops {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    threads: Vec<std::thread::JoinHandle<u64>>,
+}
+
+impl BusyLoops {
+    pub fn start(n: u32) -> BusyLoops {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let stop = std::sync::Arc::new(AtomicBool::new(false));
+        let threads = (0..n)
+            .map(|_| {
+                let stop = std::sync::Arc::clone(&stop);
+                std::thread::spawn(move || {
+                    let mut spins = 0u64;
+                    while !stop.load(Ordering::Relaxed) {
+                        spins = std::hint::black_box(spins.wrapping_add(1));
+                    }
+                    spins
+                })
+            })
+            .collect();
+        BusyLoops { stop, threads }
+    }
+}
+
+impl Drop for BusyLoops {
+    fn drop(&mut self) {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+    }
+}

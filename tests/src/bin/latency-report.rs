@@ -5,11 +5,20 @@
 //!
 //! `cargo run --release -p tests --bin latency-report -- [--period 1ms,100us] [--duration 10s]
 //!  [--wait spin,spin-yield,event] [--transport iceoryx2,uds,udp,zenoh] [--warmup 200] [--pin]
-//!  [--rt-priority 80] [--mlock] [--out DIR]`
+//!  [--rt-priority 80] [--mlock] [--rounds 3] [--out DIR]`
+//!
+//! `--rounds N` measures every configuration N times, alternating the loop and its floor
+//! (loop, floor, loop, floor, …) and timing the controller's law in this process in each
+//! round, and reports the median and range of the per-round ratios (loop p50 / floor p50,
+//! in-loop compute p50 / the law's step): on a shared VM single runs swing by several times,
+//! ratios of neighbouring runs much less.
 
 use serde_json::json;
 use std::path::PathBuf;
-use tests::latency::{draw_cdf, machine, rtt_samples, run, run_floor, table, Config};
+use tests::latency::{
+    draw_cdf, law_bench, machine, rounds_summary, rounds_table, rtt_samples, run, run_floor, table,
+    Config,
+};
 
 /// A positive time (`1ms`, `100us`, `10s`, plain seconds), the syntax of every binary.
 fn parse_time(s: &str) -> Result<f64, String> {
@@ -50,6 +59,13 @@ struct Cli {
     /// Lock all memory (mlockall).
     #[arg(long)]
     mlock: bool,
+    /// Rounds per configuration, alternating the loop and its floor; the report gives the
+    /// median and range of the per-round ratios.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=99))]
+    rounds: u32,
+    /// Threads that only spin beside the measurement (a machine under load).
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=64))]
+    busy_loops: u32,
     /// Output directory.
     #[arg(long, default_value = "results/latency")]
     out: PathBuf,
@@ -79,8 +95,11 @@ fn main() {
             fail(format!("--period {period} s: must be between 1us and 1s"));
         }
     }
+    let busy = tests::latency::BusyLoops::start(cli.busy_loops);
     let mut configs = Vec::new();
     let mut floors = Vec::new();
+    let mut summaries = Vec::new();
+    let rounds = cli.rounds;
     for &period in &periods {
         for wait in &waits {
             for transport in &transports {
@@ -95,42 +114,58 @@ fn main() {
                     mlock,
                     scenario: tests::scenario_path("ex4_3_1_two_layer_nn"),
                 };
-                let dir = out.join(cfg.label());
-                eprintln!("measuring {} for {duration} s ...", cfg.label());
-                let run_id = format!(
-                    "lat-{}-{}",
-                    std::process::id(),
-                    cfg.label().replace('.', "_")
-                );
-                eprintln!(
-                    "measuring the bare floor of {} for {duration} s ...",
-                    cfg.label()
-                );
-                match run_floor(&cfg, &dir.join("floor"), &format!("{run_id}-floor")) {
-                    Ok(f) => floors.push(f),
-                    Err(e) => {
-                        eprintln!("warning: {e}");
-                        floors.push(json!({ "label": format!("{}-floor", cfg.label()), "transport": cfg.transport, "wait": cfg.wait, "period_s": period, "error": e }));
-                    }
-                }
-                match run(&cfg, &dir, &run_id) {
-                    Ok(entry) => {
-                        let png = out.join(format!("{}.png", cfg.label()));
-                        if let Err(e) = draw_cdf(
-                            &png,
-                            &format!("round trip, {}", cfg.label()),
-                            &rtt_samples(&dir),
-                            &entry,
-                        ) {
-                            eprintln!("warning: {e}");
+                let mut measured = Vec::new();
+                for round in 1..=rounds {
+                    let name = if rounds > 1 {
+                        format!("{}-round{round}", cfg.label())
+                    } else {
+                        cfg.label()
+                    };
+                    let dir = out.join(&name);
+                    let run_id = format!("lat-{}-{}", std::process::id(), name.replace('.', "_"));
+                    eprintln!("measuring {name} for {duration} s ...");
+                    let mut entry = match run(&cfg, &dir, &run_id) {
+                        Ok(entry) => {
+                            let png = out.join(format!("{name}.png"));
+                            if let Err(e) = draw_cdf(
+                                &png,
+                                &format!("round trip, {name}"),
+                                &rtt_samples(&dir),
+                                &entry,
+                            ) {
+                                eprintln!("warning: {e}");
+                            }
+                            entry
                         }
-                        configs.push(entry);
-                    }
-                    Err(e) => {
-                        eprintln!("warning: {e}");
-                        configs.push(json!({ "label": cfg.label(), "transport": cfg.transport, "wait": cfg.wait, "period_s": period, "error": e }));
-                    }
+                        Err(e) => {
+                            eprintln!("warning: {e}");
+                            json!({ "label": cfg.label(), "transport": cfg.transport, "wait": cfg.wait, "period_s": period, "error": e })
+                        }
+                    };
+                    eprintln!("measuring the bare floor of {name} for {duration} s ...");
+                    let mut floor = match run_floor(
+                        &cfg,
+                        &dir.join("floor"),
+                        &format!("{run_id}-floor"),
+                    ) {
+                        Ok(f) => f,
+                        Err(e) => {
+                            eprintln!("warning: {e}");
+                            json!({ "label": format!("{}-floor", cfg.label()), "transport": cfg.transport, "wait": cfg.wait, "period_s": period, "error": e })
+                        }
+                    };
+                    // The law in this process, in the same round (the same load).
+                    let law = law_bench(&cfg.scenario, 21)
+                        .unwrap_or_else(|e| fail(format!("timing the law: {e}")));
+                    entry["round"] = json!(round);
+                    floor["round"] = json!(round);
+                    entry["law_step_ns"] = json!(law.step_ns);
+                    entry["law_control_ns"] = json!(law.control_ns);
+                    measured.push((entry.clone(), floor.clone(), law));
+                    configs.push(entry);
+                    floors.push(floor);
                 }
+                summaries.push(rounds_summary(&cfg.label(), &measured));
             }
         }
     }
@@ -144,6 +179,7 @@ fn main() {
             if b["transport"] != "iceoryx2"
                 && b["wait"] == c["wait"]
                 && b["period_s"] == c["period_s"]
+                && b["round"] == c["round"]
             {
                 let (a, bb) = (
                     c["rtt_ns"]["p50"].as_f64().unwrap_or(0.0),
@@ -166,6 +202,7 @@ fn main() {
             f["transport"] == c["transport"]
                 && f["wait"] == c["wait"]
                 && f["period_s"] == c["period_s"]
+                && f["round"] == c["round"]
                 && f.get("error").is_none()
         }) else {
             continue;
@@ -183,11 +220,13 @@ fn main() {
         };
         overheads.push(json!({
             "transport": c["transport"], "wait": c["wait"], "period_s": c["period_s"],
+            "round": c["round"],
             "loop_p50_ns": c["rtt_ns"]["p50"], "floor_p50_ns": f["rtt_ns"]["p50"],
             "loop_p99_ns": c["rtt_ns"]["p99"], "floor_p99_ns": f["rtt_ns"]["p99"],
             "p50_over_floor": ratio("p50"), "p99_over_floor": ratio("p99"),
         }));
     }
+    drop(busy);
     eprintln!("probing how often this machine stalls a busy thread (5 s) ...");
     let stalls = tests::latency::stall_probe(5.0);
     let mut machine = machine();
@@ -200,6 +239,9 @@ fn main() {
         "floors": floors,
         "overheads": overheads,
         "ratios": ratios,
+        "rounds": rounds,
+        "busy_loops": cli.busy_loops,
+        "round_summaries": summaries,
     });
     std::fs::create_dir_all(&out).unwrap_or_else(|e| fail(format!("{}: {e}", out.display())));
     let path = out.join("report.json");
@@ -225,12 +267,20 @@ fn main() {
     }
     for o in report["overheads"].as_array().unwrap() {
         println!(
-            "{} loop / its floor ({}, {} s): p50 {:.2}x, p99 {:.2}x",
+            "{} loop / its floor ({}, {} s, round {}): p50 {:.2}x, p99 {:.2}x",
             o["transport"].as_str().unwrap_or("?"),
             o["wait"].as_str().unwrap_or("?"),
             o["period_s"],
+            o["round"],
             o["p50_over_floor"].as_f64().unwrap_or(f64::NAN),
             o["p99_over_floor"].as_f64().unwrap_or(f64::NAN)
+        );
+    }
+    if rounds > 1 {
+        println!("alternated rounds (loop, floor, loop, …; the law timed in this process in each round):");
+        print!(
+            "{}",
+            rounds_table(report["round_summaries"].as_array().unwrap())
         );
     }
     for r in report["ratios"].as_array().unwrap() {

@@ -7,6 +7,10 @@
 //! `transport-floor --transport iceoryx2 --wait spin --period 1ms --duration 10s --warmup 200
 //!  --run-id ID --out DIR/floor.json` spawns its echo side (this binary with `--echo`) and
 //! writes the round-trip percentiles (ns) as summary.json's `latency.rtt_ns` does.
+//!
+//! `--lockstep` drops the period: the ping side sends the next state as soon as the echo
+//! answers, for `--duration`, and reports `round_trips_per_s` — the bare floor of
+//! `lockstep-throughput`'s steps per second.
 
 use hdrhistogram::Histogram;
 use plant_service::process::serve::{percentiles, wait_until};
@@ -44,6 +48,9 @@ struct Cli {
     /// Pin the ping side to core 0 and the echo side to core 1.
     #[arg(long)]
     pin: bool,
+    /// No period: ping again as soon as the echo answers (the lockstep floor).
+    #[arg(long)]
+    lockstep: bool,
     /// Be the echo side (spawned by the ping side).
     #[arg(long, hide = true)]
     echo: bool,
@@ -138,6 +145,9 @@ fn ping(link: &dyn Link<StateMsg, CommandMsg>, cli: &Cli) -> Result<(), String> 
     ) {
         return Err("the echo side never appeared".into());
     }
+    if cli.lockstep {
+        return ping_lockstep(link, cli);
+    }
     let steps = (cli.duration / cli.period).round() as u64;
     let mut rtt = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds");
     let mut missed = 0u64;
@@ -177,6 +187,66 @@ fn ping(link: &dyn Link<StateMsg, CommandMsg>, cli: &Cli) -> Result<(), String> 
         "warmup_steps": cli.warmup,
         "rtt_ns": percentiles(&rtt),
         "missed_deadlines": missed,
+    });
+    std::fs::write(
+        &cli.out,
+        serde_json::to_string_pretty(&report).unwrap() + "\n",
+    )
+    .map_err(|e| format!("{}: {e}", cli.out.display()))
+}
+
+/// The lockstep ping side: the next state as soon as the echo answered the last one, for
+/// `--duration`; the echo is waited for while it lives (as the plant waits in lockstep).
+fn ping_lockstep(link: &dyn Link<StateMsg, CommandMsg>, cli: &Cli) -> Result<(), String> {
+    let mut rtt = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds");
+    let start = Instant::now();
+    let end = start + Duration::from_secs_f64(cli.duration);
+    let mut k = 0u64;
+    let mut measured_from = start;
+    loop {
+        if k == cli.warmup {
+            measured_from = Instant::now();
+        }
+        let msg = StateMsg {
+            seq: k,
+            send_time_ns: monotonic_ns(),
+            ..StateMsg::default()
+        };
+        link.send(msg).map_err(|e| e.to_string())?;
+        match shared_io::transport::wait_while_alive(link, Duration::from_secs(5), &mut |c| {
+            c.seq == k
+        })
+        .map_err(|e| e.to_string())?
+        {
+            WaitOutcome::Message(_) => {
+                if k >= cli.warmup {
+                    rtt.saturating_record(monotonic_ns().saturating_sub(msg.send_time_ns).max(1));
+                }
+            }
+            other => return Err(format!("the echo side ended: {other:?}")),
+        }
+        k += 1;
+        // the clock every 64 round trips: reading it is part of no step
+        if k % 64 == 0 && k > cli.warmup && Instant::now() >= end {
+            break;
+        }
+    }
+    let seconds = measured_from.elapsed().as_secs_f64();
+    link.send(StateMsg {
+        flags: STATE_END,
+        ..StateMsg::default()
+    })
+    .map_err(|e| e.to_string())?;
+    let counted = k.saturating_sub(cli.warmup);
+    let report = serde_json::json!({
+        "transport": cli.transport.name(),
+        "wait": cli.wait.name(),
+        "mode": "lockstep",
+        "round_trips": counted,
+        "seconds": seconds,
+        "round_trips_per_s": counted as f64 / seconds,
+        "warmup_steps": cli.warmup,
+        "rtt_ns": percentiles(&rtt),
     });
     std::fs::write(
         &cli.out,
