@@ -543,6 +543,42 @@ pub fn rounds_table(summaries: &[Value]) -> String {
     s
 }
 
+/// Threads that only spin (a machine under load) until dropped: `--busy-loops N` of the
+/// harnesses, and the load of the degradation tests.
+pub struct BusyLoops {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    threads: Vec<std::thread::JoinHandle<u64>>,
+}
+
+impl BusyLoops {
+    pub fn start(n: u32) -> BusyLoops {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let stop = std::sync::Arc::new(AtomicBool::new(false));
+        let threads = (0..n)
+            .map(|_| {
+                let stop = std::sync::Arc::clone(&stop);
+                std::thread::spawn(move || {
+                    let mut spins = 0u64;
+                    while !stop.load(Ordering::Relaxed) {
+                        spins = std::hint::black_box(spins.wrapping_add(1));
+                    }
+                    spins
+                })
+            })
+            .collect();
+        BusyLoops { stop, threads }
+    }
+}
+
+impl Drop for BusyLoops {
+    fn drop(&mut self) {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -595,41 +631,5 @@ mod tests {
         let b = law_bench(&crate::scenario_path("ex4_3_1_two_layer_nn"), 3).unwrap();
         assert!(b.step_ns > 0.0 && b.control_ns > 0.0, "{b:?}");
         assert!(law_bench(Path::new("/nonexistent.toml"), 1).is_err());
-    }
-}
-
-/// Threads that only spin (a machine under load) until dropped: `--busy-loops N` of the
-/// harnesses, and the load of the degradation tests.
-pub struct BusyLoops {
-    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
-    threads: Vec<std::thread::JoinHandle<u64>>,
-}
-
-impl BusyLoops {
-    pub fn start(n: u32) -> BusyLoops {
-        use std::sync::atomic::{AtomicBool, Ordering};
-        let stop = std::sync::Arc::new(AtomicBool::new(false));
-        let threads = (0..n)
-            .map(|_| {
-                let stop = std::sync::Arc::clone(&stop);
-                std::thread::spawn(move || {
-                    let mut spins = 0u64;
-                    while !stop.load(Ordering::Relaxed) {
-                        spins = std::hint::black_box(spins.wrapping_add(1));
-                    }
-                    spins
-                })
-            })
-            .collect();
-        BusyLoops { stop, threads }
-    }
-}
-
-impl Drop for BusyLoops {
-    fn drop(&mut self) {
-        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
-        for t in self.threads.drain(..) {
-            let _ = t.join();
-        }
     }
 }
