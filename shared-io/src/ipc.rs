@@ -46,6 +46,9 @@ pub enum WaitStrategy {
     #[default]
     Spin,
     /// Polling with `sched_yield` between polls: shares the core with other runnable threads.
+    /// When a yield shows that other work holds the cores ([`crate::contention`]), the wait
+    /// blocks on the event service instead (the sender always notifies), so a busy machine
+    /// slows the loop down instead of stalling it.
     SpinYield,
     /// Event-driven: the sender notifies an iceoryx2 event service; the receiver blocks in a
     /// WaitSet until notified (or a timeout).
@@ -623,6 +626,8 @@ pub struct Endpoint<
     subscriber: Subscriber<Svc, Rx, ()>,
     notifier: Notifier<Svc>,
     listener: Listener<Svc>,
+    /// `spin-yield`: whether the cores were seen busy recently.
+    contention: crate::contention::Contention,
 }
 
 /// The plant's endpoint.
@@ -761,6 +766,7 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
             subscriber,
             notifier,
             listener,
+            contention: crate::contention::Contention::new(),
         })
     }
 
@@ -769,7 +775,8 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         &'a self,
         waitset: &'a WaitSet<Svc>,
     ) -> Result<EventWaiter<'a>, IpcError> {
-        let guard = if self.wait == WaitStrategy::Event {
+        // spin-yield blocks on the same WaitSet when the cores are busy
+        let guard = if self.wait != WaitStrategy::Spin {
             Some(
                 waitset
                     .attach_notification(&self.listener)
@@ -787,7 +794,7 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         let rx = self.rx_service.dynamic_config();
         tx.number_of_subscribers() >= 1
             && rx.number_of_publishers() >= 1
-            && (self.wait != WaitStrategy::Event
+            && (self.wait == WaitStrategy::Spin
                 || self.tx_event.dynamic_config().number_of_listeners() >= 1)
     }
 
@@ -875,10 +882,23 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
             .write_payload(msg)
             .send()
             .map_err(|e| iox("send a sample", e))?;
-        if self.wait == WaitStrategy::Event {
-            self.notifier
-                .notify()
-                .map_err(|e| iox("notify the peer", e))?;
+        match self.wait {
+            WaitStrategy::Event => {
+                self.notifier
+                    .notify()
+                    .map_err(|e| iox("notify the peer", e))?;
+            }
+            // After the sample is out: the peer polls for it, and only if it found the cores
+            // busy does it block on this notification. While the peer has not blocked since
+            // the last notification, iceoryx2 sends nothing (an atomic compare), so a quiet
+            // machine pays no system call. A failed notification costs the peer at most its
+            // liveness-check timeout, never the run.
+            WaitStrategy::SpinYield => {
+                if let Err(e) = self.notifier.notify() {
+                    tracing::debug!("could not notify the peer: {e:?}");
+                }
+            }
+            WaitStrategy::Spin => {}
         }
         Ok(())
     }
@@ -904,51 +924,55 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
     ) -> Result<WaitOutcome<Rx>, IpcError> {
         let mut polls: u32 = 0;
         let mut next_check = Instant::now() + LIVENESS_CHECK;
+        let mut yielding = (self.wait == WaitStrategy::SpinYield).then(|| self.contention.begin());
         loop {
             while let Some(m) = self.try_receive()? {
                 if accept(&m) {
                     return Ok(WaitOutcome::Message(m));
                 }
             }
-            match self.wait {
+            let block = match self.wait {
                 WaitStrategy::Spin => {
                     std::hint::spin_loop();
                     polls = polls.wrapping_add(1);
                     if polls % 64 != 0 {
                         continue;
                     }
+                    false
                 }
                 WaitStrategy::SpinYield => {
-                    std::thread::yield_now();
+                    let blocking = yielding.as_mut().is_some_and(|y| y.yield_once());
                     polls = polls.wrapping_add(1);
-                    if polls % 8 != 0 {
+                    if !blocking && polls % 8 != 0 {
                         continue;
                     }
+                    blocking
                 }
-                WaitStrategy::Event => {
-                    let now = Instant::now();
-                    let until = deadline.min(next_check);
-                    if until > now {
-                        if let Some(guard) = &waiter.guard {
-                            let result = waiter
-                                .waitset
-                                .wait_and_process_once_with_timeout(
-                                    |id| {
-                                        if id.has_event_from(guard) {
-                                            // Drain, or the fd stays readable.
-                                            let _ = self.listener.try_wait(|_| {});
-                                        }
-                                        CallbackProgression::Continue
-                                    },
-                                    until - now,
-                                )
-                                .map_err(|e| iox("wait on the WaitSet", e))?;
-                            if matches!(
-                                result,
-                                WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
-                            ) {
-                                return Ok(WaitOutcome::Interrupted);
-                            }
+                WaitStrategy::Event => true,
+            };
+            if block {
+                let now = Instant::now();
+                let until = deadline.min(next_check);
+                if until > now {
+                    if let Some(guard) = &waiter.guard {
+                        let result = waiter
+                            .waitset
+                            .wait_and_process_once_with_timeout(
+                                |id| {
+                                    if id.has_event_from(guard) {
+                                        // Drain, or the fd stays readable.
+                                        let _ = self.listener.try_wait(|_| {});
+                                    }
+                                    CallbackProgression::Continue
+                                },
+                                until - now,
+                            )
+                            .map_err(|e| iox("wait on the WaitSet", e))?;
+                        if matches!(
+                            result,
+                            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
+                        ) {
+                            return Ok(WaitOutcome::Interrupted);
                         }
                     }
                 }

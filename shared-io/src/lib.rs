@@ -6,6 +6,7 @@
 //! * [`service_flavour`]: the iceoryx2 service type of every run.
 //! * [`stale`]: repair of services left half-created by a process killed during start-up.
 //! * [`transport`]: the [`transport::Link`] trait over iceoryx2 and the socket baselines.
+//! * [`contention`]: how the `spin-yield` wait notices busy cores and blocks instead.
 //! * [`rt`]: real-time settings (CPU pinning, SCHED_FIFO, mlockall).
 //! * [`recorder`] and [`plot`]: trajectory.csv, summary.json, the digest, tracking.png; the
 //!   column layout and plot points they share ([`series`]).
@@ -15,6 +16,7 @@
 //! * [`cli`]: what both binaries' command lines share.
 
 pub mod cli;
+pub mod contention;
 pub mod ipc;
 pub mod mcap_log;
 pub mod messages;

@@ -225,6 +225,29 @@ impl Socket {
             Socket::Udp(s) => s.set_read_timeout(d),
         }
     }
+    /// Blocks until a datagram can be read or `timeout` passes (the `spin-yield` wait on busy
+    /// cores; the socket itself stays non-blocking).
+    fn wait_readable(&self, timeout: Duration) {
+        use std::os::fd::AsRawFd;
+        let fd = match self {
+            Socket::Unix(s) => s.as_raw_fd(),
+            Socket::Udp(s) => s.as_raw_fd(),
+        };
+        let mut pfd = libc::pollfd {
+            fd,
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        let ts = libc::timespec {
+            tv_sec: timeout.as_secs() as libc::time_t,
+            tv_nsec: timeout.subsec_nanos() as libc::c_long,
+        };
+        // SAFETY: one valid pollfd and a valid timespec, both live for the call; no signal
+        // mask is passed. An error (EINTR) only ends the wait early.
+        unsafe {
+            libc::ppoll(&mut pfd, 1, &ts, std::ptr::null());
+        }
+    }
 }
 
 /// A datagram-socket link (UDS or UDP) carrying the same messages as iceoryx2.
@@ -236,6 +259,8 @@ pub struct SocketLink<Tx: Pod, Rx: Pod> {
     /// Our own socket file (UDS), removed on drop.
     own_path: Option<PathBuf>,
     peer_gone: Cell<bool>,
+    /// `spin-yield`: whether the cores were seen busy recently.
+    contention: crate::contention::Contention,
     _msgs: PhantomData<(Tx, Rx)>,
 }
 
@@ -316,6 +341,7 @@ impl<Tx: Pod, Rx: Pod> SocketLink<Tx, Rx> {
             peer,
             own_path,
             peer_gone: Cell::new(false),
+            contention: crate::contention::Contention::new(),
             _msgs: PhantomData,
         })
     }
@@ -429,6 +455,7 @@ impl<Tx: Pod, Rx: Pod> Link<Tx, Rx> for SocketLink<Tx, Rx> {
         let mut buf = [0u8; 512];
         let size = std::mem::size_of::<Rx>();
         let mut polls: u32 = 0;
+        let mut yielding = (self.wait == WaitStrategy::SpinYield).then(|| self.contention.begin());
         loop {
             if self.peer_gone.get() {
                 return Ok(WaitOutcome::PeerDied);
@@ -458,7 +485,13 @@ impl<Tx: Pod, Rx: Pod> Link<Tx, Rx> for SocketLink<Tx, Rx> {
             }
             match self.wait {
                 WaitStrategy::Spin => std::hint::spin_loop(),
-                WaitStrategy::SpinYield => std::thread::yield_now(),
+                WaitStrategy::SpinYield => {
+                    // busy cores: block in poll(2) until the peer's datagram is there
+                    if yielding.as_mut().is_some_and(|y| y.yield_once()) {
+                        let left = deadline.saturating_duration_since(Instant::now());
+                        self.socket.wait_readable(left.min(LIVENESS_CHECK));
+                    }
+                }
                 WaitStrategy::Event => {}
             }
             polls = polls.wrapping_add(1);

@@ -725,7 +725,11 @@ fn lost(msg: String) -> ServeEnd {
 }
 
 /// Waits until `deadline` in the way the wait strategy allows; returns the lateness (ns).
+/// `spin-yield` sleeps most of the way as `event` does once a yield shows the cores busy
+/// ([`shared_io::contention`]).
 pub fn wait_until(deadline: Instant, wait: WaitStrategy) -> u64 {
+    static CONTENTION: shared_io::contention::Contention = shared_io::contention::Contention::new();
+    let mut yielding = (wait == WaitStrategy::SpinYield).then(|| CONTENTION.begin());
     loop {
         let now = Instant::now();
         if now >= deadline {
@@ -734,10 +738,9 @@ pub fn wait_until(deadline: Instant, wait: WaitStrategy) -> u64 {
         let left = deadline - now;
         match wait {
             WaitStrategy::Spin => std::hint::spin_loop(),
-            WaitStrategy::SpinYield => std::thread::yield_now(),
-            // Sleep most of the way, then poll: sleeping to the deadline itself overshoots by
-            // the timer slack.
-            WaitStrategy::Event => {
+            // polls by yielding; once the cores are seen busy, as `event`
+            WaitStrategy::SpinYield if !yielding.as_mut().is_some_and(|y| y.yield_once()) => {}
+            WaitStrategy::SpinYield | WaitStrategy::Event => {
                 if left > Duration::from_micros(200) {
                     std::thread::sleep(left - Duration::from_micros(150));
                 } else {

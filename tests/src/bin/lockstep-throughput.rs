@@ -28,6 +28,9 @@ struct Cli {
     /// Runs of each side; the best is reported.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000))]
     repeat: u64,
+    /// Override the scenario's run.duration (e.g. 2s): a shorter run under load.
+    #[arg(long, value_parser = shared_io::cli::parse_time)]
+    duration: Option<f64>,
     /// Seconds of each floor run.
     #[arg(long, default_value_t = 2.0)]
     floor_duration: f64,
@@ -52,7 +55,16 @@ fn main() {
         .to_string();
     let wait = cli.wait;
     let repeat = cli.repeat as usize;
-    let s = shared_types::Scenario::load(&scenario).unwrap_or_else(|e| fail(e.to_string()));
+    let s = shared_types::Scenario::load(&scenario)
+        .and_then(|s| {
+            plant_service::process::simulate::with_overrides(
+                s,
+                cli.duration,
+                None,
+                std::path::Path::new(&scenario),
+            )
+        })
+        .unwrap_or_else(|e| fail(e.to_string()));
     if !(cli.floor_duration > 0.0 && cli.floor_duration <= 600.0) {
         fail(format!(
             "--floor-duration {}: must be in (0, 600] s",
@@ -106,6 +118,11 @@ fn main() {
                     "--peer-timeout",
                     "5",
                 ])
+                .args(
+                    cli.duration
+                        .map(|d| vec!["--duration".to_owned(), format!("{d}")])
+                        .unwrap_or_default(),
+                )
                 .arg("--out")
                 .arg(&out)
                 .env("RUST_LOG", "warn")
