@@ -17,6 +17,7 @@
 
 pub mod cli;
 pub mod contention;
+pub mod csv_float;
 pub mod ipc;
 pub mod mcap_log;
 pub mod messages;

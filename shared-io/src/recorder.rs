@@ -245,6 +245,11 @@ impl Recorder {
         let plot_every = samples.div_ceil(MAX_PLOT_POINTS as u64).max(1);
         let late_from = info.duration_s / 2.0;
         let indicator = IndicatorStats::for_layout(layout.controller_state_names);
+        // The figure's buffer written once now, so its pages are faulted in here and not one
+        // by one during the run (about one page fault every five steps otherwise).
+        let mut plot = Vec::with_capacity((samples / plot_every + 1) as usize);
+        plot.resize(plot.capacity(), PlotPoint::default());
+        plot.clear();
         Ok(Self {
             info,
             layout,
@@ -260,7 +265,7 @@ impl Recorder {
             max_abs_u: [0.0; MAX_DIM],
             last_controller_state: [0.0; MAX_STATE_VALUES],
             plot_every,
-            plot: Vec::with_capacity((samples / plot_every + 1) as usize),
+            plot,
             io_error: None,
             expected_samples: samples,
             csv_every: 1,
@@ -539,15 +544,19 @@ fn write_header(w: &mut impl Write, l: &Layout) -> std::io::Result<()> {
 /// One CSV row. Rust's `{}` for f64 prints the shortest text that parses back to the same
 /// bits, so the CSV is exact.
 fn write_row(w: &mut impl Write, s: &SampleView<'_>, yd: &[f64], e: &[f64]) -> std::io::Result<()> {
-    write!(w, "{}", s.t)?;
-    for v in s.x.iter().chain(yd).chain(e).chain(s.u) {
-        write!(w, ",{v}")?;
+    use crate::csv_float::write_f64;
+    write_f64(w, s.t)?;
+    for &v in s.x.iter().chain(yd).chain(e).chain(s.u) {
+        w.write_all(b",")?;
+        write_f64(w, v)?;
     }
-    write!(w, ",{}", s.r_norm)?;
-    for v in s.controller_state {
-        write!(w, ",{v}")?;
+    w.write_all(b",")?;
+    write_f64(w, s.r_norm)?;
+    for &v in s.controller_state {
+        w.write_all(b",")?;
+        write_f64(w, v)?;
     }
-    writeln!(w)
+    w.write_all(b"\n")
 }
 
 /// Writes `summary` as pretty JSON to `path`, atomically: into a temporary file in the same

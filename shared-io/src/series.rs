@@ -14,7 +14,7 @@ pub struct Layout {
 }
 
 /// One kept point of the plot series.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct PlotPoint {
     pub t: f64,
     pub y: [f64; MAX_DIM],

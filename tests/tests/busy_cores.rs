@@ -19,7 +19,14 @@ fn launch(tag: &str, mode: &str, duration: &str) -> (Value, std::path::PathBuf) 
     let o = Command::new(binary("plant-service"))
         .arg("launch")
         .arg(scenario_path("ex4_3_1_two_layer_nn"))
-        .args(["--mode", mode, "--wait", "spin-yield", "--duration", duration])
+        .args([
+            "--mode",
+            mode,
+            "--wait",
+            "spin-yield",
+            "--duration",
+            duration,
+        ])
         .args(["--run-id", &format!("t-busy-{tag}-{}", std::process::id())])
         .args(["--warmup-steps", "100"])
         .arg("--out")
