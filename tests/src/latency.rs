@@ -108,6 +108,7 @@ pub fn run(cfg: &Config, out: &Path, run_id: &str) -> Result<Value, String> {
         "compute_ns": lat["compute_ns"],
         "lateness_ns": lat["lateness_ns"],
         "missed_deadlines": plant["missed_deadlines"],
+        "safe_torque_steps": plant["safe_torque_steps"],
         "seq_gaps": plant["seq_gaps"].as_u64().unwrap_or(0) + ctrl["seq_gaps"].as_u64().unwrap_or(0),
         "stale_messages": plant["stale_messages"],
         "rejected_messages": plant["rejected_messages"],
