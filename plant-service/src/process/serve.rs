@@ -481,12 +481,8 @@ fn run_loop(
             return Ok(ServeEnd::Interrupted);
         }
         if realtime {
-            let lateness = wait_until(deadline(k), opts.wait);
+            stats.last_lateness = wait_until(deadline(k), opts.wait);
             woke = Instant::now();
-            stats.last_lateness = lateness;
-            if k >= stats.warmup_steps {
-                stats.lateness.saturating_record(lateness.max(1));
-            }
         }
         // Lockstep publishes x_{k+1} right after integrating (below), so that recording sample
         // k overlaps with the controller's computation; realtime publishes at the deadline.
@@ -495,6 +491,11 @@ fn run_loop(
                 Ok(ns) => sent_ns = ns,
                 Err(fault) => return Ok(fault),
             }
+        }
+        // the statistics after the state is out: nothing but the check and the message
+        // between the deadline and the send
+        if realtime && k >= stats.warmup_steps {
+            stats.lateness.saturating_record(stats.last_lateness.max(1));
         }
 
         let mut stale = 0;
