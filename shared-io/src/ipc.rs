@@ -968,10 +968,11 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
                                 until - now,
                             )
                             .map_err(|e| iox("wait on the WaitSet", e))?;
-                        if matches!(
-                            result,
-                            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
-                        ) {
+                        // EINTR of any other signal (SIGCONT after a SIGSTOP) only ends this
+                        // wait early
+                        if result == WaitSetRunResult::TerminationRequest
+                            || (result == WaitSetRunResult::Interrupt && termination_requested())
+                        {
                             return Ok(WaitOutcome::Interrupted);
                         }
                     }
