@@ -13,8 +13,15 @@ pub fn write_f64(w: &mut impl Write, v: f64) -> std::io::Result<()> {
         return write!(w, "{v}");
     }
     let mut ryu = ryu::Buffer::new();
+    let text = ryu.format_finite(v).as_bytes();
+    // Ryū writes plain decimals for 1e-5 <= |v| < 1e16, as `{}` does, except that it ends an
+    // integer with ".0"; only the exponent forms need placing
+    if !text.contains(&b'e') {
+        let text = text.strip_suffix(b".0").unwrap_or(text);
+        return w.write_all(text);
+    }
     let mut out = [0u8; 400];
-    let n = place(ryu.format_finite(v).as_bytes(), &mut out);
+    let n = place(text, &mut out);
     w.write_all(&out[..n])
 }
 
