@@ -84,11 +84,11 @@ def main(out):
     print()
     print("Lockstep (`lockstep-throughput --repeat 3`, Ex 4.3.1, best of 3, floor beside; goal ≥ 0.7× the floor):")
     print()
-    print("| transport, wait | load | steps/s | floor round trips/s | steps / floor | simulate steps/s |")
+    print("| transport, wait | busy loops | steps/s | floor round trips/s | steps / floor | simulate steps/s |")
     print("|---|---|---|---|---|---|")
     for name, what in [
-        ("lockstep-spin", "quiet"),
-        ("lockstep-spin-yield", "quiet"),
+        ("lockstep-spin", "none added"),
+        ("lockstep-spin-yield", "none added"),
         ("lockstep-spin-yield-busy", "two busy loops"),
     ]:
         r = load(out / f"{name}.json")
