@@ -120,3 +120,38 @@ fn harness_counts_every_step_over_the_unix_socket_baseline() {
     assert_eq!(e["transport"], "uds");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `transport-floor --lockstep` (the floor `lockstep-throughput` prints beside its steps/s):
+/// back-to-back round trips for the duration, counted after the warm-up, as a rate.
+#[test]
+fn the_lockstep_floor_counts_its_round_trips() {
+    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = tests::temp_dir("lockstep-floor");
+    let json = dir.join("floor.json");
+    let o = std::process::Command::new(tests::binary("transport-floor"))
+        .args([
+            "--lockstep",
+            "--transport",
+            "iceoryx2",
+            "--wait",
+            "spin-yield",
+        ])
+        .args(["--duration", "0.3", "--warmup", "50"])
+        .args(["--run-id", &format!("t-lsfloor-{}", std::process::id())])
+        .arg("--out")
+        .arg(&json)
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["mode"], "lockstep");
+    let n = v["round_trips"].as_u64().unwrap();
+    let secs = v["seconds"].as_f64().unwrap();
+    assert!(n > 0 && secs > 0.0, "{v}");
+    let rate = v["round_trips_per_s"].as_f64().unwrap();
+    assert!((rate - n as f64 / secs).abs() < 1e-6 * rate, "{v}");
+    // every counted round trip is in the histogram
+    assert_eq!(v["rtt_ns"]["count"].as_u64().unwrap(), n, "{v}");
+    std::fs::remove_dir_all(&dir).ok();
+}
