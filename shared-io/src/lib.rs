@@ -7,6 +7,7 @@
 //! * [`ipc_namespace`]: this user's own iceoryx2 namespace and the one iceoryx2 config.
 //! * [`stale`]: repair of services left half-created by a process killed during start-up.
 //! * [`transport`]: the [`transport::Link`] trait over iceoryx2 and the socket baselines.
+//! * [`contention`]: how the `spin-yield` wait notices busy cores and blocks instead.
 //! * [`rt`]: real-time settings (CPU pinning, SCHED_FIFO, mlockall).
 //! * [`recorder`] and [`plot`]: trajectory.csv, summary.json, the digest, tracking.png; the
 //!   column layout and plot points they share ([`series`]).
@@ -16,6 +17,8 @@
 //! * [`cli`]: what both binaries' command lines share.
 
 pub mod cli;
+pub mod contention;
+pub mod csv_float;
 pub mod ipc;
 pub mod ipc_namespace;
 pub mod mcap_log;

@@ -492,12 +492,8 @@ fn run_loop(
             return Ok(ServeEnd::Interrupted);
         }
         if realtime {
-            let lateness = wait_until(deadline(k), opts.wait);
+            stats.last_lateness = wait_until(deadline(k), opts.wait);
             woke = Instant::now();
-            stats.last_lateness = lateness;
-            if k >= stats.warmup_steps {
-                stats.lateness.saturating_record(lateness.max(1));
-            }
         }
         // Lockstep publishes x_{k+1} right after integrating (below), so that recording sample
         // k overlaps with the controller's computation; realtime publishes at the deadline.
@@ -506,6 +502,11 @@ fn run_loop(
                 Ok(ns) => sent_ns = ns,
                 Err(fault) => return Ok(fault),
             }
+        }
+        // the statistics after the state is out: nothing but the check and the message
+        // between the deadline and the send
+        if realtime && k >= stats.warmup_steps {
+            stats.lateness.saturating_record(stats.last_lateness.max(1));
         }
 
         let mut stale = 0;
@@ -762,7 +763,11 @@ fn lost(msg: String) -> ServeEnd {
 }
 
 /// Waits until `deadline` in the way the wait strategy allows; returns the lateness (ns).
+/// `spin-yield` sleeps most of the way as `event` does once a yield shows the cores busy
+/// ([`shared_io::contention`]).
 pub fn wait_until(deadline: Instant, wait: WaitStrategy) -> u64 {
+    static CONTENTION: shared_io::contention::Contention = shared_io::contention::Contention::new();
+    let mut yielding = (wait == WaitStrategy::SpinYield).then(|| CONTENTION.begin());
     loop {
         let now = Instant::now();
         if now >= deadline {
@@ -771,10 +776,9 @@ pub fn wait_until(deadline: Instant, wait: WaitStrategy) -> u64 {
         let left = deadline - now;
         match wait {
             WaitStrategy::Spin => std::hint::spin_loop(),
-            WaitStrategy::SpinYield => std::thread::yield_now(),
-            // Sleep most of the way, then poll: sleeping to the deadline itself overshoots by
-            // the timer slack.
-            WaitStrategy::Event => {
+            // polls by yielding; once the cores are seen busy, as `event`
+            WaitStrategy::SpinYield if !yielding.as_mut().is_some_and(|y| y.yield_once()) => {}
+            WaitStrategy::SpinYield | WaitStrategy::Event => {
                 if left > Duration::from_micros(200) {
                     std::thread::sleep(left - Duration::from_micros(150));
                 } else {
