@@ -456,7 +456,9 @@ fn the_cli_reference_is_what_the_binaries_print() {
         let Some(title) = line.strip_prefix("## ") else {
             continue;
         };
-        if title == "Exit codes" {
+        // A binary's section is titled by its command line (lower case: `plant-service
+        // simulate`); others (`Exit codes`, `Environment`) are prose.
+        if !title.starts_with(|c: char| c.is_ascii_lowercase()) {
             continue;
         }
         let words: Vec<String> = title.split_whitespace().map(str::to_owned).collect();
