@@ -29,3 +29,19 @@ def test_quickstart_of_the_python_guide_runs():
     lines = res.stdout.splitlines()
     assert len(lines) == 4, res.stdout
     assert "kv 10: completed, kv 40: completed" in lines[2], res.stdout
+
+
+def test_the_wire_contracts_iceoryx2_namespace_is_the_binaries():
+    """examples/python/iceoryx2_namespace.py (the wire contract's Python snippet) puts a node in
+    the root path and prefix `plant-service contract` reports for this user."""
+    import json
+    from conftest import TARGET
+    contract = subprocess.run([str(TARGET / "release" / "plant-service"), "contract",
+                               str(ROOT / "scenarios" / "ex4_3_1_two_layer_nn.toml")],
+                              capture_output=True, text=True, timeout=60, check=True)
+    want = json.loads(contract.stdout)["iceoryx2"]
+    res = subprocess.run([sys.executable, str(EXAMPLES / "iceoryx2_namespace.py")], capture_output=True,
+                         text=True, timeout=60)
+    assert res.returncode == 0, res.stdout + res.stderr
+    root_path, prefix = res.stdout.split()[-2:]
+    assert (root_path, prefix) == (want["root_path"], want["prefix"]), (res.stdout, want)

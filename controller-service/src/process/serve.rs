@@ -46,6 +46,9 @@ pub struct ControllerOptions {
     pub initial_state: Option<crate::process::initial_state::InitialState>,
 }
 
+/// How long a controller that refused the plant waits for it to read the ABORT and leave.
+pub const ABORT_LINGER: Duration = Duration::from_millis(200);
+
 /// How the controller's run ended.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum ControllerEnd {
@@ -401,6 +404,12 @@ fn control_over(
         }
         expected = s.seq + 1;
     };
+    // A mismatch is refused at the first state, before this side has anything to write: keep
+    // the ports open until the plant has read the ABORT and left (or ABORT_LINGER at most), or
+    // iceoryx2 drops the unread sample with our publisher and the plant only sees us leave.
+    if matches!(end, ControllerEnd::Mismatch(_)) {
+        let _ = ep.wait_for(std::time::Instant::now() + ABORT_LINGER, &mut |_| false);
+    }
 
     // CLOCK_MONOTONIC (ns) at which this side stopped (the fault campaign's detection time).
     let stopped_at_ns = monotonic_ns();

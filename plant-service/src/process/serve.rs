@@ -608,7 +608,10 @@ fn run_loop(
                 }
                 if missed_in_a_row >= 2 {
                     u[..n_u].fill(0.0);
-                    stats.safe_torque_steps += 1;
+                    // Counted like missed_deadlines: warm-up steps are in no statistic.
+                    if k >= stats.warmup_steps {
+                        stats.safe_torque_steps += 1;
+                    }
                 }
                 // Only a dead controller, or one silent beyond --peer-timeout, ends the run. The
                 // death check reads files (iceoryx2's node state): at most every LIVENESS_CHECK,
