@@ -46,7 +46,7 @@ pub struct ControllerOptions {
     pub initial_state: Option<crate::process::initial_state::InitialState>,
 }
 
-/// How long a controller that refused the plant waits for it to read the ABORT and leave.
+/// How long a controller that sent the plant an ABORT waits for it to read it and leave.
 pub const ABORT_LINGER: Duration = Duration::from_millis(200);
 
 /// How the controller's run ended.
@@ -404,12 +404,6 @@ fn control_over(
         }
         expected = s.seq + 1;
     };
-    // A mismatch is refused at the first state, before this side has anything to write: keep
-    // the ports open until the plant has read the ABORT and left (or ABORT_LINGER at most), or
-    // iceoryx2 drops the unread sample with our publisher and the plant only sees us leave.
-    if matches!(end, ControllerEnd::Mismatch(_)) {
-        let _ = ep.wait_for(std::time::Instant::now() + ABORT_LINGER, &mut |_| false);
-    }
 
     // CLOCK_MONOTONIC (ns) at which this side stopped (the fault campaign's detection time).
     let stopped_at_ns = monotonic_ns();
@@ -457,6 +451,13 @@ fn control_over(
         }
         None => None,
     };
+    // Every end but these two sent the plant an ABORT. Keep the ports open until the plant has
+    // read it and left (or ABORT_LINGER at most): iceoryx2 drops a gone publisher's unread
+    // samples, and a plant that misses the ABORT only sees this side leave (a mismatch, refused
+    // at the first state with nothing to write, lost it that way).
+    if !matches!(end, ControllerEnd::Completed | ControllerEnd::PeerLost(_)) {
+        let _ = ep.wait_for(std::time::Instant::now() + ABORT_LINGER, &mut |_| false);
+    }
     Ok(ControllerReport {
         end,
         summary,
