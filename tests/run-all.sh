@@ -27,7 +27,13 @@ if [ ${#need_apt[@]} -gt 0 ]; then
 fi
 
 work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+trap '[ -z "${pip_pid:-}" ] || kill "$pip_pid" 2>/dev/null; rm -rf "$work"' EXIT
+
+# The Python test environment installs (from pip's cache, mostly unpacking) while cargo builds;
+# its log is shown only if it fails, and it is awaited before the first Python step.
+[ -x .venv/bin/python ] || python3 -m venv .venv
+.venv/bin/pip install -q --disable-pip-version-check -r requirements-test.txt >"$work/pip.log" 2>&1 &
+pip_pid=$!
 
 # The one build: libraries (with the FMU cdylib), binaries, unit and integration test
 # executables, and the criterion benches (compile-checked here, never run). Everything below
@@ -48,8 +54,11 @@ cargo build --release --workspace --all-targets --message-format=json-render-dia
 
 # The README's first command builds the processes without the two-host transport (the
 # workspace build above has it, through the tests crate): lint that feature set too.
-echo "== cargo clippy --release -p shared-io -p controller-service -p plant-service --all-targets -- -D warnings"
-cargo clippy --release -p shared-io -p controller-service -p plant-service --all-targets -- -D warnings ||
+# Only libraries and binaries: the zenoh feature changes no test, bench or example of these
+# crates (they were linted above against the same code), and their dev-dependencies stay
+# unchecked here.
+echo "== cargo clippy --release -p shared-io -p controller-service -p plant-service --lib --bins -- -D warnings"
+cargo clippy --release -p shared-io -p controller-service -p plant-service --lib --bins -- -D warnings ||
   { echo "run-all: clippy found problems in the build without zenoh" >&2; exit 1; }
 
 # From cargo's JSON: the test executables (unit tests of libs and bins, integration tests; not
@@ -160,15 +169,23 @@ fi
 
 # FMU tests with fmpy (uses the FMUs and plant-service built above) and the MuJoCo checks of
 # the URDF dynamics (uses urdf-dynamics built above).
-[ -x .venv/bin/python ] || python3 -m venv .venv
-.venv/bin/pip install -q --disable-pip-version-check -r requirements-test.txt
+wait "$pip_pid" && pip_pid= || { pip_pid=; cat "$work/pip.log" >&2; echo "run-all: pip install -r requirements-test.txt failed (above)" >&2; exit 1; }
 
 # The Python package nncontrol: its wheel built once by maturin into the same target dir,
-# installed into .venv for tests/python. maturin resolves the one package's features, so the
-# core crates the workspace build unified differently (the process crates without zenoh, a few
-# shared dependencies) compile once more here, besides pyo3, numpy and the module.
-echo "== maturin build --release (python/)"
-.venv/bin/maturin build --release --manifest-path python/Cargo.toml -i .venv/bin/python -o "$work/wheels"
+# installed into .venv for tests/python. maturin builds the one package alone, so cargo resolves
+# its features alone: `workspace-build` asks for the features the workspace build unified (the
+# process crates with zenoh), so that only the module and the crates maturin's interpreter
+# settings change (pyo3, numpy) compile here. Anything else compiling means the feature sets
+# drifted apart (a dependency's features changed): counted as a failure, like a doc-test rebuild.
+echo "== maturin build --release --features workspace-build (python/)"
+.venv/bin/maturin build --release --features workspace-build --manifest-path python/Cargo.toml \
+  -i .venv/bin/python -o "$work/wheels" 2>&1 | tee "$work/maturin.log"
+again=$(grep -Eo '^ +Compiling [^ ]+' "$work/maturin.log" | awk '{ print $2 }' |
+  grep -Evx 'pyo3|pyo3-ffi|pyo3-build-config|pyo3-macros|pyo3-macros-backend|numpy|nncontrol-python' || true)
+if [ -n "$again" ]; then
+  echo "run-all: maturin compiled again what the workspace build had compiled (features differ): $(echo $again)" >&2
+  failed=$((failed + 1))
+fi
 .venv/bin/pip install -q --disable-pip-version-check --force-reinstall --no-deps "$work"/wheels/nncontrol-*.whl
 
 py_passed=0 py_failed=0

@@ -550,8 +550,6 @@ fn realtime_run_completes_and_reports_latency() {
             "2",
             "--peer-timeout",
             "2",
-            "--mcap",
-            out.join("run.mcap").to_str().unwrap(),
         ],
     )
     .output()
@@ -561,23 +559,7 @@ fn realtime_run_completes_and_reports_latency() {
         "{}",
         String::from_utf8_lossy(&result.stderr)
     );
-    // The MCAP log holds the trajectory and every latency.csv row.
-    tests::assert_mcap_matches_csv(&out.join("run.mcap"), &out.join("trajectory.csv"));
-    let latency = &tests::read_mcap(&out.join("run.mcap"))["/latency"];
-    let rows = std::fs::read_to_string(out.join("latency.csv")).unwrap();
-    let rows: Vec<&str> = rows.lines().skip(1).collect();
-    assert_eq!(latency.len(), rows.len());
-    for ((_, m), row) in latency.iter().zip(&rows) {
-        let field = |v: &Value| v.as_u64().map_or(String::new(), |n| n.to_string());
-        let text = format!(
-            "{},{},{},{}",
-            m["k"],
-            field(&m["rtt_ns"]),
-            field(&m["compute_ns"]),
-            m["lateness_ns"]
-        );
-        assert_eq!(&text, row);
-    }
+    // (its MCAP log, read by the standard reader: tests/python/test_mcap_logs.py)
     let s = summary(&out);
     assert_eq!(s["ended"], "completed");
     assert_eq!(s["mode"], "realtime");
@@ -694,34 +676,45 @@ fn both_sides_frozen_for_300ms_complete_with_the_same_digest() {
     let expected = plant_service::process::simulate::simulate(&s, None, |_| {})
         .unwrap()
         .trajectory_digest;
-    for i in 0..30 {
-        let id = run_id(&format!("freeze-{i}"));
-        let out = temp_dir(&format!("freeze-{i}"));
-        // The default peer timeout (0.1 s): a stall of both must not count as silence.
-        let (mut p, c) = start_pair(&id, name, &out, &["--duration", "100"], &[]);
-        tests::wait_until_recording(&out, 64 * 1024, &mut p);
-        // SAFETY: stops and continues our own child processes.
-        unsafe {
-            libc::kill(p.id() as i32, libc::SIGSTOP);
-            libc::kill(c.id() as i32, libc::SIGSTOP);
+    // 30 runs on two threads: each thread's 300 ms freezes overlap the other's runs.
+    std::thread::scope(|scope| {
+        for half in 0..2 {
+            let expected = &expected;
+            scope.spawn(move || {
+                (half * 15..half * 15 + 15).for_each(|i| frozen_run(i, name, expected))
+            });
         }
-        std::thread::sleep(Duration::from_millis(300));
-        unsafe {
-            libc::kill(p.id() as i32, libc::SIGCONT);
-            libc::kill(c.id() as i32, libc::SIGCONT);
-        }
-        let end = finish_pair(p, c, Duration::from_secs(120), "a frozen run");
-        let s = summary(&out);
-        assert!(end.both_succeeded(), "run {i}: {end}: {}", s["ended"]);
-        assert_eq!(s["ended"], "completed", "run {i}");
-        assert_eq!(s["trajectory_digest"], expected.as_str(), "run {i}");
-        assert_eq!(
-            summary(&out.join("controller"))["trajectory_digest"],
-            expected.as_str(),
-            "run {i}: controller side"
-        );
-        std::fs::remove_dir_all(&out).ok();
+    });
+}
+
+/// One run of [`both_sides_frozen_for_300ms_complete_with_the_same_digest`].
+fn frozen_run(i: usize, name: &str, expected: &str) {
+    let id = run_id(&format!("freeze-{i}"));
+    let out = temp_dir(&format!("freeze-{i}"));
+    // The default peer timeout (0.1 s): a stall of both must not count as silence.
+    let (mut p, c) = start_pair(&id, name, &out, &["--duration", "100"], &[]);
+    tests::wait_until_recording(&out, 64 * 1024, &mut p);
+    // SAFETY: stops and continues our own child processes.
+    unsafe {
+        libc::kill(p.id() as i32, libc::SIGSTOP);
+        libc::kill(c.id() as i32, libc::SIGSTOP);
     }
+    std::thread::sleep(Duration::from_millis(300));
+    unsafe {
+        libc::kill(p.id() as i32, libc::SIGCONT);
+        libc::kill(c.id() as i32, libc::SIGCONT);
+    }
+    let end = finish_pair(p, c, Duration::from_secs(120), "a frozen run");
+    let s = summary(&out);
+    assert!(end.both_succeeded(), "run {i}: {end}: {}", s["ended"]);
+    assert_eq!(s["ended"], "completed", "run {i}");
+    assert_eq!(s["trajectory_digest"], expected, "run {i}");
+    assert_eq!(
+        summary(&out.join("controller"))["trajectory_digest"],
+        expected,
+        "run {i}: controller side"
+    );
+    std::fs::remove_dir_all(&out).ok();
 }
 
 /// A pair on `run_id` with an hour to run and 5 s peer timeouts, returned once it records.

@@ -114,42 +114,6 @@ fn help_explains_every_flag() {
 }
 
 #[test]
-fn mcap_log_holds_every_trajectory_csv_row_bit_for_bit() {
-    let out = temp_dir("sim-mcap");
-    let mcap = out.join("run.mcap");
-    // Decimated (every 7th sample and the last), with a controller state (W_norm, V_norm).
-    let run = Command::new(binary("plant-service"))
-        .args([
-            "simulate",
-            "--duration",
-            "1",
-            "--record-every",
-            "7",
-            "--mcap",
-        ])
-        .arg(&mcap)
-        .arg(scenario_path("ex4_3_1_two_layer_nn"))
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    tests::assert_mcap_matches_csv(&mcap, &out.join("trajectory.csv"));
-    let topics = tests::read_mcap(&mcap);
-    assert_eq!(topics["/trajectory"].len(), 1000 / 7 + 2);
-    assert!(
-        !topics.contains_key("/latency"),
-        "no latency channel in process"
-    );
-    assert!(topics["/controller"][0].1.get("W_norm").is_some());
-    std::fs::remove_dir_all(&out).ok();
-}
-
-#[test]
 fn mcap_log_in_an_unwritable_place_is_refused_naming_the_file() {
     let out = temp_dir("sim-mcap-bad");
     let mcap = out.join("no-such-dir").join("run.mcap");

@@ -80,53 +80,59 @@ fn names_a_non_finite_field(messages: &[String]) -> bool {
     })
 }
 
+// One test per FMI version, so that the harness runs the two on both cores.
 #[test]
-fn non_finite_values_in_a_checksummed_state_are_refused_naming_the_field() {
-    for fmi in [2u8, 3] {
-        for entry in models() {
-            let fmu = Fmu::instantiate(fmi, entry, entry.token, Resources::None, true)
-                .expect("instantiates");
-            for (which, blob) in ["early", "running"].iter().zip(genuine_blobs(&fmu)) {
-                let saved = decode(&blob).unwrap();
-                let (mut named, mut accepted) = (0usize, 0usize);
-                for at in 0..saved.model.len().saturating_sub(7) {
-                    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-                        let mut s = saved.clone();
-                        s.model[at..at + 8].copy_from_slice(&bad.to_le_bytes());
-                        if restore(&fmu, &encode(&s)) == OK {
-                            accepted += 1;
-                            let at_byte =
-                                format!("{} {which} state, {bad} at byte {at}", entry.name);
-                            assert_finite(&at_byte, &fmu.read_all_f64());
-                            if *which == "early" {
-                                fmu.enter_initialization(0.0, None);
-                                fmu.exit_initialization();
-                            }
-                            if fmu.do_step(if *which == "early" { 0.0 } else { saved.time }, STEP)
-                                == OK
-                            {
-                                assert_finite(&at_byte, &fmu.read_all_f64());
-                            }
-                        } else if names_a_non_finite_field(&fmu.last_refusal()) {
-                            named += 1;
+fn non_finite_values_in_a_checksummed_fmi2_state_are_refused() {
+    non_finite_values_are_refused_naming_the_field(2);
+}
+
+#[test]
+fn non_finite_values_in_a_checksummed_fmi3_state_are_refused_naming_the_field() {
+    non_finite_values_are_refused_naming_the_field(3);
+}
+
+fn non_finite_values_are_refused_naming_the_field(fmi: u8) {
+    for entry in models() {
+        let fmu =
+            Fmu::instantiate(fmi, entry, entry.token, Resources::None, true).expect("instantiates");
+        for (which, blob) in ["early", "running"].iter().zip(genuine_blobs(&fmu)) {
+            let saved = decode(&blob).unwrap();
+            let (mut named, mut accepted) = (0usize, 0usize);
+            for at in 0..saved.model.len().saturating_sub(7) {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut s = saved.clone();
+                    s.model[at..at + 8].copy_from_slice(&bad.to_le_bytes());
+                    if restore(&fmu, &encode(&s)) == OK {
+                        accepted += 1;
+                        let at_byte = format!("{} {which} state, {bad} at byte {at}", entry.name);
+                        assert_finite(&at_byte, &fmu.read_all_f64());
+                        if *which == "early" {
+                            fmu.enter_initialization(0.0, None);
+                            fmu.exit_initialization();
                         }
-                        // Back to the genuine state for the next poke.
-                        assert_eq!(restore(&fmu, &blob), OK);
+                        if fmu.do_step(if *which == "early" { 0.0 } else { saved.time }, STEP) == OK
+                        {
+                            assert_finite(&at_byte, &fmu.read_all_f64());
+                        }
+                    } else if names_a_non_finite_field(&fmu.last_refusal()) {
+                        named += 1;
                     }
+                    // Back to the genuine state for the next poke.
+                    assert_eq!(restore(&fmu, &blob), OK);
                 }
-                eprintln!(
-                    "{} / FMI {fmi}, {which} state: {} payload bytes, {named} refusals naming a non-finite field, {accepted} accepted (all finite)",
-                    entry.name,
-                    saved.model.len()
+            }
+            eprintln!(
+                "{} / FMI {fmi}, {which} state: {} payload bytes, {named} refusals naming a non-finite field, {accepted} accepted (all finite)",
+                entry.name,
+                saved.model.len()
+            );
+            // FMI 2.0 runs without a logger (its logger is variadic): only FMI 3.0 logs.
+            if fmi == 3 {
+                assert!(
+                    named > 0,
+                    "{}: no refusal named a non-finite field",
+                    entry.name
                 );
-                // FMI 2.0 runs without a logger (its logger is variadic): only FMI 3.0 logs.
-                if fmi == 3 {
-                    assert!(
-                        named > 0,
-                        "{}: no refusal named a non-finite field",
-                        entry.name
-                    );
-                }
             }
         }
     }
