@@ -3,7 +3,6 @@
 //! Every test uses its own run id, so the tests can run in parallel. Timing figures are never
 //! asserted beyond generous bounds: the benchmark reports them.
 
-use serde_json::Value;
 use std::path::Path;
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::Duration;
