@@ -1,7 +1,7 @@
 //! trajectory.csv's numbers, written exactly as Rust's `{}` writes an `f64` (the shortest digits
 //! that read back to the same value, in plain decimal notation: `1`, `0.25`, `-0`,
-//! `0.0000001`) but about five times faster: the shortest digits come from Ryū, and only
-//! their placement is done here. A row has ~15 numbers and both processes write one per step,
+//! `0.0000001`) but about five times faster: the shortest digits come from zmij (Schubfach;
+//! the same digits as Ryū, in about half the time), and only their placement is done here. A row has ~15 numbers and both processes write one per step,
 //! so with `format!` the CSV was most of a lockstep step's instructions.
 
 use std::io::Write;
@@ -12,11 +12,15 @@ pub fn write_f64(w: &mut impl Write, v: f64) -> std::io::Result<()> {
     if !v.is_finite() || may_tie(v) {
         return write!(w, "{v}");
     }
-    let mut ryu = ryu::Buffer::new();
-    let text = ryu.format_finite(v).as_bytes();
-    // Ryū writes plain decimals for 1e-5 <= |v| < 1e16, as `{}` does, except that it ends an
-    // integer with ".0"; only the exponent forms need placing
-    if !text.contains(&b'e') {
+    let mut digits = zmij::Buffer::new();
+    let text = digits.format_finite(v).as_bytes();
+    // zmij writes plain decimals when its shortest digits D place the point at 10^kk with
+    // -5 < kk <= 16, i.e. for 1e-5 <= |v| < 1e16 (no double below 1e-5 or 1e16 has shortest
+    // digits at or above them: both bounds lie inside or at their own double's rounding
+    // interval), as `{}` does, except that it ends an integer with ".0"; only the exponent forms
+    // (`1.5e-7`, `1e+16`) need placing. A comparison instead of a search for the `e`.
+    let a = v.abs();
+    if a == 0.0 || (1e-5..1e16).contains(&a) {
         let text = text.strip_suffix(b".0").unwrap_or(text);
         return w.write_all(text);
     }
@@ -25,8 +29,8 @@ pub fn write_f64(w: &mut impl Write, v: f64) -> std::io::Result<()> {
     w.write_all(&out[..n])
 }
 
-/// Whether `v` could lie exactly halfway between two shortest candidates, where Ryū rounds to
-/// even and `{}` rounds up: only when its exact decimal expansion has at most 18 significant
+/// Whether `v` could lie exactly halfway between two shortest candidates, where zmij (like
+/// Ryū) rounds to even and `{}` rounds up: only when its exact decimal expansion has at most 18 significant
 /// digits. With v = m·2^e, m odd: for e < 0 the expansion is m·5^(−e) / 10^(−e), an odd
 /// integer's digits, so at most 18 of them needs −e ≤ 25 and m·5^(−e) < 10^18; integers
 /// (e ≥ 0) are left to `{}` too. A trajectory's values almost never take that path.
@@ -55,16 +59,16 @@ fn may_tie(v: f64) -> bool {
     u128::from(m) * 5u128.pow((-e) as u32) < 1_000_000_000_000_000_000
 }
 
-/// Rewrites Ryū's notation (`1.0`, `1.5e-7`, `1e30`, `-0.0`, `123.456`) into `{}`'s; returns
+/// Rewrites zmij's notation (`1.0`, `1.5e-7`, `1e+30`, `-0.0`, `123.456`) into `{}`'s; returns
 /// the length written to `out` (enough: at most a sign, `0.`, 323 zeros and 17 digits).
-fn place(ryu: &[u8], out: &mut [u8; 400]) -> usize {
-    let (negative, ryu) = match ryu.split_first() {
+fn place(text: &[u8], out: &mut [u8; 400]) -> usize {
+    let (negative, text) = match text.split_first() {
         Some((b'-', rest)) => (true, rest),
-        _ => (false, ryu),
+        _ => (false, text),
     };
-    let (mantissa, exp) = match ryu.iter().position(|&c| c == b'e') {
-        Some(i) => (&ryu[..i], parse_exp(&ryu[i + 1..])),
-        None => (ryu, 0),
+    let (mantissa, exp) = match text.iter().position(|&c| c == b'e') {
+        Some(i) => (&text[..i], parse_exp(&text[i + 1..])),
+        None => (text, 0),
     };
     // the value is 0.D × 10^point with D the significant digits
     let mut digits = [0u8; 24];
@@ -125,6 +129,7 @@ fn place(ryu: &[u8], out: &mut [u8; 400]) -> usize {
 fn parse_exp(s: &[u8]) -> i32 {
     let (sign, s) = match s.split_first() {
         Some((b'-', rest)) => (-1, rest),
+        Some((b'+', rest)) => (1, rest),
         _ => (1, s),
     };
     sign * s
@@ -168,9 +173,18 @@ mod tests {
             0.001234,
             1234e-6,
             0.000012345,
+            // the bounds of zmij's plain notation and their neighbours
+            1e-5,
+            -1e-5,
+            f64::from_bits(1e-5f64.to_bits() - 1),
+            f64::from_bits(1e-5f64.to_bits() + 1),
+            f64::from_bits(1e16f64.to_bits() - 1),
+            f64::from_bits(1e16f64.to_bits() + 1),
+            0.0001,
+            9.999999999999999e-6,
             1e23,
             std::f64::consts::PI,
-            // exact ties between two shortest candidates (Ryū: to even, `{}`: up)
+            // exact ties between two shortest candidates (zmij: to even, `{}`: up)
             f64::from_bits(0x4318_0467_b3a7_ed6d),
             1.0 + 2f64.powi(-17),
             3.0 + 2f64.powi(-16),
