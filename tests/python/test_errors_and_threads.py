@@ -124,12 +124,20 @@ def test_package_ships_stubs_and_py_typed():
 
 def test_ctrl_c_stops_a_long_run_promptly():
     import _thread
+    import signal
     import time
 
-    timer = threading.Timer(0.3, _thread.interrupt_main)
-    timer.start()
-    t0 = time.perf_counter()
-    with pytest.raises(KeyboardInterrupt):
-        nc.simulate(EX431, duration=2000.0)  # minutes of work if it were not stopped
-    timer.join()
-    assert time.perf_counter() - t0 < 10.0
+    # Python's own SIGINT handler, whatever this process inherited: a shell that starts a job
+    # in the background without job control (`cmd &` in a script, nohup) hands it SIGINT
+    # ignored, and then interrupt_main() does nothing at all.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        timer = threading.Timer(0.3, _thread.interrupt_main)
+        timer.start()
+        t0 = time.perf_counter()
+        with pytest.raises(KeyboardInterrupt):
+            nc.simulate(EX431, duration=20000.0)  # ~10 s of work if it were not stopped
+        timer.join()
+        assert time.perf_counter() - t0 < 5.0
+    finally:
+        signal.signal(signal.SIGINT, previous)

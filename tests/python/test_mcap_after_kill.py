@@ -33,10 +33,11 @@ def test_a_killed_writers_mcap_reads_up_to_the_last_flush(tmp_path):
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and (not log.exists() or log.stat().st_size < 300_000):
+        # 600 kB: some 1,300 samples written before the kill (the check below wants > 1000)
+        while time.monotonic() < deadline and (not log.exists() or log.stat().st_size < 600_000):
             assert proc.poll() is None, "the run ended before it was killed"
             time.sleep(0.01)
-        assert log.stat().st_size >= 300_000, "the MCAP log did not grow"
+        assert log.stat().st_size >= 600_000, "the MCAP log did not grow"
     finally:
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()

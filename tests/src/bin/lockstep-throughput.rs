@@ -31,6 +31,11 @@ struct Cli {
     /// Override the scenario's run.duration (e.g. 2s): a shorter run under load.
     #[arg(long, value_parser = shared_io::cli::parse_time)]
     duration: Option<f64>,
+    /// Without --duration, a scenario of fewer steps runs this many (its run.duration
+    /// lengthened): the steady state, not the first milliseconds of warm-up (10,000 steps of
+    /// Ex 4.3.1 last ~15 ms). 0 keeps the scenario's duration.
+    #[arg(long, default_value_t = 100_000)]
+    min_steps: u64,
     /// Seconds of each floor run.
     #[arg(long, default_value_t = 2.0)]
     floor_duration: f64,
@@ -55,16 +60,17 @@ fn main() {
         .to_string();
     let wait = cli.wait;
     let repeat = cli.repeat as usize;
-    let s = shared_types::Scenario::load(&scenario)
-        .and_then(|s| {
-            plant_service::process::simulate::with_overrides(
-                s,
-                cli.duration,
-                None,
-                std::path::Path::new(&scenario),
-            )
-        })
-        .unwrap_or_else(|e| fail(e.to_string()));
+    let loaded = shared_types::Scenario::load(&scenario).unwrap_or_else(|e| fail(e.to_string()));
+    let duration = cli
+        .duration
+        .or((loaded.steps() < cli.min_steps).then_some(cli.min_steps as f64 * loaded.run.period));
+    let s = plant_service::process::simulate::with_overrides(
+        loaded,
+        duration,
+        None,
+        std::path::Path::new(&scenario),
+    )
+    .unwrap_or_else(|e| fail(e.to_string()));
     if !(cli.floor_duration > 0.0 && cli.floor_duration <= 600.0) {
         fail(format!(
             "--floor-duration {}: must be in (0, 600] s",
@@ -119,7 +125,7 @@ fn main() {
                     "5",
                 ])
                 .args(
-                    cli.duration
+                    duration
                         .map(|d| vec!["--duration".to_owned(), format!("{d}")])
                         .unwrap_or_default(),
                 )
