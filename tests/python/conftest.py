@@ -11,6 +11,7 @@ import os
 import subprocess
 from pathlib import Path
 
+import mcap.reader
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -46,3 +47,16 @@ def without_files(summary):
     assert "files" in summary, sorted(summary)
     return {k: v for k, v in summary.items() if k != "files"}
 
+
+def read_mcap(path):
+    """An MCAP log read by the standard `mcap` reader (the indexed one, for a file on disk):
+    {topic: [(log_time_ns, message as JSON)]} in file order; every channel JSON with a JSON
+    schema."""
+    topics = {}
+    with open(path, "rb") as f:
+        messages = mcap.reader.make_reader(f).iter_messages(log_time_order=False)
+        for schema, channel, message in messages:
+            assert channel.message_encoding == "json", channel
+            assert schema is not None and schema.encoding == "jsonschema", channel.topic
+            topics.setdefault(channel.topic, []).append((message.log_time, json.loads(message.data)))
+    return topics

@@ -4,7 +4,6 @@ message: every message it yields is the trajectory.csv row of its sample, bit fo
 most the writer's flush size (8 KiB of messages) is missing behind the rows trajectory.csv got."""
 
 import csv
-import json
 import os
 import signal
 import subprocess
@@ -12,16 +11,9 @@ import time
 
 from mcap.reader import make_reader
 
-from conftest import EX431, PLANT_SERVICE
+from conftest import EX431, PLANT_SERVICE, read_mcap
 
 FLUSH_BYTES = 8 * 1024
-
-
-def read_messages(path):
-    with open(path, "rb") as f:
-        reader = make_reader(f)
-        return [(channel.topic, message.data)
-                for _schema, channel, message in reader.iter_messages(log_time_order=False)]
 
 
 def test_a_killed_writers_mcap_reads_up_to_the_last_flush(tmp_path):
@@ -43,9 +35,9 @@ def test_a_killed_writers_mcap_reads_up_to_the_last_flush(tmp_path):
         proc.wait()
     assert proc.returncode == -signal.SIGKILL
 
-    messages = read_messages(log)
-    trajectory = [json.loads(d) for topic, d in messages if topic == "/trajectory"]
-    controller = [json.loads(d) for topic, d in messages if topic == "/controller"]
+    topics = read_mcap(log)
+    trajectory = [m for _, m in topics.get("/trajectory", [])]
+    controller = [m for _, m in topics.get("/controller", [])]
     assert len(trajectory) > 1000, len(trajectory)
     assert [m["k"] for m in trajectory] == list(range(len(trajectory)))
     assert [m["k"] for m in controller] == list(range(len(controller)))

@@ -8,21 +8,7 @@ import json
 import os
 import subprocess
 
-from mcap.reader import make_reader
-
-from conftest import EX431, PLANT_SERVICE
-
-
-def read_topics(path):
-    """{topic: [(log_time_ns, message as JSON)]} in file order; every channel JSON with a JSON
-    schema."""
-    topics = {}
-    with open(path, "rb") as f:
-        for schema, channel, message in make_reader(f).iter_messages(log_time_order=False):
-            assert channel.message_encoding == "json", channel
-            assert schema is not None and schema.encoding == "jsonschema", channel.topic
-            topics.setdefault(channel.topic, []).append((message.log_time, json.loads(message.data)))
-    return topics
+from conftest import EX431, PLANT_SERVICE, read_mcap
 
 
 def assert_matches_csv(topics, csv_path):
@@ -61,7 +47,7 @@ def test_a_simulate_logs_every_trajectory_csv_row_bit_for_bit(tmp_path):
     # decimated (every 7th sample and the last), with a controller state (W_norm, V_norm)
     run(["simulate", "--duration", "1", "--record-every", "7", "--mcap", str(log), str(EX431),
          "--out", str(tmp_path / "out")], tmp_path)
-    topics = read_topics(log)
+    topics = read_mcap(log)
     assert_matches_csv(topics, tmp_path / "out" / "trajectory.csv")
     assert len(topics["/trajectory"]) == 1000 // 7 + 2
     assert "/latency" not in topics, "no latency channel in process"
@@ -74,7 +60,7 @@ def test_a_two_process_run_logs_the_trajectory_and_every_latency_row(tmp_path):
                    "realtime", "--wait", "event", "--duration", "1", "--peer-timeout", "2",
                    "--mcap", str(log), "--out", str(tmp_path / "out")], tmp_path)
     assert summary["ended"] == "completed", summary["ended"]
-    topics = read_topics(log)
+    topics = read_mcap(log)
     assert_matches_csv(topics, tmp_path / "out" / "trajectory.csv")
     with open(tmp_path / "out" / "latency.csv") as f:
         rows = f.read().splitlines()[1:]

@@ -186,6 +186,14 @@ pub fn stall_probe(seconds: f64) -> Value {
     })
 }
 
+/// The load average over 1, 5 and 15 minutes ("0.42 0.61 0.70"), "unknown" without /proc: what
+/// the long-run harnesses print beside their figures.
+pub fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".to_owned())
+}
+
 /// CPU model, core count and kernel of this machine.
 pub fn machine() -> Value {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")

@@ -25,12 +25,6 @@ struct Cli {
     only: Vec<String>,
 }
 
-fn load() -> String {
-    std::fs::read_to_string("/proc/loadavg")
-        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
-        .unwrap_or_else(|_| "unknown".to_owned())
-}
-
 fn main() {
     let cli = <Cli as clap::Parser>::parse();
     if cli.steps < 8 {
@@ -40,7 +34,7 @@ fn main() {
     println!(
         "chapter 8 long runs: {} steps each; load average at start {}\n",
         cli.steps,
-        load()
+        tests::latency::load_average()
     );
     println!("{TABLE_HEADER}");
     let mut ceilings = vec![None];
@@ -79,5 +73,5 @@ fn main() {
             }
         }
     }
-    println!("\nload average at end {}", load());
+    println!("\nload average at end {}", tests::latency::load_average());
 }

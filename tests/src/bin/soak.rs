@@ -17,12 +17,6 @@ struct Cli {
     only: Vec<String>,
 }
 
-fn load() -> String {
-    std::fs::read_to_string("/proc/loadavg")
-        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
-        .unwrap_or_else(|_| "unknown".to_owned())
-}
-
 fn main() {
     let cli = <Cli as clap::Parser>::parse();
     if !(cli.factor.is_finite() && cli.factor >= 1.0) {
@@ -42,7 +36,7 @@ fn main() {
     println!(
         "soak: {}× each scenario's duration; load average at start {} ({cores} cores)\n",
         cli.factor,
-        load()
+        tests::latency::load_average()
     );
     println!("{}", tests::soak::TABLE_HEADER);
     let mut failed = Vec::new();
@@ -66,7 +60,7 @@ fn main() {
     for (name, why) in tests::soak::NOT_COVERED {
         println!("\nnot covered: {name} ({why})");
     }
-    println!("\nload average at end {}", load());
+    println!("\nload average at end {}", tests::latency::load_average());
     if !failed.is_empty() {
         eprintln!("not as the book requires (robustified laws bounded, unstable loops diverged): {failed:?}");
         std::process::exit(1);
