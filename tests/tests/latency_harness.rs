@@ -155,3 +155,57 @@ fn the_lockstep_floor_counts_its_round_trips() {
     assert_eq!(v["rtt_ns"]["count"].as_u64().unwrap(), n, "{v}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `lockstep-throughput`'s length: a scenario of fewer than `--min-steps` steps runs that many
+/// (Ex 4.3.1 has 10,000), `--duration` sets the length instead; the report's figures are rates
+/// over the steps run, with the floor beside.
+#[test]
+fn lockstep_throughput_runs_at_least_min_steps_unless_told_a_duration() {
+    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = tests::temp_dir("lockstep-throughput");
+    let run = |tag: &str, length: &[&str]| -> Value {
+        let json = dir.join(format!("{tag}.json"));
+        let o = std::process::Command::new(tests::binary("lockstep-throughput"))
+            .args([
+                "--transport",
+                "iceoryx2",
+                "--wait",
+                "spin-yield",
+                "--repeat",
+                "1",
+            ])
+            .args(["--floor-duration", "0.2"])
+            .args(length)
+            .arg("--out")
+            .arg(&json)
+            .env("RUST_LOG", "warn")
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{tag}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
+    };
+    let lengthened = run("min-steps", &["--min-steps", "12000"]);
+    assert_eq!(lengthened["steps"], 12000, "{lengthened}");
+    let as_is = run("as-is", &["--min-steps", "0"]);
+    assert_eq!(as_is["steps"], 10000, "{as_is}");
+    let told = run("duration", &["--duration", "2s", "--min-steps", "12000"]);
+    assert_eq!(told["steps"], 2000, "{told}");
+    for v in [&lengthened, &as_is, &told] {
+        let row = &v["transports"][0];
+        assert_eq!(row["transport"], "iceoryx2", "{v}");
+        let (steps, floor) = (
+            row["steps_per_s"].as_f64().unwrap(),
+            row["floor_round_trips_per_s"].as_f64().unwrap(),
+        );
+        assert!(steps > 0.0 && floor > 0.0, "{v}");
+        assert!(
+            (row["steps_over_floor"].as_f64().unwrap() - steps / floor).abs() < 1e-9,
+            "{v}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
