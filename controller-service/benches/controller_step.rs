@@ -143,6 +143,49 @@ fn bench_sigmoid_basis(c: &mut Criterion) {
     );
 }
 
+/// What the controller process does between receiving x_k and sending τ_k (the lockstep
+/// loop's critical path): the scenario's `LoopController::control` and `state_values`, here
+/// with the reference evaluated inside `control` (the process prepares it after the send, so
+/// its critical path is this less the `prepare` figure); and, apart, what the process does
+/// after the send: `advance` (the weight update) and `prepare` (the reference at t_{k+1}).
+fn bench_critical_path(c: &mut Criterion, label: &str, name: &str) {
+    let mut ctrl = controller_service::build_loop_controller(&scenario(name)).unwrap();
+    let mut u = [0.0; 2];
+    let mut values = [0.0; shared_types::sample::MAX_STATE_VALUES];
+    let mut k = 0u64;
+    let state = |k: u64| {
+        let t = k as f64 * 1e-3;
+        (
+            t,
+            [0.9 * t.sin(), 0.9 * t.cos(), 0.9 * t.cos(), -0.9 * t.sin()],
+        )
+    };
+    c.bench_function(
+        &format!("{label}: control + state_values (x_k to tau_k)"),
+        |b| {
+            b.iter(|| {
+                let (t, x) = state(k);
+                k += 1;
+                ctrl.control(t, black_box(&x), &mut u);
+                ctrl.state_values(&mut values);
+                black_box((u, values))
+            })
+        },
+    );
+    c.bench_function(&format!("{label}: advance (after the send)"), |b| {
+        b.iter(|| {
+            ctrl.advance(black_box(1e-3));
+        })
+    });
+    c.bench_function(&format!("{label}: prepare (after the send)"), |b| {
+        b.iter(|| {
+            let (t, _) = state(k);
+            k += 1;
+            ctrl.prepare(black_box(t));
+        })
+    });
+}
+
 fn benches(c: &mut Criterion) {
     bench_flexible(
         c,
@@ -192,6 +235,7 @@ fn benches(c: &mut Criterion) {
     );
     bench_rled(c, "rled_pd_step (ex5_4_1)", "ex5_4_1_rled_pd");
     bench_controller(c, "two_layer_nn_step_L10 (ex4_3_1)", "ex4_3_1_two_layer_nn");
+    bench_critical_path(c, "two_layer_nn_L10 (ex4_3_1)", "ex4_3_1_two_layer_nn");
     bench_controller(c, "flnn_step (ex4_2_1)", "ex4_2_1_flnn");
     bench_controller(
         c,

@@ -12,15 +12,7 @@ use shared_types::config::{IdealWLaw, TwoLayerTuning};
 use shared_types::rigid_body::JointVec;
 
 /// Ex 4.3.1's gains.
-const GAINS: TwoLayerGains = TwoLayerGains {
-    kv: 20.0,
-    lambda: 5.0,
-    f: 10.0,
-    g: 10.0,
-    kappa: 0.01,
-    kz: 0.1,
-    zb: 10.0,
-};
+const GAINS: TwoLayerGains = TwoLayerGains::EX_4_3_1;
 
 fn benches(c: &mut Criterion) {
     let tuning = TwoLayerTuning::AugmentedBackprop;

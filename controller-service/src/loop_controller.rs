@@ -16,6 +16,12 @@ pub trait LoopController: Send {
     fn control(&mut self, t: f64, x: &[f64], u: &mut [f64]);
     /// Advances the internal state from t_k to t_{k+1} (forward Euler, step `h`).
     fn advance(&mut self, h: f64);
+    /// Told t_{k+1} after `advance`, before x_{k+1} exists: a controller may evaluate there
+    /// what depends on t alone (its reference), so that the controller process keeps it off
+    /// the path from receiving x_{k+1} to sending u_{k+1}. `control` gives the same bits
+    /// whether or not this was called, and for any t (a prepared value is used only for that
+    /// exact t). Nothing by default.
+    fn prepare(&mut self, _t_next: f64) {}
     /// ‖r‖ of the last sample.
     fn r_norm(&self) -> f64;
     /// Names of the internal state values (see [`ArmControlLaw::state_names`]).

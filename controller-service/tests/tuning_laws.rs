@@ -668,14 +668,16 @@ fn check_two_layer(tuning: TwoLayerTuning, law: IdealWLaw, seed: u64) {
             scale: rng.u(0.05, 1.0),
         };
         let mut c = TwoLayerNn::new(gains, hidden, tuning, law, init);
+        let mut w = *c.w();
         for i in 0..=hidden {
             for col in 0..2 {
-                c.w[(i, col)] = rng.u(-1.0, 1.0);
+                w[(i, col)] = rng.u(-1.0, 1.0);
             }
         }
-        let (full_w0, full_v0) = (c.w, c.v);
-        let w0 = DMatrix::from_fn(hidden + 1, 2, |i, col| c.w[(i, col)]);
-        let v0 = DMatrix::from_fn(N_IN, hidden, |i, j| c.v[(i, j)]);
+        c.set_weights(*c.v(), w);
+        let (full_w0, full_v0) = (*c.w(), *c.v());
+        let w0 = DMatrix::from_fn(hidden + 1, 2, |i, col| c.w()[(i, col)]);
+        let v0 = DMatrix::from_fn(N_IN, hidden, |i, j| c.v()[(i, j)]);
         let s = random_sample(&mut rng);
         let h = rng.h();
         let tau = c.torque(&s);
@@ -689,8 +691,8 @@ fn check_two_layer(tuning: TwoLayerTuning, law: IdealWLaw, seed: u64) {
             want.tau.as_slice(),
             want.tau_scale,
         );
-        let wdot = DMatrix::from_fn(hidden + 1, 2, |i, col| (c.w[(i, col)] - w0[(i, col)]) / h);
-        let vdot = DMatrix::from_fn(N_IN, hidden, |i, j| (c.v[(i, j)] - v0[(i, j)]) / h);
+        let wdot = DMatrix::from_fn(hidden + 1, 2, |i, col| (c.w()[(i, col)] - w0[(i, col)]) / h);
+        let vdot = DMatrix::from_fn(N_IN, hidden, |i, j| (c.v()[(i, j)] - v0[(i, j)]) / h);
         assert_close(
             "two-layer Ẇ",
             k,
@@ -706,14 +708,14 @@ fn check_two_layer(tuning: TwoLayerTuning, law: IdealWLaw, seed: u64) {
             want.v_scale,
         );
         // Neurons beyond `hidden` are not part of the net and stay as they were.
-        for i in hidden + 1..c.w.nrows() {
+        for i in hidden + 1..c.w().nrows() {
             for col in 0..2 {
-                assert_eq!(c.w[(i, col)], full_w0[(i, col)]);
+                assert_eq!(c.w()[(i, col)], full_w0[(i, col)]);
             }
         }
-        for j in hidden..c.v.ncols() {
+        for j in hidden..c.v().ncols() {
             for i in 0..N_IN {
-                assert_eq!(c.v[(i, j)], full_v0[(i, j)]);
+                assert_eq!(c.v()[(i, j)], full_v0[(i, j)]);
             }
         }
     }

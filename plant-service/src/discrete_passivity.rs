@@ -623,6 +623,9 @@ impl<F: FnMut(&StepBalance) + Send> LoopController for Monitored<'_, F> {
     fn advance(&mut self, h: f64) {
         self.inner.advance(h)
     }
+    fn prepare(&mut self, t_next: f64) {
+        self.inner.prepare(t_next)
+    }
     fn r_norm(&self) -> f64 {
         self.inner.r_norm()
     }

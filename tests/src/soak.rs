@@ -301,6 +301,9 @@ impl LoopController for Probed<'_> {
     fn advance(&mut self, h: f64) {
         self.inner.advance(h)
     }
+    fn prepare(&mut self, t_next: f64) {
+        self.inner.prepare(t_next)
+    }
     fn r_norm(&self) -> f64 {
         self.inner.r_norm()
     }

@@ -401,6 +401,8 @@ fn control_over(
         }
         if s.seq < s.steps {
             ctrl.advance(h);
+            // t_{k+1} as the plant forms it (k·h): what depends on t alone, before x_{k+1}
+            ctrl.prepare((s.seq + 1) as f64 * h);
         }
         expected = s.seq + 1;
     };

@@ -548,6 +548,7 @@ fn run_loop(
         stats.stale_messages += stale;
         stats.seq_gaps += ahead;
         let mut cmd = None;
+        let mut latency = None;
         match outcome {
             WaitOutcome::Message(c) if c.flags & ABORT != 0 => {
                 return Ok(peer_abort(&c, k, scenario, &names));
@@ -565,17 +566,8 @@ fn run_loop(
                 let received = monotonic_ns();
                 let rtt = received.saturating_sub(sent_ns).max(1);
                 let compute = c.send_time_ns.saturating_sub(c.recv_time_ns).max(1);
-                if k >= stats.warmup_steps {
-                    stats.rtt.saturating_record(rtt);
-                    stats.compute.saturating_record(compute);
-                }
-                if let Some(w) = stats.per_step.as_mut() {
-                    if stats.latency_error.is_none() {
-                        let row = writeln!(w, "{k},{rtt},{compute},{}", stats.last_lateness);
-                        stats.latency_error = row.err();
-                    }
-                    rec.record_latency(k, Some(rtt), Some(compute), stats.last_lateness);
-                }
+                // recorded after x_{k+1} is out (lockstep): only the clock read is on the path
+                latency = Some((rtt, compute));
                 if c.flags & COMMAND_REJECTED_STATE != 0 || !c.is_finite() || c.dim as usize != n_u
                 {
                     stats.rejected_messages += 1;
@@ -669,6 +661,19 @@ fn run_loop(
                     Ok(ns) => sent_ns = ns,
                     Err(f) => fault = Some(f),
                 }
+            }
+        }
+        if let Some((rtt, compute)) = latency {
+            if k >= stats.warmup_steps {
+                stats.rtt.saturating_record(rtt);
+                stats.compute.saturating_record(compute);
+            }
+            if let Some(w) = stats.per_step.as_mut() {
+                if stats.latency_error.is_none() {
+                    let row = writeln!(w, "{k},{rtt},{compute},{}", stats.last_lateness);
+                    stats.latency_error = row.err();
+                }
+                rec.record_latency(k, Some(rtt), Some(compute), stats.last_lateness);
             }
         }
         let sample = crate::closed_loop::SampleView {

@@ -383,13 +383,8 @@ mod tests {
 
     fn gains() -> TwoLayerGains {
         TwoLayerGains {
-            kv: 20.0,
-            lambda: 5.0,
-            f: 10.0,
-            g: 10.0,
-            kappa: 0.01,
-            kz: 0.1,
             zb: 1.0,
+            ..TwoLayerGains::EX_4_3_1
         }
     }
 

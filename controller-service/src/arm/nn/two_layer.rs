@@ -74,6 +74,19 @@ pub struct TwoLayerGains {
     pub zb: f64,
 }
 
+impl TwoLayerGains {
+    /// Ex 4.3.1's gains (scenarios/ex4_3_1_two_layer_nn.toml), for benches and tests.
+    pub const EX_4_3_1: TwoLayerGains = TwoLayerGains {
+        kv: 20.0,
+        lambda: 5.0,
+        f: 10.0,
+        g: 10.0,
+        kappa: 0.01,
+        kz: 0.1,
+        zb: 10.0,
+    };
+}
+
 /// How V(0) is chosen (W(0) = 0 always, so the PD loop stabilises first).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum InitialWeights {
@@ -134,10 +147,17 @@ pub struct TwoLayerNn {
     pub tuning: TwoLayerTuning,
     pub ideal_w_law: IdealWLaw,
     /// Input-to-hidden weights (first `hidden` columns used).
-    pub v: VMatrix,
+    v: VMatrix,
     /// Hidden-to-output weights (first `hidden + 1` rows used; row 0 the thresholds).
-    pub w: WMatrix,
+    w: WMatrix,
     cache: Cache,
+    /// (‖W‖_F, ‖V‖_F) of the weights above, formed where they change ([`advance`], a
+    /// restore): the torque's robust term and `state_values` read them, so the 132-term sums
+    /// are off the path from x_k to τ_k (and formed once per step instead of twice). The same
+    /// sums of the same weights, so every value is the same bit for bit.
+    ///
+    /// [`advance`]: ArmControlLaw::advance
+    norms: (f64, f64),
 }
 
 impl TwoLayerNn {
@@ -150,7 +170,7 @@ impl TwoLayerNn {
         init: InitialWeights,
     ) -> Self {
         let hidden = hidden.clamp(1, MAX_HIDDEN);
-        Self {
+        let mut nn = Self {
             gains,
             hidden,
             tuning,
@@ -164,11 +184,42 @@ impl TwoLayerNn {
                 r: Vec2::zeros(),
                 r_norm: 0.0,
             },
-        }
+            norms: (0.0, 0.0),
+        };
+        nn.norms = (nn.sum_w_norm(), nn.sum_v_norm());
+        nn
+    }
+
+    /// Input-to-hidden weights V (first `hidden` columns used).
+    pub fn v(&self) -> &VMatrix {
+        &self.v
+    }
+
+    /// Hidden-to-output weights W (first `hidden + 1` rows used; row 0 the thresholds).
+    pub fn w(&self) -> &WMatrix {
+        &self.w
+    }
+
+    /// Sets both weight matrices (a test's or a tool's chosen weights).
+    pub fn set_weights(&mut self, v: VMatrix, w: WMatrix) {
+        self.v = v;
+        self.w = w;
+        self.norms = (self.sum_w_norm(), self.sum_v_norm());
     }
 
     /// ‖W‖_F over the used rows.
+    #[inline]
     pub fn w_norm(&self) -> f64 {
+        self.norms.0
+    }
+
+    /// ‖V‖_F over the used columns.
+    #[inline]
+    pub fn v_norm(&self) -> f64 {
+        self.norms.1
+    }
+
+    fn sum_w_norm(&self) -> f64 {
         let mut s = 0.0;
         for c in 0..2 {
             for i in 0..=self.hidden {
@@ -178,8 +229,7 @@ impl TwoLayerNn {
         s.sqrt()
     }
 
-    /// ‖V‖_F over the used columns.
-    pub fn v_norm(&self) -> f64 {
+    fn sum_v_norm(&self) -> f64 {
         let mut s = 0.0;
         for j in 0..self.hidden {
             for i in 0..N_IN {
@@ -288,6 +338,7 @@ impl ArmControlLaw for TwoLayerNn {
                 self.w[(i, c)] = wic + h * g.f * (a * r[c] - kappa_w * wic);
             }
         }
+        self.norms = (self.sum_w_norm(), self.sum_v_norm());
     }
 
     fn r_norm(&self) -> f64 {
@@ -354,5 +405,53 @@ impl TwoLayerNn {
         self.v = s.v;
         self.w = s.w;
         self.cache = s.cache;
+        self.norms = (self.sum_w_norm(), self.sum_v_norm());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared_types::config::{IdealWLaw, TwoLayerTuning};
+
+    /// The kept norms are the sums over the weights as they are, bit for bit, after steps of
+    /// every tuning law, a restore and a set.
+    #[test]
+    fn kept_norms_are_the_weights_norms() {
+        let gains = TwoLayerGains::EX_4_3_1;
+        let fresh = |nn: &TwoLayerNn| (nn.sum_w_norm().to_bits(), nn.sum_v_norm().to_bits());
+        let kept = |nn: &TwoLayerNn| (nn.w_norm().to_bits(), nn.v_norm().to_bits());
+        for tuning in [
+            TwoLayerTuning::Ideal,
+            TwoLayerTuning::AugmentedBackprop,
+            TwoLayerTuning::Hebbian,
+        ] {
+            let init = InitialWeights::Random {
+                seed: 7,
+                scale: 0.3,
+            };
+            let mut nn = TwoLayerNn::new(gains, 10, tuning, IdealWLaw::Sheet, init);
+            assert_eq!(kept(&nn), fresh(&nn));
+            for k in 0..500 {
+                let t = k as f64 * 1e-3;
+                let s = ArmSample {
+                    q: Vec2::new(0.2 * t.sin(), 0.1),
+                    dq: Vec2::new(0.2 * t.cos(), 0.0),
+                    qd: Vec2::new(t.sin(), t.cos()),
+                    dqd: Vec2::new(t.cos(), -t.sin()),
+                    ddqd: Vec2::new(-t.sin(), -t.cos()),
+                };
+                nn.torque(&s);
+                nn.advance(1e-3);
+                assert_eq!(kept(&nn), fresh(&nn), "{tuning:?}, k = {k}");
+            }
+            assert!(nn.w_norm() > 0.0, "{tuning:?}: W moved");
+            let saved = nn.learned();
+            let mut other = TwoLayerNn::new(gains, 10, tuning, IdealWLaw::Sheet, init);
+            other.set_learned(saved);
+            assert_eq!(kept(&other), kept(&nn));
+            other.set_weights(VMatrix::from_element(0.5), WMatrix::from_element(-0.25));
+            assert_eq!(kept(&other), fresh(&other));
+        }
     }
 }
