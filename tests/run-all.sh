@@ -52,6 +52,12 @@ echo "== cargo build --release --workspace --all-targets (linted by clippy -D wa
 cargo build --release --workspace --all-targets --message-format=json-render-diagnostics >"$work/build.json" ||
   { echo "run-all: the build or clippy failed (the errors are above)" >&2; exit 1; }
 
+# The README's first command must have built every crate this build shares with it with the
+# same features (workspace-features/Cargo.toml), so that this command after it rebuilds only
+# what it must.
+echo "== python3 tests/feature-sets.py"
+python3 tests/feature-sets.py || { echo "run-all: the first command's crates differ in features from this build's (above)" >&2; exit 1; }
+
 # The README's first command builds the processes without the two-host transport (the
 # workspace build above has it, through the tests crate): lint that feature set too.
 # Only libraries and binaries: the zenoh feature changes no test, bench or example of these

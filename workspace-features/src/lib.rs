@@ -1,0 +1,2 @@
+//! No code: see Cargo.toml (the features both README commands build their shared crates with).
+#![no_std]
