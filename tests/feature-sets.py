@@ -18,10 +18,13 @@ def host():
 def feature_sets(args, target):
     """{'name vX.Y.Z': {feature set, ...}} of the registry crates (a crate built for the host
     and for the target, or with two sets, has two), workspace members left out."""
-    out = subprocess.run(
+    run = subprocess.run(
         ["cargo", "tree", "--locked", *args, "--target", target, "--prefix", "none",
          "-f", "{p}|{f}"],
-        capture_output=True, text=True, check=True).stdout
+        capture_output=True, text=True)
+    if run.returncode != 0:
+        sys.exit(f"feature-sets: cargo tree {' '.join(args)} failed:\n{run.stderr}")
+    out = run.stdout
     sets = collections.defaultdict(set)
     for line in out.splitlines():
         if "|" not in line:
@@ -35,15 +38,26 @@ def feature_sets(args, target):
 
 def main():
     target = host()
-    first = feature_sets(["-p", "plant-service", "-e", "normal,build"], target)
-    full = feature_sets(["--workspace", "-e", "normal,build,dev"], target)
-    differ = [c for c in sorted(first) if not first[c] <= full[c]]
-    for c in differ:
-        print(f"feature-sets: {c}: the first command builds it with {sorted(first[c] - full[c])}, "
-              f"the test command with {sorted(full[c])}: add the missing features to "
-              "workspace-features/Cargo.toml ([build-dependencies] for a build script's or proc "
-              "macro's crate)", file=sys.stderr)
-    print(f"feature-sets: {len(first)} crates of the first command, {len(differ)} with other "
+    # What runs in the binaries (no build scripts, no proc macros): one feature set per crate,
+    # which must be the same in both builds.
+    first = feature_sets(["-p", "plant-service", "-e", "normal,no-proc-macro"], target)
+    full = feature_sets(["--workspace", "-e", "normal,dev,no-proc-macro"], target)
+    differ = [(c, "") for c in sorted(first) if first[c] != full[c]]
+    # With the build scripts' and proc macros' crates (compiled for the host): `cargo tree`
+    # does not say which set is the host's, so each set of the first command must be one of
+    # the test command's.
+    first_all = feature_sets(["-p", "plant-service", "-e", "normal,build"], target)
+    full_all = feature_sets(["--workspace", "-e", "normal,build,dev"], target)
+    differ += [(c, " ([build-dependencies]: a build script's or proc macro's crate)")
+               for c in sorted(first_all)
+               if not first_all[c] <= full_all[c] and c not in dict(differ)]
+    for c, where in differ:
+        mine = first.get(c) or first_all[c]
+        theirs = full.get(c) if c in first else full_all[c]
+        print(f"feature-sets: {c}: the first command builds it with {sorted(mine)}, the test "
+              f"command with {sorted(theirs)}: add the missing features to "
+              f"workspace-features/Cargo.toml{where}", file=sys.stderr)
+    print(f"feature-sets: {len(first_all)} crates of the first command, {len(differ)} with other "
           "features than in the test command's build")
     return 1 if differ else 0
 

@@ -1,7 +1,7 @@
 //! One plant RK4 step of the two-link arm, and a whole 10 s, 1 kHz in-process simulation of
 //! the default scenario without file output (trajectory digest and statistics included).
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion};
 use plant_service::arm::two_link::TwoLinkArm;
 use plant_service::process::simulate::simulate;
 use plant_service::Plant;
@@ -21,6 +21,36 @@ fn benches(c: &mut Criterion) {
             black_box(arm.state()[0])
         })
     });
+    // What the plant process does between receiving u_k and publishing x_{k+1}: the step with
+    // its first stage prepared while it waited (`Plant::prepare`), and the step without; the
+    // setup (a copy of the arm, and the prepare) is not timed.
+    let at = TwoLinkArm::new(
+        ArmParams::default(),
+        Vec2::new(0.1, 0.2),
+        Vec2::new(0.3, -0.1),
+        1,
+    );
+    for (label, prepare) in [
+        (
+            "arm_rk4_step_after_prepare (the plant process's critical path)",
+            true,
+        ),
+        ("arm_rk4_step_unprepared (the same setup)", false),
+    ] {
+        c.bench_function(label, |b| {
+            b.iter_batched_ref(
+                || {
+                    let mut a = at.clone();
+                    if prepare {
+                        a.prepare(0.5);
+                    }
+                    a
+                },
+                |a| a.step(0.5, 1e-3, black_box(&[20.0, 10.0])),
+                BatchSize::SmallInput,
+            )
+        });
+    }
     // The RLED arm (§5.2.3): one whole 0.2 ms period of the scenario (2 RK4 sub-steps).
     let rled = Scenario::load(
         Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -19,6 +19,12 @@ pub trait Plant: Send {
     fn outputs(&self, out: &mut [f64]);
     /// Integrates `[t, t + h]` with `u` held.
     fn step(&mut self, t: f64, h: f64, u: &[f64]);
+    /// Told t_k while u_k is not known yet (the plant process, waiting for the command): a
+    /// plant may evaluate there what its next [`Plant::step`] needs from t and the state alone
+    /// (the first RK4 stage's loads), off the path from receiving u_k to publishing x_{k+1}.
+    /// `step` gives the same bits whether or not this was called: a prepared value is used
+    /// only for that exact t and state. Nothing by default.
+    fn prepare(&mut self, _t: f64) {}
     /// The integrated state vector, tagged with [`Plant::kind`] — the one state-save mechanism
     /// the controllers use too ([`shared_types::saved_state`]), for the FMU state and any
     /// checkpoint. Never the parameters: a state is restored into a plant built from the same

@@ -22,6 +22,50 @@ pub struct TwoLinkArm {
     pub disturbance: Option<DisturbanceConfig>,
     pub substeps: u32,
     x: ArmState,
+    /// The loads at (t, x) that [`Plant::prepare`] evaluated, for the first RK4 stage of the
+    /// step from that exact t and state.
+    prepared: Option<(f64, ArmState, Loads)>,
+}
+
+/// Everything q̈ = M⁻¹(τ − Vm q̇ − F(q̇) − G − τ_d) needs at (t, q, q̇) besides τ: the sines and
+/// cosines of the angles are here, so a stage whose point is known before τ can be evaluated
+/// early. [`Loads::acceleration`] applies τ in the order of the formula, so the result is
+/// the same bit for bit however the loads were obtained.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Loads {
+    vm_dq: Vec2,
+    gravity: Vec2,
+    /// F(q̇) = F_v q̇ + F_c sgn(q̇), if the scenario has friction.
+    friction: Option<Vec2>,
+    /// τ_d(t), if it has a disturbance.
+    disturbance: Option<Vec2>,
+    mass: shared_types::Mat2,
+}
+
+impl Loads {
+    #[inline]
+    fn acceleration(&self, tau: &Vec2) -> Vec2 {
+        let mut rhs = tau - self.vm_dq - self.gravity;
+        if let Some(f) = &self.friction {
+            for i in 0..2 {
+                rhs[i] -= f[i];
+            }
+        }
+        if let Some(d) = &self.disturbance {
+            for i in 0..2 {
+                rhs[i] -= d[i];
+            }
+        }
+        solve2(&self.mass, &rhs)
+    }
+}
+
+/// Bitwise equality (a prepared stage is used for exactly its point, signed zeros included).
+#[inline]
+fn same_bits(a: &ArmState, b: &ArmState) -> bool {
+    a.iter()
+        .zip(b.iter())
+        .all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 impl TwoLinkArm {
@@ -32,6 +76,7 @@ impl TwoLinkArm {
             disturbance: None,
             substeps: substeps.max(1),
             x: ArmState::new(q0[0], q0[1], dq0[0], dq0[1]),
+            prepared: None,
         }
     }
 
@@ -62,20 +107,25 @@ impl TwoLinkArm {
     /// Joint accelerations q̈ = M⁻¹(τ − Vm q̇ − F(q̇) − G − τ_d).
     #[inline]
     pub fn acceleration(&self, t: f64, q: &Vec2, dq: &Vec2, tau: &Vec2) -> Vec2 {
+        self.loads(t, q, dq).acceleration(tau)
+    }
+
+    #[inline]
+    fn loads(&self, t: f64, q: &Vec2, dq: &Vec2) -> Loads {
         let p = &self.params;
-        let mut rhs = tau - p.coriolis_matrix(q, dq) * dq - p.gravity(q);
-        if let Some(fr) = &self.friction {
-            for i in 0..2 {
-                rhs[i] -= fr.viscous[i] * dq[i] + fr.coulomb[i] * sgn(dq[i]);
-            }
+        Loads {
+            vm_dq: p.coriolis_matrix(q, dq) * dq,
+            gravity: p.gravity(q),
+            friction: self
+                .friction
+                .as_ref()
+                .map(|fr| Vec2::from_fn(|i, _| fr.viscous[i] * dq[i] + fr.coulomb[i] * sgn(dq[i]))),
+            disturbance: self.disturbance.as_ref().map(|d| {
+                let s = (d.omega * t).sin();
+                Vec2::from_fn(|i, _| d.constant[i] + d.amplitude[i] * s)
+            }),
+            mass: p.mass_matrix(q),
         }
-        if let Some(d) = &self.disturbance {
-            let s = (d.omega * t).sin();
-            for i in 0..2 {
-                rhs[i] -= d.constant[i] + d.amplitude[i] * s;
-            }
-        }
-        solve2(&p.mass_matrix(q), &rhs)
     }
 
     /// Total mechanical energy (kinetic + potential).
@@ -87,10 +137,15 @@ impl TwoLinkArm {
     /// Integrates `[t, t + h]` with `tau` held.
     #[inline]
     pub fn step_torque(&mut self, t: f64, h: f64, tau: &Vec2) {
+        let prepared = self.prepared.take();
         let f = |ti: f64, x: &ArmState| {
             let q = Vec2::new(x[0], x[1]);
             let dq = Vec2::new(x[2], x[3]);
-            let ddq = self.acceleration(ti, &q, &dq, tau);
+            let loads = match &prepared {
+                Some((at, ax, l)) if at.to_bits() == ti.to_bits() && same_bits(ax, x) => *l,
+                _ => self.loads(ti, &q, &dq),
+            };
+            let ddq = loads.acceleration(tau);
             ArmState::new(dq[0], dq[1], ddq[0], ddq[1])
         };
         self.x = rk4(f, t, &self.x, h, self.substeps);
@@ -120,6 +175,11 @@ impl Plant for TwoLinkArm {
     fn step(&mut self, t: f64, h: f64, u: &[f64]) {
         self.step_torque(t, h, &Vec2::new(u[0], u[1]));
     }
+    /// The first RK4 stage's loads at (t_k, x_k): 4 of the step's 16 sines and cosines.
+    fn prepare(&mut self, t: f64) {
+        let (q, dq) = (self.q(), self.dq());
+        self.prepared = Some((t, self.x, self.loads(t, &q, &dq)));
+    }
     /// x = [q1, q2, q̇1, q̇2].
     fn save_state(&self) -> SavedState {
         saved_state::save_state_vector(self.kind(), self.x.as_slice())
@@ -128,5 +188,53 @@ impl Plant for TwoLinkArm {
         let x: [f64; 4] = saved_state::restore_state_vector(self.kind(), s)?;
         self.x = ArmState::from(x);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared_types::config::{DisturbanceConfig, FrictionConfig};
+
+    /// A step after `prepare` gives the state of a step without it bit for bit, with friction
+    /// and a disturbance too; a prepare for another t or another state is not used.
+    #[test]
+    fn prepare_changes_no_bit() {
+        let mut plain =
+            TwoLinkArm::new(ArmParams::default(), Vec2::new(0.1, -0.2), Vec2::zeros(), 2);
+        plain.friction = Some(FrictionConfig {
+            viscous: [0.3, 0.2],
+            coulomb: [0.1, 0.05],
+        });
+        plain.disturbance = Some(DisturbanceConfig {
+            constant: [0.5, -0.2],
+            amplitude: [1.0, 0.4],
+            omega: 3.0,
+        });
+        let mut prepared = plain.clone();
+        let h = 1e-3;
+        for k in 0..3000u64 {
+            let t = k as f64 * h;
+            match k % 4 {
+                0 => prepared.prepare(t + h), // another t: not used
+                1 => {
+                    let x = prepared.x;
+                    prepared.x[0] += 1e-3; // another state: not used
+                    prepared.prepare(t);
+                    prepared.x = x;
+                }
+                _ => prepared.prepare(t),
+            }
+            let tau = [20.0 * (3.0 * t).sin(), 8.0 * t.cos()];
+            plain.step(t, h, &tau);
+            prepared.step(t, h, &tau);
+            assert!(
+                same_bits(&plain.x, &prepared.x),
+                "k = {k}: {} vs {}",
+                plain.x,
+                prepared.x
+            );
+        }
+        assert!(plain.x[0].abs() > 1e-3, "the arm moved: {}", plain.x);
     }
 }

@@ -509,6 +509,8 @@ fn run_loop(
             stats.lateness.saturating_record(stats.last_lateness.max(1));
         }
 
+        // x_k is out and u_k not yet in: what the step needs from t_k and x_k alone, now
+        plant.prepare(t);
         let mut stale = 0;
         let mut ahead = 0;
         let mut accept = |c: &CommandMsg| {
