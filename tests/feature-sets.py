@@ -3,28 +3,40 @@
 crate it shares with the test command (`cargo build --workspace --all-targets`) with the same
 features, so that the test command after it rebuilds only the workspace's own crates and what
 the first command does not build. Prints each crate whose features differ and what to add to
-workspace-features/Cargo.toml; exits 1 then. Reads `cargo tree` (no build; run it after one, which has fetched the crates).
+workspace-features/Cargo.toml; exits 1 then, 2 if cargo or rustc cannot answer. A drift costs
+build time only, but it is caught here, where its cause is still one line in a manifest.
+Reads `cargo tree` (no build; run it after one, which has fetched the crates).
 Usage: python3 tests/feature-sets.py"""
 import collections
 import subprocess
 import sys
 
 
+def run(cmd):
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True)
+    except FileNotFoundError:
+        print(f"feature-sets: {cmd[0]} is not on PATH", file=sys.stderr)
+        sys.exit(2)
+    if done.returncode != 0:
+        print(f"feature-sets: {' '.join(cmd)} failed:\n{done.stderr}", file=sys.stderr)
+        sys.exit(2)
+    return done.stdout
+
+
 def host():
-    out = subprocess.run(["rustc", "-vV"], capture_output=True, text=True, check=True).stdout
-    return next(l.split(": ", 1)[1] for l in out.splitlines() if l.startswith("host: "))
+    for line in run(["rustc", "-vV"]).splitlines():
+        if line.startswith("host: "):
+            return line.split(": ", 1)[1]
+    print("feature-sets: rustc -vV names no host triple", file=sys.stderr)
+    sys.exit(2)
 
 
 def feature_sets(args, target):
     """{'name vX.Y.Z': {feature set, ...}} of the registry crates (a crate built for the host
     and for the target, or with two sets, has two), workspace members left out."""
-    run = subprocess.run(
-        ["cargo", "tree", "--locked", *args, "--target", target, "--prefix", "none",
-         "-f", "{p}|{f}"],
-        capture_output=True, text=True)
-    if run.returncode != 0:
-        sys.exit(f"feature-sets: cargo tree {' '.join(args)} failed:\n{run.stderr}")
-    out = run.stdout
+    out = run(["cargo", "tree", "--locked", *args, "--target", target, "--prefix", "none",
+               "-f", "{p}|{f}"])
     sets = collections.defaultdict(set)
     for line in out.splitlines():
         if "|" not in line:
@@ -33,6 +45,9 @@ def feature_sets(args, target):
         if "(/" in package:  # a path dependency: one of ours, rebuilt by the lint anyway
             continue
         sets[" ".join(package.split()[:2])].add(features.strip())
+    if not sets:
+        print(f"feature-sets: cargo tree {' '.join(args)} listed no crate", file=sys.stderr)
+        sys.exit(2)
     return sets
 
 
@@ -42,18 +57,17 @@ def main():
     # which must be the same in both builds.
     first = feature_sets(["-p", "plant-service", "-e", "normal,no-proc-macro"], target)
     full = feature_sets(["--workspace", "-e", "normal,dev,no-proc-macro"], target)
-    differ = [(c, "") for c in sorted(first) if first[c] != full[c]]
+    differ = {c: (first[c], full[c], "") for c in first if first[c] != full[c]}
     # With the build scripts' and proc macros' crates (compiled for the host): `cargo tree`
     # does not say which set is the host's, so each set of the first command must be one of
-    # the test command's.
+    # the test command's (a host set could match a target set: this half is approximate).
     first_all = feature_sets(["-p", "plant-service", "-e", "normal,build"], target)
     full_all = feature_sets(["--workspace", "-e", "normal,build,dev"], target)
-    differ += [(c, " ([build-dependencies]: a build script's or proc macro's crate)")
-               for c in sorted(first_all)
-               if not first_all[c] <= full_all[c] and c not in dict(differ)]
-    for c, where in differ:
-        mine = first.get(c) or first_all[c]
-        theirs = full.get(c) if c in first else full_all[c]
+    for c in first_all:
+        if c not in differ and not first_all[c] <= full_all[c]:
+            where = " ([build-dependencies]: a build script's or proc macro's crate)"
+            differ[c] = (first_all[c] - full_all[c], full_all[c], where)
+    for c, (mine, theirs, where) in sorted(differ.items()):
         print(f"feature-sets: {c}: the first command builds it with {sorted(mine)}, the test "
               f"command with {sorted(theirs)}: add the missing features to "
               f"workspace-features/Cargo.toml{where}", file=sys.stderr)

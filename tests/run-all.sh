@@ -56,7 +56,7 @@ cargo build --release --workspace --all-targets --message-format=json-render-dia
 # same features (workspace-features/Cargo.toml), so that this command after it rebuilds only
 # what it must.
 echo "== python3 tests/feature-sets.py"
-python3 tests/feature-sets.py || { echo "run-all: the first command's crates differ in features from this build's (above)" >&2; exit 1; }
+python3 tests/feature-sets.py || { echo "run-all: tests/feature-sets.py failed (above)" >&2; exit 1; }
 
 # The README's first command builds the processes without the two-host transport (the
 # workspace build above has it, through the tests crate): lint that feature set too.

@@ -20,7 +20,8 @@ pub trait LoopController: Send {
     /// what depends on t alone (its reference), so that the controller process keeps it off
     /// the path from receiving x_{k+1} to sending u_{k+1}. `control` gives the same bits
     /// whether or not this was called, and for any t (a prepared value is used only for that
-    /// exact t). Nothing by default.
+    /// exact t, and is made of the reference as it is: the process calls `prepare` and the
+    /// next `control` with nothing in between). Nothing by default.
     fn prepare(&mut self, _t_next: f64) {}
     /// ‖r‖ of the last sample.
     fn r_norm(&self) -> f64;

@@ -23,7 +23,8 @@ pub trait Plant: Send {
     /// plant may evaluate there what its next [`Plant::step`] needs from t and the state alone
     /// (the first RK4 stage's loads), off the path from receiving u_k to publishing x_{k+1}.
     /// `step` gives the same bits whether or not this was called: a prepared value is used
-    /// only for that exact t and state. Nothing by default.
+    /// only for that exact t and state (and is made of the parameters as they are: the process
+    /// calls `prepare` and `step` with nothing in between). Nothing by default.
     fn prepare(&mut self, _t: f64) {}
     /// The integrated state vector, tagged with [`Plant::kind`] — the one state-save mechanism
     /// the controllers use too ([`shared_types::saved_state`]), for the FMU state and any

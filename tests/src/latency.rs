@@ -348,8 +348,10 @@ pub fn table(configs: &[Value]) -> String {
 /// The controller law of a scenario timed in this process, the way its criterion bench times
 /// it (`controller_step`: one step = the law and its update, here through the same
 /// [`LoopController`](controller_service::LoopController) the controller process drives):
-/// `step_ns` = `control` + `advance`, `control_ns` = `control` alone (the part of a step that
-/// lies between receiving x_k and sending u_k in the process). Medians of `batches` batches of
+/// `step_ns` = `control` + `advance`, `control_ns` = `control` alone, with the reference
+/// evaluated inside it (the process evaluates it after the send, `LoopController::prepare`,
+/// and calls `state_values` before it sends, so its part between receiving x_k and sending
+/// u_k is this less the reference, plus the state values). Medians of `batches` batches of
 /// 2000 steps each, so a loaded machine shifts them less than a single timing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LawBench {
