@@ -1,8 +1,9 @@
 //! trajectory.csv's numbers, written exactly as Rust's `{}` writes an `f64` (the shortest digits
 //! that read back to the same value, in plain decimal notation: `1`, `0.25`, `-0`,
 //! `0.0000001`) but about five times faster: the shortest digits come from zmij (Schubfach;
-//! the same digits as Ryū, in about half the time), and only their placement is done here. A row has ~15 numbers and both processes write one per step,
-//! so with `format!` the CSV was most of a lockstep step's instructions.
+//! the same digits as Ryū, in about half the time), and only their placement is done here. A
+//! row has ~15 numbers and both processes write one per step, so with `format!` the CSV was
+//! most of a lockstep step's instructions.
 
 use std::io::Write;
 
@@ -30,8 +31,8 @@ pub fn write_f64(w: &mut impl Write, v: f64) -> std::io::Result<()> {
 }
 
 /// Whether `v` could lie exactly halfway between two shortest candidates, where zmij (like
-/// Ryū) rounds to even and `{}` rounds up: only when its exact decimal expansion has at most 18 significant
-/// digits. With v = m·2^e, m odd: for e < 0 the expansion is m·5^(−e) / 10^(−e), an odd
+/// Ryū) rounds to even and `{}` rounds up: only when its exact decimal expansion has at most 18
+/// significant digits. With v = m·2^e, m odd: for e < 0 the expansion is m·5^(−e) / 10^(−e), an odd
 /// integer's digits, so at most 18 of them needs −e ≤ 25 and m·5^(−e) < 10^18; integers
 /// (e ≥ 0) are left to `{}` too. A trajectory's values almost never take that path.
 #[inline]

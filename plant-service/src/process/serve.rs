@@ -170,6 +170,24 @@ impl LinkStats {
         }
     }
 
+    /// Step k's row of latency.csv and its latency record in the MCAP log (realtime; neither
+    /// is kept in lockstep): the rtt and compute of the command that came, or blanks for a
+    /// missed deadline. Nothing more is written to latency.csv after a failed write.
+    fn record_step_latency(&mut self, rec: &mut Recorder, k: u64, measured: Option<(u64, u64)>) {
+        let Some(w) = self.per_step.as_mut() else {
+            return;
+        };
+        if self.latency_error.is_none() {
+            let row = match measured {
+                Some((rtt, compute)) => writeln!(w, "{k},{rtt},{compute},{}", self.last_lateness),
+                None => writeln!(w, "{k},,,{}", self.last_lateness),
+            };
+            self.latency_error = row.err();
+        }
+        let (rtt, compute) = measured.unzip();
+        rec.record_latency(k, rtt, compute, self.last_lateness);
+    }
+
     fn summary_fields(
         &mut self,
         opts: &ServeOptions,
@@ -584,12 +602,7 @@ fn run_loop(
                 if k >= stats.warmup_steps {
                     stats.missed_deadlines += 1;
                 }
-                if let Some(w) = stats.per_step.as_mut() {
-                    if stats.latency_error.is_none() {
-                        stats.latency_error = writeln!(w, "{k},,,{}", stats.last_lateness).err();
-                    }
-                    rec.record_latency(k, None, None, stats.last_lateness);
-                }
+                stats.record_step_latency(rec, k, None);
                 let silent = silence
                     .get_or_insert_with(|| SilenceClock::new(max_step))
                     .tick();
@@ -670,13 +683,7 @@ fn run_loop(
                 stats.rtt.saturating_record(rtt);
                 stats.compute.saturating_record(compute);
             }
-            if let Some(w) = stats.per_step.as_mut() {
-                if stats.latency_error.is_none() {
-                    let row = writeln!(w, "{k},{rtt},{compute},{}", stats.last_lateness);
-                    stats.latency_error = row.err();
-                }
-                rec.record_latency(k, Some(rtt), Some(compute), stats.last_lateness);
-            }
+            stats.record_step_latency(rec, k, Some((rtt, compute)));
         }
         let sample = crate::closed_loop::SampleView {
             k,

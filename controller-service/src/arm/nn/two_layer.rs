@@ -186,7 +186,7 @@ impl TwoLayerNn {
             },
             norms: (0.0, 0.0),
         };
-        nn.norms = (nn.sum_w_norm(), nn.sum_v_norm());
+        nn.keep_norms();
         nn
     }
 
@@ -204,7 +204,7 @@ impl TwoLayerNn {
     pub fn set_weights(&mut self, v: VMatrix, w: WMatrix) {
         self.v = v;
         self.w = w;
-        self.norms = (self.sum_w_norm(), self.sum_v_norm());
+        self.keep_norms();
     }
 
     /// ‖W‖_F over the used rows.
@@ -217,6 +217,11 @@ impl TwoLayerNn {
     #[inline]
     pub fn v_norm(&self) -> f64 {
         self.norms.1
+    }
+
+    /// Forms the kept norms of the weights as they now are (wherever the weights change).
+    fn keep_norms(&mut self) {
+        self.norms = (self.sum_w_norm(), self.sum_v_norm());
     }
 
     fn sum_w_norm(&self) -> f64 {
@@ -338,7 +343,7 @@ impl ArmControlLaw for TwoLayerNn {
                 self.w[(i, c)] = wic + h * g.f * (a * r[c] - kappa_w * wic);
             }
         }
-        self.norms = (self.sum_w_norm(), self.sum_v_norm());
+        self.keep_norms();
     }
 
     fn r_norm(&self) -> f64 {
@@ -405,7 +410,7 @@ impl TwoLayerNn {
         self.v = s.v;
         self.w = s.w;
         self.cache = s.cache;
-        self.norms = (self.sum_w_norm(), self.sum_v_norm());
+        self.keep_norms();
     }
 }
 
