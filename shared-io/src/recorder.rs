@@ -229,6 +229,32 @@ fn max_nan(m: f64, v: f64) -> f64 {
     }
 }
 
+/// Every how many samples the figure keeps one, and how many points it keeps, for a run of
+/// `steps` steps (at most [`MAX_PLOT_POINTS`] + 1).
+fn plot_points(steps: u64) -> (u64, usize) {
+    let samples = steps + 1;
+    let every = samples.div_ceil(MAX_PLOT_POINTS as u64).max(1);
+    (every, (samples / every + 1) as usize)
+}
+
+/// The figure's buffer of a run, written once when it is made so that its pages are faulted in
+/// then and not one by one while recording (about one page fault every five steps otherwise;
+/// up to 12 MB, some milliseconds on a VM). A process that learns the run's length only from its
+/// first sample — the controller, from the plant's first state — makes it before the run for the
+/// length it expects ([`Recorder::with_plot_buffer`]), so that the first step does not wait for it.
+pub struct PlotBuffer(Vec<PlotPoint>);
+
+impl PlotBuffer {
+    /// A buffer for a run of `steps` steps, its memory touched.
+    pub fn for_steps(steps: u64) -> Self {
+        let (_, points) = plot_points(steps);
+        let mut plot = Vec::with_capacity(points);
+        plot.resize(points, PlotPoint::default());
+        plot.clear();
+        Self(plot)
+    }
+}
+
 impl Recorder {
     /// A recorder for a run of `steps` steps. With `csv_path`, trajectory.csv is streamed there.
     pub fn new(
@@ -238,6 +264,19 @@ impl Recorder {
         steps: u64,
         csv_path: Option<&Path>,
     ) -> std::io::Result<Self> {
+        Self::with_plot_buffer(info, layout, reference, steps, csv_path, None)
+    }
+
+    /// [`Recorder::new`] with the figure's buffer made beforehand ([`PlotBuffer`]); one too
+    /// small for `steps` is replaced by a new one.
+    pub fn with_plot_buffer(
+        info: RunInfo,
+        layout: Layout,
+        reference: Reference,
+        steps: u64,
+        csv_path: Option<&Path>,
+        plot: Option<PlotBuffer>,
+    ) -> std::io::Result<Self> {
         let csv = match csv_path {
             Some(p) => {
                 let mut w = BufWriter::with_capacity(1 << 16, File::create(p)?);
@@ -246,15 +285,13 @@ impl Recorder {
             }
             None => None,
         };
-        let samples = steps + 1;
-        let plot_every = samples.div_ceil(MAX_PLOT_POINTS as u64).max(1);
+        let (plot_every, points) = plot_points(steps);
         let late_from = info.duration_s / 2.0;
         let indicator = IndicatorStats::for_layout(layout.controller_state_names);
-        // The figure's buffer written once now, so its pages are faulted in here and not one
-        // by one during the run (about one page fault every five steps otherwise).
-        let mut plot = Vec::with_capacity((samples / plot_every + 1) as usize);
-        plot.resize(plot.capacity(), PlotPoint::default());
-        plot.clear();
+        let plot = match plot {
+            Some(PlotBuffer(p)) if p.capacity() >= points => p,
+            _ => PlotBuffer::for_steps(steps).0,
+        };
         Ok(Self {
             info,
             layout,
@@ -276,7 +313,7 @@ impl Recorder {
             summary_slot: std::sync::Mutex::new(
                 csv_path.and_then(|p| SummarySlot::reserve(&p.with_file_name("summary.json"))),
             ),
-            expected_samples: samples,
+            expected_samples: steps + 1,
             csv_every: 1,
             non_finite: 0,
             indicator,

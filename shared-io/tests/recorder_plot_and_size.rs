@@ -4,8 +4,8 @@
 
 use shared_io::plot::{axis_range, draw_tracking, TrackingFigure, AXIS_LIMIT};
 use shared_io::recorder::{
-    available_bytes, check_output_size, estimate_csv_bytes, Layout, OutputSizeError, PlotPoint,
-    Recorder, RunInfo, SampleView,
+    available_bytes, check_output_size, estimate_csv_bytes, Layout, OutputSizeError, PlotBuffer,
+    PlotPoint, Recorder, RunInfo, SampleView,
 };
 use shared_types::config::ReferenceConfig;
 use shared_types::reference::Reference;
@@ -26,6 +26,10 @@ fn temp(tag: &str) -> PathBuf {
 }
 
 fn recorder(steps: u64, csv: Option<&Path>) -> Recorder {
+    recorder_with(steps, csv, None)
+}
+
+fn recorder_with(steps: u64, csv: Option<&Path>, plot: Option<PlotBuffer>) -> Recorder {
     let info = RunInfo {
         scenario: "t".into(),
         plant: "two_link_arm".into(),
@@ -37,7 +41,12 @@ fn recorder(steps: u64, csv: Option<&Path>) -> Recorder {
     let reference = Reference::from_config(&ReferenceConfig::Constant {
         value: vec![0.0, 0.0],
     });
-    Recorder::new(info, LAYOUT, reference, steps, csv).unwrap()
+    match plot {
+        None => Recorder::new(info, LAYOUT, reference, steps, csv).unwrap(),
+        Some(p) => {
+            Recorder::with_plot_buffer(info, LAYOUT, reference, steps, csv, Some(p)).unwrap()
+        }
+    }
 }
 
 fn sample(rec: &mut Recorder, k: u64, q1: f64) {
@@ -51,6 +60,38 @@ fn sample(rec: &mut Recorder, k: u64, q1: f64) {
         r_norm: 1.0,
         controller_state: &[2.0],
     });
+}
+
+/// The controller makes the figure's buffer before the run for the length it expects; the
+/// plant's first state may announce another. Either way the figure is the one `Recorder::new`
+/// keeps, and recording never moves the buffer (no allocation while the run goes on).
+#[test]
+fn a_figure_buffer_made_beforehand_is_used_or_replaced_never_grown() {
+    for (expected, steps) in [(50_000, 50_000), (100_000, 10), (100, 50_000), (0, 30_001)] {
+        let mut plain = recorder(steps, None);
+        let mut prepared = recorder_with(steps, None, Some(PlotBuffer::for_steps(expected)));
+        let start = prepared.plot_points().as_ptr();
+        for k in 0..=steps {
+            let q1 = (k as f64 * 1e-3).sin();
+            sample(&mut plain, k, q1);
+            sample(&mut prepared, k, q1);
+            if k == 0 {
+                assert_eq!(prepared.plot_points().as_ptr(), start);
+            }
+        }
+        assert_eq!(
+            prepared.plot_points().as_ptr(),
+            start,
+            "{expected} → {steps}: moved"
+        );
+        assert!(!prepared.plot_points().is_empty());
+        // Debug writes every field, each number with the digits that read back to it
+        assert_eq!(
+            format!("{:?}", prepared.plot_points()),
+            format!("{:?}", plain.plot_points()),
+            "{expected} → {steps}"
+        );
+    }
 }
 
 #[test]

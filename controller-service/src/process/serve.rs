@@ -18,7 +18,8 @@ use shared_io::messages::{
     STATE_END,
 };
 use shared_io::recorder::{
-    write_outputs, Layout, OutputError, OutputPaths, Recorder, RunInfo, SampleView, Summary,
+    write_outputs, Layout, OutputError, OutputPaths, PlotBuffer, Recorder, RunInfo, SampleView,
+    Summary,
 };
 use shared_io::rt::{RtReport, RtRequest};
 use shared_io::transport::{wait_while_alive, IceoryxLink, Link, SocketLink, TransportKind};
@@ -185,6 +186,10 @@ fn control_over(
 
     // The figure's fonts now, while the plant starts: not after a fault, on the way out.
     shared_io::plot::warm_up_fonts();
+    // The recorder is made with the plant's first state, which says how long the run is; its
+    // figure buffer (up to 12 MB to fault in) is made now for the run this side expects, or the
+    // plant would wait for it on the first step (a realtime run's first deadlines missed).
+    let mut plot_buffer = Some(PlotBuffer::for_steps(scenario.steps()));
     match ep.wait_for_peer(opts.connect_timeout, "plant") {
         WaitOutcome::Message(()) => tracing::info!(run_id = %opts.run_id, "plant connected"),
         WaitOutcome::Interrupted => {
@@ -307,6 +312,7 @@ fn control_over(
                 s.steps,
                 &opts.out,
                 opts.transport,
+                plot_buffer.take(),
             ),
             rejected: 0,
             seq_gaps: 0,
@@ -514,6 +520,7 @@ fn new_recorder(
     steps: u64,
     out: &OutputPaths,
     transport: TransportKind,
+    plot: Option<PlotBuffer>,
 ) -> Recorder {
     let info = RunInfo {
         scenario: scenario.name.clone(),
@@ -531,12 +538,13 @@ fn new_recorder(
     };
     let csv = out.trajectory();
     let attempt = out.create().map_err(|e| e.to_string()).and_then(|_| {
-        Recorder::new(
+        Recorder::with_plot_buffer(
             info.clone(),
             layout.clone(),
             Reference::from_config(&scenario.reference),
             steps,
             Some(&csv),
+            plot,
         )
         .map(|r| r.with_csv_every(out.record_every))
         .map_err(|e| format!("cannot write {}: {e}", csv.display()))
