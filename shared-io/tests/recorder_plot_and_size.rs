@@ -94,6 +94,62 @@ fn a_figure_buffer_made_beforehand_is_used_or_replaced_never_grown() {
     }
 }
 
+/// A run writing where an earlier run wrote moves the earlier trajectory.csv aside instead of
+/// truncating it (freeing its blocks is the slow part), and removes it after the run: finished
+/// or dropped, nothing is left beside the new outputs.
+#[test]
+fn an_earlier_runs_trajectory_is_moved_aside_and_removed_after_the_run() {
+    use std::os::unix::fs::MetadataExt;
+    let dir = temp("replace");
+    let csv = dir.join("trajectory.csv");
+    let aside = dir.join(".trajectory.csv.previous");
+    let listing = || {
+        let mut names: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| !n.starts_with(".summary.json.tmp-"))
+            .collect();
+        names.sort();
+        names
+    };
+    for finish in [true, false] {
+        std::fs::write(&csv, "an earlier run's rows\n".repeat(1000)).unwrap();
+        let earlier = std::fs::metadata(&csv).unwrap().ino();
+        let mut rec = recorder(3, Some(&csv));
+        assert_ne!(
+            std::fs::metadata(&csv).unwrap().ino(),
+            earlier,
+            "a new file"
+        );
+        assert_eq!(
+            std::fs::metadata(&aside).unwrap().ino(),
+            earlier,
+            "the earlier one aside"
+        );
+        for k in 0..=3 {
+            sample(&mut rec, k, 0.1);
+        }
+        if finish {
+            rec.finish("completed", Default::default()).unwrap();
+        } else {
+            drop(rec);
+        }
+        assert_eq!(listing(), ["trajectory.csv"], "finish: {finish}");
+        let text = std::fs::read_to_string(&csv).unwrap();
+        assert!(
+            text.starts_with("t,") && text.lines().count() == 5,
+            "{text}"
+        );
+    }
+    // no earlier file: nothing to move
+    std::fs::remove_file(&csv).unwrap();
+    let rec = recorder(3, Some(&csv));
+    assert!(!aside.exists());
+    drop(rec);
+    assert_eq!(listing(), ["trajectory.csv"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn a_nan_sample_is_counted_and_poisons_the_maxima_instead_of_vanishing() {
     let mut rec = recorder(9, None);
