@@ -26,6 +26,7 @@ pub mod messages;
 pub mod peer_facts;
 pub mod plot;
 pub mod recorder;
+mod replace;
 pub mod rt;
 pub mod series;
 pub mod service_flavour;
