@@ -8,6 +8,7 @@
 //! computed so far.
 
 use crate::from_scenario::build_loop_controller;
+use crate::loop_controller::LoopController;
 use serde_json::{json, Map};
 use shared_io::ipc::{
     create_node, new_waitset, node_label, quiet_iceoryx2_logging, termination_requested,
@@ -122,6 +123,9 @@ pub fn run_controller(
     opts: &ControllerOptions,
 ) -> Result<ControllerReport, ControllerError> {
     let rt = shared_io::rt::apply(&opts.realtime_setup);
+    // Everything before the first state is done before this side's ports exist: the plant
+    // starts its run (its first deadline 2 ms on) as soon as it sees them.
+    let ready = Ready::new(scenario, opts)?;
     match opts.transport {
         TransportKind::Iceoryx2 => {
             quiet_iceoryx2_logging();
@@ -132,7 +136,7 @@ pub fn run_controller(
                 endpoint: &ep,
                 waiter: ep.event_waiter(&waitset)?,
             };
-            control_over(&link, scenario, opts, rt)
+            control_over(&link, ready, scenario, opts, rt)
         }
         #[cfg(not(feature = "zenoh"))]
         TransportKind::Zenoh => Err(shared_io::zenoh_args::unavailable().into()),
@@ -145,27 +149,54 @@ pub fn run_controller(
                 opts.wait,
                 shared_io::zenoh_link::DEFAULT_LEASE,
             )?;
-            control_over(&link, scenario, opts, rt)
+            control_over(&link, ready, scenario, opts, rt)
         }
         kind => {
             let link =
                 SocketLink::<CommandMsg, StateMsg>::open(kind, &opts.run_id, false, opts.wait)?;
-            control_over(&link, scenario, opts, rt)
+            control_over(&link, ready, scenario, opts, rt)
         }
+    }
+}
+
+/// The controller, built and warm-started, and what the run's first state would otherwise
+/// wait for.
+struct Ready {
+    ctrl: Box<dyn LoopController>,
+    /// The recorder is made with the plant's first state, which says how long the run is; its
+    /// figure buffer (up to 12 MB to fault in) is made beforehand for the run this side
+    /// expects, or the plant would wait for it on the first step (a realtime run's first
+    /// deadlines missed).
+    plot_buffer: Option<PlotBuffer>,
+}
+
+impl Ready {
+    fn new(scenario: &Scenario, opts: &ControllerOptions) -> Result<Self, ControllerError> {
+        let mut ctrl = build_loop_controller(scenario)?;
+        if let Some(initial) = &opts.initial_state {
+            initial.apply(ctrl.as_mut())?;
+            tracing::info!(file = %initial.file.display(), "warm start: the learned state loaded");
+        }
+        // The figure's fonts now, before the run: not after a fault, on the way out.
+        shared_io::plot::warm_up_fonts();
+        Ok(Self {
+            ctrl,
+            plot_buffer: Some(PlotBuffer::for_steps(scenario.steps())),
+        })
     }
 }
 
 fn control_over(
     ep: &dyn Link<CommandMsg, StateMsg>,
+    ready: Ready,
     scenario: &Scenario,
     opts: &ControllerOptions,
     rt: RtReport,
 ) -> Result<ControllerReport, ControllerError> {
-    let mut ctrl = build_loop_controller(scenario)?;
-    if let Some(initial) = &opts.initial_state {
-        initial.apply(ctrl.as_mut())?;
-        tracing::info!(file = %initial.file.display(), "warm start: the learned state loaded");
-    }
+    let Ready {
+        mut ctrl,
+        mut plot_buffer,
+    } = ready;
     let layout = scenario.plant.layout();
     let fingerprint = scenario.fingerprint();
     let h = scenario.run.period;
@@ -184,12 +215,6 @@ fn control_over(
         "controller built; waiting for the plant"
     );
 
-    // The figure's fonts now, while the plant starts: not after a fault, on the way out.
-    shared_io::plot::warm_up_fonts();
-    // The recorder is made with the plant's first state, which says how long the run is; its
-    // figure buffer (up to 12 MB to fault in) is made now for the run this side expects, or the
-    // plant would wait for it on the first step (a realtime run's first deadlines missed).
-    let mut plot_buffer = Some(PlotBuffer::for_steps(scenario.steps()));
     match ep.wait_for_peer(opts.connect_timeout, "plant") {
         WaitOutcome::Message(()) => tracing::info!(run_id = %opts.run_id, "plant connected"),
         WaitOutcome::Interrupted => {
