@@ -91,8 +91,6 @@ const MAX_CHANNELS: usize = 3;
 pub struct McapLog {
     path: PathBuf,
     file: File,
-    /// An earlier run's log at `path`, moved aside, removed when this one is finished.
-    replaced: crate::replace::Replaced,
     /// Where the current footer starts (everything before it is on file).
     tail_at: u64,
     /// Records not yet on file (reused: no allocation per sample once grown).
@@ -124,14 +122,13 @@ impl McapLog {
         latency: bool,
         run: &[(&str, String)],
     ) -> Result<Self, McapError> {
-        let (file, replaced) = crate::replace::create_replacing(path).map_err(|e| McapError {
+        let file = File::create(path).map_err(|e| McapError {
             path: path.to_owned(),
             message: e.to_string(),
         })?;
         let mut log = McapLog {
             path: path.to_owned(),
             file,
-            replaced,
             tail_at: 0,
             pending: Vec::with_capacity(2 * FLUSH_BYTES + PAGE as usize),
             trajectory: 0,
@@ -417,7 +414,6 @@ impl McapLog {
         self.append(summary_start)?;
         self.file.flush().map_err(|e| self.error(&e))?;
         self.finished = true;
-        self.replaced.remove();
         Ok(())
     }
 }
@@ -581,26 +577,6 @@ mod tests {
         }
         assert!(flushes > 10, "{flushes} flushes");
         log.finish().unwrap();
-        let _ = std::fs::remove_dir_all(&dir);
-    }
-
-    /// A log written over an earlier one moves it aside and removes it once finished.
-    #[test]
-    fn an_earlier_log_is_moved_aside_until_this_one_is_finished() {
-        let dir = std::env::temp_dir().join(format!("mcap-replace-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("run.mcap");
-        std::fs::write(&path, vec![7u8; 100_000]).unwrap();
-        let aside = dir.join(".run.mcap.previous");
-        let mut log = McapLog::create(&path, columns(), false, &[]).unwrap();
-        assert_eq!(std::fs::read(&aside).unwrap(), vec![7u8; 100_000]);
-        log.write_sample(0, 0.0, [0.5].into_iter(), 1.0, &[2.0])
-            .unwrap();
-        log.finish().unwrap();
-        assert!(!aside.exists());
-        let file = std::fs::read(&path).unwrap();
-        assert_eq!(&file[..8], &MAGIC);
-        assert_eq!(&file[file.len() - 8..], &MAGIC);
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -234,7 +234,7 @@ fn max_nan(m: f64, v: f64) -> f64 {
 /// Every how many samples the figure keeps one, and how many points it keeps, for a run of
 /// `steps` steps (at most [`MAX_PLOT_POINTS`] + 1).
 fn plot_points(steps: u64) -> (u64, usize) {
-    let samples = steps + 1;
+    let samples = steps.saturating_add(1);
     let every = samples.div_ceil(MAX_PLOT_POINTS as u64).max(1);
     (every, (samples / every + 1) as usize)
 }
@@ -243,7 +243,7 @@ fn plot_points(steps: u64) -> (u64, usize) {
 /// then and not one by one while recording (about one page fault every five steps otherwise;
 /// up to 12 MB, some milliseconds on a VM). A process that learns the run's length only from its
 /// first sample — the controller, from the plant's first state — makes it before the run for the
-/// length it expects ([`Recorder::with_plot_buffer`]), so that the first step does not wait for it.
+/// length it expects ([`Recorder::made_in_run`]), so that the first step does not wait for it.
 pub struct PlotBuffer(Vec<PlotPoint>);
 
 impl PlotBuffer {
@@ -258,7 +258,8 @@ impl PlotBuffer {
 }
 
 impl Recorder {
-    /// A recorder for a run of `steps` steps. With `csv_path`, trajectory.csv is streamed there.
+    /// A recorder for a run of `steps` steps. With `csv_path`, trajectory.csv is streamed there
+    /// (an earlier file there is truncated: this is made before the run).
     pub fn new(
         info: RunInfo,
         layout: Layout,
@@ -266,12 +267,26 @@ impl Recorder {
         steps: u64,
         csv_path: Option<&Path>,
     ) -> std::io::Result<Self> {
-        Self::with_plot_buffer(info, layout, reference, steps, csv_path, None)
+        Self::build(info, layout, reference, steps, csv_path, None)
     }
 
-    /// [`Recorder::new`] with the figure's buffer made beforehand ([`PlotBuffer`]); one too
-    /// small for `steps` is replaced by a new one.
-    pub fn with_plot_buffer(
+    /// [`Recorder::new`] for a process that makes its recorder once the run has started (the
+    /// controller, at the plant's first state, which says how long the run is): with the
+    /// figure's buffer made beforehand (replaced if it is too small for `steps`), and an
+    /// earlier run's trajectory.csv at `csv_path` moved aside and removed after the run
+    /// instead of truncated now (`.trajectory.csv.previous-<pid>`).
+    pub fn made_in_run(
+        info: RunInfo,
+        layout: Layout,
+        reference: Reference,
+        steps: u64,
+        csv_path: Option<&Path>,
+        plot: PlotBuffer,
+    ) -> std::io::Result<Self> {
+        Self::build(info, layout, reference, steps, csv_path, Some(plot))
+    }
+
+    fn build(
         info: RunInfo,
         layout: Layout,
         reference: Reference,
@@ -279,14 +294,19 @@ impl Recorder {
         csv_path: Option<&Path>,
         plot: Option<PlotBuffer>,
     ) -> std::io::Result<Self> {
+        let in_run = plot.is_some();
         let (csv, replaced) = match csv_path {
             Some(p) => {
-                let (file, replaced) = crate::replace::create_replacing(p)?;
+                let (file, replaced) = if in_run {
+                    crate::replace::create_replacing(p)?
+                } else {
+                    (File::create(p)?, crate::replace::Replaced::none())
+                };
                 let mut w = BufWriter::with_capacity(1 << 16, file);
                 write_header(&mut w, &layout)?;
                 (Some(w), replaced)
             }
-            None => (None, crate::replace::Replaced(None)),
+            None => (None, crate::replace::Replaced::none()),
         };
         let (plot_every, points) = plot_points(steps);
         let late_from = info.duration_s / 2.0;

@@ -43,9 +43,7 @@ fn recorder_with(steps: u64, csv: Option<&Path>, plot: Option<PlotBuffer>) -> Re
     });
     match plot {
         None => Recorder::new(info, LAYOUT, reference, steps, csv).unwrap(),
-        Some(p) => {
-            Recorder::with_plot_buffer(info, LAYOUT, reference, steps, csv, Some(p)).unwrap()
-        }
+        Some(p) => Recorder::made_in_run(info, LAYOUT, reference, steps, csv, p).unwrap(),
     }
 }
 
@@ -94,15 +92,17 @@ fn a_figure_buffer_made_beforehand_is_used_or_replaced_never_grown() {
     }
 }
 
-/// A run writing where an earlier run wrote moves the earlier trajectory.csv aside instead of
-/// truncating it (freeing its blocks is the slow part), and removes it after the run: finished
-/// or dropped, nothing is left beside the new outputs.
+/// A recorder made once the run has started (the controller's) moves an earlier run's
+/// trajectory.csv aside instead of truncating it (freeing its blocks is the slow part) and
+/// removes it after the run, finished or dropped, with any such file a killed run left; one
+/// made before the run (`Recorder::new`) truncates in place; a symbolic link stays a link.
 #[test]
 fn an_earlier_runs_trajectory_is_moved_aside_and_removed_after_the_run() {
     use std::os::unix::fs::MetadataExt;
     let dir = temp("replace");
     let csv = dir.join("trajectory.csv");
-    let aside = dir.join(".trajectory.csv.previous");
+    let aside = dir.join(format!(".trajectory.csv.previous-{}", std::process::id()));
+    let killed = dir.join(".trajectory.csv.previous-999999999");
     let listing = || {
         let mut names: Vec<String> = std::fs::read_dir(&dir)
             .unwrap()
@@ -112,19 +112,20 @@ fn an_earlier_runs_trajectory_is_moved_aside_and_removed_after_the_run() {
         names.sort();
         names
     };
+    let in_run = |steps| recorder_with(steps, Some(&csv), Some(PlotBuffer::for_steps(steps)));
+    let ino = |p: &Path| std::fs::symlink_metadata(p).unwrap().ino();
     for finish in [true, false] {
         std::fs::write(&csv, "an earlier run's rows\n".repeat(1000)).unwrap();
-        let earlier = std::fs::metadata(&csv).unwrap().ino();
-        let mut rec = recorder(3, Some(&csv));
-        assert_ne!(
-            std::fs::metadata(&csv).unwrap().ino(),
-            earlier,
-            "a new file"
-        );
+        // what a killed run left: removed after this run, not renamed over now
+        std::fs::write(&killed, "a killed run's moved file").unwrap();
+        let (earlier, left) = (ino(&csv), ino(&killed));
+        let mut rec = in_run(3);
+        assert_ne!(ino(&csv), earlier, "a new file");
+        assert_eq!(ino(&aside), earlier, "the earlier one aside");
         assert_eq!(
-            std::fs::metadata(&aside).unwrap().ino(),
-            earlier,
-            "the earlier one aside"
+            ino(&killed),
+            left,
+            "a killed run's file stays until the end"
         );
         for k in 0..=3 {
             sample(&mut rec, k, 0.1);
@@ -143,10 +144,27 @@ fn an_earlier_runs_trajectory_is_moved_aside_and_removed_after_the_run() {
     }
     // no earlier file: nothing to move
     std::fs::remove_file(&csv).unwrap();
-    let rec = recorder(3, Some(&csv));
-    assert!(!aside.exists());
-    drop(rec);
+    drop(in_run(3));
     assert_eq!(listing(), ["trajectory.csv"]);
+    // made before the run: the same file, truncated
+    let before = ino(&csv);
+    drop(recorder(3, Some(&csv)));
+    assert_eq!(ino(&csv), before);
+    assert_eq!(listing(), ["trajectory.csv"]);
+    // a symbolic link is written through (its target truncated), not moved
+    let target = dir.join("elsewhere.csv");
+    std::fs::remove_file(&csv).unwrap();
+    std::fs::write(&target, "old\n").unwrap();
+    std::os::unix::fs::symlink(&target, &csv).unwrap();
+    let mut rec = in_run(3);
+    sample(&mut rec, 0, 0.1);
+    rec.finish("completed", Default::default()).unwrap();
+    assert!(std::fs::symlink_metadata(&csv)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(std::fs::read_to_string(&target).unwrap().starts_with("t,"));
+    assert_eq!(listing(), ["elsewhere.csv", "trajectory.csv"]);
     std::fs::remove_dir_all(&dir).ok();
 }
 

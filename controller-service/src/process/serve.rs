@@ -337,7 +337,10 @@ fn control_over(
                 s.steps,
                 &opts.out,
                 opts.transport,
-                plot_buffer.take(),
+                // made by Ready, taken at the one first state
+                plot_buffer
+                    .take()
+                    .unwrap_or_else(|| PlotBuffer::for_steps(s.steps)),
             ),
             rejected: 0,
             seq_gaps: 0,
@@ -545,7 +548,7 @@ fn new_recorder(
     steps: u64,
     out: &OutputPaths,
     transport: TransportKind,
-    plot: Option<PlotBuffer>,
+    plot: PlotBuffer,
 ) -> Recorder {
     let info = RunInfo {
         scenario: scenario.name.clone(),
@@ -563,7 +566,7 @@ fn new_recorder(
     };
     let csv = out.trajectory();
     let attempt = out.create().map_err(|e| e.to_string()).and_then(|_| {
-        Recorder::with_plot_buffer(
+        Recorder::made_in_run(
             info.clone(),
             layout.clone(),
             Reference::from_config(&scenario.reference),
