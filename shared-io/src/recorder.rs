@@ -267,7 +267,8 @@ impl Recorder {
         steps: u64,
         csv_path: Option<&Path>,
     ) -> std::io::Result<Self> {
-        Self::build(info, layout, reference, steps, csv_path, None)
+        let open = |p: &Path| Ok((File::create(p)?, crate::replace::Replaced::none()));
+        Self::build(info, layout, reference, steps, csv_path, open, None)
     }
 
     /// [`Recorder::new`] for a process that makes its recorder once the run has started (the
@@ -283,25 +284,24 @@ impl Recorder {
         csv_path: Option<&Path>,
         plot: PlotBuffer,
     ) -> std::io::Result<Self> {
-        Self::build(info, layout, reference, steps, csv_path, Some(plot))
+        let open = crate::replace::create_replacing;
+        Self::build(info, layout, reference, steps, csv_path, open, Some(plot))
     }
 
+    /// `open` creates trajectory.csv (truncating or replacing an earlier one); `plot` is the
+    /// figure buffer made beforehand, if any.
     fn build(
         info: RunInfo,
         layout: Layout,
         reference: Reference,
         steps: u64,
         csv_path: Option<&Path>,
+        open: impl FnOnce(&Path) -> std::io::Result<(File, crate::replace::Replaced)>,
         plot: Option<PlotBuffer>,
     ) -> std::io::Result<Self> {
-        let in_run = plot.is_some();
         let (csv, replaced) = match csv_path {
             Some(p) => {
-                let (file, replaced) = if in_run {
-                    crate::replace::create_replacing(p)?
-                } else {
-                    (File::create(p)?, crate::replace::Replaced::none())
-                };
+                let (file, replaced) = open(p)?;
                 let mut w = BufWriter::with_capacity(1 << 16, file);
                 write_header(&mut w, &layout)?;
                 (Some(w), replaced)
@@ -337,7 +337,7 @@ impl Recorder {
             summary_slot: std::sync::Mutex::new(
                 csv_path.and_then(|p| SummarySlot::reserve(&p.with_file_name("summary.json"))),
             ),
-            expected_samples: steps + 1,
+            expected_samples: steps.saturating_add(1),
             csv_every: 1,
             non_finite: 0,
             indicator,
