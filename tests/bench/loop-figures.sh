@@ -7,8 +7,8 @@
 # 1. latency-report --rounds N over iceoryx2 with spin, spin-yield and event at 1 kHz and
 #    10 kHz: loop and bare floor alternated, the law timed in the same rounds;
 # 2. the same at 1 kHz with spin-yield beside two busy loops (missed deadlines, never an abort);
-# 3. lockstep-throughput with its bare floor (spin and spin-yield), quiet and beside two busy
-#    loops;
+# 3. lockstep-throughput with its bare floor alternated (spin and spin-yield), quiet, without
+#    trajectory.csv (spin), and beside two busy loops;
 # 4. fmu_step --bench nothing (C ABI / bare step, per-call costs).
 #
 # It writes OUT_DIR/figures.md (the tables for docs/guide/latency.md) and keeps every
@@ -55,10 +55,13 @@ $bin/latency-report --transport iceoryx2 --wait spin-yield,spin --period 1ms \
 
 echo "[3/4] lockstep-throughput with its floor, quiet and beside two busy loops ..." >&2
 for wait in spin spin-yield; do
-  $bin/lockstep-throughput --transport iceoryx2,uds --wait $wait --repeat 3 \
+  $bin/lockstep-throughput --transport iceoryx2,uds --wait $wait --rounds 3 \
     --out "$out/lockstep-$wait.json" > "$out/lockstep-$wait.txt"
 done
-$bin/lockstep-throughput --transport iceoryx2 --wait spin-yield --repeat 3 --duration 2s \
+# the same loop without its trajectory stream: what writing the rows costs it
+$bin/lockstep-throughput --transport iceoryx2 --wait spin --rounds 3 --record-every 100000 \
+  --out "$out/lockstep-spin-no-csv.json" > "$out/lockstep-spin-no-csv.txt"
+$bin/lockstep-throughput --transport iceoryx2 --wait spin-yield --rounds 3 --duration 2s \
   --busy-loops 2 --out "$out/lockstep-spin-yield-busy.json" > "$out/lockstep-spin-yield-busy.txt"
 
 echo "[4/4] fmu_step --bench nothing ..." >&2

@@ -82,12 +82,22 @@ def main(out):
                 f"| {c.get('missed_deadlines')} / {measured} | {c.get('safe_torque_steps', '-')} |"
             )
     print()
-    print("Lockstep (`lockstep-throughput --repeat 3`, Ex 4.3.1, best of 3, floor beside; goal ≥ 0.7× the floor):")
+    print(
+        "Lockstep (`lockstep-throughput --rounds 3`, Ex 4.3.1, floor and loop alternated, each round "
+        "against the faster floor around it, median [range]; goal ≥ 0.7× the floor):"
+    )
     print()
-    print("| transport, wait | busy loops | steps/s | floor round trips/s | steps / floor | simulate steps/s |")
-    print("|---|---|---|---|---|---|")
+    print("| transport, wait | busy loops | steps/s | floor round trips/s | steps / floor | settled rounds | simulate steps/s |")
+    print("|---|---|---|---|---|---|---|")
+
+    def spread(v):
+        if not v or v.get("median") is None:
+            return "-"
+        return f"{v['median']:.2f} [{v['min']:.2f}–{v['max']:.2f}]"
+
     for name, what in [
         ("lockstep-spin", "none added"),
+        ("lockstep-spin-no-csv", "none added; trajectory.csv off (`--record-every 100000`)"),
         ("lockstep-spin-yield", "none added"),
         ("lockstep-spin-yield-busy", "two busy loops"),
     ]:
@@ -95,9 +105,13 @@ def main(out):
         if not r:
             continue
         for t in r["transports"]:
+            lo, hi = t["steps_over_floor_range"]
+            ratio = spread({"median": t["steps_over_floor"], "min": lo, "max": hi})
+            settled = t["steps_over_floor_settled"]
             print(
                 f"| {t['transport']}, {t['wait']} | {what} | {t['steps_per_s']:,.0f} "
-                f"| {t['floor_round_trips_per_s']:,.0f} | {t['steps_over_floor']:.2f} "
+                f"| {t['floor_round_trips_per_s']:,.0f} | {ratio} "
+                f"| {settled['n']} of {len(t['rounds'])}: {spread(settled)} "
                 f"| {r['simulate_steps_per_s']:,.0f} |"
             )
     fmu = (out / "fmu_step.txt").read_text() if (out / "fmu_step.txt").exists() else ""

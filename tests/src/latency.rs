@@ -554,6 +554,62 @@ pub fn rounds_table(summaries: &[Value]) -> String {
     s
 }
 
+/// Floors either side of a lockstep round that differ by more than this fraction of the faster
+/// one: the VM changed its cross-core mode during the round (on the 2-vCPU EPYC VMs the floor
+/// flips between ≈ 0.8 and ≈ 2.5 µs per round trip within seconds), so the round's ratio mixes
+/// two machines.
+pub const UNSETTLED_FLOOR_CHANGE: f64 = 0.15;
+
+/// `lockstep-throughput`'s rounds: `floors` has one entry more than `loops`, measured in the
+/// order floor, loop, floor, loop, …, floor. Round i compares its loop with the **faster** of
+/// the floors just before and after it (the conservative choice: a floor that turned slow
+/// during the round never flatters the loop). A round whose two floors differ by more than
+/// [`UNSETTLED_FLOOR_CHANGE`] is marked unsettled; the medians are over all rounds and, apart,
+/// over the settled ones. Non-finite or non-positive rates count as failed rounds (no ratio).
+pub fn lockstep_rounds(loops: &[f64], floors: &[f64]) -> Result<Value, String> {
+    if floors.len() != loops.len() + 1 {
+        return Err(format!(
+            "{} loop runs need {} floor runs around them, got {}",
+            loops.len(),
+            loops.len() + 1,
+            floors.len()
+        ));
+    }
+    let ok = |v: f64| v.is_finite() && v > 0.0;
+    let num = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
+    let (mut all, mut settled_ratios) = (Vec::new(), Vec::new());
+    let mut per_round = Vec::new();
+    for (i, &steps) in loops.iter().enumerate() {
+        let (before, after) = (floors[i], floors[i + 1]);
+        let (ratio, settled) = if ok(steps) && ok(before) && ok(after) {
+            let faster = before.max(after);
+            let change = (before - after).abs() / faster;
+            (steps / faster, change <= UNSETTLED_FLOOR_CHANGE)
+        } else {
+            (f64::NAN, false)
+        };
+        all.push(ratio);
+        if settled {
+            settled_ratios.push(ratio);
+        }
+        per_round.push(json!({
+            "round": i + 1,
+            "steps_per_s": num(steps),
+            "floor_before_round_trips_per_s": num(before),
+            "floor_after_round_trips_per_s": num(after),
+            "steps_over_floor": num(ratio),
+            "settled": settled,
+        }));
+    }
+    Ok(json!({
+        "rounds": per_round,
+        "steps_over_floor": Spread::of(&all).json(),
+        "steps_over_floor_settled": Spread::of(&settled_ratios).json(),
+        "steps_per_s": Spread::of(loops).json(),
+        "floor_round_trips_per_s": Spread::of(floors).json(),
+    }))
+}
+
 /// Threads that only spin (a machine under load) until dropped: `--busy-loops N` of the
 /// harnesses, and the load of the degradation tests.
 pub struct BusyLoops {
@@ -635,6 +691,33 @@ mod tests {
             t.contains("iceoryx2-spin-1ms") && t.contains("2.00x [1.20-3.00]"),
             "{t}"
         );
+    }
+
+    #[test]
+    fn a_lockstep_round_is_its_loop_against_the_faster_floor_around_it() {
+        // floor, loop, floor, loop, floor, loop, floor
+        let floors = [1000.0, 1100.0, 400.0, 1000.0];
+        let loops = [770.0, 700.0, f64::NAN];
+        let v = lockstep_rounds(&loops, &floors).unwrap();
+        let r = v["rounds"].as_array().unwrap();
+        assert_eq!(r.len(), 3);
+        assert_eq!(r[0]["steps_over_floor"], 0.7); // 770 / max(1000, 1100)
+        assert_eq!(r[0]["settled"], true); // 100 / 1100 ≤ 0.15
+        assert_eq!(r[1]["steps_over_floor"], 700.0 / 1100.0);
+        assert_eq!(r[1]["settled"], false); // the floor fell to 400 during the round
+        assert_eq!(r[2]["steps_over_floor"], Value::Null); // a failed run has no ratio
+        assert_eq!(r[2]["settled"], false);
+        assert_eq!(v["steps_over_floor"]["n"], 2);
+        assert_eq!(
+            v["steps_over_floor"]["median"],
+            (0.7 + 700.0 / 1100.0) / 2.0
+        );
+        assert_eq!(v["steps_over_floor"]["min"], 700.0 / 1100.0);
+        assert_eq!(v["steps_over_floor_settled"]["n"], 1);
+        assert_eq!(v["steps_over_floor_settled"]["median"], 0.7);
+        assert!(lockstep_rounds(&[1.0], &[1.0])
+            .unwrap_err()
+            .contains("2 floor runs"));
     }
 
     #[test]

@@ -171,8 +171,8 @@ fn lockstep_throughput_runs_at_least_min_steps_unless_told_a_duration() {
                 "iceoryx2",
                 "--wait",
                 "spin-yield",
-                "--repeat",
-                "1",
+                "--rounds",
+                "2",
             ])
             .args(["--floor-duration", "0.2"])
             .args(length)
@@ -202,8 +202,33 @@ fn lockstep_throughput_runs_at_least_min_steps_unless_told_a_duration() {
             row["floor_round_trips_per_s"].as_f64().unwrap(),
         );
         assert!(steps > 0.0 && floor > 0.0, "{v}");
+        // alternated: two rounds, each its loop against the faster floor around it (three
+        // floors in all), and the headline the median of the two
+        let rounds = row["rounds"].as_array().unwrap();
+        assert_eq!(rounds.len(), 2, "{v}");
+        let mut ratios = Vec::new();
+        for r in rounds {
+            let g = |k: &str| r[k].as_f64().unwrap();
+            let faster =
+                g("floor_before_round_trips_per_s").max(g("floor_after_round_trips_per_s"));
+            assert!(
+                (g("steps_over_floor") - g("steps_per_s") / faster).abs() < 1e-12,
+                "{v}"
+            );
+            ratios.push(g("steps_over_floor"));
+        }
+        assert_eq!(
+            rounds[0]["floor_after_round_trips_per_s"], rounds[1]["floor_before_round_trips_per_s"],
+            "{v}"
+        );
+        let median = (ratios[0] + ratios[1]) / 2.0;
         assert!(
-            (row["steps_over_floor"].as_f64().unwrap() - steps / floor).abs() < 1e-9,
+            (row["steps_over_floor"].as_f64().unwrap() - median).abs() < 1e-12,
+            "{v}"
+        );
+        assert_eq!(
+            row["steps_over_floor_range"][0].as_f64().unwrap(),
+            ratios[0].min(ratios[1]),
             "{v}"
         );
     }

@@ -320,7 +320,7 @@ fn every_binary_parses_its_flags_with_clap() {
     }
     for (bin, args, says) in [
         ("lockstep-throughput", vec!["--wait", "bogus"], "bogus"),
-        ("lockstep-throughput", vec!["--repeat", "x"], "--repeat"),
+        ("lockstep-throughput", vec!["--rounds", "x"], "--rounds"),
         ("latency-report", vec!["--periods", "5ms"], "--periods"),
         (
             "latency-report",
