@@ -1,7 +1,8 @@
 //! The `spin-yield` wait's way of noticing that the cores are busy, so that it degrades instead
 //! of collapsing.
 //!
-//! Polling with `sched_yield` costs ~1 µs per poll while this process has a core to itself.
+//! Polling with `sched_yield` costs ~1 µs per poll while this process has a core to itself, so
+//! a wait first polls without yielding for [`FIRST_SPIN`], in which a round trip's reply comes.
 //! When other runnable work competes for the cores (builds, busy loops), each yield hands the
 //! core away for a whole scheduler slice (milliseconds), and two processes that ping-pong by
 //! yielding get one exchange per slice: lockstep falls from ~10⁵ to ~10² steps/s. A yield that
@@ -23,6 +24,12 @@ use std::time::{Duration, Instant};
 pub const YIELD_STOLEN: Duration = Duration::from_micros(50);
 /// How long a wait polls before blocking while the machine is known to be busy.
 pub const CONTENDED_SPIN: Duration = Duration::from_micros(2);
+/// How long a wait on a quiet machine polls without yielding before its first yield: the reply
+/// of a round trip (two hops and the peer's step: 1–3 µs on the 2-vCPU VMs) comes within it,
+/// and a reply that came during a yield (≈ 0.5–1 µs each) was seen only when the yield
+/// returned — half the replies of a realtime loop at the fast floor took 0.5 µs longer than
+/// the others.
+pub const FIRST_SPIN: Duration = Duration::from_micros(5);
 /// Waits that block after a first stolen yield.
 pub const MIN_CONTENDED_WAITS: u32 = 16;
 /// The most waits that block in a row before a probe polls with yields again.
@@ -56,6 +63,7 @@ impl Contention {
             started: Instant::now(),
             contended: left > 0,
             blocking: false,
+            spinning: left == 0,
             free_yields: 0,
         }
     }
@@ -73,14 +81,17 @@ pub struct YieldingWait<'a> {
     started: Instant,
     contended: bool,
     blocking: bool,
+    /// Still in the first [`FIRST_SPIN`] of a wait on a quiet machine: polls without yielding.
+    spinning: bool,
     /// Yields that came back in time.
     free_yields: u32,
 }
 
 impl YieldingWait<'_> {
-    /// Yields the core once while polling (a pause instruction only while the machine is known
-    /// to be busy); returns true once the wait should block instead (a yield was stolen, or
-    /// the machine is busy and the short poll is over). Sticky.
+    /// Yields the core once while polling (a pause instruction instead during the first
+    /// [`FIRST_SPIN`] of the wait, and while the machine is known to be busy); returns true
+    /// once the wait should block instead (a yield was stolen, or the machine is busy and the
+    /// short poll is over). Sticky.
     pub fn yield_once(&mut self) -> bool {
         if self.blocking {
             return true;
@@ -89,6 +100,11 @@ impl YieldingWait<'_> {
             std::hint::spin_loop();
             self.blocking = self.started.elapsed() > CONTENDED_SPIN;
             return self.blocking;
+        }
+        if self.spinning {
+            std::hint::spin_loop();
+            self.spinning = self.started.elapsed() < FIRST_SPIN;
+            return false;
         }
         let before = Instant::now();
         std::thread::yield_now();
@@ -134,6 +150,9 @@ mod tests {
         // On a quiet core yields return at once; a loaded test machine may steal one, which is
         // exactly the switch under test, so only the stolen case's consequences are asserted.
         let mut stolen = false;
+        while w.spinning {
+            assert!(!w.yield_once(), "no switch while it polls freely");
+        }
         for _ in 0..100 {
             if w.yield_once() {
                 stolen = true;
@@ -155,6 +174,31 @@ mod tests {
         let _ = c.begin();
         assert!(!c.busy());
         assert!(!c.begin().contended);
+    }
+
+    /// A quiet wait polls without yielding for FIRST_SPIN (a round trip's reply comes within
+    /// it), then yields; a wait on a machine known to be busy never polls freely.
+    #[test]
+    fn a_quiet_wait_polls_without_yielding_for_its_first_microseconds() {
+        let c = Contention::new();
+        let mut w = c.begin();
+        assert!(w.spinning);
+        let t0 = Instant::now();
+        while w.spinning {
+            assert!(!w.yield_once());
+            assert_eq!(w.free_yields, 0, "a yield within FIRST_SPIN");
+            assert!(
+                t0.elapsed() < Duration::from_secs(1),
+                "never stopped spinning"
+            );
+        }
+        assert!(w.started.elapsed() >= FIRST_SPIN);
+        let stolen = w.yield_once();
+        assert!(stolen || w.free_yields == 1, "it yields after FIRST_SPIN");
+        drop(w);
+        c.remaining.store(2, Ordering::Relaxed);
+        let busy = c.begin();
+        assert!(busy.contended && !busy.spinning);
     }
 
     #[test]

@@ -90,11 +90,6 @@ def main(out):
     print("| transport, wait | busy loops | steps/s | floor round trips/s | steps / floor | settled rounds | simulate steps/s |")
     print("|---|---|---|---|---|---|---|")
 
-    def spread(v):
-        if not v or v.get("median") is None:
-            return "-"
-        return f"{v['median']:.2f} [{v['min']:.2f}–{v['max']:.2f}]"
-
     for name, what in [
         ("lockstep-spin", "none added"),
         ("lockstep-spin-no-csv", "none added; trajectory.csv off (`--record-every 100000`)"),
