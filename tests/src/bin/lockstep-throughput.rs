@@ -230,7 +230,7 @@ fn main() {
             if cli.record_every == 1 {
                 "both sides writing trajectory.csv".to_owned()
             } else {
-                format!("trajectory.csv every {}th sample", cli.record_every)
+                format!("trajectory.csv: every {}-th sample", cli.record_every)
             },
             sim_rate / ipc_rate
         );
