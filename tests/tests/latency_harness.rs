@@ -192,7 +192,19 @@ fn lockstep_throughput_runs_at_least_min_steps_unless_told_a_duration() {
     assert_eq!(lengthened["steps"], 12000, "{lengthened}");
     let as_is = run("as-is", &["--min-steps", "0"]);
     assert_eq!(as_is["steps"], 10000, "{as_is}");
-    let told = run("duration", &["--duration", "2s", "--min-steps", "12000"]);
+    // --record-every reaches the plant (the tool checks its summary's csv_every)
+    let told = run(
+        "duration",
+        &[
+            "--duration",
+            "2s",
+            "--min-steps",
+            "12000",
+            "--record-every",
+            "7",
+        ],
+    );
+    assert_eq!(told["record_every"], 7, "{told}");
     assert_eq!(told["steps"], 2000, "{told}");
     for v in [&lengthened, &as_is, &told] {
         let row = &v["transports"][0];

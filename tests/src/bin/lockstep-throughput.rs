@@ -159,6 +159,13 @@ fn main() {
                 .and_then(|t| serde_json::from_str(&t).ok())
                 .unwrap_or_else(|| fail(format!("no readable summary.json in {}", out.display())));
             std::fs::remove_dir_all(&out).ok();
+            // what was measured is what was asked for: the plant's decimation is in its summary
+            if sum["csv_every"].as_u64() != Some(cli.record_every) {
+                fail(format!(
+                    "plant-service launch over {transport} ran with csv_every {}, not --record-every {}",
+                    sum["csv_every"], cli.record_every
+                ));
+            }
             let loop_s = sum["loop_s"].as_f64().unwrap_or(f64::NAN);
             let p50 = sum["latency"]["rtt_ns"]["p50"].as_u64().unwrap_or(0);
             (steps / loop_s, p50)
